@@ -1,0 +1,14 @@
+include(GoogleTest)
+
+# Shared test helpers: locating ../shared/data and the source tree.
+add_library(imap_test_support INTERFACE)
+target_include_directories(imap_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(imap_test_support INTERFACE
+  IMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+imap_add_test_area(common core/common LIBS imap::common)
+imap_add_test_area(geometry core/geometry LIBS imap::geometry CGAL::CGAL)
+
+if(IMAP_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
