@@ -3,3 +3,6 @@ imap_add_core_area(common DEPS Eigen3::Eigen fmt::fmt)
 imap_add_core_area(geometry DEPS imap::common assimp::assimp embree Qhull::qhullcpp Qhull::qhull_r)
 # CGAL stays inside a few geometry .cpp files (see core/geometry/*_cgal.cpp).
 target_link_libraries(imap_geometry PRIVATE CGAL::CGAL)
+imap_add_core_area(robot DEPS imap::geometry urdfdom::urdfdom_model nlohmann_json::nlohmann_json)
+imap_add_core_area(scene DEPS imap::robot fcl)
+imap_add_core_area(grasp DEPS imap::geometry Qhull::qhullcpp Qhull::qhull_r)

@@ -27,12 +27,18 @@ struct MassProperties {
 };
 
 /// Computes mass properties for `density` > 0 [kg/m^3]. Exact for a closed,
-/// consistently oriented polyhedron; for an open mesh the result is the one of
-/// the surface closed by the origin cone (approximate). Throws InvalidArgument
-/// for an empty mesh, density <= 0, or a zero volume.
+/// consistently oriented polyhedron (signed-tetrahedron form of Mirtich's
+/// divergence-theorem integrals, about the bounding-box centre for precision);
+/// O(F). A consistently inward mesh (negative `volume`) gives the properties of
+/// the same solid (mass > 0). For an open mesh the result is that of the surface
+/// closed by a cone to the box centre (meaningless in general). Throws
+/// InvalidArgument for an empty mesh, a triangle index out of range, a
+/// non-finite vertex, density <= 0 or non-finite, or a zero volume
+/// (|V| <= 1e-12 * bbox_diagonal^3).
 MassProperties CalcMassProperties(const Mesh& mesh, double density = 1.0);
 
-/// The signed volume alone [m^3], cheap (one pass).
+/// The signed volume alone [m^3] (> 0 for an outward closed mesh), one pass;
+/// 0 for an empty mesh. Throws InvalidArgument for a triangle index out of range.
 double CalcSignedVolume(const Mesh& mesh);
 
 }  // namespace imap::geometry

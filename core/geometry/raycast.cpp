@@ -1,0 +1,518 @@
+#include "core/geometry/raycast.h"
+
+#include <embree3/rtcore.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <type_traits>
+
+#include "core/common/check.h"
+
+namespace imap::geometry {
+namespace {
+
+using Eigen::Vector3d;
+
+// ---------------------------------------------------------------------------
+// Embree device and errors.
+
+// Embree's error callback runs on the thread that made the failing call; the
+// text is kept per thread until CheckEmbree turns it into an exception.
+thread_local std::string t_embree_message;
+
+void OnEmbreeError(void* /*user*/, RTCError /*code*/, const char* message) {
+  t_embree_message = message != nullptr ? message : "";
+}
+
+const char* EmbreeErrorName(RTCError code) {
+  switch (code) {
+    case RTC_ERROR_NONE: return "RTC_ERROR_NONE";
+    case RTC_ERROR_UNKNOWN: return "RTC_ERROR_UNKNOWN";
+    case RTC_ERROR_INVALID_ARGUMENT: return "RTC_ERROR_INVALID_ARGUMENT";
+    case RTC_ERROR_INVALID_OPERATION: return "RTC_ERROR_INVALID_OPERATION";
+    case RTC_ERROR_OUT_OF_MEMORY: return "RTC_ERROR_OUT_OF_MEMORY";
+    case RTC_ERROR_UNSUPPORTED_CPU: return "RTC_ERROR_UNSUPPORTED_CPU";
+    case RTC_ERROR_CANCELLED: return "RTC_ERROR_CANCELLED";
+  }
+  return "RTC_ERROR_<unrecognised>";
+}
+
+/// Throws EmbreeError if the last Embree call on this thread failed.
+void CheckEmbree(RTCDevice device, const char* call) {
+  const RTCError code = rtcGetDeviceError(device);
+  if (code == RTC_ERROR_NONE) return;
+  std::string text = std::move(t_embree_message);
+  t_embree_message.clear();
+  throw EmbreeError(fmt::format("Embree {} failed: {}{}{}", call, EmbreeErrorName(code),
+                                text.empty() ? "" : ": ", text));
+}
+
+/// One Embree device for the whole process (creating one costs ~ms and a thread
+/// pool; scenes on one device are independent and thread-safe to query).
+/// Function-local static: thread-safe initialisation; each caster retains it, so
+/// it outlives casters with static storage too.
+class SharedDevice {
+ public:
+  static RTCDevice Get() {
+    static const SharedDevice instance;
+    return instance.device_;
+  }
+
+ private:
+  SharedDevice() {
+    device_ = rtcNewDevice("verbose=0");
+    if (device_ == nullptr) {
+      throw EmbreeError(fmt::format("Embree rtcNewDevice failed: {}",
+                                    EmbreeErrorName(rtcGetDeviceError(nullptr))));
+    }
+    rtcSetDeviceErrorFunction(device_, &OnEmbreeError, nullptr);
+  }
+  ~SharedDevice() { rtcReleaseDevice(device_); }
+  SharedDevice(const SharedDevice&) = delete;
+  SharedDevice& operator=(const SharedDevice&) = delete;
+
+  RTCDevice device_ = nullptr;
+};
+
+std::string Format(const Vector3d& v) { return fmt::format("({}, {}, {})", v.x(), v.y(), v.z()); }
+
+// Coordinates whose float conversion is safe, relative to the BVH centre [m].
+constexpr double kMaxFloatCoordinate = 1e30;
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// Triangle primitives in double.
+
+bool IntersectRayTrianglePlane(const Vector3d& origin, const Vector3d& direction, const Vector3d& a,
+                               const Vector3d& b, const Vector3d& c, double& t, double& u,
+                               double& v) {
+  const Vector3d e1 = b - a;
+  const Vector3d e2 = c - a;
+  const Vector3d pvec = direction.cross(e2);
+  const double det = e1.dot(pvec);
+  // Parallel when the sine of the ray/plane angle is below 1e-12: t would be
+  // dominated by rounding.
+  const double limit = 1e-12 * e1.cross(e2).norm() * direction.norm();
+  if (!(std::abs(det) > limit)) return false;
+  const double inv_det = 1.0 / det;
+  const Vector3d s = origin - a;
+  const Vector3d qvec = s.cross(e1);
+  u = s.dot(pvec) * inv_det;
+  v = direction.dot(qvec) * inv_det;
+  t = e2.dot(qvec) * inv_det;
+  return true;
+}
+
+Vector3d ClosestPointOnTriangle(const Vector3d& p, const Vector3d& a, const Vector3d& b,
+                                const Vector3d& c) {
+  // Ericson, Real-Time Collision Detection, sec. 5.1.5 (ClosestPtPointTriangle).
+  const Vector3d ab = b - a;
+  const Vector3d ac = c - a;
+  const Vector3d ap = p - a;
+  const double d1 = ab.dot(ap);
+  const double d2 = ac.dot(ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return a;  // vertex region A
+
+  const Vector3d bp = p - b;
+  const double d3 = ab.dot(bp);
+  const double d4 = ac.dot(bp);
+  if (d3 >= 0.0 && d4 <= d3) return b;  // vertex region B
+
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {  // edge region AB
+    const double w = d1 / (d1 - d3);
+    return a + w * ab;
+  }
+
+  const Vector3d cp = p - c;
+  const double d5 = ab.dot(cp);
+  const double d6 = ac.dot(cp);
+  if (d6 >= 0.0 && d5 <= d6) return c;  // vertex region C
+
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {  // edge region AC
+    const double w = d2 / (d2 - d6);
+    return a + w * ac;
+  }
+
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {  // edge region BC
+    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return b + w * (c - b);
+  }
+
+  // Face region. va + vb + vc > 0 here for a non-degenerate triangle; a
+  // degenerate one always ends in a vertex or edge region above.
+  const double denom = 1.0 / (va + vb + vc);
+  const double v = vb * denom;
+  const double w = vc * denom;
+  return a + v * ab + w * ac;
+}
+
+// ---------------------------------------------------------------------------
+// The model.
+
+namespace internal {
+
+/// Everything a query reads; RayCaster::Impl adds nothing but a name the header can forward-declare.
+struct RayCasterData {
+  Mesh mesh;
+  std::vector<Vector3d> normals;
+  Vector3d center = Vector3d::Zero();  ///< BVH frame origin, in the mesh frame [m]
+  double half_diagonal = 0.0;          ///< half the bbox diagonal [m]
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+
+  RayCasterData() = default;
+  RayCasterData(const RayCasterData&) = delete;
+  RayCasterData& operator=(const RayCasterData&) = delete;
+  ~RayCasterData() {
+    if (scene != nullptr) rtcReleaseScene(scene);
+    if (device != nullptr) rtcReleaseDevice(device);
+  }
+};
+
+}  // namespace internal
+
+struct RayCaster::Impl : internal::RayCasterData {};
+
+namespace {
+
+/// Unit direction of a ray and checked bounds; throws InvalidArgument.
+Vector3d CheckRay(const char* query, const internal::RayCasterData& m, const Vector3d& origin,
+                  const Vector3d& direction, double t_min, double t_max) {
+  IMAP_CHECK_ARG(((origin - m.center).array().abs() < kMaxFloatCoordinate).all(),
+                 fmt::format("{}: origin must be finite and within {} m of the mesh, got {}", query,
+                             kMaxFloatCoordinate, Format(origin)));
+  IMAP_CHECK_ARG(direction.allFinite(),
+                 fmt::format("{}: direction must be finite, got {}", query, Format(direction)));
+  const double max_abs = direction.cwiseAbs().maxCoeff();
+  IMAP_CHECK_ARG(max_abs > 0.0,
+                 fmt::format("{}: direction must be non-zero, got {}", query, Format(direction)));
+  IMAP_CHECK_ARG(t_min >= 0.0 && std::isfinite(t_min),
+                 fmt::format("{}: t_min must be finite and >= 0, got {}", query, t_min));
+  IMAP_CHECK_ARG(t_max >= t_min,
+                 fmt::format("{}: t_max must be >= t_min = {}, got {}", query, t_min, t_max));
+  return (direction / max_abs).normalized();  // pre-scaled: no overflow or underflow
+}
+
+void FillRay(const internal::RayCasterData& m, const Vector3d& origin, const Vector3d& d, double t_min,
+             double t_max, RTCRay& ray) {
+  const Vector3d o = origin - m.center;
+  ray.org_x = static_cast<float>(o.x());
+  ray.org_y = static_cast<float>(o.y());
+  ray.org_z = static_cast<float>(o.z());
+  ray.tnear = static_cast<float>(t_min);
+  ray.dir_x = static_cast<float>(d.x());
+  ray.dir_y = static_cast<float>(d.y());
+  ray.dir_z = static_cast<float>(d.z());
+  ray.time = 0.0f;
+  ray.tfar = t_max >= static_cast<double>(std::numeric_limits<float>::max())
+                 ? std::numeric_limits<float>::infinity()
+                 : static_cast<float>(t_max);
+  ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
+  ray.flags = 0;
+}
+
+/// Recomputes Embree's hit (face f, float t, u, v) in double on the original
+/// triangle; d is the unit direction. Clamps barycentrics onto the triangle.
+RayHit RefineHit(const internal::RayCasterData& m, int f, const Vector3d& origin, const Vector3d& d,
+                 float t_f, float u_f, float v_f) {
+  const Vector3d& a = m.mesh.corner(f, 0);
+  const Vector3d& b = m.mesh.corner(f, 1);
+  const Vector3d& c = m.mesh.corner(f, 2);
+  double t, u, v;
+  const bool solved = IntersectRayTrianglePlane(origin, d, a, b, c, t, u, v);
+  // Refinement only moves the hit by float rounding; if it would move it more
+  // (grazing ray, ill-conditioned plane), Embree's answer is kept.
+  const double tolerance = 1e-4 * (std::abs(static_cast<double>(t_f)) + m.half_diagonal);
+  if (!solved || !(std::abs(t - t_f) <= tolerance)) {
+    t = t_f;
+    u = u_f;
+    v = v_f;
+  }
+  u = std::max(u, 0.0);
+  v = std::max(v, 0.0);
+  if (u + v > 1.0) {
+    const double s = u + v;
+    u /= s;
+    v /= s;
+  }
+  RayHit hit;
+  hit.point = a + u * (b - a) + v * (c - a);
+  hit.face = f;
+  hit.normal = m.normals[f];
+  hit.distance = t;
+  hit.front_facing = d.dot(hit.normal) < 0.0;
+  return hit;
+}
+
+/// Context of CastRayAll's occlusion filter; the Embree context comes first so
+/// that the filter can recover the whole struct from the pointer it is given.
+struct CollectContext {
+  RTCIntersectContext base;
+  std::vector<RayHit>* hits;
+  bool failed;
+};
+static_assert(std::is_standard_layout_v<CollectContext>);
+
+/// Records every candidate hit and rejects it, so traversal visits them all.
+/// A primitive may be reported more than once (spatial splits): deduplicated later.
+void CollectFilter(const RTCFilterFunctionNArguments* args) {
+  auto* ctx = reinterpret_cast<CollectContext*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    args->valid[i] = 0;
+    RayHit hit;
+    hit.face = static_cast<int>(RTCHitN_primID(args->hit, args->N, i));
+    hit.distance = RTCRayN_tfar(args->ray, args->N, i);
+    hit.point = Vector3d(RTCHitN_u(args->hit, args->N, i), RTCHitN_v(args->hit, args->N, i), 0.0);
+    hit.normal = Vector3d::Zero();
+    try {
+      ctx->hits->push_back(hit);
+    } catch (...) {  // no exception may cross Embree's C frames
+      ctx->failed = true;
+    }
+  }
+}
+
+/// Context of ClosestPoint's point-query callback.
+struct ClosestContext {
+  const internal::RayCasterData* model;
+  Vector3d p;       ///< query point, mesh frame [m]
+  double margin;    ///< float rounding allowance of the BVH pruning [m]
+  double best_d2;   ///< best squared distance so far [m^2]
+  int best_face;
+  Vector3d best_point;
+};
+
+/// Exact point–triangle distance in double; shrinks the query sphere to the
+/// best distance plus a float-rounding margin, so pruning never loses the answer.
+bool ClosestCallback(RTCPointQueryFunctionArguments* args) {
+  auto* ctx = static_cast<ClosestContext*>(args->userPtr);
+  const Mesh& mesh = ctx->model->mesh;
+  const int f = static_cast<int>(args->primID);
+  const Vector3d q = ClosestPointOnTriangle(ctx->p, mesh.corner(f, 0), mesh.corner(f, 1),
+                                            mesh.corner(f, 2));
+  const double d2 = (q - ctx->p).squaredNorm();
+  if (d2 < ctx->best_d2 || (d2 == ctx->best_d2 && f < ctx->best_face)) {
+    ctx->best_d2 = d2;
+    ctx->best_face = f;
+    ctx->best_point = q;
+    const double d = std::sqrt(d2);
+    const float radius = std::nextafter(static_cast<float>(d * (1.0 + 1e-6) + ctx->margin),
+                                        std::numeric_limits<float>::infinity());
+    if (radius < args->query->radius) {
+      args->query->radius = radius;
+      return true;
+    }
+  }
+  return false;
+}
+
+// Three fixed, generic unit directions for Contains (not aligned with axes,
+// diagonals or each other), so that a point rarely sees an edge on all three.
+const Vector3d kContainsDirections[3] = {
+    Vector3d(1.0, 0.7548776662466927, 0.5698402909980532).normalized(),
+    Vector3d(-0.4142135623730950, 1.0, 0.8164965809277260).normalized(),
+    Vector3d(0.2360679774997897, -0.5857864376269049, -1.0).normalized(),
+};
+
+}  // namespace
+
+RayCaster::RayCaster(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
+  IMAP_CHECK_ARG(!mesh.empty(), fmt::format("RayCaster: mesh must have at least one triangle, got "
+                                            "0 triangles and {} vertices",
+                                            mesh.num_vertices()));
+  const int nv = mesh.num_vertices();
+  for (int f = 0; f < mesh.num_triangles(); ++f) {
+    const Mesh::Triangle& tri = mesh.triangles[f];
+    IMAP_CHECK_ARG((tri.array() >= 0).all() && (tri.array() < nv).all(),
+                   fmt::format("RayCaster: triangle {} has vertex indices ({}, {}, {}) out of "
+                               "range [0, {})",
+                               f, tri[0], tri[1], tri[2], nv));
+  }
+  for (int i = 0; i < nv; ++i) {
+    IMAP_CHECK_ARG(mesh.vertices[i].allFinite(),
+                   fmt::format("RayCaster: vertex {} must be finite, got {}", i,
+                               Format(mesh.vertices[i])));
+  }
+  Impl& m = *impl_;
+  m.mesh = mesh;
+  m.normals = mesh.CalcFaceNormals();
+  const Aabb box = mesh.CalcBoundingBox();
+  m.center = box.center();
+  m.half_diagonal = 0.5 * box.diagonal();
+  IMAP_CHECK_ARG(box.size().maxCoeff() < kMaxFloatCoordinate,
+                 fmt::format("RayCaster: mesh extent must be below {} m, got {}",
+                             kMaxFloatCoordinate, Format(box.size())));
+
+  m.device = SharedDevice::Get();
+  rtcRetainDevice(m.device);
+  m.scene = rtcNewScene(m.device);
+  CheckEmbree(m.device, "rtcNewScene");
+  // ROBUST: watertight traversal and intersection (no ray slips between
+  // triangles sharing an edge). CONTEXT_FILTER_FUNCTION: CastRayAll's filter;
+  // measured free for first-hit rays (tests/bench/raycast_bench.cpp).
+  rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
+  rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
+
+  RTCGeometry geometry = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  CheckEmbree(m.device, "rtcNewGeometry");
+  struct GeometryGuard {
+    RTCGeometry g;
+    ~GeometryGuard() { rtcReleaseGeometry(g); }
+  } guard{geometry};
+  rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_HIGH);
+  // Embree's own buffers are padded for its 16-byte vector loads.
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), nv));
+  CheckEmbree(m.device, "rtcSetNewGeometryBuffer(vertex)");
+  auto* indices = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(unsigned), mesh.num_triangles()));
+  CheckEmbree(m.device, "rtcSetNewGeometryBuffer(index)");
+  for (int i = 0; i < nv; ++i) {
+    const Vector3d p = mesh.vertices[i] - m.center;
+    for (int k = 0; k < 3; ++k) vertices[3 * i + k] = static_cast<float>(p[k]);
+  }
+  for (int f = 0; f < mesh.num_triangles(); ++f) {
+    for (int k = 0; k < 3; ++k) indices[3 * f + k] = static_cast<unsigned>(mesh.triangles[f][k]);
+  }
+  rtcCommitGeometry(geometry);
+  CheckEmbree(m.device, "rtcCommitGeometry");
+  rtcAttachGeometryByID(m.scene, geometry, 0);
+  CheckEmbree(m.device, "rtcAttachGeometryByID");
+  rtcCommitScene(m.scene);
+  CheckEmbree(m.device, "rtcCommitScene");
+}
+
+RayCaster::~RayCaster() = default;
+RayCaster::RayCaster(RayCaster&& other) noexcept = default;
+RayCaster& RayCaster::operator=(RayCaster&& other) noexcept = default;
+
+const Mesh& RayCaster::mesh() const {
+  IMAP_DEMAND(impl_ != nullptr);
+  return impl_->mesh;
+}
+
+const std::vector<Vector3d>& RayCaster::face_normals() const {
+  IMAP_DEMAND(impl_ != nullptr);
+  return impl_->normals;
+}
+
+std::optional<RayHit> RayCaster::CastRay(const Vector3d& origin, const Vector3d& direction,
+                                         double t_min, double t_max) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  const Impl& m = *impl_;
+  const Vector3d d = CheckRay("CastRay", m, origin, direction, t_min, t_max);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit ray_hit;
+  FillRay(m, origin, d, t_min, t_max, ray_hit.ray);
+  ray_hit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  ray_hit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(m.scene, &context, &ray_hit);
+  if (ray_hit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  return RefineHit(m, static_cast<int>(ray_hit.hit.primID), origin, d, ray_hit.ray.tfar,
+                   ray_hit.hit.u, ray_hit.hit.v);
+}
+
+int RayCaster::CastRayAll(const Vector3d& origin, const Vector3d& direction,
+                          std::vector<RayHit>& hits, double t_min, double t_max) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  const Impl& m = *impl_;
+  const Vector3d d = CheckRay("CastRayAll", m, origin, direction, t_min, t_max);
+  hits.clear();
+  CollectContext context;
+  rtcInitIntersectContext(&context.base);
+  context.base.filter = &CollectFilter;
+  context.hits = &hits;
+  context.failed = false;
+  RTCRay ray;
+  FillRay(m, origin, d, t_min, t_max, ray);
+  rtcOccluded1(m.scene, &context.base, &ray);
+  if (context.failed) throw std::bad_alloc();
+
+  // Each face once (spatial splits may report a face twice), then refine.
+  std::sort(hits.begin(), hits.end(), [](const RayHit& x, const RayHit& y) { return x.face < y.face; });
+  hits.erase(std::unique(hits.begin(), hits.end(),
+                         [](const RayHit& x, const RayHit& y) { return x.face == y.face; }),
+             hits.end());
+  for (RayHit& hit : hits) {
+    hit = RefineHit(m, hit.face, origin, d, static_cast<float>(hit.distance),
+                    static_cast<float>(hit.point.x()), static_cast<float>(hit.point.y()));
+  }
+  std::sort(hits.begin(), hits.end(), [](const RayHit& x, const RayHit& y) {
+    return x.distance < y.distance || (x.distance == y.distance && x.face < y.face);
+  });
+  return static_cast<int>(hits.size());
+}
+
+bool RayCaster::Occluded(const Vector3d& origin, const Vector3d& direction, double t_max) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  const Impl& m = *impl_;
+  const Vector3d d = CheckRay("Occluded", m, origin, direction, 0.0, t_max);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray;
+  FillRay(m, origin, d, 0.0, t_max, ray);
+  rtcOccluded1(m.scene, &context, &ray);
+  // Embree marks an occluded ray by setting tfar to -inf.
+  return ray.tfar == -std::numeric_limits<float>::infinity();
+}
+
+ClosestPointResult RayCaster::ClosestPoint(const Vector3d& p) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  const Impl& m = *impl_;
+  const Vector3d p_C = p - m.center;  // in the BVH frame
+  IMAP_CHECK_ARG((p_C.array().abs() < kMaxFloatCoordinate).all(),
+                 fmt::format("ClosestPoint: p must be finite and within {} m of the mesh, got {}",
+                             kMaxFloatCoordinate, Format(p)));
+  ClosestContext context{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()),
+                         std::numeric_limits<double>::infinity(), -1, Vector3d::Zero()};
+  RTCPointQuery query;
+  query.x = static_cast<float>(p_C.x());
+  query.y = static_cast<float>(p_C.y());
+  query.z = static_cast<float>(p_C.z());
+  query.time = 0.0f;
+  query.radius = std::numeric_limits<float>::infinity();
+  RTCPointQueryContext query_context;
+  rtcInitPointQueryContext(&query_context);
+  rtcPointQuery(m.scene, &query, &query_context, &ClosestCallback, &context);
+  IMAP_DEMAND(context.best_face >= 0);  // the mesh is not empty
+  return {context.best_point, context.best_face, std::sqrt(context.best_d2)};
+}
+
+bool RayCaster::Contains(const Vector3d& p, std::vector<RayHit>& scratch) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  // Coincident crossings of the same sense (a ray through an edge or vertex
+  // shared by faces facing alike) are one crossing; a tangential touch (one
+  // front, one back face) stays two, which keeps the parity right.
+  const double tolerance = 1e-7 * (2.0 * impl_->half_diagonal);
+  int inside_votes = 0;
+  for (const Vector3d& d : kContainsDirections) {
+    CastRayAll(p, d, scratch);
+    int crossings = 0;
+    for (std::size_t i = 0; i < scratch.size(); ++i) {
+      const bool same_as_previous =
+          i > 0 && scratch[i].front_facing == scratch[i - 1].front_facing &&
+          scratch[i].distance - scratch[i - 1].distance <= tolerance;
+      if (!same_as_previous) ++crossings;
+    }
+    inside_votes += crossings % 2;
+  }
+  return inside_votes >= 2;
+}
+
+bool RayCaster::Contains(const Vector3d& p) const {
+  std::vector<RayHit> scratch;
+  scratch.reserve(16);
+  return Contains(p, scratch);
+}
+
+}  // namespace imap::geometry

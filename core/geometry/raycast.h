@@ -1,0 +1,162 @@
+#pragma once
+/// @file
+/// Ray casting and closest-point queries on a triangle mesh, accelerated by an
+/// Embree 3 bounding-volume hierarchy (Wald et al., "Embree: A Kernel Framework
+/// for Efficient CPU Ray Tracing", SIGGRAPH 2014).
+///
+/// The grasp planner's hot loop: thesis sec. 3.2, alg. 9 casts rays along the
+/// grasp frame's X axis to find the fingertip contacts.
+///
+/// Precision model. Embree traverses and intersects in single precision; it
+/// decides *whether* and *which* triangle is hit (watertight, RTC_SCENE_FLAG_ROBUST).
+/// Every reported hit is then recomputed in double against the original vertices
+/// (Möller & Trumbore 1997), so points lie on their triangle's plane to rounding
+/// of double. Closest-point queries are exact in double (Ericson, "Real-Time
+/// Collision Detection" sec. 5.1.5); Embree only prunes the search.
+///
+/// Frames and units: all points, directions and distances are in the frame of
+/// the mesh given to the constructor (usually the object frame O) [m].
+
+#include <Eigen/Core>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/geometry/mesh.h"
+
+namespace imap::geometry {
+
+/// Thrown when Embree reports an error (device creation, scene build). The
+/// message carries Embree's error code and text.
+class EmbreeError : public std::runtime_error {
+ public:
+  explicit EmbreeError(const std::string& what) : std::runtime_error(what) {}
+};
+
+/// One intersection of a ray with the mesh surface.
+struct RayHit {
+  /// Hit point on triangle `face`, refined in double [m]. Lies on the face's
+  /// plane to double rounding; see RayCaster::CastRay for edge/vertex hits.
+  Eigen::Vector3d point;
+  /// Index of the hit triangle in the mesh.
+  int face = -1;
+  /// Unit outward normal of `face`, from the double mesh (zero if degenerate).
+  Eigen::Vector3d normal;
+  /// Distance from the ray origin along the unit ray direction [m].
+  double distance = 0.0;
+  /// True when the ray arrives from the outside (direction · normal < 0).
+  bool front_facing = false;
+};
+
+/// Closest point on the mesh surface to a query point.
+struct ClosestPointResult {
+  /// The closest surface point [m].
+  Eigen::Vector3d point;
+  /// Triangle containing `point` (the lowest index among equally close ones).
+  int face = -1;
+  /// Euclidean distance from the query point to `point` [m].
+  double distance = 0.0;
+};
+
+/// Möller–Trumbore ray/triangle intersection in double (Möller & Trumbore,
+/// "Fast, Minimum Storage Ray/Triangle Intersection", JGT 1997). Solves
+/// origin + t·direction = a + u·(b − a) + v·(c − a). Returns false only when the
+/// ray is parallel to the triangle's plane (or the triangle is degenerate);
+/// otherwise fills t (in units of |direction|) and the barycentrics u, v, which
+/// may lie outside the triangle — the caller decides. Cost: ~20 flops.
+bool IntersectRayTrianglePlane(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                               const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                               const Eigen::Vector3d& c, double& t, double& u, double& v);
+
+/// Closest point to p on triangle (a, b, c), by Voronoi regions (Ericson,
+/// "Real-Time Collision Detection", sec. 5.1.5). Exact up to double rounding;
+/// works for degenerate triangles.
+Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+
+/// Immutable ray-casting model of one mesh: a double copy of the mesh plus an
+/// Embree BVH over a single-precision copy (built with RTC_BUILD_QUALITY_HIGH and
+/// RTC_SCENE_FLAG_ROBUST). Build once (O(F log F)), then query from any number
+/// of threads at once: every query is const and keeps its state on the stack
+/// or in caller-owned buffers.
+///
+/// The float copy is stored relative to the centre of the mesh's bounding box,
+/// so single-precision resolution is relative to the mesh size, not to its
+/// distance from the origin.
+///
+/// Non-copyable (the BVH is large), movable; Embree handles are released by the
+/// destructor. All casters share one process-wide Embree device.
+class RayCaster {
+ public:
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+
+  /// Builds the BVH. Throws InvalidArgument for an empty mesh, a triangle index
+  /// out of range or a non-finite / float-overflowing vertex; EmbreeError when
+  /// Embree fails. Degenerate triangles are allowed (never hit by rays).
+  explicit RayCaster(const Mesh& mesh);
+  ~RayCaster();
+  RayCaster(RayCaster&& other) noexcept;
+  RayCaster& operator=(RayCaster&& other) noexcept;
+  RayCaster(const RayCaster&) = delete;
+  RayCaster& operator=(const RayCaster&) = delete;
+
+  /// The double-precision mesh the caster was built from.
+  const Mesh& mesh() const;
+  /// Unit outward normal of every face (zero for degenerate faces).
+  const std::vector<Eigen::Vector3d>& face_normals() const;
+
+  /// First hit of the ray origin + s·d̂, s in [t_min, t_max], d̂ = direction/|direction|
+  /// (direction need not be unit). Returns nullopt on a miss.
+  ///
+  /// Which face is hit and the [t_min, t_max] cut-off are decided by Embree in
+  /// single precision; the hit is then recomputed in double on that face. When
+  /// the double hit falls just outside the face (ray through an edge or vertex,
+  /// within float tolerance), the face is kept and the barycentrics are clamped
+  /// onto the triangle, so `point` is on the face and `distance` is the
+  /// distance to the face's plane along the ray. A ray that starts inside
+  /// the mesh reports the inner side (front_facing == false).
+  ///
+  /// Throws InvalidArgument for a zero or non-finite direction, a non-finite
+  /// origin, t_min < 0, a NaN t_max or t_max < t_min. Cost: O(log F), ~0.1–0.2 µs.
+  std::optional<RayHit> CastRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                                double t_min = 0.0, double t_max = kInf) const;
+
+  /// Every hit along the ray in [t_min, t_max], sorted by distance (ties by
+  /// face index), each face at most once; returns the count. `hits` is cleared
+  /// and refilled; it does not allocate once it has enough capacity.
+  ///
+  /// Where the ray passes through an edge or vertex, each incident face that
+  /// Embree's watertight test reports is listed (all at the same distance): at
+  /// least one per crossing, never the same face twice. Same precision model and
+  /// input checks as CastRay. Cost: O(log F + hits).
+  int CastRayAll(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                 std::vector<RayHit>& hits, double t_min = 0.0, double t_max = kInf) const;
+
+  /// True when the ray origin + s·d̂ hits the surface for some s in [0, t_max]
+  /// (single-precision decision, no hit record; the cheapest query).
+  /// Same input checks as CastRay.
+  bool Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                double t_max = kInf) const;
+
+  /// Closest point of the surface to p, exact in double. Throws
+  /// InvalidArgument for a non-finite p. Cost: O(log F) near the surface.
+  ClosestPointResult ClosestPoint(const Eigen::Vector3d& p) const;
+
+  /// True when p is inside the closed mesh: crossings are counted along three
+  /// fixed, non-axis-aligned rays (coincident crossings of the same sense, as
+  /// at an edge, count once), and the majority of the three parities decides.
+  /// Meaningful for closed meshes only; a point on the surface may go either
+  /// way. `scratch` is caller-owned hit storage (reused, see CastRayAll).
+  bool Contains(const Eigen::Vector3d& p, std::vector<RayHit>& scratch) const;
+  /// As above with internal storage (allocates per call).
+  bool Contains(const Eigen::Vector3d& p) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace imap::geometry

@@ -1,0 +1,272 @@
+#include "core/robot/robot_loader.h"
+
+#include <fmt/format.h>
+#include <tinyxml.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <cmath>
+#include <deque>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/common/check.h"
+#include "core/geometry/mesh_io.h"
+#include "core/robot/json_fields.h"
+
+namespace imap::robot {
+namespace {
+
+Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
+  Eigen::Quaterniond quat(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z);
+  X.linear() = quat.normalized().toRotationMatrix();
+  return X;
+}
+
+JointType ToJointType(int urdf_type) {
+  switch (urdf_type) {
+    case urdf::Joint::REVOLUTE: return JointType::kRevolute;
+    case urdf::Joint::CONTINUOUS: return JointType::kContinuous;
+    case urdf::Joint::PRISMATIC: return JointType::kPrismatic;
+    case urdf::Joint::PLANAR: return JointType::kPlanar;
+    case urdf::Joint::FLOATING: return JointType::kFloating;
+    default: return JointType::kFixed;
+  }
+}
+
+/// urdfdom rejects these silently (to its log); say which joint and why.
+void PrecheckXml(const std::string& xml, const std::string& source) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  if (doc.Error()) {
+    throw IoError(fmt::format("URDF '{}': not well-formed XML: {} (row {}, column {})", source,
+                              doc.ErrorDesc(), doc.ErrorRow(), doc.ErrorCol()));
+  }
+  const TiXmlElement* robot = doc.FirstChildElement("robot");
+  if (robot == nullptr) throw IoError(fmt::format("URDF '{}': no <robot> element", source));
+  for (const TiXmlElement* j = robot->FirstChildElement("joint"); j != nullptr;
+       j = j->NextSiblingElement("joint")) {
+    const char* type = j->Attribute("type");
+    const char* name = j->Attribute("name");
+    const std::string t = type ? type : "";
+    if ((t == "revolute" || t == "prismatic") && j->FirstChildElement("limit") == nullptr) {
+      throw InvalidArgument(fmt::format("URDF '{}': joint '{}' is {} but has no <limit>", source,
+                                        name ? name : "?", t));
+    }
+  }
+}
+
+class MeshCache {
+ public:
+  std::shared_ptr<const geometry::Mesh> Get(const std::filesystem::path& file, const Eigen::Vector3d& scale,
+                                            const std::string& source, const std::string& link) {
+    const std::string key = fmt::format("{}|{}|{}|{}", file.string(), scale.x(), scale.y(), scale.z());
+    if (auto it = cache_.find(key); it != cache_.end()) return it->second;
+    if (!std::filesystem::is_regular_file(file)) {
+      throw IoError(fmt::format("URDF '{}': link '{}': mesh file '{}' not found", source, link, file.string()));
+    }
+    geometry::Mesh mesh;
+    try {
+      mesh = geometry::LoadMesh(file);
+    } catch (const IoError& e) {
+      throw IoError(fmt::format("URDF '{}': link '{}': {}", source, link, e.what()));
+    }
+    for (Eigen::Vector3d& v : mesh.vertices) v = v.cwiseProduct(scale);
+    if (scale.x() * scale.y() * scale.z() < 0.0) mesh.FlipOrientation();
+    auto ptr = std::make_shared<const geometry::Mesh>(std::move(mesh));
+    cache_.emplace(key, ptr);
+    return ptr;
+  }
+
+ private:
+  std::map<std::string, std::shared_ptr<const geometry::Mesh>> cache_;
+};
+
+CollisionShape ToShape(const urdf::Collision& c, const std::filesystem::path& base_dir,
+                       const PackageMap& packages, MeshCache& meshes, const std::string& source,
+                       const std::string& link) {
+  CollisionShape s;
+  s.X_LG = ToIsometry(c.origin);
+  const urdf::Geometry& g = *c.geometry;
+  switch (g.type) {
+    case urdf::Geometry::BOX: {
+      const auto& b = static_cast<const urdf::Box&>(g);
+      s.type = ShapeType::kBox;
+      s.size = Eigen::Vector3d(b.dim.x, b.dim.y, b.dim.z);
+      break;
+    }
+    case urdf::Geometry::CYLINDER: {
+      const auto& cy = static_cast<const urdf::Cylinder&>(g);
+      s.type = ShapeType::kCylinder;
+      s.size = Eigen::Vector3d(cy.radius, cy.length, 0.0);
+      break;
+    }
+    case urdf::Geometry::SPHERE: {
+      s.type = ShapeType::kSphere;
+      s.size = Eigen::Vector3d(static_cast<const urdf::Sphere&>(g).radius, 0.0, 0.0);
+      break;
+    }
+    case urdf::Geometry::MESH: {
+      const auto& m = static_cast<const urdf::Mesh&>(g);
+      s.type = ShapeType::kMesh;
+      s.size = Eigen::Vector3d(m.scale.x, m.scale.y, m.scale.z);
+      const std::filesystem::path file = ResolveUri(m.filename, base_dir, packages);
+      s.mesh_file = file.string();
+      s.mesh = meshes.Get(file, s.size, source, link);
+      break;
+    }
+  }
+  if (s.type != ShapeType::kMesh) {
+    IMAP_CHECK_ARG((s.size.array() >= 0.0).all() && s.size.allFinite(),
+                   fmt::format("URDF '{}': link '{}': negative or non-finite primitive size", source, link));
+  }
+  return s;
+}
+
+RobotModel Build(const urdf::ModelInterface& urdf_model, const std::filesystem::path& base_dir,
+                 const PackageMap& packages, RobotDescription description, const std::string& source) {
+  const urdf::LinkConstSharedPtr root = urdf_model.getRoot();
+  if (!root) throw IoError(fmt::format("URDF '{}': no root link", source));
+  std::vector<Link> links;
+  std::vector<Joint> joints;
+  std::map<std::string, int> link_index;
+  std::vector<std::string> mimic_names;  // per joint
+  MeshCache meshes;
+  std::deque<std::pair<urdf::LinkConstSharedPtr, int>> queue{{root, -1}};  // (link, parent joint in urdf)
+  std::vector<urdf::JointConstSharedPtr> urdf_joints;
+  while (!queue.empty()) {
+    const auto [ul, _] = queue.front();
+    queue.pop_front();
+    Link link;
+    link.name = ul->name;
+    for (const urdf::CollisionSharedPtr& c : ul->collision_array) {
+      if (c && c->geometry) link.collisions.push_back(ToShape(*c, base_dir, packages, meshes, source, ul->name));
+    }
+    if (link.collisions.empty() && ul->collision && ul->collision->geometry) {
+      link.collisions.push_back(ToShape(*ul->collision, base_dir, packages, meshes, source, ul->name));
+    }
+    const int index = static_cast<int>(links.size());
+    link_index[link.name] = index;
+    links.push_back(std::move(link));
+    for (const urdf::JointSharedPtr& uj : ul->child_joints) {
+      const urdf::LinkConstSharedPtr child = urdf_model.getLink(uj->child_link_name);
+      if (!child) throw IoError(fmt::format("URDF '{}': joint '{}' has unknown child", source, uj->name));
+      Joint j;
+      j.name = uj->name;
+      j.type = ToJointType(uj->type);
+      j.parent_link = index;
+      j.X_PJ = ToIsometry(uj->parent_to_joint_origin_transform);
+      Eigen::Vector3d axis(uj->axis.x, uj->axis.y, uj->axis.z);
+      if (j.type != JointType::kFixed) {
+        IMAP_CHECK_ARG(axis.norm() > 1e-12,
+                       fmt::format("URDF '{}': joint '{}' has a zero axis", source, uj->name));
+        j.axis_J = axis.normalized();
+      }
+      if (j.type == JointType::kRevolute || j.type == JointType::kPrismatic) {
+        IMAP_CHECK_ARG(uj->limits != nullptr,
+                       fmt::format("URDF '{}': joint '{}' is {} but has no <limit>", source, uj->name,
+                                   JointTypeName(j.type)));
+        j.lower = uj->limits->lower;
+        j.upper = uj->limits->upper;
+        IMAP_CHECK_ARG(j.lower <= j.upper,
+                       fmt::format("URDF '{}': joint '{}' has lower limit {} > upper limit {}", source,
+                                   uj->name, j.lower, j.upper));
+      }
+      if (uj->mimic) {
+        j.mimic_multiplier = uj->mimic->multiplier;
+        j.mimic_offset = uj->mimic->offset;
+        mimic_names.push_back(uj->mimic->joint_name);
+      } else {
+        mimic_names.emplace_back();
+      }
+      joints.push_back(j);
+      queue.emplace_back(child, static_cast<int>(joints.size()) - 1);
+    }
+  }
+  // BFS pushes each link's joints in the order its child is enqueued, so the k-th joint's
+  // child is link k + 1.
+  std::map<std::string, int> joint_index;
+  for (std::size_t k = 0; k < joints.size(); ++k) {
+    joints[k].child_link = static_cast<int>(k) + 1;
+    joint_index[joints[k].name] = static_cast<int>(k);
+  }
+  for (std::size_t k = 0; k < joints.size(); ++k) {
+    if (mimic_names[k].empty()) continue;
+    const auto it = joint_index.find(mimic_names[k]);
+    IMAP_CHECK_ARG(it != joint_index.end(), fmt::format("URDF '{}': joint '{}' mimics unknown joint '{}'",
+                                                        source, joints[k].name, mimic_names[k]));
+    joints[k].mimic_joint = it->second;
+  }
+  std::string name = description.name.empty() ? urdf_model.getName() : description.name;
+  return RobotModel(std::move(name), std::move(links), std::move(joints), std::move(description));
+}
+
+}  // namespace
+
+std::filesystem::path ResolveUri(const std::string& uri, const std::filesystem::path& urdf_dir,
+                                 const PackageMap& packages) {
+  IMAP_CHECK_ARG(!uri.empty(), "mesh URI is empty");
+  constexpr std::string_view kPackage = "package://";
+  constexpr std::string_view kFile = "file://";
+  if (uri.rfind(kPackage, 0) == 0) {
+    const std::string rest = uri.substr(kPackage.size());
+    const std::size_t slash = rest.find('/');
+    IMAP_CHECK_ARG(slash != std::string::npos && slash > 0,
+                   fmt::format("mesh URI '{}' has no package name", uri));
+    const std::string pkg = rest.substr(0, slash);
+    const std::string path = rest.substr(slash + 1);
+    if (const auto it = packages.packages.find(pkg); it != packages.packages.end()) return it->second / path;
+    return packages.root / pkg / path;
+  }
+  if (uri.rfind(kFile, 0) == 0) return std::filesystem::path(uri.substr(kFile.size()));
+  IMAP_CHECK_ARG(uri.find("://") == std::string::npos, fmt::format("mesh URI '{}' has an unsupported scheme", uri));
+  const std::filesystem::path p(uri);
+  return p.is_absolute() ? p : urdf_dir / p;
+}
+
+RobotModel LoadUrdfFromString(const std::string& urdf_xml, const std::filesystem::path& base_dir,
+                              const PackageMap& packages, RobotDescription description,
+                              const std::string& source_name) {
+  PrecheckXml(urdf_xml, source_name);
+  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(urdf_xml);
+  if (!model) {
+    throw IoError(fmt::format("URDF '{}': rejected by urdfdom (see its log for the element)", source_name));
+  }
+  return Build(*model, base_dir, packages, std::move(description), source_name);
+}
+
+RobotModel LoadUrdf(const std::filesystem::path& urdf_file, const PackageMap& packages,
+                    RobotDescription description) {
+  std::ifstream in(urdf_file);
+  if (!in || std::filesystem::is_directory(urdf_file)) {
+    throw IoError(fmt::format("URDF '{}': cannot open file", urdf_file.string()));
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return LoadUrdfFromString(ss.str(), urdf_file.parent_path(), packages, std::move(description),
+                            urdf_file.string());
+}
+
+std::shared_ptr<const RobotModel> LoadRobot(const std::filesystem::path& sidecar_file,
+                                            const PackageMap& packages) {
+  std::ifstream in(sidecar_file);
+  if (!in || std::filesystem::is_directory(sidecar_file)) {
+    throw IoError(fmt::format("robot sidecar '{}': cannot open file", sidecar_file.string()));
+  }
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw IoError(fmt::format("robot sidecar '{}': malformed JSON: {}", sidecar_file.string(), e.what()));
+  }
+  const std::string source = sidecar_file.string();
+  RobotDescription description = ParseRobotDescription(j, source);
+  IMAP_CHECK_ARG(j.contains("urdf") && j["urdf"].is_string(),
+                 fmt::format("robot sidecar '{}': field 'urdf' (string) is required", source));
+  const std::filesystem::path urdf = sidecar_file.parent_path() / j["urdf"].get<std::string>();
+  return std::make_shared<const RobotModel>(LoadUrdf(urdf, packages, std::move(description)));
+}
+
+}  // namespace imap::robot

@@ -1,0 +1,66 @@
+#pragma once
+/// @file
+/// Loading robots: URDF through urdfdom (kinematic tree, limits, collision geometry with
+/// meshes through geometry::LoadMesh) plus the JSON sidecar (robot_description.h).
+///
+/// Mesh URIs: `package://<pkg>/<rest>` resolves to packages[<pkg>]/<rest>, else to
+/// root/<pkg>/<rest>; `file://<abs>` to <abs>; a relative path to the URDF's directory.
+///
+/// Sidecar (deploy/models/robots/README.md documents every field):
+/// ```json
+/// { "name": "jido", "urdf": "jido.urdf",
+///   "base": {"type": "differential", "x": [-10, 10], "y": [-10, 10], "yaw": [-3.1416, 3.1416]},
+///   "arm": {"base_link": "arm_base", "tip_link": "arm_link6", "ik": "analytic"},
+///   "tool_frame": {"link": "arm_link6", "xyz": [0, 0, 0.1], "rpy": [0, 0, 0]},
+///   "end_effector": {"type": "gripper3", "links": ["gripper_palm"], "tip_radius": 0.01, ...},
+///   "disabled_collisions": [["a", "b"]] }
+/// ```
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+
+#include "core/robot/robot_model.h"
+
+namespace imap::robot {
+
+/// Where `package://` and relative URIs point.
+struct PackageMap {
+  /// Fallback: package <pkg> is the folder root/<pkg>.
+  std::filesystem::path root;
+  /// Explicit package -> folder entries (checked first).
+  std::map<std::string, std::filesystem::path> packages;
+};
+
+/// Resolves a URDF mesh URI to a file path (no existence check).
+/// Throws imap::InvalidArgument for an empty URI or an unsupported scheme.
+std::filesystem::path ResolveUri(const std::string& uri, const std::filesystem::path& urdf_dir,
+                                 const PackageMap& packages);
+
+/// Parses `urdf_file` and builds the model with `description`. Throws imap::IoError naming
+/// the file when it is missing, not well-formed XML, rejected by urdfdom, or a mesh it
+/// references is missing or unreadable (the message names the link and the mesh); and
+/// imap::InvalidArgument naming the joint for a revolute/prismatic joint without <limit>,
+/// or for sidecar names not in the URDF.
+RobotModel LoadUrdf(const std::filesystem::path& urdf_file, const PackageMap& packages,
+                    RobotDescription description = {});
+
+/// As LoadUrdf from XML text; relative mesh paths resolve against `base_dir`; messages name
+/// `source_name`.
+RobotModel LoadUrdfFromString(const std::string& urdf_xml, const std::filesystem::path& base_dir,
+                              const PackageMap& packages, RobotDescription description = {},
+                              const std::string& source_name = "<string>");
+
+/// Parses a sidecar document; `source` names it in messages. Throws imap::InvalidArgument
+/// naming the field ("end_effector.tip_radius must be > 0, got -1").
+RobotDescription ParseRobotDescription(const nlohmann::json& sidecar, const std::string& source);
+
+/// Loads a robot from its sidecar file: reads the JSON, loads the "urdf" it names (relative
+/// to the sidecar's folder). Errors as LoadUrdf / ParseRobotDescription; imap::IoError for an
+/// unreadable or malformed JSON file.
+std::shared_ptr<const RobotModel> LoadRobot(const std::filesystem::path& sidecar_file,
+                                            const PackageMap& packages);
+
+}  // namespace imap::robot

@@ -1,0 +1,51 @@
+#include "protocol/framing.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace imap::protocol {
+namespace {
+bool IsBlank(std::string_view s) {
+  return std::all_of(s.begin(), s.end(),
+                     [](char c) { return c == ' ' || c == '\t' || c == '\r'; });
+}
+}  // namespace
+
+LineFramer::LineFramer(std::size_t max_line_bytes) : max_line_bytes_(max_line_bytes) {
+  if (max_line_bytes == 0) throw std::invalid_argument("max_line_bytes must be > 0, got 0");
+}
+
+void LineFramer::Feed(std::string_view data, std::vector<Event>& events) {
+  while (!data.empty()) {
+    const std::size_t nl = data.find('\n');
+    const std::string_view chunk = data.substr(0, nl);  // whole data when no newline
+    if (discarding_) {
+      if (nl == std::string_view::npos) return;  // still inside the oversized line
+      discarding_ = false;
+      data.remove_prefix(nl + 1);
+      continue;
+    }
+    if (partial_.size() + chunk.size() > max_line_bytes_) {
+      partial_.clear();
+      partial_.shrink_to_fit();
+      events.push_back({Event::Kind::kOversized, {}});
+      if (nl == std::string_view::npos) {
+        discarding_ = true;
+        return;
+      }
+      data.remove_prefix(nl + 1);
+      continue;
+    }
+    if (nl == std::string_view::npos) {
+      partial_.append(chunk);
+      return;
+    }
+    partial_.append(chunk);
+    if (!partial_.empty() && partial_.back() == '\r') partial_.pop_back();
+    if (!IsBlank(partial_)) events.push_back({Event::Kind::kLine, std::move(partial_)});
+    partial_.clear();
+    data.remove_prefix(nl + 1);
+  }
+}
+
+}  // namespace imap::protocol

@@ -1,0 +1,79 @@
+#pragma once
+/// @file
+/// JSON-RPC 2.0 messages as IMAP uses them: requests, notifications, responses and
+/// batches, one message per line (see framing.h and PROTOCOL.md).
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+namespace imap::protocol {
+
+using Json = nlohmann::json;
+
+/// A request (has an id) or a notification (no id, no reply).
+struct Request {
+  Json id;                  ///< number or string; null when is_notification
+  bool is_notification = false;
+  std::string method;
+  Json params = Json::object();  ///< always an object or an array (never null)
+  /// Envelope extension: the shared secret, top-level "auth" (or params.auth, removed).
+  std::optional<std::string> auth;
+  /// Envelope extension: the deadline [ms], top-level "timeout_ms" (or params.timeout_ms, removed).
+  std::optional<double> timeout_ms;
+};
+
+/// A JSON-RPC error object.
+struct ErrorObject {
+  int code = 0;
+  std::string message;
+  Json data;  ///< null when absent
+};
+
+/// A response as a client reads it: exactly one of result / error.
+struct Response {
+  Json id;
+  std::optional<Json> result;
+  std::optional<ErrorObject> error;
+};
+
+/// One element of an incoming line: a well-formed request, or the error response the
+/// server must send for a malformed element.
+using Incoming = std::variant<Request, Json>;
+
+/// The parsed content of one line.
+struct ParsedLine {
+  bool is_batch = false;
+  /// Elements in input order (one unless is_batch).
+  std::vector<Incoming> items;
+  /// Set when the whole line is rejected (parse error, empty batch): send it alone.
+  std::optional<Json> line_error;
+};
+
+/// Parses one line (without its newline). Never throws.
+ParsedLine ParseLine(std::string_view line);
+
+/// Validates one JSON value as a request. Never throws: returns the error response
+/// (-32600, id echoed when readable) for a malformed one.
+Incoming ParseRequest(const Json& message);
+
+/// A success response {"jsonrpc":"2.0","id":id,"result":result}.
+Json MakeResult(const Json& id, Json result);
+/// An error response; `data` omitted when null.
+Json MakeError(const Json& id, int code, std::string_view message, Json data = nullptr);
+/// A notification {"jsonrpc":"2.0","method":method,"params":params}.
+Json MakeNotification(std::string_view method, Json params);
+/// A request object; `id` null makes a notification.
+Json MakeRequest(const Json& id, std::string_view method, Json params);
+
+/// Reads a response object; nullopt (with `why`) if it is not one.
+std::optional<Response> ParseResponse(const Json& message, std::string* why = nullptr);
+
+/// Serializes to one line ending in '\n'. Invalid UTF-8 in strings is replaced (U+FFFD),
+/// so this never throws.
+std::string ToLine(const Json& message);
+
+}  // namespace imap::protocol

@@ -1,0 +1,111 @@
+#include "server/config.h"
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <stdexcept>
+#include <thread>
+
+#include "protocol/version.h"
+
+namespace imap::server {
+
+std::filesystem::path DefaultModelsRoot() { return IMAP_DEFAULT_MODELS_ROOT; }
+std::filesystem::path DefaultScenePath() { return IMAP_DEFAULT_SCENE; }
+
+std::pair<std::string, uint16_t> ParseListenAddress(const std::string& text) {
+  const std::size_t colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size())
+    throw std::invalid_argument("--listen must be HOST:PORT, got \"" + text + "\"");
+  std::string host = text.substr(0, colon);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  const std::string port_text = text.substr(colon + 1);
+  std::size_t used = 0;
+  long port = -1;
+  try {
+    port = std::stol(port_text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != port_text.size() || port < 0 || port > 65535)
+    throw std::invalid_argument("--listen port must be 0..65535, got \"" + port_text + "\"");
+  return {host, static_cast<uint16_t>(port)};
+}
+
+bool IsLoopback(const std::string& host) {
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+void ValidateConfig(const ServerConfig& c) {
+  auto need = [](bool ok, const std::string& msg) {
+    if (!ok) throw std::invalid_argument(msg);
+  };
+  need(!IsLoopback(c.listen_host) ? !c.token.empty() : true,
+       "--token is required when --listen is not a loopback address (got " + c.listen_host + ")");
+  need(c.workers >= 0, "--workers must be >= 0, got " + std::to_string(c.workers));
+  need(c.io_threads >= 1, "--io-threads must be >= 1, got " + std::to_string(c.io_threads));
+  need(c.max_connections >= 1, "--max-connections must be >= 1, got " + std::to_string(c.max_connections));
+  need(c.max_request_bytes >= 64, "--max-request-bytes must be >= 64, got " + std::to_string(c.max_request_bytes));
+  need(c.request_timeout_ms >= 1, "--request-timeout-ms must be >= 1, got " + std::to_string(c.request_timeout_ms));
+  need(c.queue_limit >= 1, "--queue-limit must be >= 1, got " + std::to_string(c.queue_limit));
+  need(c.max_inflight_per_connection >= 1,
+       "--max-inflight must be >= 1, got " + std::to_string(c.max_inflight_per_connection));
+  need(c.idle_timeout_ms >= 1, "--idle-timeout-ms must be >= 1, got " + std::to_string(c.idle_timeout_ms));
+  need(c.shutdown_grace_ms >= 0, "--shutdown-grace-ms must be >= 0, got " + std::to_string(c.shutdown_grace_ms));
+  need(c.scene.empty() || std::filesystem::is_regular_file(c.scene),
+       "--scene must be a file, got \"" + c.scene.string() + "\"");
+}
+
+std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
+  ServerConfig c;
+  std::string listen = c.listen_host + ":" + std::to_string(c.listen_port);
+  std::string models_root;
+  std::string scene;
+  std::string cache_dir;
+  CLI::App app{"imapd: the IMAP grasp and manipulation planning daemon (JSON-RPC 2.0 over TCP, one message per line)"};
+  app.set_config("--config", "", "Read options from an INI/TOML file (keys = long flag names)");
+  app.set_version_flag("--version", std::string(protocol::kSoftwareVersion) + " (" +
+                                        std::string(protocol::kProtocolVersion) + ")");
+  app.add_option("--listen", listen, "HOST:PORT to listen on; port 0 picks a free one")->capture_default_str();
+  app.add_option("--scene", scene, "Scene file to load (default: the bundled deploy/scenes/default.json)");
+  app.add_option("--models-root", models_root, "Root directory of {\"file\": ...} object specs")
+      ->default_str(DefaultModelsRoot().string());
+  app.add_option("--cache-dir", cache_dir, "Directory for caches (roadmaps); none by default");
+  app.add_option("--workers", c.workers, "Planning worker threads (0 = number of cores)")->capture_default_str();
+  app.add_option("--io-threads", c.io_threads, "Asio I/O threads")->capture_default_str();
+  app.add_option("--max-connections", c.max_connections, "Maximum simultaneous connections")->capture_default_str();
+  app.add_option("--max-request-bytes", c.max_request_bytes, "Longest accepted request line [bytes]")
+      ->capture_default_str();
+  app.add_option("--request-timeout-ms", c.request_timeout_ms, "Default request deadline [ms]")->capture_default_str();
+  app.add_option("--max-timeout-ms", c.max_timeout_ms, "Largest timeout_ms a request may ask for [ms]")
+      ->capture_default_str();
+  app.add_option("--queue-limit", c.queue_limit, "Queued planning requests before 'busy'")->capture_default_str();
+  app.add_option("--max-inflight", c.max_inflight_per_connection, "Requests in flight per connection")
+      ->capture_default_str();
+  app.add_option("--idle-timeout-ms", c.idle_timeout_ms, "Close connections idle this long [ms]")
+      ->capture_default_str();
+  app.add_option("--shutdown-grace-ms", c.shutdown_grace_ms, "SIGTERM grace period for in-flight requests [ms]")
+      ->capture_default_str();
+  app.add_option("--token", c.token, "Shared secret every request must carry as \"auth\" (required off loopback)");
+  app.add_option("--log-level", c.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+    auto [host, port] = ParseListenAddress(listen);
+    c.listen_host = host;
+    c.listen_port = port;
+    c.models_root = models_root.empty() ? DefaultModelsRoot() : std::filesystem::path(models_root);
+    if (!models_root.empty() && !std::filesystem::is_directory(c.models_root))
+      throw std::invalid_argument("--models-root must be a directory, got \"" + models_root + "\"");
+    c.scene = scene;
+    c.cache_dir = cache_dir;
+    if (c.workers == 0) c.workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    ValidateConfig(c);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "imapd: " << e.what() << "\n";
+    return 2;
+  }
+  return c;
+}
+
+}  // namespace imap::server

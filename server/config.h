@@ -1,0 +1,58 @@
+#pragma once
+/// @file
+/// imapd's configuration: command-line flags (CLI11) and an optional config file with the
+/// same keys (INI/TOML, `--config FILE`; flags given on the command line win).
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <variant>
+
+namespace imap::server {
+
+/// Everything imapd can be told. Defaults are the documented ones.
+struct ServerConfig {
+  std::string listen_host = "127.0.0.1";  ///< address to bind
+  uint16_t listen_port = 7070;            ///< 0 picks a free port (logged)
+  /// Scene file; empty = the bundled default scene when it exists.
+  std::filesystem::path scene;
+  /// Root of `{"file": ...}` object specs and scene assets.
+  std::filesystem::path models_root;
+  /// Directory for warm roadmaps and other caches; empty = no on-disk cache.
+  std::filesystem::path cache_dir;
+  int workers = 0;                       ///< planning threads; 0 = hardware cores
+  int io_threads = 2;                    ///< Asio I/O threads (I/O only, never planning)
+  int max_connections = 256;             ///< further connections are closed at once
+  std::size_t max_request_bytes = 64u << 20;  ///< longest accepted line [bytes]
+  int request_timeout_ms = 60000;        ///< default deadline when a request gives none [ms]
+  int max_timeout_ms = 3600000;          ///< upper bound of a request's own timeout_ms [ms]
+  int queue_limit = 1024;                ///< queued planning requests before `busy`
+  int max_inflight_per_connection = 64;  ///< reading pauses above this (backpressure)
+  int idle_timeout_ms = 300000;          ///< a connection with nothing in flight and no input for this long is closed [ms]
+  int shutdown_grace_ms = 10000;         ///< SIGTERM: time given to in-flight requests [ms]
+  std::string token;                     ///< when set, every request must carry "auth"
+  std::string log_level = "info";        ///< trace|debug|info|warn|error|off
+};
+
+/// The source tree's deploy/models (compile definition), the default models root.
+std::filesystem::path DefaultModelsRoot();
+/// The bundled default scene (deploy/scenes/default.json of the source tree).
+std::filesystem::path DefaultScenePath();
+
+/// Parses "HOST:PORT" (IPv6 as "[::1]:7070"); throws std::invalid_argument naming the value.
+std::pair<std::string, uint16_t> ParseListenAddress(const std::string& text);
+
+/// True for 127.0.0.0/8, ::1 and "localhost".
+bool IsLoopback(const std::string& host);
+
+/// Checks cross-field rules (token required off loopback, positive sizes); throws
+/// std::invalid_argument with the flag named.
+void ValidateConfig(const ServerConfig& config);
+
+/// Parses argv. Returns the config, or an exit code when parsing ended the program
+/// (--help, --version, a bad flag: message printed).
+std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv);
+
+}  // namespace imap::server

@@ -1,0 +1,77 @@
+#include "server/dispatcher.h"
+
+#include <spdlog/spdlog.h>
+
+#include <stdexcept>
+
+#include "core/common/check.h"
+#include "protocol/error_codes.h"
+#include "protocol/message.h"
+#include "protocol/params.h"
+#include "server/rpc_error.h"
+
+namespace imap::server {
+
+RpcError StoppedError(StopReason reason) {
+  nlohmann::json data{{"reason", ToString(reason)}};
+  if (reason == StopReason::kDeadline)
+    return RpcError(protocol::kTimedOut, "timed out: the request's deadline passed", std::move(data));
+  return RpcError(protocol::kCancelled, "cancelled (" + std::string(ToString(reason)) + ")", std::move(data));
+}
+
+void ThrowIfStopped(const StopToken& stop) {
+  const StopReason reason = stop.reason();
+  if (reason != StopReason::kNone) throw StoppedError(reason);
+}
+
+void Dispatcher::Register(std::string name, Handler handler, Execution execution) {
+  if (methods_.count(name)) throw std::invalid_argument("method registered twice: " + name);
+  MethodEntry entry{name, std::move(handler), execution};
+  methods_.emplace(std::move(name), std::move(entry));
+}
+
+const MethodEntry* Dispatcher::Find(const std::string& method) const {
+  const auto it = methods_.find(method);
+  return it == methods_.end() ? nullptr : &it->second;
+}
+
+std::vector<std::string> Dispatcher::methods() const {
+  std::vector<std::string> names;
+  for (const auto& [name, entry] : methods_) names.push_back(name);
+  return names;
+}
+
+nlohmann::json Dispatcher::Handle(const MethodEntry& entry, RequestContext& ctx) const noexcept {
+  try {
+    try {
+      ThrowIfStopped(ctx.stop);  // e.g. the deadline passed while queued
+      nlohmann::json result = entry.handler(ctx);
+      return protocol::MakeResult(ctx.id, std::move(result));
+    } catch (const RpcError& e) {
+      return protocol::MakeError(ctx.id, e.code(), e.what(), e.data());
+    } catch (const protocol::ParamError& e) {
+      return protocol::MakeError(ctx.id, protocol::kInvalidParams, e.what());
+    } catch (const imap::InvalidArgument& e) {
+      return protocol::MakeError(ctx.id, protocol::kInvalidParams, e.what());
+    } catch (const imap::IoError& e) {
+      return protocol::MakeError(ctx.id, protocol::kIoError, e.what());
+    } catch (const nlohmann::json::exception& e) {
+      // A handler read a field with the wrong type without the checked helpers: still
+      // the caller's input, but a gap in our validation worth a log line.
+      spdlog::warn("request {} ({}) unchecked json access: {}", ctx.id.dump(), entry.name, e.what());
+      return protocol::MakeError(ctx.id, protocol::kInvalidParams, std::string("invalid params: ") + e.what());
+    } catch (const std::exception& e) {
+      spdlog::error("request {} ({}) failed: {}", ctx.id.dump(), entry.name, e.what());
+      return protocol::MakeError(ctx.id, protocol::kInternalError, "internal error");
+    } catch (...) {
+      spdlog::error("request {} ({}) failed: unknown exception", ctx.id.dump(), entry.name);
+      return protocol::MakeError(ctx.id, protocol::kInternalError, "internal error");
+    }
+  } catch (...) {
+    // Building the error itself failed (e.g. out of memory): the minimal reply.
+    return nlohmann::json{{"jsonrpc", "2.0"}, {"id", nullptr},
+                          {"error", {{"code", protocol::kInternalError}, {"message", "internal error"}}}};
+  }
+}
+
+}  // namespace imap::server

@@ -1,0 +1,28 @@
+#pragma once
+/// @file
+/// What a handler gets: the params, the request's stop token, and the server services.
+/// Handlers are functions `Json Handle<Method>(RequestContext&)` (server/handlers/).
+
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string_view>
+
+#include "core/common/stop_token.h"
+
+namespace imap::server {
+
+class ServerState;
+
+/// One request as a handler sees it. Valid only during the call.
+struct RequestContext {
+  const nlohmann::json& id;      ///< the request id (null for a notification)
+  std::string_view method;
+  const nlohmann::json& params;  ///< an object or an array, as sent
+  std::string_view peer;         ///< "HOST:PORT" of the client
+  StopToken stop;                ///< deadline + cancel flag; poll it, or ThrowIfStopped()
+  ServerState& server;           ///< shared services (config, scene, pool statistics)
+  /// Cancels the in-flight request `id` of the same connection; false when there is none.
+  std::function<bool(const nlohmann::json& id)> cancel_request;
+};
+
+}  // namespace imap::server
