@@ -17,6 +17,7 @@ PACKAGES=(
   libembree-dev libtbb-dev
   libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  haproxy
 )
 
 missing=()

@@ -6,6 +6,12 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/signal_set.hpp>
 
+#include <fmt/ranges.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "protocol/version.h"
 #include "server/listener.h"
 #include "server/scene_loading.h"
 
@@ -52,20 +58,28 @@ void Server::Stop() {
 int Server::Run(bool handle_signals) {
   auto work = asio::make_work_guard(*io_);
   std::unique_ptr<asio::signal_set> signals;
+  std::function<void(const boost::system::error_code&, int)> on_signal;
   if (handle_signals) {
     signals = std::make_unique<asio::signal_set>(*io_, SIGINT, SIGTERM);
-    signals->async_wait([this](const boost::system::error_code& ec, int signo) {
+    // Re-armed so that a second signal during the drain is logged, not fatal.
+    on_signal = [this, &signals, &on_signal](const boost::system::error_code& ec, int signo) {
       if (ec) return;
       spdlog::info("received signal {}: draining", signo);
       Stop();
-    });
+      signals->async_wait(on_signal);
+    };
+    signals->async_wait(on_signal);
   }
   listener_->Start();
   for (int i = 0; i < state_->config().io_threads; ++i) io_threads_.emplace_back([this] { io_->run(); });
-  spdlog::info("imapd {} ({}) listening on {} workers={} io_threads={} models_root={}", "0.1.0", "imap/1",
-               local_address(), pool_->threads(), state_->config().io_threads,
-               state_->config().models_root.string());
-  spdlog::info("listening on {}", local_address());
+  spdlog::info("imapd {} ({}) workers={} io_threads={} queue_limit={} models_root={} methods={}",
+               protocol::kSoftwareVersion, protocol::kProtocolVersion, pool_->threads(),
+               state_->config().io_threads, state_->config().queue_limit, state_->config().models_root.string(),
+               fmt::join(dispatcher_.methods(), ","));
+  // Always printed (tools parse it to find the port), even when --log-level hides info.
+  const auto level = std::max(spdlog::level::info, spdlog::default_logger()->level());
+  if (level >= spdlog::level::off) std::fprintf(stderr, "listening on %s\n", local_address().c_str());
+  else spdlog::log(level, "listening on {}", local_address());
   {
     std::unique_lock lock(mutex_);
     cv_.wait(lock, [this] { return stop_requested_; });

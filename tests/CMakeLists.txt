@@ -8,6 +8,9 @@ target_compile_definitions(imap_test_support INTERFACE
 
 imap_add_test_area(common core/common LIBS imap::common)
 imap_add_test_area(geometry core/geometry LIBS imap::geometry CGAL::CGAL)
+imap_add_test_area(protocol protocol LIBS imap::protocol)
+imap_add_test_area(server server LIBS imap::server)
+add_subdirectory(e2e)
 imap_add_test_area(robot core/robot LIBS imap::robot)
 imap_add_test_area(scene core/scene LIBS imap::scene)
 imap_add_test_area(grasp core/grasp LIBS imap::grasp)

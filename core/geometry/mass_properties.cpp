@@ -80,9 +80,11 @@ MassProperties CalcMassProperties(const Mesh& mesh, double density) {
   IMAP_CHECK_ARG(std::isfinite(density) && density > 0.0,
                  fmt::format("density must be finite and > 0 [kg/m^3], got {}", density));
   CheckIndices(mesh);
+  for (int v = 0; v < mesh.num_vertices(); ++v) {
+    IMAP_CHECK_ARG(mesh.vertices[v].allFinite(),
+                   fmt::format("mesh.vertices[{}] has a non-finite coordinate", v));
+  }
   const Aabb box = mesh.CalcBoundingBox();
-  IMAP_CHECK_ARG(box.min.allFinite() && box.max.allFinite(),
-                 "mesh has a non-finite vertex coordinate");
 
   // Integrate about the box centre R so that a far-translated mesh keeps its precision.
   const Eigen::Vector3d p_OR = box.center();

@@ -44,6 +44,7 @@ class EdgeMap {
     while (cap < 2 * expected) cap *= 2;
     keys_.assign(cap, kEmpty);
     values_.resize(cap);
+    SetShift();
     size_ = 0;
   }
   /// Slot of `key`: its value, or -1 when absent (then Insert at that slot).
@@ -65,21 +66,28 @@ class EdgeMap {
  private:
   static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
   std::size_t Hash(std::uint64_t key) const {
-    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & (keys_.size() - 1);
+    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_);
   }
   void Grow() {
     std::vector<std::uint64_t> keys = std::move(keys_);
     std::vector<int> values = std::move(values_);
     keys_.assign(keys.size() * 2, kEmpty);
     values_.assign(keys.size() * 2, 0);
+    SetShift();
     size_ = 0;
     for (std::size_t i = 0; i < keys.size(); ++i) {
       if (keys[i] != kEmpty) Insert(keys[i], values[i]);
     }
   }
+  // Fibonacci hashing keeps the top bits of the product.
+  void SetShift() {
+    shift_ = 64;
+    for (std::size_t c = keys_.size(); c > 1; c >>= 1) --shift_;
+  }
   std::vector<std::uint64_t> keys_;
   std::vector<int> values_;
   std::size_t size_ = 0;
+  int shift_ = 60;
 };
 
 /// A triangle that straddles the plane: where its fragments are and its section segment.
@@ -96,12 +104,17 @@ struct Region {
   std::vector<int> holes;
 };
 
-/// Everything computed once per call.
+/// Everything computed once per call; kept per thread so that large buffers are reused.
 struct Work {
   const Mesh* mesh = nullptr;
+  int nv = 0;  ///< input vertices; global point ids >= nv are crossing points
   Eigen::Vector3d n, e1, e2, origin;
-  std::vector<Eigen::Vector3d> points;  ///< input vertices then crossing points
-  std::vector<std::int8_t> side;        ///< per point: -1 below, 0 on plane, +1 above
+  std::vector<Eigen::Vector3d> extra;  ///< crossing points, global id nv + k
+  std::vector<std::int8_t> side;       ///< per input vertex: -1 below, 0 on plane, +1 above
+  std::vector<double> dist;            ///< per input vertex: signed distance [m]
+  std::vector<int> remap;
+  std::vector<std::pair<int, int>> below_edges;
+  EdgeMap crossing;
   std::vector<Tri> below, above;        ///< faces by side (global point ids)
   std::vector<Straddle> straddles;
   std::vector<std::pair<int, int>> cap_edges;  ///< section edges, cap orientation
@@ -112,30 +125,46 @@ struct Work {
   int open_chains = 0;
   bool caps_complete = true;
 
+  void Clear() {
+    extra.clear();
+    below.clear();
+    above.clear();
+    straddles.clear();
+    cap_edges.clear();
+    loops.clear();
+    loop_signed_area.clear();
+    regions.clear();
+    region_caps.clear();
+    below_edges.clear();
+    open_chains = 0;
+    caps_complete = true;
+  }
+  int num_points() const { return nv + static_cast<int>(extra.size()); }
+  const Eigen::Vector3d& P(int g) const { return g < nv ? mesh->vertices[g] : extra[g - nv]; }
   Eigen::Vector2d To2d(int g) const {
-    const Eigen::Vector3d d = points[g] - origin;
+    const Eigen::Vector3d d = P(g) - origin;
     return {d.dot(e1), d.dot(e2)};
   }
 };
 
-int CrossingPoint(Work& w, EdgeMap& map, int a, int b, const std::vector<double>& dist) {
+int CrossingPoint(Work& w, int a, int b) {
   if (a > b) std::swap(a, b);  // same arithmetic whichever triangle asks first
   const std::uint64_t key = Key(a, b);
-  const int found = map.Find(key);
+  const int found = w.crossing.Find(key);
   if (found >= 0) return found;
-  const double t = dist[a] / (dist[a] - dist[b]);
-  const int id = static_cast<int>(w.points.size());
-  w.points.push_back(w.points[a] + t * (w.points[b] - w.points[a]));
-  w.side.push_back(0);
-  map.Insert(key, id);
+  const double t = w.dist[a] / (w.dist[a] - w.dist[b]);
+  const int id = w.num_points();
+  const Eigen::Vector3d& pa = w.mesh->vertices[a];
+  w.extra.push_back(pa + t * (w.mesh->vertices[b] - pa));
+  w.crossing.Insert(key, id);
   return id;
 }
 
 /// Labels and splits every triangle (thesis 4.4.3 "propagation and label", "split edges and triangles").
-void SplitTriangles(Work& w, const std::vector<double>& dist) {
+void SplitTriangles(Work& w) {
   const Mesh& mesh = *w.mesh;
-  EdgeMap crossing(64);
-  std::vector<std::pair<int, int>> below_edges;  // on-plane edges of below faces, as in the faces
+  w.crossing.Reset(64);
+  auto& below_edges = w.below_edges;  // on-plane edges of below faces, as in the faces
   auto add_on_plane_edges = [&](const Tri& t) {
     for (int k = 0; k < 3; ++k) {
       if (w.side[t[k]] == 0 && w.side[t[(k + 1) % 3]] == 0) below_edges.emplace_back(t[k], t[(k + 1) % 3]);
@@ -163,7 +192,7 @@ void SplitTriangles(Work& w, const std::vector<double>& dist) {
     if (zero >= 0) {
       // (o, p, q) with p and q on opposite sides: one crossing point x on p-q.
       const int o = t[zero], p = t[(zero + 1) % 3], q = t[(zero + 2) % 3];
-      const int x = CrossingPoint(w, crossing, p, q, dist);
+      const int x = CrossingPoint(w, p, q);
       emit(w.side[p], Tri(o, p, x));
       emit(w.side[q], Tri(o, x, q));
       if (w.side[p] < 0) {
@@ -175,12 +204,12 @@ void SplitTriangles(Work& w, const std::vector<double>& dist) {
       // The lone corner l and the two others p, q: crossing points x on l-p, y on q-l.
       const int lone = s0 == s1 ? 2 : s0 == s2 ? 1 : 0;
       const int l = t[lone], p = t[(lone + 1) % 3], q = t[(lone + 2) % 3];
-      const int x = CrossingPoint(w, crossing, l, p, dist);
-      const int y = CrossingPoint(w, crossing, q, l, dist);
+      const int x = CrossingPoint(w, l, p);
+      const int y = CrossingPoint(w, q, l);
       const int sl = w.side[l], so = w.side[p];
       emit(sl, Tri(l, x, y));
       // The quad x-p-q-y: cut along its shorter diagonal.
-      if ((w.points[q] - w.points[x]).squaredNorm() <= (w.points[y] - w.points[p]).squaredNorm()) {
+      if ((w.P(q) - w.P(x)).squaredNorm() <= (w.P(y) - w.P(p)).squaredNorm()) {
         emit(so, Tri(x, p, q));
         emit(so, Tri(x, q, y));
       } else {
@@ -361,6 +390,7 @@ void Compact(const Work& w, const std::vector<const std::vector<Tri>*>& lists, s
   std::size_t total = 0;
   for (const auto* l : lists) total += l->size();
   out.triangles.reserve(total);
+  out.vertices.reserve(total / 2 + 16);  // V ~ F / 2 for a closed surface
   for (const auto* l : lists) {
     for (const Tri& t : *l) {
       Tri m;
@@ -368,7 +398,7 @@ void Compact(const Work& w, const std::vector<const std::vector<Tri>*>& lists, s
         const int g = t[k];
         if (remap[g] < 0) {
           remap[g] = out.num_vertices();
-          out.vertices.push_back(w.points[alias != nullptr ? (*alias)[g] : g]);
+          out.vertices.push_back(w.P(alias != nullptr ? (*alias)[g] : g));
         }
         m[k] = remap[g];
       }
@@ -388,7 +418,7 @@ void FillLoops(const Work& w, const std::vector<char>& region_cut, PlaneSplitRes
     if (region_of[l] < 0) continue;  // orphan hole, reported through caps_complete
     loop_index[l] = static_cast<int>(result.loops.size());
     SectionLoop loop;
-    for (const int g : w.loops[l]) loop.points.push_back(w.points[g]);
+    for (const int g : w.loops[l]) loop.points.push_back(w.P(g));
     loop.is_hole = w.loop_signed_area[l] < 0.0;
     loop.area = std::abs(w.loop_signed_area[l]);
     loop.cut = region_cut[region_of[l]] != 0;
@@ -438,7 +468,7 @@ double RegionDistance(const Work& w, const Region& region, const Eigen::Vector2d
 /// part stays in one piece, cut the next nearest one.
 PlaneSplitResult SplitOneLoop(Work& w, const Eigen::Vector3d& through, bool until_separated) {
   const int nr = static_cast<int>(w.regions.size());
-  const int g_count = static_cast<int>(w.points.size());
+  const int g_count = w.num_points();
   // Regions by distance from the point.
   const Eigen::Vector2d p((through - w.origin).dot(w.e1), (through - w.origin).dot(w.e2));
   std::vector<double> region_dist(nr);
@@ -539,6 +569,13 @@ PlaneSplitResult SplitOneLoop(Work& w, const Eigen::Vector3d& through, bool unti
 }  // namespace
 
 PlaneSplitResult SplitMeshByPlane(const Mesh& mesh, const Plane& plane, const PlaneSplitOptions& options) {
+  PlaneSplitResult result;
+  SplitMeshByPlane(mesh, plane, options, result);
+  return result;
+}
+
+void SplitMeshByPlane(const Mesh& mesh, const Plane& plane, const PlaneSplitOptions& options,
+                      PlaneSplitResult& result) {
   const double len = plane.normal.norm();
   IMAP_CHECK_ARG(std::isfinite(len) && len > 0.0,
                  fmt::format("SplitMeshByPlane: plane.normal must be non-zero and finite, got ({}, {}, {})",
@@ -559,8 +596,10 @@ PlaneSplitResult SplitMeshByPlane(const Mesh& mesh, const Plane& plane, const Pl
                    fmt::format("SplitMeshByPlane: triangle {} = ({}, {}, {}) indexes outside the {} vertices",
                                f, t[0], t[1], t[2], nv));
   }
-  Work w;
+  thread_local Work w;  // per-thread scratch: no page faults for the big buffers on repeated calls
+  w.Clear();
   w.mesh = &mesh;
+  w.nv = nv;
   w.n = plane.normal / len;
   const double offset = plane.offset / len;
   w.e1 = w.n.unitOrthogonal();
@@ -569,10 +608,9 @@ PlaneSplitResult SplitMeshByPlane(const Mesh& mesh, const Plane& plane, const Pl
   const Eigen::Vector3d c = box.empty() ? Eigen::Vector3d::Zero() : box.center();
   w.origin = c - (w.n.dot(c) - offset) * w.n;
   const double tol = options.snap_tolerance * box.diagonal();
-  w.points.reserve(nv + 64);
-  w.points = mesh.vertices;
   w.side.resize(nv);
-  std::vector<double> dist(nv);
+  w.dist.resize(nv);
+  std::vector<double>& dist = w.dist;
   bool any_below = false, any_above = false;
   for (int i = 0; i < nv; ++i) {
     IMAP_CHECK_ARG(mesh.vertices[i].allFinite(),
@@ -586,26 +624,37 @@ PlaneSplitResult SplitMeshByPlane(const Mesh& mesh, const Plane& plane, const Pl
       any_above |= w.side[t[k]] > 0;
     }
   }
-  PlaneSplitResult result;
-  std::vector<int> remap(nv);
+  result.below.vertices.clear();
+  result.below.triangles.clear();
+  result.above.vertices.clear();
+  result.above.triangles.clear();
+  result.section_loops = 0;
+  result.section_area = 0.0;
+  result.loop_areas.clear();
+  result.loops.clear();
+  result.open_chains = 0;
+  result.caps_complete = true;
+  std::vector<int>& remap = w.remap;
+  remap.resize(nv);
   if (!any_below || !any_above) {
     // The plane misses or only touches the mesh: all on one side (all in the plane counts as below).
     result.outcome = any_above ? PlaneSplitResult::Outcome::kAllAbove : PlaneSplitResult::Outcome::kAllBelow;
     Compact(w, {&mesh.triangles}, remap, nullptr, any_above ? result.above : result.below);
-    return result;
+    return;
   }
-  SplitTriangles(w, dist);
+  SplitTriangles(w);
   ChainLoops(w);
   BuildRegions(w);
   if (options.only_loop_through && w.regions.size() > 1) {
-    return SplitOneLoop(w, *options.only_loop_through, options.cut_until_separated);
+    result = SplitOneLoop(w, *options.only_loop_through, options.cut_until_separated);
+    return;
   }
   result.outcome = PlaneSplitResult::Outcome::kSplit;
   result.open_chains = w.open_chains;
   result.caps_complete = w.caps_complete;
   std::vector<Tri> cap;
   for (const auto& rc : w.region_caps) cap.insert(cap.end(), rc.begin(), rc.end());
-  remap.assign(w.points.size(), -1);
+  remap.assign(w.num_points(), -1);
   Compact(w, {&w.below, &cap}, remap, nullptr, result.below);
   Compact(w, {&w.above}, remap, nullptr, result.above);
   // Append the flipped cap with the same remap (above's numbering is still in `remap`).
@@ -615,14 +664,13 @@ PlaneSplitResult SplitMeshByPlane(const Mesh& mesh, const Plane& plane, const Pl
       const int g = t[k];
       if (remap[g] < 0) {
         remap[g] = result.above.num_vertices();
-        result.above.vertices.push_back(w.points[g]);
+        result.above.vertices.push_back(w.P(g));
       }
       m[k] = remap[g];
     }
     result.above.triangles.emplace_back(m[0], m[2], m[1]);
   }
   FillLoops(w, std::vector<char>(w.regions.size(), 1), result);
-  return result;
 }
 
 }  // namespace imap::geometry

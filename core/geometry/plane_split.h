@@ -110,4 +110,10 @@ struct PlaneSplitResult {
 PlaneSplitResult SplitMeshByPlane(const Mesh& mesh, const Plane& plane,
                                   const PlaneSplitOptions& options = {});
 
+/// As above, writing into `result` and reusing its buffers (no fresh pages for
+/// the two halves when called repeatedly with the same result). Not re-entrant
+/// per thread: the internal scratch is thread-local.
+void SplitMeshByPlane(const Mesh& mesh, const Plane& plane, const PlaneSplitOptions& options,
+                      PlaneSplitResult& result);
+
 }  // namespace imap::geometry

@@ -86,23 +86,37 @@ constexpr double kMaxFloatCoordinate = 1e30;
 // ---------------------------------------------------------------------------
 // Triangle primitives in double.
 
+namespace {
+
+/// Möller–Trumbore without the parallel test: solves origin + t·d = a + u·e1 + v·e2.
+inline void SolveRayPlane(const Vector3d& origin, const Vector3d& d, const Vector3d& a,
+                          const Vector3d& e1, const Vector3d& e2, double& t, double& u,
+                          double& v) {
+  const Vector3d pvec = d.cross(e2);
+  const double inv_det = 1.0 / e1.dot(pvec);
+  const Vector3d s = origin - a;
+  const Vector3d qvec = s.cross(e1);
+  u = s.dot(pvec) * inv_det;
+  v = d.dot(qvec) * inv_det;
+  t = e2.dot(qvec) * inv_det;
+}
+
+// A ray is treated as parallel to a plane when the sine of their angle is
+// below this: t would be dominated by rounding.
+constexpr double kParallelSine = 1e-12;
+
+}  // namespace
+
 bool IntersectRayTrianglePlane(const Vector3d& origin, const Vector3d& direction, const Vector3d& a,
                                const Vector3d& b, const Vector3d& c, double& t, double& u,
                                double& v) {
   const Vector3d e1 = b - a;
   const Vector3d e2 = c - a;
-  const Vector3d pvec = direction.cross(e2);
-  const double det = e1.dot(pvec);
-  // Parallel when the sine of the ray/plane angle is below 1e-12: t would be
-  // dominated by rounding.
-  const double limit = 1e-12 * e1.cross(e2).norm() * direction.norm();
+  // det = -(e1 x e2)·direction = -|e1 x e2| |direction| sin(angle).
+  const double det = e1.dot(direction.cross(e2));
+  const double limit = kParallelSine * e1.cross(e2).norm() * direction.norm();
   if (!(std::abs(det) > limit)) return false;
-  const double inv_det = 1.0 / det;
-  const Vector3d s = origin - a;
-  const Vector3d qvec = s.cross(e1);
-  u = s.dot(pvec) * inv_det;
-  v = direction.dot(qvec) * inv_det;
-  t = e2.dot(qvec) * inv_det;
+  SolveRayPlane(origin, direction, a, e1, e2, t, u, v);
   return true;
 }
 
@@ -158,9 +172,21 @@ Vector3d ClosestPointOnTriangle(const Vector3d& p, const Vector3d& a, const Vect
 namespace internal {
 
 /// Everything a query reads; RayCaster::Impl adds nothing but a name the header can forward-declare.
+/// The plane of one face in the BVH frame: all the fast refinement path reads
+/// (32 bytes, one cache line; refinement right after a traversal is bound by
+/// this one miss).
+struct alignas(32) FacePlane {
+  Vector3d n;  ///< unit outward normal (zero if degenerate)
+  double w;    ///< n · (a − center) [m]
+};
+
 struct RayCasterData {
   Mesh mesh;
   std::vector<Vector3d> normals;
+  std::vector<FacePlane> planes;
+  /// 1 / (smallest altitude) of each face [1/m]: turns a float position error
+  /// into a barycentric one (inf for degenerate faces).
+  std::vector<float> inv_altitude;
   Vector3d center = Vector3d::Zero();  ///< BVH frame origin, in the mesh frame [m]
   double half_diagonal = 0.0;          ///< half the bbox diagonal [m]
   RTCDevice device = nullptr;
@@ -222,18 +248,47 @@ void FillRay(const internal::RayCasterData& m, const Vector3d& origin, const Vec
 /// triangle; d is the unit direction. Clamps barycentrics onto the triangle.
 RayHit RefineHit(const internal::RayCasterData& m, int f, const Vector3d& origin, const Vector3d& d,
                  float t_f, float u_f, float v_f) {
+  const internal::FacePlane& plane = m.planes[f];
+  const double cos_angle = d.dot(plane.n);
+  RayHit hit;
+  hit.face = f;
+  hit.normal = plane.n;
+  hit.front_facing = cos_angle < 0.0;
+
+  // Fast path: Embree's barycentrics are inside by more than their float error
+  // bound (positions rounded to float in a frame of radius ~ half_diagonal +
+  // |origin| + t), so the double hit is inside too: intersect the double plane.
+  const double t0 = t_f;
+  const double bary_error = 16.0 * std::numeric_limits<float>::epsilon() *
+                            (m.half_diagonal + (origin - m.center).norm() + t0) *
+                            m.inv_altitude[f];
+  const double margin = std::min({static_cast<double>(u_f), static_cast<double>(v_f),
+                                  1.0 - static_cast<double>(u_f) - static_cast<double>(v_f)});
+  if (std::abs(cos_angle) > kParallelSine && margin > bary_error) {
+    const double t = (plane.w - plane.n.dot(origin - m.center)) / cos_angle;
+    // Refinement only moves the hit by float rounding; if it would move it
+    // more (ill-conditioned grazing ray), Embree's answer is kept below.
+    if (std::abs(t - t0) <= 1e-4 * (t0 + m.half_diagonal)) {
+      hit.point = origin + t * d;
+      hit.distance = t;
+      return hit;
+    }
+  }
+
+  // Slow path, near an edge or vertex: Möller–Trumbore on the original corners,
+  // barycentrics clamped onto the triangle.
   const Vector3d& a = m.mesh.corner(f, 0);
-  const Vector3d& b = m.mesh.corner(f, 1);
-  const Vector3d& c = m.mesh.corner(f, 2);
-  double t, u, v;
-  const bool solved = IntersectRayTrianglePlane(origin, d, a, b, c, t, u, v);
-  // Refinement only moves the hit by float rounding; if it would move it more
-  // (grazing ray, ill-conditioned plane), Embree's answer is kept.
-  const double tolerance = 1e-4 * (std::abs(static_cast<double>(t_f)) + m.half_diagonal);
-  if (!solved || !(std::abs(t - t_f) <= tolerance)) {
-    t = t_f;
-    u = u_f;
-    v = v_f;
+  const Vector3d e1 = m.mesh.corner(f, 1) - a;
+  const Vector3d e2 = m.mesh.corner(f, 2) - a;
+  double t = t0, u = u_f, v = v_f;
+  if (std::abs(cos_angle) > kParallelSine) {
+    double t_d, u_d, v_d;
+    SolveRayPlane(origin, d, a, e1, e2, t_d, u_d, v_d);
+    if (std::abs(t_d - t0) <= 1e-4 * (t0 + m.half_diagonal)) {
+      t = t_d;
+      u = u_d;
+      v = v_d;
+    }
   }
   u = std::max(u, 0.0);
   v = std::max(v, 0.0);
@@ -242,12 +297,8 @@ RayHit RefineHit(const internal::RayCasterData& m, int f, const Vector3d& origin
     u /= s;
     v /= s;
   }
-  RayHit hit;
-  hit.point = a + u * (b - a) + v * (c - a);
-  hit.face = f;
-  hit.normal = m.normals[f];
+  hit.point = a + u * e1 + v * e2;
   hit.distance = t;
-  hit.front_facing = d.dot(hit.normal) < 0.0;
   return hit;
 }
 
@@ -347,6 +398,19 @@ RayCaster::RayCaster(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
   const Aabb box = mesh.CalcBoundingBox();
   m.center = box.center();
   m.half_diagonal = 0.5 * box.diagonal();
+  m.planes.resize(mesh.triangles.size());
+  m.inv_altitude.resize(mesh.triangles.size());
+  for (int f = 0; f < mesh.num_triangles(); ++f) {
+    const Vector3d& n = m.normals[f];
+    m.planes[f] = {n, n.dot(mesh.corner(f, 0) - m.center)};
+    // Smallest altitude = 2·area / longest edge.
+    const double longest = std::max({(mesh.corner(f, 1) - mesh.corner(f, 0)).norm(),
+                                     (mesh.corner(f, 2) - mesh.corner(f, 1)).norm(),
+                                     (mesh.corner(f, 0) - mesh.corner(f, 2)).norm()});
+    const double altitude = mesh.FaceCross(f).norm() / longest;
+    m.inv_altitude[f] = altitude > 0.0 ? static_cast<float>(1.0 / altitude)
+                                       : std::numeric_limits<float>::infinity();
+  }
   IMAP_CHECK_ARG(box.size().maxCoeff() < kMaxFloatCoordinate,
                  fmt::format("RayCaster: mesh extent must be below {} m, got {}",
                              kMaxFloatCoordinate, Format(box.size())));

@@ -9,10 +9,11 @@
 ///
 /// Precision model. Embree traverses and intersects in single precision; it
 /// decides *whether* and *which* triangle is hit (watertight, RTC_SCENE_FLAG_ROBUST).
-/// Every reported hit is then recomputed in double against the original vertices
-/// (Möller & Trumbore 1997), so points lie on their triangle's plane to rounding
-/// of double. Closest-point queries are exact in double (Ericson, "Real-Time
-/// Collision Detection" sec. 5.1.5); Embree only prunes the search.
+/// Every reported hit is then recomputed in double on the original triangle
+/// (its double plane, or Möller & Trumbore 1997 near edges), so points lie on
+/// their triangle's plane to double rounding. Closest-point queries are exact
+/// in double (Ericson, "Real-Time Collision Detection" sec. 5.1.5); Embree only
+/// prunes the search.
 ///
 /// Frames and units: all points, directions and distances are in the frame of
 /// the mesh given to the constructor (usually the object frame O) [m].
@@ -95,7 +96,9 @@ class RayCaster {
 
   /// Builds the BVH. Throws InvalidArgument for an empty mesh, a triangle index
   /// out of range or a non-finite / float-overflowing vertex; EmbreeError when
-  /// Embree fails. Degenerate triangles are allowed (never hit by rays).
+  /// Embree fails. Degenerate (zero-area) triangles are allowed: rays never
+  /// report them (Embree skips them); ClosestPoint treats them as the segment
+  /// or point they are.
   explicit RayCaster(const Mesh& mesh);
   ~RayCaster();
   RayCaster(RayCaster&& other) noexcept;
@@ -112,15 +115,22 @@ class RayCaster {
   /// (direction need not be unit). Returns nullopt on a miss.
   ///
   /// Which face is hit and the [t_min, t_max] cut-off are decided by Embree in
-  /// single precision; the hit is then recomputed in double on that face. When
-  /// the double hit falls just outside the face (ray through an edge or vertex,
-  /// within float tolerance), the face is kept and the barycentrics are clamped
-  /// onto the triangle, so `point` is on the face and `distance` is the
-  /// distance to the face's plane along the ray. A ray that starts inside
-  /// the mesh reports the inner side (front_facing == false).
+  /// single precision; the hit is then recomputed in double on that face:
+  ///  - away from the face's edges (Embree's barycentrics inside by more than
+  ///    their float error bound), the ray meets the face's double plane:
+  ///    point = origin + distance·d̂, on the plane to double rounding;
+  ///  - near an edge or vertex, Möller–Trumbore on the original corners, with
+  ///    the barycentrics clamped onto the triangle, so that `point` is on the
+  ///    reported face (the face is kept even if the double ray passes just
+  ///    beside it) and `distance` is where the ray meets the face's plane.
+  /// A grazing ray (sine of the ray/plane angle < 1e-12) keeps Embree's float
+  /// distance. A ray that starts inside the mesh reports the inner side
+  /// (front_facing == false). Which of several faces meeting at an edge or
+  /// vertex is reported is arbitrary but the same for every build and thread.
   ///
   /// Throws InvalidArgument for a zero or non-finite direction, a non-finite
-  /// origin, t_min < 0, a NaN t_max or t_max < t_min. Cost: O(log F), ~0.1–0.2 µs.
+  /// origin, t_min < 0, a NaN t_max or t_max < t_min. Cost: O(log F); ~0.2 µs
+  /// on a 10k-triangle mesh (tests/bench/raycast_bench.cpp).
   std::optional<RayHit> CastRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                                 double t_min = 0.0, double t_max = kInf) const;
 

@@ -427,7 +427,21 @@ Mesh MakeMug(double radius, double height, double wall, int segments) {
     const std::vector<int>& q = tube_rings[r + 1];
     for (int k = 0; k < L; ++k) m.Quad(p[k], q[k], q[(k + 1) % L], p[(k + 1) % L]);
   }
-  return std::move(m.mesh);
+  // Drop the wall-grid vertices that were strictly inside the windows.
+  std::vector<int> new_index(m.mesh.num_vertices(), -1);
+  for (const Mesh::Triangle& t : m.mesh.triangles) {
+    for (int k = 0; k < 3; ++k) new_index[t[k]] = 0;
+  }
+  Mesh out;
+  for (int v = 0; v < m.mesh.num_vertices(); ++v) {
+    if (new_index[v] == 0) {
+      new_index[v] = out.num_vertices();
+      out.vertices.push_back(m.mesh.vertices[v]);
+    }
+  }
+  out.triangles.reserve(m.mesh.triangles.size());
+  for (const Mesh::Triangle& t : m.mesh.triangles) out.triangles.emplace_back(new_index[t[0]], new_index[t[1]], new_index[t[2]]);
+  return out;
 }
 
 Mesh MakeBanana(double length, double radius, int segments, int rings) {

@@ -133,19 +133,39 @@ class Linked {
     return Orient3(prev(m), m, prev(p)) > 0.0 && Orient3(next(p), m, next(m)) > 0.0;
   }
 
-  bool IsEar(int ear) const {
+  /// Marks every corner of the list holding `start` reflex or not; returns their number.
+  int MarkReflex(int start) {
+    int count = 0;
+    int p = start;
+    do {
+      nodes_[p].reflex = Orient3(prev(p), p, next(p)) <= 0.0;
+      count += nodes_[p].reflex;
+      p = next(p);
+    } while (p != start);
+    return count;
+  }
+  /// Re-marks corner p after a neighbour was clipped; returns the change in the reflex count.
+  int Remark(int p) {
+    const bool was = nodes_[p].reflex;
+    nodes_[p].reflex = Orient3(prev(p), p, next(p)) <= 0.0;
+    return static_cast<int>(nodes_[p].reflex) - static_cast<int>(was);
+  }
+
+  /// Whether `ear` can be clipped; with no reflex corner left, every convex one can.
+  bool IsEar(int ear, int reflex_count) const {
     const int a = prev(ear), c = next(ear);
     const Eigen::Vector2d& pa = P(a);
     const Eigen::Vector2d& pb = P(ear);
     const Eigen::Vector2d& pc = P(c);
     if (Orient(pa, pb, pc) <= 0.0) return false;  // reflex or flat
+    if (reflex_count == 0) return true;
     const double x0 = std::min({pa.x(), pb.x(), pc.x()}), x1 = std::max({pa.x(), pb.x(), pc.x()});
     const double y0 = std::min({pa.y(), pb.y(), pc.y()}), y1 = std::max({pa.y(), pb.y(), pc.y()});
     for (int p = next(c); p != a; p = next(p)) {
       const Eigen::Vector2d& q = P(p);
       if (q.x() < x0 || q.x() > x1 || q.y() < y0 || q.y() > y1) continue;
       if (q == pa) continue;
-      if (InTriangle(pa, pb, pc, q) && Orient3(prev(p), p, next(p)) <= 0.0) return false;
+      if (nodes_[p].reflex && InTriangle(pa, pb, pc, q)) return false;
     }
     return true;
   }
@@ -283,13 +303,16 @@ bool TriangulatePolygon(const std::vector<Eigen::Vector2d>& points,
     list.Split(bridge, hole);
     ear = bridge;
   }
-  // Ear clipping (earcut's earcutLinked without the z-order index).
+  // Ear clipping (earcut's earcutLinked without the z-order index). Clipping
+  // only shrinks the neighbours' angles, so the reflex count never grows.
+  int reflex_count = list.MarkReflex(ear);
   int stop = ear;
   while (list.prev(ear) != list.next(ear)) {
     const int prev = list.prev(ear), next = list.next(ear);
-    if (list.IsEar(ear)) {
+    if (list.IsEar(ear, reflex_count)) {
       s.work.push_back({s.nodes[prev].point, s.nodes[ear].point, s.nodes[next].point});
       list.Remove(ear);
+      reflex_count += list.Remark(prev) + list.Remark(next);
       ear = list.next(next);
       stop = ear;
       continue;
@@ -318,6 +341,7 @@ bool TriangulatePolygon(const std::vector<Eigen::Vector2d>& points,
         break;
       }
       stop = ear = p;
+      reflex_count = list.MarkReflex(ear);
     }
   }
   ReinsertChains(s, 0, triangles);

@@ -21,6 +21,7 @@ struct PolygonTriangulationScratch {
     int point;  ///< index into the points
     int prev;
     int next;
+    bool reflex = false;  ///< reflex or flat corner (only those can block an ear)
   };
   std::vector<Node> nodes;
   std::vector<int> loop_start;

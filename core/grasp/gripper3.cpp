@@ -40,7 +40,7 @@ bool ProjectsInside(const geometry::Mesh& mesh, int f, const Vector3d& p, double
   return v >= -tol && w >= -tol && v + w <= 1.0 + tol;
 }
 
-Contact MakeContact(const Vector3d& point, const Vector3d& outward, int face, const Vector3d& z) {
+Contact ContactFromHit(const Vector3d& point, const Vector3d& outward, int face, const Vector3d& z) {
   Contact c;
   c.point = point;
   c.normal = -outward;
@@ -147,9 +147,9 @@ Gripper3Reject CalcGripper3Contacts(const Gripper3Model& hand, const ObjectGeome
     return Gripper3Reject::kOpeningOutOfRange;
   }
 
-  out.contacts[0] = MakeContact(p1, n1, h1->face, zr);
-  out.contacts[1] = MakeContact(p2, n2, f2, zr);
-  out.contacts[2] = MakeContact(p3, n3, h3->face, zr);
+  out.contacts[0] = ContactFromHit(p1, n1, h1->face, zr);
+  out.contacts[1] = ContactFromHit(p2, n2, f2, zr);
+  out.contacts[2] = ContactFromHit(p3, n3, h3->face, zr);
   out.tips = {p1t, p2t, p3t};
   out.X_OG.setIdentity();
   out.X_OG.linear() << xr, yr, zr;

@@ -1,7 +1,9 @@
 #pragma once
 /// @file
 /// Reference Ferrari-Canny epsilon through a full Qhull convex hull (option "Qt", no output).
-/// Slow (~0.1-1 ms for 24 wrenches); the oracle for CalcWrenchHullMargin and its fallback.
+/// Slow (~3.7 ms CPU for the 24 wrenches of a 3-contact m = 8 grasp, ~9 ms for 4 contacts: the
+/// octagons of coplanar cone edges make Qhull merge many facets); the oracle for
+/// CalcWrenchHullMargin and its fallback.
 
 #include <span>
 

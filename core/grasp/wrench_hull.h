@@ -22,9 +22,9 @@
 /// structure ever becomes inconsistent (a numerically degenerate ridge), the call falls back to
 /// Qhull and says so in the result.
 ///
-/// Cost: O(number of facets built x 6^2); typically 10-40 us for 24 wrenches (3 contacts,
-/// m = 8), 50-100x faster than a full Qhull hull. The force-closure-only mode stops as soon as
-/// the origin is strictly inside P', which is cheaper still.
+/// Cost: O(number of facets built x 6^2); typically ~25 us CPU for 24 wrenches (3 contacts,
+/// m = 8), ~150x faster than a full Qhull hull (tests/bench/grasp_quality_bench.cpp). The
+/// force-closure-only mode stops as soon as the origin is strictly inside P' (~15 us).
 
 #include <array>
 #include <cstdint>

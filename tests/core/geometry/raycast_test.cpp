@@ -131,6 +131,21 @@ struct BruteHit {
   double margin = 0.0;  ///< smallest barycentric coordinate (negative: outside)
 };
 
+/// A sphere around each face (centroid, farthest corner), so that the brute
+/// force can skip faces soundly and stay affordable under sanitizers.
+struct FaceSpheres {
+  std::vector<Vector3d> center;
+  std::vector<double> radius;
+  explicit FaceSpheres(const Mesh& m) {
+    for (int f = 0; f < m.num_triangles(); ++f) {
+      center.push_back(m.FaceCentroid(f));
+      double r = 0.0;
+      for (int k = 0; k < 3; ++k) r = std::max(r, (m.corner(f, k) - center.back()).norm());
+      radius.push_back(r * (1.0 + 1e-9) + 1e-12);
+    }
+  }
+};
+
 /// Ray (unit d) against one triangle: t along the ray and the smallest
 /// barycentric coordinate, or false when parallel / behind.
 bool BruteRayTriangle(const Mesh& m, int f, const Vector3d& o, const Vector3d& d, double& t,
@@ -152,16 +167,19 @@ bool BruteRayTriangle(const Mesh& m, int f, const Vector3d& o, const Vector3d& d
   return true;
 }
 
-/// Nearest hit whose barycentric margin is >= min_margin.
-BruteHit BruteFirstHit(const Mesh& m, const Vector3d& o, const Vector3d& d, double min_margin) {
-  BruteHit best;
+/// Nearest hit whose barycentric margin is >= +tol ("clear") and >= -tol
+/// ("loose"), in one pass over all faces.
+std::pair<BruteHit, BruteHit> BruteFirstHits(const Mesh& m, const FaceSpheres& spheres,
+                                             const Vector3d& o, const Vector3d& d, double tol) {
+  BruteHit clear, loose;
   for (int f = 0; f < m.num_triangles(); ++f) {
+    if ((spheres.center[f] - o).cross(d).norm() > spheres.radius[f]) continue;  // line misses
     double t, margin;
-    if (BruteRayTriangle(m, f, o, d, t, margin) && margin >= min_margin && t < best.t) {
-      best = {t, f, margin};
-    }
+    if (!BruteRayTriangle(m, f, o, d, t, margin)) continue;
+    if (margin >= tol && t < clear.t) clear = {t, f, margin};
+    if (margin >= -tol && t < loose.t) loose = {t, f, margin};
   }
-  return best;
+  return {clear, loose};
 }
 
 Vector3d ClosestOnSegment(const Vector3d& p, const Vector3d& a, const Vector3d& b) {
@@ -172,10 +190,12 @@ Vector3d ClosestOnSegment(const Vector3d& p, const Vector3d& a, const Vector3d& 
 
 /// Closest point on the mesh by brute force: projection when it falls inside,
 /// else the best of the three edges.
-std::pair<double, Vector3d> BruteClosest(const Mesh& m, const Vector3d& p) {
+std::pair<double, Vector3d> BruteClosest(const Mesh& m, const FaceSpheres& spheres,
+                                         const Vector3d& p) {
   double best = std::numeric_limits<double>::infinity();
   Vector3d best_point = Vector3d::Zero();
   for (int f = 0; f < m.num_triangles(); ++f) {
+    if ((spheres.center[f] - p).norm() - spheres.radius[f] > best) continue;  // cannot be closer
     const Vector3d& a = m.corner(f, 0);
     const Vector3d& b = m.corner(f, 1);
     const Vector3d& c = m.corner(f, 2);
@@ -395,10 +415,28 @@ TEST(RayCasterTest, RaysThroughEdgesAndVerticesReportEachFaceOnce) {
   EXPECT_LT(corner->point.norm(), 1e-15);
 }
 
+TEST(RayCasterTest, DegenerateFacesIgnoredByRaysCountedByClosestPoint) {
+  Mesh cube = MakeUnitCube();
+  cube.vertices.emplace_back(0.5, 0.5, 0.5);
+  cube.vertices.emplace_back(0.5, 0.5, 0.5);
+  cube.triangles.emplace_back(0, 8, 9);  // the segment (0,0,0)-(0.5,0.5,0.5)
+  cube.triangles.emplace_back(8, 8, 9);  // a point
+  const RayCaster caster(cube);
+  EXPECT_EQ(caster.face_normals()[12], Vector3d::Zero());
+  std::vector<RayHit> hits;
+  // Crosses the segment at (0.25, 0.25, 0.25).
+  ASSERT_EQ(caster.CastRayAll({0.25, 0.25, -1.0}, {0, 0, 1}, hits), 4);
+  for (const RayHit& h : hits) EXPECT_LT(h.face, 12);
+  const ClosestPointResult cp = caster.ClosestPoint({0.5, 0.5, 0.55});
+  EXPECT_EQ(cp.face, 12);
+  EXPECT_NEAR(cp.distance, 0.05, 1e-15);
+}
+
 TEST(RayCasterTest, RandomRaysMatchBruteForceInDouble) {
   // Far from the origin, so that float coordinates would be visibly inexact.
   const Mesh sphere = MakeTestIcosphere(0.1, 3, Vector3d(10.0, -5.0, 3.0));
   const RayCaster caster(sphere);
+  const FaceSpheres spheres(sphere);
   const Aabb box = sphere.CalcBoundingBox();
   const double scale = box.diagonal();
   Rng rng(20240611);
@@ -408,8 +446,7 @@ TEST(RayCasterTest, RandomRaysMatchBruteForceInDouble) {
     const Vector3d o = box.center() + 1.5 * scale * RandomUnit(rng);
     const Vector3d d = (RandomInBox(rng, box) - o).normalized();
     const auto got = caster.CastRay(o, d);
-    const BruteHit clear = BruteFirstHit(sphere, o, d, 1e-5);
-    const BruteHit loose = BruteFirstHit(sphere, o, d, -1e-5);
+    const auto [clear, loose] = BruteFirstHits(sphere, spheres, o, d, 1e-5);
     if (loose.face < 0) {
       EXPECT_FALSE(got.has_value()) << "ray " << i;
       continue;
@@ -465,6 +502,7 @@ TEST(RayCasterTest, RandomCastRayAllMatchesBruteForceHitSets) {
 TEST(RayCasterTest, ClosestPointMatchesBruteForce) {
   const Mesh sphere = MakeTestIcosphere(0.5, 3, Vector3d(3.0, 1.0, -2.0));
   const RayCaster caster(sphere);
+  const FaceSpheres spheres(sphere);
   Aabb box = sphere.CalcBoundingBox();
   box.min -= 0.5 * box.size();
   box.max += 0.5 * box.size();
@@ -472,7 +510,7 @@ TEST(RayCasterTest, ClosestPointMatchesBruteForce) {
   for (int i = 0; i < 10000; ++i) {
     const Vector3d p = RandomInBox(rng, box);
     const ClosestPointResult got = caster.ClosestPoint(p);
-    const auto [distance, point] = BruteClosest(sphere, p);
+    const auto [distance, point] = BruteClosest(sphere, spheres, p);
     ASSERT_NEAR(got.distance, distance, 1e-12) << i;
     EXPECT_LT((got.point - point).norm(), 1e-9) << i;
     EXPECT_NEAR((got.point - p).norm(), got.distance, 1e-15) << i;
@@ -585,6 +623,29 @@ TEST(RayCasterTest, ConcurrentQueriesMatchSequential) {
     EXPECT_EQ(parallel[i].closest_face, sequential[i].closest_face) << i;
     EXPECT_EQ(parallel[i].closest, sequential[i].closest) << i;
     EXPECT_EQ(parallel[i].inside, sequential[i].inside) << i;
+  }
+}
+
+TEST(RayCasterTest, RebuiltCasterBreaksTiesIdentically) {
+  // Rays aimed exactly at vertices hit 5–6 faces at the same distance; which
+  // one is reported must not change between builds (Embree's builder is
+  // deterministic), so that a seed gives the same grasps every run.
+  const Mesh sphere = MakeTestIcosphere(1.0, 3, Vector3d(0.5, 0.0, 0.0));
+  const Vector3d origin(3.0, 2.0, 1.0);
+  std::vector<int> first;
+  for (int build = 0; build < 5; ++build) {
+    const RayCaster caster(sphere);
+    std::vector<int> faces;
+    for (const Vector3d& v : sphere.vertices) {
+      const auto hit = caster.CastRay(origin, v - origin);
+      faces.push_back(hit ? hit->face : -1);
+      faces.push_back(caster.ClosestPoint(v + 0.01 * (v - Vector3d(0.5, 0, 0))).face);
+    }
+    if (build == 0) {
+      first = faces;
+    } else {
+      EXPECT_EQ(faces, first) << "build " << build;
+    }
   }
 }
 

@@ -21,8 +21,8 @@ TEST(GraspFramesTest, CountsAndOrderNearestComFirst) {
   opt.roll_steps = 2;
   opt.displacement_steps = 3;
   const auto frames = GenerateGraspFrames(box, mp, opt);
-  // 6 signed axes x (1 + 3 displacements) x 3 x 3 tilts x 2 rolls.
-  EXPECT_EQ(frames.size(), 6u * 4u * 9u * 2u);
+  // 6 signed axes x (COM + 2 division points; the middle one is the COM) x 3 x 3 tilts x 2 rolls.
+  EXPECT_EQ(frames.size(), 6u * 3u * 9u * 2u);
   double last = 0.0;
   for (const GraspFrame& f : frames) {
     EXPECT_GE(std::abs(f.displacement), last - 1e-15);

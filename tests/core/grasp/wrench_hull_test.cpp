@@ -2,8 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
+#include <algorithm>
 #include <cstdio>
+#include <vector>
 
 #include "core/grasp/qhull_epsilon.h"
 #include "core/grasp/quality.h"
@@ -12,35 +13,95 @@
 namespace imap::grasp {
 namespace {
 
-// Fast exact search vs a full Qhull hull on random 2..6-contact grasps.
-TEST(WrenchHullTest, DevAgreement) {
-  Rng rng(42);
-  QualityData data;
-  double max_diff = 0;
-  int fc = 0, n = 0, fallbacks = 0;
-  double t_fast = 0, t_qh = 0;
-  for (int it = 0; it < 500; ++it) {
-    const int nc = 3;
-    auto g = testing::MakeRandomGrasp(rng, nc);
-    const int count = NumPrimitiveWrenches(nc, g.params);
-    std::vector<Wrench> w(count);
+struct Agreement {
+  int grasps = 0;
+  int force_closure = 0;
+  int fc_mismatch = 0;
+  int fallbacks = 0;
+  double max_diff = 0.0;
+};
+
+// Fast exact search vs a full Qhull hull on `count` random grasps of [min_c, max_c] contacts.
+Agreement CompareWithQhull(std::uint64_t seed, int count, int min_c, int max_c) {
+  Rng rng(seed);
+  WrenchHullData data;
+  Agreement a;
+  std::vector<Wrench> w;
+  for (int it = 0; it < count; ++it) {
+    const int nc = min_c + static_cast<int>(rng.UniformIndex(max_c - min_c + 1));
+    const testing::RandomGrasp g = testing::MakeRandomGrasp(rng, nc);
+    w.resize(NumPrimitiveWrenches(nc, g.params));
     CalcPrimitiveWrenches(g.contacts, g.params, w);
-    auto t0 = std::chrono::steady_clock::now();
-    const HullMargin a = CalcWrenchHullMargin(w, HullMode::kEpsilon, data.hull);
-    auto t1 = std::chrono::steady_clock::now();
-    const HullMargin b = CalcWrenchHullMarginQhull(w, getenv("QOPT") ? getenv("QOPT") : "Qt");
-    auto t2 = std::chrono::steady_clock::now();
-    t_fast += std::chrono::duration<double>(t1 - t0).count();
-    t_qh += std::chrono::duration<double>(t2 - t1).count();
-    max_diff = std::max(max_diff, std::abs(a.epsilon - b.epsilon));
-    fc += b.force_closure;
-    fallbacks += a.used_fallback;
-    ++n;
-    if (std::abs(a.epsilon - b.epsilon) > 1e-9) std::printf("it %d: fast %.12f qhull %.12f facets %d/%d\n", it, a.epsilon, b.epsilon, a.num_facets, b.num_facets);
+    const HullMargin fast = CalcWrenchHullMargin(w, HullMode::kEpsilon, data);
+    const HullMargin fc_only = CalcWrenchHullMargin(w, HullMode::kForceClosureOnly, data);
+    const HullMargin ref = CalcWrenchHullMarginQhull(w);
+    const double diff = std::abs(fast.epsilon - ref.epsilon);
+    // A force-closure verdict may differ only for grasps within 1e-9 of the boundary.
+    const bool marginal = std::max(fast.epsilon, ref.epsilon) < 1e-9;
+    if (!marginal && (fast.force_closure != ref.force_closure || fc_only.force_closure != ref.force_closure))
+      ++a.fc_mismatch;
+    if (diff > 1e-9)
+      ADD_FAILURE() << "seed " << seed << " grasp " << it << ": fast " << fast.epsilon << " qhull " << ref.epsilon;
+    a.max_diff = std::max(a.max_diff, diff);
+    a.force_closure += ref.force_closure;
+    a.fallbacks += fast.used_fallback;
+    ++a.grasps;
   }
-  std::printf("n=%d fc=%d maxdiff=%.3e fallbacks=%d fast %.2f us qhull %.2f us\n", n, fc, max_diff, fallbacks,
-              1e6 * t_fast / n, 1e6 * t_qh / n);
+  std::printf("seed %llu: %d grasps (%d force closure), max |d eps| = %.3g, fallbacks %d\n",
+              static_cast<unsigned long long>(seed), a.grasps, a.force_closure, a.max_diff, a.fallbacks);
+  return a;
 }
+
+TEST(WrenchHullTest, MatchesQhullOnRandomGrasps) {
+  const Agreement a = CompareWithQhull(1, 500, 2, 4);
+  EXPECT_EQ(a.fc_mismatch, 0);
+  EXPECT_LT(a.max_diff, 1e-9);
+  EXPECT_GT(a.force_closure, 50);  // the sample exercises both outcomes
+  EXPECT_LT(a.force_closure, 450);
+}
+
+TEST(WrenchHullTest, RankDeficientWrenchesAreNotForceClosure) {
+  // 30 wrenches with zero torque: they span only 3 dimensions.
+  Rng rng(3);
+  std::vector<Wrench> w(30);
+  for (Wrench& x : w) x << rng.Normal(), rng.Normal(), rng.Normal(), 0, 0, 0;
+  WrenchHullData data;
+  const HullMargin m = CalcWrenchHullMargin(w, HullMode::kEpsilon, data);
+  EXPECT_FALSE(m.force_closure);
+  EXPECT_EQ(m.epsilon, 0.0);
+  EXPECT_FALSE(CalcWrenchHullMargin(std::span<const Wrench>(w.data(), 3), HullMode::kEpsilon, data).force_closure);
+}
+
+TEST(WrenchHullTest, OriginOnAFacetIsNotForceClosure) {
+  // The 12 vertices +-e_i of the cross-polytope have epsilon 1/sqrt(6); shifting them by the
+  // facet normal's length puts the origin exactly on a facet.
+  std::vector<Wrench> w;
+  for (int i = 0; i < 6; ++i)
+    for (double s : {1.0, -1.0}) w.push_back(s * Wrench::Unit(i));
+  WrenchHullData data;
+  const HullMargin m = CalcWrenchHullMargin(w, HullMode::kEpsilon, data);
+  ASSERT_TRUE(m.force_closure);
+  EXPECT_NEAR(m.epsilon, 1.0 / std::sqrt(6.0), 1e-14);
+  const Wrench shift = Wrench::Constant(1.0 / 6.0);  // the facet x_1+..+x_6 = 1 passes through it
+  for (Wrench& x : w) x -= shift;
+  EXPECT_FALSE(CalcWrenchHullMargin(w, HullMode::kEpsilon, data).force_closure);
+  EXPECT_FALSE(CalcWrenchHullMargin(w, HullMode::kForceClosureOnly, data).force_closure);
+  EXPECT_FALSE(CalcWrenchHullMarginQhull(w).force_closure);
+}
+
+// The large comparison (>= 100k grasps) runs as 20 ctest shards named "...Oracle...", so that
+// `ctest -E Oracle` skips it (Qhull needs ~3 ms per 3-contact hull: ~6 min of CPU in all).
+class WrenchHullOracleTest : public ::testing::TestWithParam<int> {};
+
+TEST_P(WrenchHullOracleTest, MatchesQhull) {
+  const int shard = GetParam();
+  // Shards 0-13: 3 contacts (the planner's case); 14-19: 2..8 contacts.
+  const Agreement a = shard < 14 ? CompareWithQhull(1000 + shard, 5000, 3, 3) : CompareWithQhull(1000 + shard, 5000, 2, 8);
+  EXPECT_EQ(a.fc_mismatch, 0);
+  EXPECT_LT(a.max_diff, 1e-9);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shards, WrenchHullOracleTest, ::testing::Range(0, 20));
 
 }  // namespace
 }  // namespace imap::grasp

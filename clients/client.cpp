@@ -1,0 +1,250 @@
+#include "clients/client.h"
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/read_until.hpp>
+#include <boost/asio/streambuf.hpp>
+#include <boost/asio/write.hpp>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "protocol/error_codes.h"
+
+namespace imap {
+
+namespace asio = boost::asio;
+using asio::ip::tcp;
+
+struct Client::Impl {
+  explicit Impl(ClientOptions o) : options(std::move(o)), socket(io) {}
+
+  ClientOptions options;
+  asio::io_context io;
+  tcp::socket socket;
+  std::string buffer;  // bytes read past the last line
+  int64_t next_id = 1;
+  std::deque<protocol::Response> stashed;  // replies read while waiting for another id
+
+  // Runs the io_context until `done` or the timeout (0 = none); false on timeout.
+  bool RunUntil(const bool& done, std::chrono::milliseconds timeout) {
+    io.restart();
+    if (timeout.count() <= 0) {
+      while (!done && io.run_one() > 0) {
+      }
+    } else {
+      const auto until = std::chrono::steady_clock::now() + timeout;
+      while (!done && io.run_one_until(until) > 0) {
+      }
+    }
+    if (done) return true;
+    boost::system::error_code ignored;
+    socket.cancel(ignored);
+    io.restart();
+    io.run();  // let the cancelled operation complete
+    return false;
+  }
+
+  void Connect() {
+    tcp::resolver resolver(io);
+    boost::system::error_code ec;
+    const auto endpoints = resolver.resolve(options.host, std::to_string(options.port), ec);
+    if (ec) throw ConnectionError("cannot resolve " + options.host + ": " + ec.message());
+    bool done = false;
+    boost::system::error_code connect_ec;
+    asio::async_connect(socket, endpoints, [&](const boost::system::error_code& e, const tcp::endpoint&) {
+      connect_ec = e;
+      done = true;
+    });
+    if (!RunUntil(done, options.connect_timeout))
+      throw ConnectionError("connect to " + options.host + ":" + std::to_string(options.port) + " timed out");
+    if (connect_ec)
+      throw ConnectionError("cannot connect to " + options.host + ":" + std::to_string(options.port) + ": " +
+                            connect_ec.message());
+    socket.set_option(tcp::no_delay(true), ec);
+  }
+
+  void WriteLine(std::string_view line) {
+    std::string out(line);
+    if (out.empty() || out.back() != '\n') out.push_back('\n');
+    boost::system::error_code ec;
+    asio::write(socket, asio::buffer(out), ec);
+    if (ec) throw ConnectionError("write failed: " + ec.message());
+  }
+
+  std::string ReadLine() {
+    bool done = false;
+    boost::system::error_code read_ec;
+    std::size_t n = 0;
+    asio::async_read_until(socket, asio::dynamic_buffer(buffer, options.max_line_bytes + 1), '\n',
+                           [&](const boost::system::error_code& e, std::size_t bytes) {
+                             read_ec = e;
+                             n = bytes;
+                             done = true;
+                           });
+    if (!RunUntil(done, options.reply_timeout)) throw ConnectionError("no reply within the reply timeout");
+    if (read_ec == asio::error::eof) throw ConnectionError("the server closed the connection");
+    if (read_ec == asio::error::not_found) throw ConnectionError("reply line longer than max_line_bytes");
+    if (read_ec) throw ConnectionError("read failed: " + read_ec.message());
+    std::string line = buffer.substr(0, n - 1);
+    buffer.erase(0, n);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    return line;
+  }
+
+  protocol::Response ReadResponse() {
+    if (!stashed.empty()) {
+      protocol::Response r = std::move(stashed.front());
+      stashed.pop_front();
+      return r;
+    }
+    const std::string line = ReadLine();
+    const Json message = Json::parse(line, nullptr, /*allow_exceptions=*/false);
+    if (message.is_discarded()) throw ConnectionError("the server sent invalid JSON: " + line.substr(0, 200));
+    std::string why;
+    auto response = protocol::ParseResponse(message, &why);
+    if (!response) throw ConnectionError("the server sent a non-response (" + why + "): " + line.substr(0, 200));
+    return std::move(*response);
+  }
+
+  Json Request(int64_t id, std::string_view method, Json params, std::optional<double> timeout_ms) const {
+    Json req = protocol::MakeRequest(id, method, std::move(params));
+    if (!options.token.empty()) req["auth"] = options.token;
+    if (timeout_ms) req["timeout_ms"] = *timeout_ms;
+    return req;
+  }
+};
+
+namespace {
+Json ResultOrThrow(protocol::Response&& r) {
+  if (r.error) throw RpcError(r.error->code, r.error->message, r.error->data);
+  return std::move(*r.result);
+}
+
+template <typename T>
+std::optional<T> Opt(const Json& j, const char* key) {
+  const auto it = j.find(key);
+  if (it == j.end() || it->is_null()) return std::nullopt;
+  return it->get<T>();
+}
+
+protocol::Vec3 V3(const Json& j) { return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()}; }
+}  // namespace
+
+protocol::ObjectSpec ObjectFromLocalFile(const std::string& path) {
+  const auto dot = path.rfind('.');
+  std::string ext = dot == std::string::npos ? "" : path.substr(dot + 1);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != "stl" && ext != "obj" && ext != "ply" && ext != "off" && ext != "glb")
+    throw std::runtime_error(path + ": unsupported mesh extension (stl, obj, ply, off, glb)");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  protocol::ObjectSpec spec;
+  spec.kind = protocol::ObjectSpec::Kind::kData;
+  spec.data = bytes.str();
+  spec.format = ext;
+  return spec;
+}
+
+Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>(std::move(options))) { impl_->Connect(); }
+Client::~Client() = default;
+Client::Client(Client&&) noexcept = default;
+Client& Client::operator=(Client&&) noexcept = default;
+
+const ClientOptions& Client::options() const { return impl_->options; }
+
+int64_t Client::send(std::string_view method, Json params, std::optional<double> timeout_ms) {
+  const int64_t id = impl_->next_id++;
+  impl_->WriteLine(protocol::ToLine(impl_->Request(id, method, std::move(params), timeout_ms)));
+  return id;
+}
+
+protocol::Response Client::receive() { return impl_->ReadResponse(); }
+
+Json Client::call(std::string_view method, Json params, std::optional<double> timeout_ms) {
+  const int64_t id = send(method, std::move(params), timeout_ms);
+  // Replies to earlier pipelined sends may come first: keep them for receive().
+  std::deque<protocol::Response> others;
+  for (;;) {
+    protocol::Response r = impl_->ReadResponse();
+    if (r.id == Json(id)) {
+      for (auto it = others.rbegin(); it != others.rend(); ++it) impl_->stashed.push_front(std::move(*it));
+      return ResultOrThrow(std::move(r));
+    }
+    if (r.id.is_null() && r.error)  // a connection-level error (e.g. request too large)
+      throw RpcError(r.error->code, r.error->message, r.error->data);
+    others.push_back(std::move(r));
+  }
+}
+
+std::vector<Outcome> Client::call_many(const std::vector<Call>& calls, std::size_t window) {
+  if (window == 0) window = 1;
+  std::vector<Outcome> outcomes(calls.size());
+  std::map<int64_t, std::size_t> pending;  // id -> index
+  std::size_t next = 0;
+  while (next < calls.size() || !pending.empty()) {
+    while (next < calls.size() && pending.size() < window) {
+      pending[send(calls[next].method, calls[next].params, calls[next].timeout_ms)] = next;
+      ++next;
+    }
+    protocol::Response r = impl_->ReadResponse();
+    if (!r.id.is_number_integer() || !pending.count(r.id.get<int64_t>())) {
+      if (r.error) throw RpcError(r.error->code, r.error->message, r.error->data);
+      throw ConnectionError("reply with an unexpected id " + r.id.dump());
+    }
+    const auto it = pending.find(r.id.get<int64_t>());
+    outcomes[it->second] = Outcome{std::move(r.result), std::move(r.error)};
+    pending.erase(it);
+  }
+  return outcomes;
+}
+
+StatusReply Client::status() {
+  StatusReply s;
+  s.raw = call("Status");
+  s.version = s.raw.value("version", "");
+  s.protocol = s.raw.value("protocol", "");
+  s.uptime_s = s.raw.value("uptime_s", 0.0);
+  s.workers = s.raw.value("workers", 0);
+  if (s.raw.contains("methods")) s.methods = s.raw["methods"].get<std::vector<std::string>>();
+  if (const auto scene = s.raw.find("scene"); scene != s.raw.end() && scene->is_object()) {
+    s.scene_name = Opt<std::string>(*scene, "name");
+    s.robots = scene->value("robots", std::vector<std::string>{});
+    s.objects = scene->value("objects", std::vector<std::string>{});
+    s.supports = scene->value("supports", std::vector<std::string>{});
+  }
+  return s;
+}
+
+InspectReply Client::inspect(const protocol::ObjectSpec& object, double density, std::optional<double> timeout_ms) {
+  InspectReply r;
+  r.raw = call("Inspect", Json{{"object", protocol::ToJson(object)}, {"density", density}}, timeout_ms);
+  const Json& j = r.raw;
+  r.closed = j.at("closed").get<bool>();
+  r.oriented = j.at("oriented").get<bool>();
+  r.components = j.at("components").get<int>();
+  r.genus = Opt<int>(j, "genus");
+  r.triangles = j.at("triangles").get<int>();
+  r.vertices = j.at("vertices").get<int>();
+  r.bbox_min = V3(j.at("bbox").at("min"));
+  r.bbox_max = V3(j.at("bbox").at("max"));
+  r.volume = Opt<double>(j, "volume");
+  if (!j.at("center_of_mass").is_null()) r.center_of_mass = V3(j["center_of_mass"]);
+  if (!j.at("inertia").is_null())
+    r.inertia = std::array<protocol::Vec3, 3>{V3(j["inertia"][0]), V3(j["inertia"][1]), V3(j["inertia"][2])};
+  if (!j.at("principal_moments").is_null()) r.principal_moments = V3(j["principal_moments"]);
+  r.hull_volume = j.at("hull_volume").get<double>();
+  r.issues = j.at("issues").get<std::vector<std::string>>();
+  return r;
+}
+
+void Client::cancel(int64_t id) { call("Cancel", Json{{"id", id}}); }
+
+void Client::send_line(std::string_view line) { impl_->WriteLine(line); }
+std::string Client::read_line() { return impl_->ReadLine(); }
+
+}  // namespace imap

@@ -1,0 +1,139 @@
+#pragma once
+/// @file
+/// imap::Client — a small synchronous client for imapd (JSON-RPC 2.0, one message per
+/// line over TCP). One Client is one connection and is not thread-safe: use one per
+/// thread. Many requests can be pipelined on one connection (send/receive, call_many).
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "protocol/message.h"
+#include "protocol/wire_types.h"
+
+namespace imap {
+
+using Json = nlohmann::json;
+
+/// The server answered with a JSON-RPC error (codes: protocol/error_codes.h).
+class RpcError : public std::runtime_error {
+ public:
+  RpcError(int code, const std::string& message, Json data = nullptr)
+      : std::runtime_error(message), code_(code), data_(std::move(data)) {}
+  int code() const { return code_; }
+  /// Optional extra information (null when absent).
+  const Json& data() const { return data_; }
+
+ private:
+  int code_;
+  Json data_;
+};
+
+/// Connecting failed, the connection broke, or the server sent something that is not a
+/// response; the Client is unusable afterwards.
+class ConnectionError : public std::runtime_error {
+ public:
+  explicit ConnectionError(const std::string& what) : std::runtime_error(what) {}
+};
+
+/// Where and how to connect.
+struct ClientOptions {
+  std::string host = "127.0.0.1";
+  uint16_t port = 7070;
+  std::string token;  ///< sent as "auth" on every request when non-empty
+  std::chrono::milliseconds connect_timeout{5000};
+  /// Longest wait for a reply; 0 = wait forever (the server's deadline still applies).
+  std::chrono::milliseconds reply_timeout{0};
+  std::size_t max_line_bytes = 64u << 20;  ///< longest accepted reply line
+};
+
+/// One call of a pipelined batch.
+struct Call {
+  std::string method;
+  Json params = Json::object();
+  std::optional<double> timeout_ms;  ///< the request's deadline [ms]; the server default when absent
+};
+
+/// The outcome of one call: exactly one of result / error.
+struct Outcome {
+  std::optional<Json> result;
+  std::optional<protocol::ErrorObject> error;
+  bool ok() const { return result.has_value(); }
+};
+
+/// Typed Status reply.
+struct StatusReply {
+  std::string version;
+  std::string protocol;
+  double uptime_s = 0.0;
+  int workers = 0;
+  std::vector<std::string> methods;
+  std::optional<std::string> scene_name;
+  std::vector<std::string> robots, objects, supports;
+  Json raw;  ///< the full result
+};
+
+/// Typed Inspect reply (world frame, SI units). Mass properties are absent for a mesh that
+/// is not a closed outward solid.
+struct InspectReply {
+  bool closed = false, oriented = false;
+  int components = 0;
+  std::optional<int> genus;
+  int triangles = 0, vertices = 0;
+  protocol::Vec3 bbox_min{}, bbox_max{};
+  std::optional<double> volume;                ///< [m^3]
+  std::optional<protocol::Vec3> center_of_mass;  ///< [m]
+  std::optional<std::array<protocol::Vec3, 3>> inertia;  ///< rows, about the COM [kg m^2]
+  std::optional<protocol::Vec3> principal_moments;
+  double hull_volume = 0.0;  ///< [m^3]
+  std::vector<std::string> issues;
+  Json raw;
+};
+
+/// An object spec for a local mesh file, sent inline as {"data": base64, "format": ext}.
+/// Throws std::runtime_error when the file cannot be read or has no supported extension.
+protocol::ObjectSpec ObjectFromLocalFile(const std::string& path);
+
+class Client {
+ public:
+  /// Connects; throws ConnectionError after `options.connect_timeout`.
+  explicit Client(ClientOptions options);
+  ~Client();
+  Client(Client&&) noexcept;
+  Client& operator=(Client&&) noexcept;
+
+  /// Sends one request and waits for its reply. Returns the result; throws RpcError.
+  Json call(std::string_view method, Json params = Json::object(), std::optional<double> timeout_ms = {});
+
+  /// Pipelining: sends a request without waiting; returns its id.
+  int64_t send(std::string_view method, Json params = Json::object(), std::optional<double> timeout_ms = {});
+  /// The next reply, whatever its id (replies come in completion order).
+  protocol::Response receive();
+  /// Runs `calls` pipelined with at most `window` in flight; outcomes in input order.
+  std::vector<Outcome> call_many(const std::vector<Call>& calls, std::size_t window = 32);
+
+  /// Typed helpers for the offered methods.
+  StatusReply status();
+  InspectReply inspect(const protocol::ObjectSpec& object, double density = 1.0,
+                       std::optional<double> timeout_ms = {});
+  /// Cancels request `id` of this connection; throws RpcError(kNotFound) when none.
+  void cancel(int64_t id);
+
+  /// Low level, for tools and tests: writes `line` (a newline is added) / reads one line.
+  void send_line(std::string_view line);
+  std::string read_line();
+
+  const ClientOptions& options() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace imap

@@ -1,0 +1,11 @@
+# Builds inside the IMAP tree (CI) and stand-alone against an installed IMAP:
+#   cmake -S clients/examples -B build-example -DCMAKE_PREFIX_PATH=<prefix>
+cmake_minimum_required(VERSION 3.25)
+if(NOT TARGET imap::client)
+  project(imap_examples LANGUAGES CXX)
+  set(CMAKE_CXX_STANDARD 20)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  find_package(imap REQUIRED)
+endif()
+add_executable(imap_demo imap_demo.cpp)
+target_link_libraries(imap_demo PRIVATE imap::client)

@@ -1,0 +1,384 @@
+#include "core/geometry/hull.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <unordered_map>
+#include <utility>
+
+// Qhull's reentrant C API. (Debian 12's qhullcpp headers, orgQhull::Qhull, do not
+// compile as C++20 — template-id constructors, DR 2237 — so we call qhull_r directly;
+// it reports errors by return code, never exits, and writes only to the FILE* we pass.)
+extern "C" {
+#include <libqhull_r/qhull_ra.h>
+}
+
+#include "core/common/check.h"
+#include "core/geometry/mass_properties.h"
+
+namespace imap::geometry {
+namespace {
+
+// Qhull's triangulated output: oriented triangles (input point ids), each
+// tagged with the merged planar facet ("group") it came from.
+struct RawHull {
+  std::vector<std::array<int, 3>> triangles;
+  std::vector<int> group_of_triangle;
+  std::vector<Eigen::Vector4d> planes;  // per group: (n, d), n·x = d
+};
+
+// Throws InvalidArgument unless `points` spans 3-D by more than `tol` [m]:
+// farthest point from p0, then from the line, then from the plane.
+void CheckSpans3d(const std::vector<Eigen::Vector3d>& points, double tol) {
+  const Eigen::Vector3d& p0 = points[0];
+  auto farthest = [&](auto&& distance) {
+    int best = 0;
+    double best_d = -1.0;
+    for (int i = 0; i < static_cast<int>(points.size()); ++i) {
+      const double d = distance(points[i]);
+      if (d > best_d) best = i, best_d = d;
+    }
+    return std::pair(best, best_d);
+  };
+  const auto [i1, d1] = farthest([&](const Eigen::Vector3d& p) { return (p - p0).norm(); });
+  IMAP_CHECK_ARG(d1 > tol, fmt::format("convex hull needs 4 non-coplanar points; all {} points coincide",
+                                       points.size()));
+  const Eigen::Vector3d u = (points[i1] - p0) / d1;
+  const auto [i2, d2] = farthest([&](const Eigen::Vector3d& p) { return (p - p0).cross(u).norm(); });
+  IMAP_CHECK_ARG(d2 > tol, fmt::format("convex hull needs 4 non-coplanar points; all {} points are collinear",
+                                       points.size()));
+  const Eigen::Vector3d n = u.cross(points[i2] - p0).normalized();
+  const auto [i3, d3] = farthest([&](const Eigen::Vector3d& p) { return std::abs((p - p0).dot(n)); });
+  IMAP_CHECK_ARG(d3 > tol,
+                 fmt::format("convex hull needs 4 non-coplanar points; all {} points are coplanar (within {} m)",
+                             points.size(), tol));
+}
+
+// Collects what Qhull writes to its error stream (an in-memory FILE*).
+class MemoryStream {
+ public:
+  MemoryStream() : file_(open_memstream(&buffer_, &size_)) {}
+  ~MemoryStream() {
+    if (file_ != nullptr) std::fclose(file_);
+    std::free(buffer_);
+  }
+  MemoryStream(const MemoryStream&) = delete;
+  MemoryStream& operator=(const MemoryStream&) = delete;
+  FILE* file() const { return file_; }
+  std::string Text() {
+    if (file_ != nullptr) std::fflush(file_);
+    return buffer_ != nullptr ? std::string(buffer_, size_) : std::string();
+  }
+
+ private:
+  char* buffer_ = nullptr;
+  size_t size_ = 0;
+  FILE* file_ = nullptr;
+};
+
+// One Qhull run; frees Qhull's memory however it ends.
+class QhullRun {
+ public:
+  explicit QhullRun(FILE* err) { qh_zero(&qh_, err); }
+  ~QhullRun() {
+    qh_freeqhull(&qh_, !qh_ALL);
+    int curlong = 0, totlong = 0;
+    qh_memfreeshort(&qh_, &curlong, &totlong);
+  }
+  QhullRun(const QhullRun&) = delete;
+  QhullRun& operator=(const QhullRun&) = delete;
+  qhT* qh() { return &qh_; }
+
+ private:
+  qhT qh_;
+};
+
+RawHull RunQhull(const std::vector<Eigen::Vector3d>& points, double tol) {
+  std::vector<coordT> coords(3 * points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    for (int k = 0; k < 3; ++k) coords[3 * i + k] = points[i][k];
+  }
+  // Qt: triangulated output; C-tol: pre-merge facets coplanar within tol.
+  std::string command = fmt::format("qhull Qt C-{:.17g}", tol);
+  MemoryStream err;
+  QhullRun run(err.file() != nullptr ? err.file() : stderr);
+  qhT* qh = run.qh();
+  const int exitcode = qh_new_qhull(qh, 3, static_cast<int>(points.size()), coords.data(), False,
+                                    command.data(), nullptr, err.file());
+  if (exitcode != 0) {
+    // Qhull's first line names the error (e.g. "QH6154 ... Initial simplex is flat ...").
+    std::string message = err.Text();
+    message = message.substr(0, message.find('\n'));
+    while (!message.empty() && std::isspace(static_cast<unsigned char>(message.back()))) message.pop_back();
+    throw InvalidArgument(
+        fmt::format("convex hull of {} points failed (Qhull code {}): {}", points.size(), exitcode, message));
+  }
+  RawHull raw;
+  std::map<unsigned, int> group_of_owner;
+  facetT* facet = nullptr;
+  FORALLfacets {
+    const facetT* owner = facet->tricoplanar && facet->f.triowner != nullptr ? facet->f.triowner : facet;
+    const auto [it, inserted] = group_of_owner.emplace(owner->id, static_cast<int>(raw.planes.size()));
+    if (inserted) {
+      // Qhull's hyperplane: n·x + offset = 0, n unit and outward.
+      raw.planes.emplace_back(owner->normal[0], owner->normal[1], owner->normal[2], -owner->offset);
+    }
+    IMAP_DEMAND(qh_setsize(qh, facet->vertices) == 3);
+    std::array<int, 3> t;
+    for (int k = 0; k < 3; ++k) {
+      t[k] = qh_pointid(qh, static_cast<vertexT*>(facet->vertices->e[k].p)->point);
+    }
+    // A simplicial facet's orientation is its toporient flag (qh_facet3vertex);
+    // which way round is fixed below from the best-conditioned triangle.
+    if (facet->toporient) std::swap(t[0], t[1]);
+    raw.triangles.push_back(t);
+    raw.group_of_triangle.push_back(it->second);
+  }
+  // Orientation is consistent across the hull; make it counter-clockwise seen
+  // from outside by checking the largest triangle against its outward normal.
+  double best_area = -1.0, best_dot = 0.0;
+  for (size_t f = 0; f < raw.triangles.size(); ++f) {
+    const auto& t = raw.triangles[f];
+    const Eigen::Vector3d cross = (points[t[1]] - points[t[0]]).cross(points[t[2]] - points[t[0]]);
+    if (cross.norm() > best_area) {
+      best_area = cross.norm();
+      best_dot = cross.dot(raw.planes[raw.group_of_triangle[f]].head<3>());
+    }
+  }
+  if (best_dot < 0.0) {
+    for (auto& t : raw.triangles) std::swap(t[0], t[1]);
+  }
+  return raw;
+}
+
+// Directed edge key.
+uint64_t EdgeKey(int a, int b) { return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b); }
+
+// Whether every directed edge of `triangles` appears once and its reverse once.
+bool IsClosedManifold(const std::vector<Mesh::Triangle>& triangles) {
+  std::unordered_map<uint64_t, int> count;
+  count.reserve(3 * triangles.size());
+  for (const Mesh::Triangle& t : triangles) {
+    for (int k = 0; k < 3; ++k) {
+      if (++count[EdgeKey(t[k], t[(k + 1) % 3])] > 1) return false;
+    }
+  }
+  for (const auto& [key, c] : count) {
+    if (!count.contains((key << 32) | (key >> 32))) return false;
+  }
+  return true;
+}
+
+// Per planar facet its outline (counter-clockwise about n), or empty when the
+// facet's boundary is not one simple loop (then the raw triangulation is kept).
+std::vector<std::vector<int>> FacetOutlines(const RawHull& raw) {
+  const int num_groups = static_cast<int>(raw.planes.size());
+  std::vector<std::vector<std::array<int, 3>>> tris(num_groups);
+  for (size_t t = 0; t < raw.triangles.size(); ++t) tris[raw.group_of_triangle[t]].push_back(raw.triangles[t]);
+  std::vector<std::vector<int>> outlines(num_groups);
+  for (int g = 0; g < num_groups; ++g) {
+    std::unordered_map<uint64_t, int> edges;
+    for (const auto& t : tris[g]) {
+      for (int k = 0; k < 3; ++k) edges[EdgeKey(t[k], t[(k + 1) % 3])] = 1;
+    }
+    std::map<int, int> next;  // boundary edges: start -> end (ordered for determinism)
+    bool simple = true;
+    for (const auto& t : tris[g]) {
+      for (int k = 0; k < 3; ++k) {
+        const int a = t[k], b = t[(k + 1) % 3];
+        if (edges.contains(EdgeKey(b, a))) continue;
+        simple = simple && next.emplace(a, b).second;
+      }
+    }
+    if (!simple || next.size() < 3) continue;
+    std::vector<int> loop = {next.begin()->first};
+    while (loop.size() <= next.size()) {
+      const auto it = next.find(loop.back());
+      if (it == next.end() || it->second == loop.front()) break;
+      loop.push_back(it->second);
+    }
+    if (loop.size() == next.size() && next.at(loop.back()) == loop.front()) outlines[g] = std::move(loop);
+  }
+  return outlines;
+}
+
+double DistanceToLine(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d ab = b - a;
+  const double len = ab.norm();
+  return len > 0.0 ? (p - a).cross(ab).norm() / len : (p - a).norm();
+}
+
+// Builds the hull mesh from the extreme points only: a vertex is dropped when it
+// is collinear with its outline neighbours in every facet outline containing it
+// (or lies on no outline: interior to a merged facet); each outline is then fanned.
+// Falls back to Qhull's triangulation when the result would not be a closed manifold.
+void BuildHullMesh(const RawHull& raw, const std::vector<Eigen::Vector3d>& points, double tol,
+                   ConvexHull& hull, std::vector<std::vector<int>>& outlines) {
+  outlines = FacetOutlines(raw);
+  const int num_groups = static_cast<int>(raw.planes.size());
+  const int n = static_cast<int>(points.size());
+  std::vector<int> on_outlines(n, 0), collinear(n, 0);
+  for (const auto& loop : outlines) {
+    const int m = static_cast<int>(loop.size());
+    for (int k = 0; k < m; ++k) {
+      const int v = loop[k], u = loop[(k + m - 1) % m], w = loop[(k + 1) % m];
+      ++on_outlines[v];
+      if (DistanceToLine(points[v], points[u], points[w]) <= tol) ++collinear[v];
+    }
+  }
+  std::vector<Mesh::Triangle> triangles;
+  std::vector<int> facet_of_triangle;
+  bool ok = std::all_of(outlines.begin(), outlines.end(), [](const auto& l) { return !l.empty(); });
+  for (int g = 0; ok && g < num_groups; ++g) {
+    std::vector<int> kept;
+    for (const int v : outlines[g]) {
+      if (on_outlines[v] > collinear[v]) kept.push_back(v);
+    }
+    ok = kept.size() >= 3;
+    // Every dropped vertex must lie on the segment between its kept neighbours.
+    for (size_t k = 0, j = 0; ok && k < outlines[g].size(); ++k) {
+      const int v = outlines[g][k];
+      if (v == kept[j % kept.size()]) {
+        ++j;
+        continue;
+      }
+      const int u = kept[(j + kept.size() - 1) % kept.size()], w = kept[j % kept.size()];
+      ok = DistanceToLine(points[v], points[u], points[w]) <= tol;
+    }
+    for (size_t k = 1; ok && k + 1 < kept.size(); ++k) {
+      triangles.emplace_back(kept[0], kept[k], kept[k + 1]);
+      facet_of_triangle.push_back(g);
+    }
+    outlines[g] = std::move(kept);
+  }
+  if (!ok || !IsClosedManifold(triangles)) {
+    triangles.clear();
+    facet_of_triangle = raw.group_of_triangle;
+    for (const auto& t : raw.triangles) triangles.emplace_back(t[0], t[1], t[2]);
+    outlines.assign(num_groups, {});
+  }
+  // Compact to the used points, ascending.
+  std::vector<int> new_index(n, -1);
+  for (const auto& t : triangles) {
+    for (int k = 0; k < 3; ++k) new_index[t[k]] = 0;
+  }
+  for (int i = 0, next = 0; i < n; ++i) {
+    if (new_index[i] == 0) {
+      new_index[i] = next++;
+      hull.mesh.vertices.push_back(points[i]);
+    }
+  }
+  for (auto& t : triangles) t = Mesh::Triangle(new_index[t[0]], new_index[t[1]], new_index[t[2]]);
+  hull.mesh.triangles = std::move(triangles);
+  hull.facet_of_triangle = std::move(facet_of_triangle);
+  hull.planes = raw.planes;
+}
+
+ConvexHull HullOfPoints(const std::vector<Eigen::Vector3d>& points, double tol,
+                        std::vector<std::vector<int>>& outlines) {
+  IMAP_CHECK_ARG(points.size() >= 4,
+                 fmt::format("convex hull needs >= 4 non-coplanar points, got {} points", points.size()));
+  for (size_t i = 0; i < points.size(); ++i) {
+    IMAP_CHECK_ARG(points[i].allFinite(), fmt::format("point {} is not finite", i));
+  }
+  CheckSpans3d(points, std::max(tol, 0.0));
+  ConvexHull hull;
+  hull.tolerance = tol;
+  BuildHullMesh(RunQhull(points, tol), points, tol, hull, outlines);
+  hull.volume = CalcSignedVolume(hull.mesh);
+  hull.mesh_faces_on_facet.assign(hull.planes.size(), {});
+  return hull;
+}
+
+double DefaultTolerance(const std::vector<Eigen::Vector3d>& points) {
+  Aabb box;
+  for (const auto& p : points) box.Extend(p);
+  return 1e-9 * box.diagonal();
+}
+
+}  // namespace
+
+ConvexHull CalcConvexHull(const Mesh& mesh, double coplanar_tolerance) {
+  IMAP_CHECK_ARG(!mesh.empty(), fmt::format("mesh has no triangles ({} vertices)", mesh.num_vertices()));
+  IMAP_CHECK_ARG(std::isfinite(coplanar_tolerance),
+                 fmt::format("coplanar_tolerance must be finite, got {}", coplanar_tolerance));
+  const int nv = mesh.num_vertices();
+  // Hull of the referenced vertices; `source[i]` is the mesh vertex of point i.
+  std::vector<int> point_of_vertex(nv, -1);
+  for (int f = 0; f < mesh.num_triangles(); ++f) {
+    const Mesh::Triangle& t = mesh.triangles[f];
+    IMAP_CHECK_ARG((t.array() >= 0).all() && (t.array() < nv).all(),
+                   fmt::format("mesh.triangles[{}] = ({}, {}, {}) indexes outside the {} vertices", f, t[0],
+                               t[1], t[2], nv));
+    for (int k = 0; k < 3; ++k) point_of_vertex[t[k]] = 0;
+  }
+  std::vector<Eigen::Vector3d> points;
+  for (int v = 0; v < nv; ++v) {
+    if (point_of_vertex[v] == 0) {
+      point_of_vertex[v] = static_cast<int>(points.size());
+      points.push_back(mesh.vertices[v]);
+    }
+  }
+  const double tol = coplanar_tolerance >= 0.0 ? coplanar_tolerance : DefaultTolerance(points);
+  std::vector<std::vector<int>> outlines;
+  ConvexHull hull = HullOfPoints(points, tol, outlines);
+
+  // Facets each point lies on (within tol): CSR over points, O(points * facets).
+  const int num_facets = static_cast<int>(hull.planes.size());
+  std::vector<double> nx(num_facets), ny(num_facets), nz(num_facets), d(num_facets);
+  for (int p = 0; p < num_facets; ++p) {
+    nx[p] = hull.planes[p][0], ny[p] = hull.planes[p][1], nz[p] = hull.planes[p][2], d[p] = hull.planes[p][3];
+  }
+  std::vector<int> start(points.size() + 1, 0), facets_of_point;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d& x = points[i];
+    for (int p = 0; p < num_facets; ++p) {
+      if (nx[p] * x.x() + ny[p] * x.y() + nz[p] * x.z() - d[p] >= -tol) facets_of_point.push_back(p);
+    }
+    start[i + 1] = static_cast<int>(facets_of_point.size());
+  }
+  auto lies_on = [&](int point, int facet) {
+    return std::binary_search(facets_of_point.begin() + start[point], facets_of_point.begin() + start[point + 1],
+                              facet);
+  };
+  auto inside_outline = [&](int facet, const Eigen::Vector3d& c) {
+    const std::vector<int>& loop = outlines[facet];
+    const Eigen::Vector3d n = hull.planes[facet].head<3>();
+    for (size_t k = 0; k < loop.size(); ++k) {
+      const Eigen::Vector3d& u = points[loop[k]];
+      const Eigen::Vector3d inward = n.cross(points[loop[(k + 1) % loop.size()]] - u).normalized();
+      if (inward.dot(c - u) < -tol) return false;
+    }
+    return true;  // also when the outline is unknown (fallback triangulation)
+  };
+  for (int f = 0; f < mesh.num_triangles(); ++f) {
+    const Mesh::Triangle& t = mesh.triangles[f];
+    const int a = point_of_vertex[t[0]], b = point_of_vertex[t[1]], c = point_of_vertex[t[2]];
+    const Eigen::Vector3d normal = mesh.FaceNormal(f);
+    int best = -1;
+    double best_dot = 0.0;
+    for (int k = start[a]; k < start[a + 1]; ++k) {
+      const int p = facets_of_point[k];
+      const double dot = normal.dot(hull.planes[p].head<3>());
+      if (dot > best_dot && lies_on(b, p) && lies_on(c, p) && inside_outline(p, mesh.FaceCentroid(f))) {
+        best = p, best_dot = dot;
+      }
+    }
+    if (best >= 0) hull.mesh_faces_on_facet[best].push_back(f);
+  }
+  return hull;
+}
+
+ConvexHull CalcConvexHull(const std::vector<Eigen::Vector3d>& points) {
+  std::vector<std::vector<int>> outlines;
+  return HullOfPoints(points, DefaultTolerance(points), outlines);
+}
+
+}  // namespace imap::geometry

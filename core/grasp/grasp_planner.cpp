@@ -1,0 +1,303 @@
+#include "core/grasp/grasp_planner.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "core/common/check.h"
+#include "core/grasp/force_closure.h"
+#include "core/grasp/li_force_closure.h"
+#include "core/grasp/quality.h"
+
+namespace imap::grasp {
+
+using Eigen::Isometry3d;
+using Eigen::Vector3d;
+using Clock = std::chrono::steady_clock;
+
+const char* ToString(EndEffectorType type) {
+  switch (type) {
+    case EndEffectorType::kGripper3: return "gripper3";
+    case EndEffectorType::kBarrett: return "barrett";
+    case EndEffectorType::kHumanHand: return "human_hand";
+  }
+  return "unknown";
+}
+
+std::shared_ptr<const GraspObject> MakeGraspObject(geometry::Mesh mesh, bool closed, double density) {
+  auto object = std::make_shared<GraspObject>();
+  object->mass = geometry::CalcMassProperties(mesh, density);
+  object->caster = std::make_unique<geometry::RayCaster>(mesh);
+  object->extent = 2.0 * mesh.CalcBoundingBox().diagonal() + 1.0;
+  object->closed = closed;
+  object->mesh = std::move(mesh);
+  return object;
+}
+
+namespace {
+
+// Rejection reasons after the generators' own.
+enum class Stage : int {
+  kNotForceClosure = 0,
+  kHandHitsObject,
+  kHandHitsObstacle,
+  kCount
+};
+constexpr const char* kStageReason[] = {"not_force_closure", "hand_hits_object", "hand_hits_obstacle"};
+
+constexpr int kChunk = 64;
+
+struct Candidate {
+  int frame;
+  double spread;
+};
+
+/// Per-thread scratch: nothing here is shared, and it is reused across candidates.
+struct Scratch {
+  QualityData quality;
+  HandBody body;
+  Gripper3Contacts g3;
+  MultiFingerContacts mf;
+  std::array<int, static_cast<int>(Gripper3Reject::kCount)> g3_rejects{};
+  std::array<int, static_cast<int>(MultiFingerReject::kCount)> mf_rejects{};
+  std::array<int, static_cast<int>(Stage::kCount)> stage_rejects{};
+  int contacts_found = 0, force_closure = 0, collision_free = 0, evaluated = 0;
+  double ms_generate = 0, ms_fc = 0, ms_collision = 0, ms_quality = 0;
+};
+
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+double MeanStabilityPenalty(const geometry::Mesh& mesh, const std::vector<Contact>& contacts,
+                            const StabilityWeights& w) {
+  double sum = 0.0;
+  for (const Contact& c : contacts) {
+    const Vector3d& a = mesh.corner(c.face, 0);
+    const Vector3d& b = mesh.corner(c.face, 1);
+    const Vector3d& d = mesh.corner(c.face, 2);
+    if (!(mesh.FaceArea(c.face) > 0.0)) {
+      sum += w.outer;
+      continue;
+    }
+    const double rc = CalcIncircle(a, b, d).radius;
+    sum += CalcStabilityPenalty(a, b, d, c.point, rc, w);
+  }
+  return contacts.empty() ? 0.0 : sum / static_cast<double>(contacts.size());
+}
+
+std::optional<Grasp> Evaluate(const GraspObject& object, const HandModel& hand, const GraspPlannerOptions& opt,
+                              const GraspCollisionWorld& world, const WrenchSpaceParams& wparams,
+                              const GraspFrame& frame, const Candidate& cand, Scratch& s) {
+  ++s.evaluated;
+  const ObjectGeometry geom{*object.caster, object.extent};
+  Grasp g;
+  auto t0 = Clock::now();
+  if (hand.type == EndEffectorType::kGripper3) {
+    const Gripper3Reject r = CalcGripper3Contacts(hand.gripper3, geom, frame.X_OG, s.g3);
+    if (r != Gripper3Reject::kNone) {
+      ++s.g3_rejects[static_cast<int>(r)];
+      s.ms_generate += Ms(t0, Clock::now());
+      return std::nullopt;
+    }
+    g.contacts.assign(s.g3.contacts.begin(), s.g3.contacts.end());
+    g.X_OG = s.g3.X_OG;
+    g.X_OH = s.g3.X_OG;
+    g.X_OH.translation() -= hand.gripper3_body.finger_length * s.g3.X_OG.linear().col(2);
+    g.fingertips.assign(s.g3.tips.begin(), s.g3.tips.end());
+    g.hand_joints = {{"opening", s.g3.opening}};
+  } else {
+    const MultiFingerReject r = CalcMultiFingerContacts(hand.multi, geom, frame.X_OG, cand.spread, s.mf);
+    if (r != MultiFingerReject::kNone) {
+      ++s.mf_rejects[static_cast<int>(r)];
+      s.ms_generate += Ms(t0, Clock::now());
+      return std::nullopt;
+    }
+    g.contacts.assign(s.mf.contacts.begin(), s.mf.contacts.begin() + s.mf.num_fingers);
+    g.X_OG = frame.X_OG;
+    g.X_OH = s.mf.X_OH;
+    g.fingertips.assign(s.mf.tips.begin(), s.mf.tips.begin() + s.mf.num_fingers);
+    for (int i = 0; i < s.mf.num_fingers; ++i) g.hand_joints.emplace_back(hand.multi.fingers[i].name, s.mf.theta[i]);
+    if (hand.type == EndEffectorType::kBarrett) g.hand_joints.emplace_back("spread", cand.spread);
+  }
+  ++s.contacts_found;
+  auto t1 = Clock::now();
+  s.ms_generate += Ms(t0, t1);
+
+  // Force closure: Li's geometric test for three contacts, the exact hull test otherwise.
+  const bool fc = g.contacts.size() == 3 ? IsForceClosureLi(g.contacts, opt.friction, opt.cone_edges)
+                                         : IsForceClosure(g.contacts, wparams, s.quality);
+  auto t2 = Clock::now();
+  s.ms_fc += Ms(t1, t2);
+  if (!fc) {
+    ++s.stage_rejects[static_cast<int>(Stage::kNotForceClosure)];
+    return std::nullopt;
+  }
+  ++s.force_closure;
+
+  // Collision: the hand body against the object, then the obstacles.
+  if (hand.type == EndEffectorType::kGripper3) {
+    BuildGripper3Body(hand.gripper3, hand.gripper3_body, s.g3, s.body);
+  } else {
+    BuildMultiFingerBody(hand.multi, s.mf, hand.palm_size, hand.palm_thickness, s.body);
+  }
+  if (world.HitsObject(s.body, opt.contact_tolerance)) {
+    ++s.stage_rejects[static_cast<int>(Stage::kHandHitsObject)];
+    s.ms_collision += Ms(t2, Clock::now());
+    return std::nullopt;
+  }
+  if (world.HitsObstacles(s.body)) {
+    ++s.stage_rejects[static_cast<int>(Stage::kHandHitsObstacle)];
+    s.ms_collision += Ms(t2, Clock::now());
+    return std::nullopt;
+  }
+  ++s.collision_free;
+  auto t3 = Clock::now();
+  s.ms_collision += Ms(t2, t3);
+
+  // Quality (3.5): epsilon, stable-grasp penalty, optional clearance.
+  const HullMargin m = CalcEpsilonQuality(g.contacts, wparams, s.quality);
+  g.quality.epsilon = m.epsilon;
+  g.quality.stability_penalty = MeanStabilityPenalty(object.mesh, g.contacts, opt.stability);
+  g.quality.clearance = world.num_obstacles() > 0 ? world.ObstacleClearance(s.body)
+                                                  : std::numeric_limits<double>::infinity();
+  g.quality.clearance_term =
+      opt.clearance_weight > 0.0 ? opt.clearance_weight * std::min(g.quality.clearance, opt.clearance_cap) : 0.0;
+  g.quality.total = g.quality.epsilon * (1.0 - g.quality.stability_penalty) + g.quality.clearance_term;
+  g.frame = frame;
+  s.ms_quality += Ms(t3, Clock::now());
+  return g;
+}
+
+void CheckOptions(const GraspPlannerOptions& o) {
+  IMAP_CHECK_ARG(o.max_grasps >= 1, fmt::format("max_grasps must be >= 1, got {}", o.max_grasps));
+  IMAP_CHECK_ARG(o.friction > 0.0 && std::isfinite(o.friction),
+                 fmt::format("friction must be > 0, got {}", o.friction));
+  IMAP_CHECK_ARG(o.cone_edges >= 3 && o.cone_edges <= kMaxConeEdges,
+                 fmt::format("cone_edges must be in [3, {}], got {}", kMaxConeEdges, o.cone_edges));
+  IMAP_CHECK_ARG(o.threads >= 1 && o.threads <= 256, fmt::format("threads must be in [1, 256], got {}", o.threads));
+  IMAP_CHECK_ARG(o.spread_steps >= 1, fmt::format("spread_steps must be >= 1, got {}", o.spread_steps));
+  IMAP_CHECK_ARG(o.contact_tolerance >= 0.0, fmt::format("contact_tolerance must be >= 0, got {}", o.contact_tolerance));
+}
+
+}  // namespace
+
+GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand, const GraspPlannerOptions& options,
+                           const GraspCollisionWorld* world_in, const StopToken& stop) {
+  CheckOptions(options);
+  const auto t_start = Clock::now();
+  GraspPlanResult result;
+  result.torque_scale = 1.0 / object.mass.max_radius;
+
+  std::unique_ptr<GraspCollisionWorld> own_world;
+  if (!world_in) own_world = std::make_unique<GraspCollisionWorld>(object.mesh, std::vector<geometry::Mesh>{});
+  const GraspCollisionWorld& world = world_in ? *world_in : *own_world;
+
+  WrenchSpaceParams wparams;
+  wparams.friction = options.friction;
+  wparams.num_edges = options.cone_edges;
+  wparams.center_of_mass = object.mass.center_of_mass;
+  wparams.torque_radius = object.mass.max_radius;
+  CheckWrenchSpaceParams(wparams);
+
+  const std::vector<GraspFrame> frames = GenerateGraspFrames(object.mesh, object.mass, options.frames);
+  std::vector<Candidate> candidates;
+  const bool spreads = hand.type == EndEffectorType::kBarrett && hand.multi.spread_max > hand.multi.spread_min;
+  const int n_spread = spreads ? options.spread_steps : 1;
+  candidates.reserve(frames.size() * n_spread);
+  for (int f = 0; f < static_cast<int>(frames.size()); ++f) {
+    for (int k = 0; k < n_spread; ++k) {
+      const double spread = n_spread == 1 ? hand.multi.spread_min
+                                          : hand.multi.spread_min + (hand.multi.spread_max - hand.multi.spread_min) *
+                                                                        k / (n_spread - 1);
+      candidates.push_back({f, spread});
+    }
+  }
+  result.stats.candidates = static_cast<int>(candidates.size());
+  result.stats.ms_frames = Ms(t_start, Clock::now());
+
+  const int threads = std::min(options.threads, kChunk);
+  std::vector<Scratch> scratch(threads);
+  std::vector<std::optional<Grasp>> slot(kChunk);
+  bool stopped = false;
+  for (int begin = 0; begin < static_cast<int>(candidates.size()); begin += kChunk) {
+    if (stop.stop_requested()) {
+      stopped = true;
+      break;
+    }
+    const int end = std::min<int>(begin + kChunk, static_cast<int>(candidates.size()));
+    for (auto& s : slot) s.reset();
+    auto work = [&](int t) {
+      for (int i = begin + t; i < end; i += threads) {
+        if (stop.stop_requested()) return;
+        const Candidate& c = candidates[i];
+        slot[i - begin] = Evaluate(object, hand, options, world, wparams, frames[c.frame], c, scratch[t]);
+        if (slot[i - begin]) slot[i - begin]->candidate = i;
+      }
+    };
+    if (threads == 1) {
+      work(0);
+    } else {
+      std::vector<std::thread> pool;
+      pool.reserve(threads);
+      for (int t = 0; t < threads; ++t) pool.emplace_back(work, t);
+      for (auto& th : pool) th.join();
+    }
+    if (stop.stop_requested()) {
+      stopped = true;  // a partially evaluated chunk is dropped: the result stays deterministic
+      break;
+    }
+    for (auto& s : slot) {
+      if (s && static_cast<int>(result.grasps.size()) < options.max_grasps) result.grasps.push_back(std::move(*s));
+    }
+    if (static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
+  }
+
+  // Statistics, summed over threads.
+  GraspPlanStats& st = result.stats;
+  std::array<int, static_cast<int>(Gripper3Reject::kCount)> g3{};
+  std::array<int, static_cast<int>(MultiFingerReject::kCount)> mf{};
+  std::array<int, static_cast<int>(Stage::kCount)> sr{};
+  for (const Scratch& s : scratch) {
+    st.evaluated += s.evaluated;
+    st.contacts_found += s.contacts_found;
+    st.force_closure += s.force_closure;
+    st.collision_free += s.collision_free;
+    st.ms_generate += s.ms_generate;
+    st.ms_force_closure += s.ms_fc;
+    st.ms_collision += s.ms_collision;
+    st.ms_quality += s.ms_quality;
+    for (std::size_t i = 0; i < g3.size(); ++i) g3[i] += s.g3_rejects[i];
+    for (std::size_t i = 0; i < mf.size(); ++i) mf[i] += s.mf_rejects[i];
+    for (std::size_t i = 0; i < sr.size(); ++i) sr[i] += s.stage_rejects[i];
+  }
+  for (std::size_t i = 1; i < g3.size(); ++i)
+    if (g3[i]) st.rejected.emplace_back(ToString(static_cast<Gripper3Reject>(i)), g3[i]);
+  for (std::size_t i = 1; i < mf.size(); ++i)
+    if (mf[i]) st.rejected.emplace_back(ToString(static_cast<MultiFingerReject>(i)), mf[i]);
+  for (std::size_t i = 0; i < sr.size(); ++i)
+    if (sr[i]) st.rejected.emplace_back(kStageReason[i], sr[i]);
+
+  std::stable_sort(result.grasps.begin(), result.grasps.end(), [](const Grasp& a, const Grasp& b) {
+    if (a.quality.total != b.quality.total) return a.quality.total > b.quality.total;
+    return a.candidate < b.candidate;
+  });
+  st.ms_total = Ms(t_start, Clock::now());
+  if (!result.grasps.empty()) {
+    result.status = stopped ? GraspPlanStatus::kStopped : GraspPlanStatus::kOk;
+    if (stopped) result.reason = std::string(ToString(stop.reason()));
+  } else if (stopped) {
+    result.status = GraspPlanStatus::kStopped;
+    result.reason = std::string(ToString(stop.reason()));
+  } else {
+    result.status = GraspPlanStatus::kNoGrasp;
+    result.reason = fmt::format("no force-closure, collision-free grasp among {} candidates", st.candidates);
+  }
+  return result;
+}
+
+}  // namespace imap::grasp

@@ -1,0 +1,78 @@
+#pragma once
+/// @file
+/// The hand's collision body for a generated grasp (thesis 3.4.2): fingertip
+/// spheres, finger links as capsules and the palm as a box, in the object frame,
+/// and their collision test against the object and the obstacles around it (FCL).
+
+#include <Eigen/Geometry>
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "core/geometry/mesh.h"
+#include "core/grasp/gripper3.h"
+#include "core/grasp/multi_finger.h"
+
+namespace imap::grasp {
+
+/// One primitive of the hand body, posed in the object frame O.
+struct HandPrimitive {
+  enum class Kind { kSphere, kCapsule, kBox };
+  Kind kind = Kind::kSphere;
+  Eigen::Isometry3d X_OP = Eigen::Isometry3d::Identity();  ///< capsule axis and box axes along P
+  double radius = 0.0;                                      ///< sphere / capsule [m]
+  double length = 0.0;                                      ///< capsule segment length along Z_P [m]
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();           ///< box full extents [m]
+  bool is_fingertip = false;  ///< touches the object by design: checked with a shrunk radius
+};
+
+/// The hand body of one grasp; fixed capacity, no allocation.
+struct HandBody {
+  static constexpr int kMaxPrimitives = 24;
+  std::array<HandPrimitive, kMaxPrimitives> primitives;
+  int count = 0;
+  void Add(const HandPrimitive& p);
+};
+
+/// Dimensions of the gripper3 body that the contact generator does not need.
+struct Gripper3BodyModel {
+  double finger_length = 0.08;    ///< from the tip centres back to the palm along -Z_G [m]
+  double finger_radius = 0.006;   ///< capsule radius of the finger links [m]
+  double palm_thickness = 0.02;   ///< [m]
+};
+
+/// Body of a gripper3 grasp: three tip spheres, a capsule from each tip back to
+/// the palm, and the palm box joining the fingers.
+void BuildGripper3Body(const Gripper3Model& hand, const Gripper3BodyModel& body,
+                       const Gripper3Contacts& grasp, HandBody& out);
+
+/// Body of a multi-finger grasp: tip spheres, link capsules from the finger
+/// kinematics at the contact angles, and the palm box behind the palm plane.
+void BuildMultiFingerBody(const MultiFingerHandModel& hand, const MultiFingerContacts& grasp,
+                          double palm_size, double palm_thickness, HandBody& out);
+
+/// Immutable collision geometry in the object frame: the object and the
+/// obstacles around it. Thread-safe to query.
+class GraspCollisionWorld {
+ public:
+  /// `object` and every obstacle are in the object frame O. Throws InvalidArgument for an empty object.
+  GraspCollisionWorld(const geometry::Mesh& object, const std::vector<geometry::Mesh>& obstacles);
+  ~GraspCollisionWorld();
+  GraspCollisionWorld(const GraspCollisionWorld&) = delete;
+  GraspCollisionWorld& operator=(const GraspCollisionWorld&) = delete;
+
+  /// True when a non-fingertip primitive intersects the object, or a fingertip
+  /// penetrates it deeper than `tolerance` [m].
+  bool HitsObject(const HandBody& body, double tolerance) const;
+  /// True when any primitive intersects an obstacle.
+  bool HitsObstacles(const HandBody& body) const;
+  /// Smallest distance from the hand body to the obstacles [m] (inf when none).
+  double ObstacleClearance(const HandBody& body) const;
+  int num_obstacles() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace imap::grasp

@@ -1,0 +1,232 @@
+#include "core/grasp/multi_finger.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "core/common/check.h"
+
+namespace imap::grasp {
+
+using Eigen::Isometry3d;
+using Eigen::Vector3d;
+
+const char* ToString(MultiFingerReject reason) {
+  switch (reason) {
+    case MultiFingerReject::kNone: return "none";
+    case MultiFingerReject::kPalmInCollision: return "finger_in_collision_when_open";
+    case MultiFingerReject::kFingerMissed: return "finger_missed";
+    case MultiFingerReject::kBackFacing: return "back_facing_hit";
+    case MultiFingerReject::kCount: break;
+  }
+  return "unknown";
+}
+
+void CalcFingerBase(const CoupledFinger& finger, double spread, Vector3d& p_HB, Vector3d& d_H) {
+  const double s = finger.spread_sign * spread;
+  const double a = finger.closing_angle + s;
+  d_H = Vector3d(std::cos(a), std::sin(a), 0.0);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(s, Vector3d::UnitZ()).toRotationMatrix();
+  p_HB = finger.p_HS + R * (finger.p_HB - finger.p_HS);
+}
+
+Vector3d CalcFingertip(const CoupledFinger& finger, double theta, double spread) {
+  Vector3d p, d;
+  CalcFingerBase(finger, spread, p, d);
+  for (int k = 0; k < finger.num_links; ++k) {
+    const double phi = finger.offset[k] + finger.gain[k] * theta;
+    p += finger.length[k] * (std::sin(phi) * d + std::cos(phi) * Vector3d::UnitZ());
+  }
+  return p;
+}
+
+namespace {
+
+/// Signed gap between the fingertip sphere and facet plane (n, a): n.(p - a) - r.
+double PlaneGap(const CoupledFinger& f, const Isometry3d& X_OH, double spread, double theta,
+                const Vector3d& n, const Vector3d& a) {
+  return n.dot(X_OH * CalcFingertip(f, theta, spread) - a) - f.tip_radius;
+}
+
+/// Gap between the fingertip sphere and the mesh (exact, double).
+double MeshGap(const CoupledFinger& f, const ObjectGeometry& object, const Isometry3d& X_OH,
+               double spread, double theta) {
+  return object.caster.ClosestPoint(X_OH * CalcFingertip(f, theta, spread)).distance - f.tip_radius;
+}
+
+/// Bisection for the first theta in [lo, hi] with gap(theta) <= 0, given gap(lo) > 0 >= gap(hi).
+template <typename Gap>
+double Bisect(double lo, double hi, Gap&& gap) {
+  for (int it = 0; it < 60 && hi - lo > 1e-13; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if (gap(mid) > 0.0) lo = mid; else hi = mid;
+  }
+  return hi;
+}
+
+}  // namespace
+
+MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, const ObjectGeometry& object,
+                                          const Isometry3d& X_OG, double spread,
+                                          MultiFingerContacts& out) {
+  IMAP_CHECK_ARG(!hand.fingers.empty() &&
+                     static_cast<int>(hand.fingers.size()) <= MultiFingerContacts::kMaxFingers,
+                 "hand must have 1..5 fingers");
+  const Vector3d o = X_OG.translation();
+  const Vector3d z = X_OG.linear().col(2);
+
+  // Palm on the approach axis, just outside the first surface met along +Z.
+  Isometry3d X_OH = X_OG;
+  if (const auto hit = object.caster.CastRay(o - object.extent * z, z, 0.0, 2.0 * object.extent)) {
+    if (!hit->front_facing) return MultiFingerReject::kBackFacing;
+    X_OH.translation() = hit->point - hand.palm_clearance * z;
+  } else {
+    X_OH.translation() = o - hand.default_standoff * z;
+  }
+
+  out.num_fingers = static_cast<int>(hand.fingers.size());
+  out.spread = spread;
+  out.X_OH = X_OH;
+  const double tol = 1e-10 * object.extent;
+
+  for (int i = 0; i < out.num_fingers; ++i) {
+    const CoupledFinger& f = hand.fingers[i];
+    const double r = f.tip_radius;
+    const Vector3d open_tip = X_OH * CalcFingertip(f, f.theta_open, spread);
+    if (MeshGap(f, object, X_OH, spread, f.theta_open) <= 0.0 || object.caster.Contains(open_tip)) {
+      return MultiFingerReject::kPalmInCollision;
+    }
+
+    const int n = std::max(2, hand.closing_steps);
+    const double step = (f.theta_closed - f.theta_open) / n;
+    Vector3d prev = X_OH * CalcFingertip(f, f.theta_open, spread);
+    double theta_contact = std::numeric_limits<double>::quiet_NaN();
+    for (int k = 1; k <= n && std::isnan(theta_contact); ++k) {
+      const double t0 = f.theta_open + (k - 1) * step;
+      const double t1 = f.theta_open + k * step;
+      const Vector3d cur = X_OH * CalcFingertip(f, t1, spread);
+      const Vector3d seg = cur - prev;
+      const double len = seg.norm();
+      prev = cur;
+      if (!(len > 0.0)) continue;
+      const auto hit = object.caster.CastRay(cur - seg, seg, 0.0, len + r);
+      const bool near_surface = MeshGap(f, object, X_OH, spread, t1) <= 0.0;
+      if (!hit && !near_surface) continue;
+      if (hit && !hit->front_facing) return MultiFingerReject::kBackFacing;
+
+      // Eq. 3.11 / 3.19 with the tip radius: the sphere touches the facet plane.
+      double theta_plane = std::numeric_limits<double>::quiet_NaN();
+      if (hit) {
+        const Vector3d nf = hit->normal;
+        const Vector3d a = hit->point;
+        const double hi = std::min(f.theta_closed, t1 + step);
+        auto gap = [&](double t) { return PlaneGap(f, X_OH, spread, t, nf, a); };
+        if (gap(t0) > 0.0 && gap(hi) <= 0.0) theta_plane = Bisect(t0, hi, gap);
+      }
+      // Verify against the whole mesh: the plane may be met outside its facet,
+      // or an edge or another facet may be met first. Then solve the exact
+      // sphere-to-mesh first contact by bisection on the distance.
+      auto mesh_gap = [&](double t) { return MeshGap(f, object, X_OH, spread, t); };
+      double theta;
+      if (!std::isnan(theta_plane) && std::abs(mesh_gap(theta_plane)) <= tol) {
+        theta = theta_plane;
+      } else {
+        const double hi = (!std::isnan(theta_plane) && mesh_gap(theta_plane) < 0.0) ? theta_plane : t1;
+        if (mesh_gap(hi) > 0.0) continue;  // not touching yet in this step
+        if (mesh_gap(t0) <= 0.0) return MultiFingerReject::kPalmInCollision;
+        theta = Bisect(t0, hi, mesh_gap);
+      }
+      theta_contact = theta;
+    }
+    if (std::isnan(theta_contact)) return MultiFingerReject::kFingerMissed;
+
+    const Vector3d tip = X_OH * CalcFingertip(f, theta_contact, spread);
+    const auto cp = object.caster.ClosestPoint(tip);
+    Contact c;
+    c.point = cp.point;
+    c.face = cp.face;
+    // Inside a facet the contact normal is the facet's; on an edge or vertex it
+    // is the direction from the sphere centre to the closest point.
+    const Vector3d nf = object.caster.face_normals()[cp.face];
+    const double plane_gap = nf.dot(tip - cp.point);
+    c.normal = std::abs(plane_gap - cp.distance) <= 1e-9 * std::max(r, cp.distance)
+                   ? Vector3d(-nf)
+                   : Vector3d((cp.point - tip).normalized());
+    Vector3d t = z.cross(c.normal);
+    if (t.squaredNorm() < 1e-12) t = c.normal.unitOrthogonal();
+    c.tangent = t.normalized();
+    out.contacts[i] = c;
+    out.tips[i] = tip;
+    out.theta[i] = theta_contact;
+  }
+  return MultiFingerReject::kNone;
+}
+
+MultiFingerHandModel MakeBarrettHand(double inner_length, double outer_length, double tau,
+                                     double theta_max, double spread_max, double tip_radius,
+                                     double pivot_offset, double base_radius) {
+  IMAP_CHECK_ARG(inner_length > 0 && outer_length > 0, "Barrett link lengths must be > 0");
+  IMAP_CHECK_ARG(theta_max > 0, "Barrett theta_max must be > 0");
+  MultiFingerHandModel hand;
+  hand.type = "barrett";
+  hand.spread_min = 0.0;
+  hand.spread_max = spread_max;
+  auto finger = [&](const char* name, Vector3d pivot, Vector3d base, double closing, int sign) {
+    CoupledFinger f;
+    f.name = name;
+    f.p_HS = pivot;
+    f.p_HB = base;
+    f.closing_angle = closing;
+    f.spread_sign = sign;
+    f.num_links = 2;
+    f.length = {inner_length, outer_length, 0.0};
+    // Eq. 3.9: inner link at theta_1, outer link at theta_0 + (1 + tau) theta_1.
+    f.gain = {1.0, 1.0 + tau, 0.0};
+    f.offset = {0.0, 0.0, 0.0};
+    f.theta_open = 0.0;
+    f.theta_closed = theta_max;
+    f.tip_radius = tip_radius;
+    return f;
+  };
+  const double half_pi = std::numbers::pi / 2;
+  // Fingers 1 and 2 on one side close towards -Y at zero spread and turn
+  // towards each other as they spread; finger 3 is fixed and closes towards +Y.
+  hand.fingers.push_back(finger("finger_1", Vector3d(pivot_offset, 0, 0), Vector3d(pivot_offset, base_radius, 0),
+                                -half_pi, -1));
+  hand.fingers.push_back(finger("finger_2", Vector3d(-pivot_offset, 0, 0), Vector3d(-pivot_offset, base_radius, 0),
+                                -half_pi, 1));
+  hand.fingers.push_back(finger("finger_3", Vector3d::Zero(), Vector3d(0, -base_radius, 0), half_pi, 0));
+  return hand;
+}
+
+MultiFingerHandModel MakeHumanHand(const std::array<double, 3>& index_links,
+                                   const std::array<double, 3>& middle_links,
+                                   const std::array<double, 3>& thumb_links, double tau,
+                                   double tip_radius) {
+  MultiFingerHandModel hand;
+  hand.type = "human_hand";
+  auto finger = [&](const char* name, const std::array<double, 3>& links, Vector3d base, double closing) {
+    for (double l : links) IMAP_CHECK_ARG(l > 0, std::string("human hand link lengths must be > 0 (") + name + ")");
+    CoupledFinger f;
+    f.name = name;
+    f.p_HB = base;
+    f.closing_angle = closing;
+    f.spread_sign = 0;
+    f.num_links = 3;
+    f.length = links;
+    // Thesis 3.7.1: theta_3 = tau theta_2, theta_4 = 2/3 theta_3, so the link
+    // angles are theta_2, (1 + tau) theta_2, (1 + 5/3 tau) theta_2 (eq. 3.19).
+    f.gain = {1.0, 1.0 + tau, 1.0 + 5.0 / 3.0 * tau};
+    f.offset = {0.0, 0.0, 0.0};
+    f.theta_open = -0.5;  // fingers spread open (hyper-extended) before closing
+    f.theta_closed = 1.6;
+    f.tip_radius = tip_radius;
+    return f;
+  };
+  const double half_pi = std::numbers::pi / 2;
+  hand.fingers.push_back(finger("thumb", thumb_links, Vector3d(0.0, -0.04, 0), half_pi));
+  hand.fingers.push_back(finger("index", index_links, Vector3d(0.015, 0.04, 0), -half_pi));
+  hand.fingers.push_back(finger("middle", middle_links, Vector3d(-0.015, 0.04, 0), -half_pi));
+  return hand;
+}
+
+}  // namespace imap::grasp

@@ -1,0 +1,475 @@
+#include "core/scene/collision_checker.h"
+
+#include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/collision_object.h>
+#include <fcl/narrowphase/distance.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "core/common/check.h"
+
+namespace imap::scene {
+
+using Object = fcl::CollisionObjectd;
+
+struct CollisionData::Impl {
+  std::vector<std::vector<std::vector<Object>>> links;  // [robot][link][shape]
+  std::vector<std::vector<Object>> objects;             // [object][shape]
+  std::vector<fcl::AABBd> robot_aabb;                   // union of link AABBs, per robot
+  std::vector<fcl::AABBd> object_aabb;
+  std::vector<std::vector<int>> ee_links;               // per robot: end-effector link indices
+  std::vector<int> object_owner;                        // per object: attachment index or -1
+  std::vector<Eigen::VectorXd> posed_q;                 // per robot: configuration its objects are at
+  std::vector<bool> posed;                              // per robot: posed_q valid
+};
+
+namespace {
+
+/// One side of a contact.
+struct Part {
+  enum class Kind { kLink, kEnvironment, kObject } kind;
+  int index;  // robot (kLink), env body, object
+  int link;   // kLink only
+};
+
+std::string Name(const SceneModel& scene, const Part& p) {
+  switch (p.kind) {
+    case Part::Kind::kLink: {
+      const RobotInstance& r = scene.robots()[static_cast<std::size_t>(p.index)];
+      return fmt::format("{}/{}", r.name, r.model().links()[static_cast<std::size_t>(p.link)].name);
+    }
+    case Part::Kind::kEnvironment:
+      return fmt::format("environment/{}", scene.environment()[static_cast<std::size_t>(p.index)].name);
+    case Part::Kind::kObject:
+      return fmt::format("object/{}", scene.objects()[static_cast<std::size_t>(p.index)].name);
+  }
+  return "?";
+}
+
+bool Collide(const Object& a, const Object& b) {
+  if (!a.getAABB().overlap(b.getAABB())) return false;
+  static const fcl::CollisionRequestd kRequest;  // one contact, no penetration data (immutable)
+  fcl::CollisionResultd result;
+  return fcl::collide(&a, &b, kRequest, result) > 0;
+}
+
+bool CollideSets(const std::vector<Object>& a, const std::vector<Object>& b) {
+  for (const Object& x : a) {
+    for (const Object& y : b) {
+      if (Collide(x, y)) return true;
+    }
+  }
+  return false;
+}
+
+void Place(std::vector<Object>& shapes, const std::vector<PlacedGeometry>& geometry, const Eigen::Isometry3d& X_WB,
+           fcl::AABBd& box) {
+  bool first = true;
+  for (std::size_t k = 0; k < shapes.size(); ++k) {
+    shapes[k].setTransform(X_WB * geometry[k].X_BG);
+    shapes[k].computeAABB();
+    if (first) {
+      box = shapes[k].getAABB();
+      first = false;
+    } else {
+      box += shapes[k].getAABB();
+    }
+  }
+}
+
+/// FK of robot r at q and its link objects placed; returns the robot's AABB.
+void PoseRobot(const SceneModel& scene, CollisionData& data, int r, const Eigen::VectorXd& q) {
+  const RobotInstance& inst = scene.robots()[static_cast<std::size_t>(r)];
+  CollisionData::Impl& impl = data.impl();
+  const std::size_t ri = static_cast<std::size_t>(r);
+  if (impl.posed[ri] && impl.posed_q[ri] == q) return;  // other robots rarely move between queries
+  robot::RobotData& rd = data.robot_data(r);
+  robot::CalcForwardKinematics(inst.model(), q, rd, inst.X_WM);
+  impl.posed_q[ri] = q;
+  impl.posed[ri] = true;
+  auto& links = impl.links[static_cast<std::size_t>(r)];
+  bool first = true;
+  fcl::AABBd& total = impl.robot_aabb[static_cast<std::size_t>(r)];
+  for (std::size_t l = 0; l < links.size(); ++l) {
+    if (links[l].empty()) continue;
+    fcl::AABBd box;
+    Place(links[l], inst.collision->link_geometry[l], rd.X_WL[l], box);
+    if (first) {
+      total = box;
+      first = false;
+    } else {
+      total += box;
+    }
+  }
+}
+
+/// Places every movable object at its current pose (attached ones follow their link; their
+/// robots must have been posed).
+void PoseObjects(const SceneModel& scene, const SceneState& state, CollisionData& data) {
+  CollisionData::Impl& impl = data.impl();
+  std::fill(impl.object_owner.begin(), impl.object_owner.end(), -1);
+  for (std::size_t a = 0; a < state.attachments.size(); ++a) {
+    impl.object_owner[static_cast<std::size_t>(state.attachments[a].object)] = static_cast<int>(a);
+  }
+  for (std::size_t o = 0; o < scene.objects().size(); ++o) {
+    Eigen::Isometry3d X_WO = state.X_WO[o];
+    if (const int a = impl.object_owner[o]; a >= 0) {
+      const Attachment& at = state.attachments[static_cast<std::size_t>(a)];
+      X_WO = data.robot_data(at.robot).X_WL[static_cast<std::size_t>(at.link)] * at.X_LO;
+    }
+    Place(impl.objects[o], scene.objects()[o].shapes, X_WO, impl.object_aabb[o]);
+  }
+}
+
+struct EnvQuery {
+  const Object* query = nullptr;
+  bool stop_at_first = true;
+  std::vector<int>* bodies = nullptr;  // hit environment bodies (find-all mode)
+  bool hit = false;
+};
+
+bool EnvCallback(Object* o1, Object* o2, void* cdata) {
+  auto* q = static_cast<EnvQuery*>(cdata);
+  if (!Collide(*o1, *o2)) return false;
+  q->hit = true;
+  if (q->bodies != nullptr) {
+    const Object* env = o1 == q->query ? o2 : o1;
+    const int b = SceneModel::EnvironmentBodyOf(*env);
+    if (std::find(q->bodies->begin(), q->bodies->end(), b) == q->bodies->end()) q->bodies->push_back(b);
+  }
+  return q->stop_at_first;
+}
+
+/// Runs the query; sink(Part, Part) returns true to stop. Returns true when stopped by the sink.
+template <typename Sink>
+bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::VectorXd& q, CollisionData& data,
+         const CollisionFilter& filter, bool stop_at_first, Sink&& sink) {
+  IMAP_CHECK_ARG(r >= 0 && r < static_cast<int>(scene.robots().size()),
+                 fmt::format("collision query: robot index {} out of range [0, {})", r, scene.robots().size()));
+  IMAP_CHECK_ARG(state.q.size() == scene.robots().size() && state.X_WO.size() == scene.objects().size(),
+                 "collision query: SceneState does not belong to this scene");
+  const RobotInstance& inst = scene.robots()[static_cast<std::size_t>(r)];
+  inst.model().CheckConfiguration(q, fmt::format("collision query for robot '{}'", inst.name));
+  CollisionData::Impl& impl = data.impl();
+  PoseRobot(scene, data, r, q);
+  for (int o = 0; o < static_cast<int>(scene.robots().size()); ++o) {
+    if (o != r) PoseRobot(scene, data, o, state.q[static_cast<std::size_t>(o)]);
+  }
+  PoseObjects(scene, state, data);
+  const auto& links = impl.links[static_cast<std::size_t>(r)];
+
+  // Self collision over the checked pairs of the allowed-collision matrix.
+  if (filter.self) {
+    for (const auto& [a, b] : inst.collision->self_pairs) {
+      if (CollideSets(links[static_cast<std::size_t>(a)], links[static_cast<std::size_t>(b)]) &&
+          sink(Part{Part::Kind::kLink, r, a}, Part{Part::Kind::kLink, r, b})) {
+        return true;
+      }
+    }
+  }
+  // Parts of the robot: its links, then its attached objects.
+  std::vector<int> env_hits;  // only used in find-all mode
+  auto against_world = [&](const std::vector<Object>& shapes, const fcl::AABBd& box, const Part& self_part,
+                           int skip_object) -> bool {
+    if (filter.environment) {
+      for (const Object& s : shapes) {
+        EnvQuery eq;
+        eq.query = &s;
+        eq.stop_at_first = stop_at_first;
+        env_hits.clear();
+        eq.bodies = &env_hits;
+        scene.environment_manager().collide(const_cast<Object*>(&s), &eq, EnvCallback);
+        for (int b : env_hits) {
+          if (sink(self_part, Part{Part::Kind::kEnvironment, b, 0})) return true;
+        }
+      }
+    }
+    if (filter.objects) {
+      for (std::size_t o = 0; o < scene.objects().size(); ++o) {
+        if (static_cast<int>(o) == skip_object) continue;
+        const int owner = impl.object_owner[o];
+        if (owner >= 0 && state.attachments[static_cast<std::size_t>(owner)].robot == r) continue;  // ours
+        if (!box.overlap(impl.object_aabb[o])) continue;
+        if (CollideSets(shapes, impl.objects[o]) &&
+            sink(self_part, Part{Part::Kind::kObject, static_cast<int>(o), 0})) {
+          return true;
+        }
+      }
+    }
+    if (filter.other_robots) {
+      for (int o = 0; o < static_cast<int>(scene.robots().size()); ++o) {
+        if (o == r || !box.overlap(impl.robot_aabb[static_cast<std::size_t>(o)])) continue;
+        const auto& other = impl.links[static_cast<std::size_t>(o)];
+        for (std::size_t l = 0; l < other.size(); ++l) {
+          if (CollideSets(shapes, other[l]) && sink(self_part, Part{Part::Kind::kLink, o, static_cast<int>(l)})) {
+            return true;
+          }
+        }
+      }
+    }
+    return false;
+  };
+  for (std::size_t l = 0; l < links.size(); ++l) {
+    if (links[l].empty()) continue;
+    fcl::AABBd box = links[l][0].getAABB();
+    for (const Object& s : links[l]) box += s.getAABB();
+    if (against_world(links[l], box, Part{Part::Kind::kLink, r, static_cast<int>(l)}, -1)) return true;
+  }
+  if (filter.attached) {
+    const std::vector<int>& ee = impl.ee_links[static_cast<std::size_t>(r)];
+    for (const Attachment& at : state.attachments) {
+      if (at.robot != r) continue;
+      const auto& shapes = impl.objects[static_cast<std::size_t>(at.object)];
+      const Part self_part{Part::Kind::kObject, at.object, 0};
+      if (against_world(shapes, impl.object_aabb[static_cast<std::size_t>(at.object)], self_part, at.object)) return true;
+      // Against our own links, except the carrying link and the end-effector's.
+      if (filter.self) {
+        for (std::size_t l = 0; l < links.size(); ++l) {
+          const int li = static_cast<int>(l);
+          if (li == at.link || std::find(ee.begin(), ee.end(), li) != ee.end()) continue;
+          if (CollideSets(shapes, links[l]) && sink(self_part, Part{Part::Kind::kLink, r, li})) return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
+void CheckObjectIndex(const SceneModel& scene, int object) {
+  IMAP_CHECK_ARG(object >= 0 && object < static_cast<int>(scene.objects().size()),
+                 fmt::format("object index {} out of range [0, {})", object, scene.objects().size()));
+}
+
+}  // namespace
+
+SceneState::SceneState(const SceneModel& scene) {
+  for (const Body& b : scene.objects()) X_WO.push_back(b.X_WB);
+  for (const RobotInstance& r : scene.robots()) q.push_back(r.q_start);
+}
+
+void Attach(const SceneModel& scene, SceneState& state, int object, int robot, const std::string& link,
+            const Eigen::Isometry3d& X_LO) {
+  CheckObjectIndex(scene, object);
+  IMAP_CHECK_ARG(robot >= 0 && robot < static_cast<int>(scene.robots().size()),
+                 fmt::format("Attach: robot index {} out of range", robot));
+  for (const Attachment& a : state.attachments) {
+    IMAP_CHECK_ARG(a.object != object, fmt::format("Attach: object '{}' is already attached",
+                                                   scene.objects()[static_cast<std::size_t>(object)].name));
+  }
+  const robot::RobotModel& m = scene.robots()[static_cast<std::size_t>(robot)].model();
+  state.attachments.push_back({object, robot, m.GetLink(link, "Attach link"), X_LO});
+}
+
+void AttachInPlace(const SceneModel& scene, SceneState& state, int object, int robot, const std::string& link) {
+  CheckObjectIndex(scene, object);
+  IMAP_CHECK_ARG(robot >= 0 && robot < static_cast<int>(scene.robots().size()),
+                 fmt::format("AttachInPlace: robot index {} out of range", robot));
+  const RobotInstance& inst = scene.robots()[static_cast<std::size_t>(robot)];
+  robot::RobotData rd(inst.model());
+  robot::CalcForwardKinematics(inst.model(), state.q[static_cast<std::size_t>(robot)], rd, inst.X_WM);
+  const int l = inst.model().GetLink(link, "AttachInPlace link");
+  const Eigen::Isometry3d X_WO = CalcObjectPose(scene, state, object);
+  Attach(scene, state, object, robot, link, rd.X_WL[static_cast<std::size_t>(l)].inverse() * X_WO);
+}
+
+Eigen::Isometry3d CalcObjectPose(const SceneModel& scene, const SceneState& state, int object) {
+  CheckObjectIndex(scene, object);
+  for (const Attachment& a : state.attachments) {
+    if (a.object != object) continue;
+    const RobotInstance& inst = scene.robots()[static_cast<std::size_t>(a.robot)];
+    robot::RobotData rd(inst.model());
+    robot::CalcForwardKinematics(inst.model(), state.q[static_cast<std::size_t>(a.robot)], rd, inst.X_WM);
+    return rd.X_WL[static_cast<std::size_t>(a.link)] * a.X_LO;
+  }
+  return state.X_WO[static_cast<std::size_t>(object)];
+}
+
+void Detach(const SceneModel& scene, SceneState& state, int object) {
+  CheckObjectIndex(scene, object);
+  const auto it = std::find_if(state.attachments.begin(), state.attachments.end(),
+                               [&](const Attachment& a) { return a.object == object; });
+  IMAP_CHECK_ARG(it != state.attachments.end(), fmt::format("Detach: object '{}' is not attached",
+                                                            scene.objects()[static_cast<std::size_t>(object)].name));
+  state.X_WO[static_cast<std::size_t>(object)] = CalcObjectPose(scene, state, object);
+  state.attachments.erase(it);
+}
+
+CollisionData::CollisionData(const SceneModel& scene) : impl_(std::make_unique<Impl>()) {
+  for (const RobotInstance& r : scene.robots()) {
+    robot_data_.emplace_back(r.model());
+    auto& links = impl_->links.emplace_back();
+    for (const auto& geoms : r.collision->link_geometry) {
+      auto& shapes = links.emplace_back();
+      for (const PlacedGeometry& g : geoms) shapes.emplace_back(std::const_pointer_cast<fcl::CollisionGeometryd>(g.geometry));
+    }
+    std::vector<int> ee;
+    for (const std::string& n : r.model().description().end_effector.links) ee.push_back(*r.model().FindLink(n));
+    impl_->ee_links.push_back(std::move(ee));
+  }
+  impl_->robot_aabb.resize(scene.robots().size());
+  for (const Body& b : scene.objects()) {
+    auto& shapes = impl_->objects.emplace_back();
+    for (const PlacedGeometry& g : b.shapes) shapes.emplace_back(std::const_pointer_cast<fcl::CollisionGeometryd>(g.geometry));
+  }
+  impl_->object_aabb.resize(scene.objects().size());
+  impl_->object_owner.assign(scene.objects().size(), -1);
+  impl_->posed_q.resize(scene.robots().size());
+  impl_->posed.assign(scene.robots().size(), false);
+}
+
+CollisionData::~CollisionData() = default;
+
+bool IsInCollision(const SceneModel& scene, const SceneState& state, int robot, const Eigen::VectorXd& q,
+                   CollisionData& data, const CollisionFilter& filter) {
+  return Run(scene, state, robot, q, data, filter, true, [](const Part&, const Part&) { return true; });
+}
+
+std::vector<CollisionPair> FindCollisions(const SceneModel& scene, const SceneState& state, int robot,
+                                          const Eigen::VectorXd& q, CollisionData& data, const CollisionFilter& filter,
+                                          int max_pairs) {
+  std::vector<CollisionPair> out;
+  Run(scene, state, robot, q, data, filter, false, [&](const Part& a, const Part& b) {
+    out.push_back({Name(scene, a), Name(scene, b)});
+    return static_cast<int>(out.size()) >= max_pairs;
+  });
+  return out;
+}
+
+namespace {
+
+struct EnvDistance {
+  const Object* query = nullptr;
+  double best = std::numeric_limits<double>::infinity();
+  int body = -1;
+  Eigen::Vector3d p_query = Eigen::Vector3d::Zero(), p_env = Eigen::Vector3d::Zero();
+};
+
+void Distance(const Object& a, const Object& b, double& best, Eigen::Vector3d& pa, Eigen::Vector3d& pb, bool& better) {
+  fcl::DistanceRequestd request(true);
+  fcl::DistanceResultd result;
+  fcl::distance(&a, &b, request, result);
+  better = result.min_distance < best;
+  if (better) {
+    best = result.min_distance;
+    pa = result.nearest_points[0];
+    pb = result.nearest_points[1];
+  }
+}
+
+bool EnvDistanceCallback(Object* o1, Object* o2, void* cdata, double& dist) {
+  auto* q = static_cast<EnvDistance*>(cdata);
+  const bool first_is_query = o1 == q->query;
+  const Object& env = first_is_query ? *o2 : *o1;
+  bool better = false;
+  Eigen::Vector3d pq, pe;
+  Distance(*q->query, env, q->best, pq, pe, better);
+  if (better) {
+    q->body = SceneModel::EnvironmentBodyOf(env);
+    q->p_query = pq;
+    q->p_env = pe;
+  }
+  dist = q->best;
+  return q->best <= 0.0;
+}
+
+}  // namespace
+
+Clearance CalcClearance(const SceneModel& scene, const SceneState& state, int robot, const Eigen::VectorXd& q,
+                        CollisionData& data, const CollisionFilter& filter) {
+  Clearance c;
+  // Pose everything (the sink never fires with every check disabled).
+  CollisionFilter none;
+  none.self = none.environment = none.objects = none.other_robots = none.attached = false;
+  Run(scene, state, robot, q, data, none, true, [](const Part&, const Part&) { return true; });
+  CollisionData::Impl& impl = data.impl();
+  auto consider = [&](const std::vector<Object>& shapes, const Part& self_part, int skip_object) {
+    for (const Object& s : shapes) {
+      if (filter.environment) {
+        EnvDistance ed;
+        ed.query = &s;
+        ed.best = c.distance;
+        scene.environment_manager().distance(const_cast<Object*>(&s), &ed, EnvDistanceCallback);
+        if (ed.body >= 0 && ed.best < c.distance) {
+          c.distance = ed.best;
+          c.robot_part = Name(scene, self_part);
+          c.obstacle = Name(scene, Part{Part::Kind::kEnvironment, ed.body, 0});
+          c.p_W_robot = ed.p_query;
+          c.p_W_obstacle = ed.p_env;
+        }
+      }
+      auto versus = [&](const std::vector<Object>& other, const Part& other_part) {
+        for (const Object& o : other) {
+          bool better = false;
+          Distance(s, o, c.distance, c.p_W_robot, c.p_W_obstacle, better);
+          if (better) {
+            c.robot_part = Name(scene, self_part);
+            c.obstacle = Name(scene, other_part);
+          }
+        }
+      };
+      if (filter.objects) {
+        for (std::size_t o = 0; o < scene.objects().size(); ++o) {
+          const int owner = impl.object_owner[o];
+          if (static_cast<int>(o) == skip_object ||
+              (owner >= 0 && state.attachments[static_cast<std::size_t>(owner)].robot == robot)) {
+            continue;
+          }
+          versus(impl.objects[o], Part{Part::Kind::kObject, static_cast<int>(o), 0});
+        }
+      }
+      if (filter.other_robots) {
+        for (int o = 0; o < static_cast<int>(scene.robots().size()); ++o) {
+          if (o == robot) continue;
+          const auto& other = impl.links[static_cast<std::size_t>(o)];
+          for (std::size_t l = 0; l < other.size(); ++l) versus(other[l], Part{Part::Kind::kLink, o, static_cast<int>(l)});
+        }
+      }
+    }
+  };
+  const auto& links = impl.links[static_cast<std::size_t>(robot)];
+  for (std::size_t l = 0; l < links.size(); ++l) consider(links[l], Part{Part::Kind::kLink, robot, static_cast<int>(l)}, -1);
+  if (filter.attached) {
+    for (const Attachment& at : state.attachments) {
+      if (at.robot == robot) {
+        consider(impl.objects[static_cast<std::size_t>(at.object)], Part{Part::Kind::kObject, at.object, 0}, at.object);
+      }
+    }
+  }
+  return c;
+}
+
+bool IsObjectInCollision(const SceneModel& scene, const SceneState& state, int object, const Eigen::Isometry3d& X_WO,
+                         CollisionData& data, int ignore_body) {
+  CheckObjectIndex(scene, object);
+  for (int r = 0; r < static_cast<int>(scene.robots().size()); ++r) PoseRobot(scene, data, r, state.q[static_cast<std::size_t>(r)]);
+  PoseObjects(scene, state, data);
+  CollisionData::Impl& impl = data.impl();
+  std::vector<Object>& shapes = impl.objects[static_cast<std::size_t>(object)];
+  fcl::AABBd box;
+  Place(shapes, scene.objects()[static_cast<std::size_t>(object)].shapes, X_WO, box);
+  for (Object& s : shapes) {
+    std::vector<int> bodies;
+    EnvQuery eq;
+    eq.query = &s;
+    eq.stop_at_first = false;
+    eq.bodies = &bodies;
+    scene.environment_manager().collide(&s, &eq, EnvCallback);
+    for (int b : bodies) {
+      if (b != ignore_body) return true;
+    }
+  }
+  for (std::size_t o = 0; o < scene.objects().size(); ++o) {
+    if (static_cast<int>(o) != object && box.overlap(impl.object_aabb[o]) && CollideSets(shapes, impl.objects[o])) return true;
+  }
+  for (std::size_t r = 0; r < scene.robots().size(); ++r) {
+    if (!box.overlap(impl.robot_aabb[r])) continue;
+    for (const auto& link : impl.links[r]) {
+      if (CollideSets(shapes, link)) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace imap::scene

@@ -1,0 +1,186 @@
+#include "core/scene/self_collision.h"
+
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/collision_object.h>
+#include <fmt/format.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "core/common/check.h"
+#include "core/common/rng.h"
+#include "core/robot/kinematics.h"
+
+namespace imap::scene {
+namespace {
+
+/// True when any shape of link a touches any shape of link b at the FK poses.
+bool LinksCollide(const std::vector<PlacedGeometry>& ga, const std::vector<PlacedGeometry>& gb,
+                  const Eigen::Isometry3d& X_WA, const Eigen::Isometry3d& X_WB) {
+  const fcl::CollisionRequestd request;
+  for (const PlacedGeometry& a : ga) {
+    const fcl::CollisionObjectd oa(std::const_pointer_cast<fcl::CollisionGeometryd>(a.geometry), X_WA * a.X_BG);
+    for (const PlacedGeometry& b : gb) {
+      const fcl::CollisionObjectd ob(std::const_pointer_cast<fcl::CollisionGeometryd>(b.geometry), X_WB * b.X_BG);
+      fcl::CollisionResultd result;
+      if (fcl::collide(&oa, &ob, request, result) > 0) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+const char* AcmReasonName(AcmReason reason) {
+  switch (reason) {
+    case AcmReason::kChecked: return "checked";
+    case AcmReason::kAdjacent: return "adjacent";
+    case AcmReason::kAlways: return "always";
+    case AcmReason::kNever: return "never";
+    case AcmReason::kNoGeometry: return "no_geometry";
+    case AcmReason::kUser: return "user";
+  }
+  return "?";
+}
+
+std::vector<std::pair<int, int>> AllowedCollisionMatrix::CheckedPairs() const {
+  std::vector<std::pair<int, int>> out;
+  for (int a = 0; a < n_; ++a) {
+    for (int b = a + 1; b < n_; ++b) {
+      if (!allowed(a, b)) out.emplace_back(a, b);
+    }
+  }
+  return out;
+}
+
+std::vector<std::vector<PlacedGeometry>> MakeLinkGeometry(const robot::RobotModel& robot) {
+  std::vector<std::vector<PlacedGeometry>> out(static_cast<std::size_t>(robot.num_links()));
+  for (int l = 0; l < robot.num_links(); ++l) {
+    const robot::Link& link = robot.links()[static_cast<std::size_t>(l)];
+    for (const robot::CollisionShape& s : link.collisions) {
+      out[static_cast<std::size_t>(l)].push_back(
+          {MakeShapeGeometry(s, fmt::format("robot '{}' link '{}'", robot.name(), link.name)), s.X_LG});
+    }
+  }
+  return out;
+}
+
+AllowedCollisionMatrix ComputeAllowedCollisionMatrix(const robot::RobotModel& robot,
+                                                     const std::vector<std::vector<PlacedGeometry>>& link_geometry,
+                                                     const AcmOptions& options) {
+  IMAP_CHECK_ARG(options.samples > 0, fmt::format("AcmOptions.samples must be > 0, got {}", options.samples));
+  IMAP_CHECK_ARG(static_cast<int>(link_geometry.size()) == robot.num_links(),
+                 "ComputeAllowedCollisionMatrix: link_geometry must have one entry per link");
+  const int n = robot.num_links();
+  AllowedCollisionMatrix acm(n);
+  auto has_geometry = [&](int l) { return !link_geometry[static_cast<std::size_t>(l)].empty(); };
+  for (int a = 0; a < n; ++a) {
+    for (int b = a + 1; b < n; ++b) {
+      if (!has_geometry(a) || !has_geometry(b)) acm.Set(a, b, AcmReason::kNoGeometry);
+    }
+  }
+  // Adjacent: a link and its nearest ancestor with geometry (links without geometry are seen through).
+  for (int l = 1; l < n; ++l) {
+    if (!has_geometry(l)) continue;
+    int p = robot.links()[static_cast<std::size_t>(l)].parent_link;
+    while (p >= 0 && !has_geometry(p)) p = robot.links()[static_cast<std::size_t>(p)].parent_link;
+    if (p >= 0) acm.Set(l, p, AcmReason::kAdjacent);
+  }
+  for (const auto& [a, b] : robot.description().disabled_collisions) {
+    acm.Set(*robot.FindLink(a), *robot.FindLink(b), AcmReason::kUser);
+  }
+  const std::vector<std::pair<int, int>> candidates = acm.CheckedPairs();
+  std::vector<int> hits(candidates.size(), 0);
+  robot::RobotData data(robot);
+  Rng rng(options.seed);
+  Eigen::VectorXd q(robot.num_q());
+  for (int s = 0; s < options.samples; ++s) {
+    for (int i = 0; i < robot.num_q(); ++i) {
+      const double lo = std::isfinite(robot.q_lower()[i]) ? robot.q_lower()[i] : -M_PI;
+      const double hi = std::isfinite(robot.q_upper()[i]) ? robot.q_upper()[i] : M_PI;
+      q[i] = i < robot.num_base_q() ? 0.0 : rng.Uniform(lo, hi);
+    }
+    robot::CalcForwardKinematics(robot, q, data);
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      const auto [a, b] = candidates[k];
+      hits[k] += LinksCollide(link_geometry[static_cast<std::size_t>(a)], link_geometry[static_cast<std::size_t>(b)],
+                              data.X_WL[static_cast<std::size_t>(a)], data.X_WL[static_cast<std::size_t>(b)]);
+    }
+  }
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    const auto [a, b] = candidates[k];
+    if (hits[k] == 0) {
+      acm.Set(a, b, AcmReason::kNever);
+    } else if (hits[k] >= options.always_fraction * options.samples) {
+      acm.Set(a, b, AcmReason::kAlways);
+    }
+  }
+  return acm;
+}
+
+std::filesystem::path AcmCacheFile(const robot::RobotModel& robot, const AcmOptions& options) {
+  return options.cache_dir /
+         fmt::format("acm_{}_{:016x}_{}_{}.txt", robot.name(), robot.hash(), options.samples, options.seed);
+}
+
+namespace {
+
+bool ReadCache(const std::filesystem::path& file, const robot::RobotModel& robot, AllowedCollisionMatrix& acm) {
+  std::ifstream in(file);
+  if (!in) return false;
+  std::string a, b, reason;
+  AllowedCollisionMatrix m(robot.num_links());
+  while (in >> a >> b >> reason) {
+    const std::optional<int> la = robot.FindLink(a), lb = robot.FindLink(b);
+    if (!la || !lb) return false;
+    AcmReason r = AcmReason::kChecked;
+    for (AcmReason c : {AcmReason::kAdjacent, AcmReason::kAlways, AcmReason::kNever, AcmReason::kNoGeometry,
+                        AcmReason::kUser}) {
+      if (reason == AcmReasonName(c)) r = c;
+    }
+    if (r == AcmReason::kChecked) return false;
+    m.Set(*la, *lb, r);
+  }
+  acm = std::move(m);
+  return true;
+}
+
+void WriteCache(const std::filesystem::path& file, const robot::RobotModel& robot, const AcmOptions& options,
+                const AllowedCollisionMatrix& acm) {
+  std::error_code ec;
+  std::filesystem::create_directories(file.parent_path(), ec);
+  // Write to a temporary and rename, so concurrent loaders never read a partial file.
+  const std::filesystem::path tmp = file.string() + fmt::format(".tmp{}", options.seed ^ robot.hash());
+  {
+    std::ofstream out(tmp);
+    if (!out) return;
+    for (int x = 0; x < robot.num_links(); ++x) {
+      for (int y = x + 1; y < robot.num_links(); ++y) {
+        if (acm.allowed(x, y)) {
+          out << robot.links()[static_cast<std::size_t>(x)].name << ' ' << robot.links()[static_cast<std::size_t>(y)].name
+              << ' ' << AcmReasonName(acm.reason(x, y)) << '\n';
+        }
+      }
+    }
+  }
+  std::filesystem::rename(tmp, file, ec);
+}
+
+}  // namespace
+
+std::shared_ptr<const RobotCollisionModel> MakeRobotCollisionModel(std::shared_ptr<const robot::RobotModel> robot,
+                                                                   const AcmOptions& options) {
+  IMAP_CHECK_ARG(robot != nullptr, "MakeRobotCollisionModel: robot is null");
+  auto model = std::make_shared<RobotCollisionModel>();
+  model->robot = robot;
+  model->link_geometry = MakeLinkGeometry(*robot);
+  const bool cached = !options.cache_dir.empty() && ReadCache(AcmCacheFile(*robot, options), *robot, model->acm);
+  if (!cached) {
+    model->acm = ComputeAllowedCollisionMatrix(*robot, model->link_geometry, options);
+    if (!options.cache_dir.empty()) WriteCache(AcmCacheFile(*robot, options), *robot, options, model->acm);
+  }
+  model->self_pairs = model->acm.CheckedPairs();
+  return model;
+}
+
+}  // namespace imap::scene

@@ -1,0 +1,104 @@
+#include "server/handlers/object_resolver.h"
+
+#include <filesystem>
+#include <system_error>
+
+#include "core/geometry/mesh_io.h"
+#include "protocol/error_codes.h"
+#include "protocol/params.h"
+#include "server/handlers/shape_factory.h"
+#include "server/rpc_error.h"
+#include "server/server_state.h"
+
+namespace imap::server {
+
+namespace fs = std::filesystem;
+using protocol::ObjectSpec;
+
+Eigen::Isometry3d ToIsometry(const protocol::Pose& pose) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  const auto& q = pose.orientation;
+  X.linear() = Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized().toRotationMatrix();
+  X.translation() = Eigen::Vector3d(pose.position[0], pose.position[1], pose.position[2]);
+  return X;
+}
+
+namespace {
+
+// models_root / relative, refusing anything that resolves outside the root (symlinks
+// included). The syntax (no "..", not absolute) was checked by the protocol parser.
+fs::path ResolveModelPath(const fs::path& root, const std::string& relative, const std::string& field) {
+  std::error_code ec;
+  const fs::path canonical_root = fs::canonical(root, ec);
+  if (ec) throw RpcError(protocol::kNotFound, "the models root " + root.string() + " does not exist");
+  const fs::path candidate = canonical_root / relative;
+  if (!fs::exists(candidate, ec))
+    throw RpcError(protocol::kNotFound, field + ": no file \"" + relative + "\" under the models root",
+                   nlohmann::json{{"file", relative}});
+  const fs::path resolved = fs::canonical(candidate, ec);
+  if (ec) throw RpcError(protocol::kNotFound, field + ": cannot resolve \"" + relative + "\": " + ec.message());
+  const auto [root_end, unused] = std::mismatch(canonical_root.begin(), canonical_root.end(), resolved.begin(),
+                                                resolved.end());
+  if (root_end != canonical_root.end())
+    protocol::ThrowParamError(field, "must stay inside the models root (it resolves outside through a link)",
+                              relative);
+  if (!fs::is_regular_file(resolved, ec))
+    protocol::ThrowParamError(field, "must name a regular file", relative);
+  return resolved;
+}
+
+geometry::Mesh FromWire(const protocol::MeshData& data) {
+  geometry::Mesh mesh;
+  mesh.vertices.reserve(data.vertices.size());
+  for (const auto& v : data.vertices) mesh.vertices.emplace_back(v[0], v[1], v[2]);
+  mesh.triangles.reserve(data.triangles.size());
+  for (const auto& t : data.triangles) mesh.triangles.emplace_back(t[0], t[1], t[2]);
+  return mesh;
+}
+
+}  // namespace
+
+ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, const std::string& field) {
+  ResolvedObject out;
+  geometry::MeshLoadOptions load;
+  load.scale = spec.scale;
+  bool scaled = false;
+  switch (spec.kind) {
+    case ObjectSpec::Kind::kSceneObject: {
+      // Scene objects come with core/scene; until a scene is loaded none exists.
+      const auto scene = state.scene();
+      throw RpcError(protocol::kNotFound,
+                     field + ".scene_object: no object \"" + spec.name + "\" in the loaded scene" +
+                         (scene ? "" : " (no scene is loaded)"),
+                     nlohmann::json{{"scene_object", spec.name}});
+    }
+    case ObjectSpec::Kind::kFile: {
+      const fs::path path = ResolveModelPath(state.config().models_root, spec.file, field + ".file");
+      out.mesh_W = geometry::LoadMesh(path, load);
+      out.source = "file:" + spec.file;
+      scaled = true;
+      break;
+    }
+    case ObjectSpec::Kind::kMesh:
+      out.mesh_W = FromWire(spec.mesh);
+      out.source = "mesh";
+      break;
+    case ObjectSpec::Kind::kData:
+      out.mesh_W = geometry::LoadMeshFromMemory(spec.data.data(), spec.data.size(), spec.format, load);
+      out.source = "data:" + spec.format;
+      scaled = true;
+      break;
+    case ObjectSpec::Kind::kShape:
+      out.mesh_W = MakeShape(spec.shape, spec.shape_params, field);
+      out.source = "shape:" + spec.shape;
+      break;
+  }
+  if (!scaled && spec.scale != 1.0) out.mesh_W.Scale(spec.scale);
+  if (spec.pose) {
+    out.X_WO = ToIsometry(*spec.pose);
+    out.mesh_W.Transform(out.X_WO);
+  }
+  return out;
+}
+
+}  // namespace imap::server

@@ -1,0 +1,133 @@
+#include "server/handlers/shape_factory.h"
+
+#include <functional>
+#include <algorithm>
+#include <map>
+
+#include "core/geometry/shapes.h"
+#include "protocol/params.h"
+#include "protocol/wire_types.h"
+
+namespace imap::server {
+
+namespace {
+
+using protocol::JoinField;
+using nlohmann::json;
+
+// Reads a shape's params, remembering which keys were used so unknown ones are refused.
+class ShapeParams {
+ public:
+  ShapeParams(const json& params, std::string field) : params_(params), field_(std::move(field)) {}
+  double Length(const char* key, double def) {
+    used_.push_back(key);
+    return protocol::GetPositiveNumberOr(params_, field_, key, def);
+  }
+  int Count(const char* key, int def, int lo, int hi) {
+    used_.push_back(key);
+    return static_cast<int>(protocol::GetIntegerOr(params_, field_, key, lo, hi, def));
+  }
+  protocol::Vec3 Point(const char* key, protocol::Vec3 def) {
+    used_.push_back(key);
+    const json* m = protocol::FindMember(params_, key);
+    return m ? protocol::ParseVec3(*m, JoinField(field_, key)) : def;
+  }
+  void RefuseUnknown() const {
+    for (const auto& [key, value] : params_.items()) {
+      if (std::find(used_.begin(), used_.end(), key) == used_.end())
+        protocol::ThrowParamError(JoinField(field_, key), "is not a parameter of this shape", value);
+    }
+  }
+
+ private:
+  const json& params_;
+  std::string field_;
+  std::vector<std::string> used_;
+};
+
+constexpr int kMaxSegments = 2048;
+constexpr int kMaxSubdivisions = 8;  // 20 * 4^8 = 1.3 M triangles
+
+Eigen::Vector3d E(const protocol::Vec3& v) { return {v[0], v[1], v[2]}; }
+
+using Builder = std::function<geometry::Mesh(ShapeParams&)>;
+
+const std::map<std::string, Builder>& Builders() {
+  static const std::map<std::string, Builder> kBuilders = {
+      {"box", [](ShapeParams& p) { return geometry::MakeBox(p.Length("sx", 0.1), p.Length("sy", 0.1), p.Length("sz", 0.1)); }},
+      {"cube", [](ShapeParams& p) { return geometry::MakeCube(p.Length("side", 0.1)); }},
+      {"tetrahedron",
+       [](ShapeParams& p) {
+         return geometry::MakeTetrahedron(E(p.Point("a", {0, 0, 0})), E(p.Point("b", {0.1, 0, 0})),
+                                          E(p.Point("c", {0, 0.1, 0})), E(p.Point("d", {0, 0, 0.1})));
+       }},
+      {"cylinder",
+       [](ShapeParams& p) {
+         return geometry::MakeCylinder(p.Length("radius", 0.03), p.Length("height", 0.1),
+                                       p.Count("segments", 32, 3, kMaxSegments));
+       }},
+      {"icosphere",
+       [](ShapeParams& p) {
+         return geometry::MakeIcosphere(p.Length("radius", 0.05), p.Count("subdivisions", 3, 0, kMaxSubdivisions));
+       }},
+      {"torus",
+       [](ShapeParams& p) {
+         return geometry::MakeTorus(p.Length("major_radius", 0.05), p.Length("minor_radius", 0.015),
+                                    p.Count("major_segments", 32, 3, kMaxSegments),
+                                    p.Count("minor_segments", 16, 3, kMaxSegments));
+       }},
+      {"bottle",
+       [](ShapeParams& p) {
+         return geometry::MakeBottle(p.Length("body_radius", 0.035), p.Length("height", 0.25),
+                                     p.Count("segments", 32, 3, kMaxSegments));
+       }},
+      {"drinking_glass",
+       [](ShapeParams& p) {
+         return geometry::MakeDrinkingGlass(p.Length("radius", 0.035), p.Length("height", 0.15),
+                                            p.Count("segments", 32, 3, kMaxSegments));
+       }},
+      {"bowl",
+       [](ShapeParams& p) {
+         return geometry::MakeBowl(p.Length("radius", 0.08), p.Length("height", 0.055), p.Length("wall", 0.006),
+                                   p.Count("segments", 32, 3, kMaxSegments));
+       }},
+      {"mug",
+       [](ShapeParams& p) {
+         return geometry::MakeMug(p.Length("radius", 0.04), p.Length("height", 0.1), p.Length("wall", 0.005),
+                                  p.Count("segments", 32, 3, kMaxSegments));
+       }},
+      {"banana",
+       [](ShapeParams& p) {
+         return geometry::MakeBanana(p.Length("length", 0.18), p.Length("radius", 0.018),
+                                     p.Count("segments", 24, 3, kMaxSegments), p.Count("rings", 32, 2, kMaxSegments));
+       }},
+      {"lshape",
+       [](ShapeParams& p) {
+         return geometry::MakeLShape(p.Length("a", 0.1), p.Length("b", 0.06), p.Length("t", 0.03), p.Length("h", 0.03));
+       }},
+  };
+  return kBuilders;
+}
+
+}  // namespace
+
+std::vector<std::string> ShapeNames() {
+  std::vector<std::string> names;
+  for (const auto& [name, builder] : Builders()) names.push_back(name);
+  return names;
+}
+
+geometry::Mesh MakeShape(const std::string& name, const json& params, const std::string& field) {
+  const auto it = Builders().find(name);
+  if (it == Builders().end()) {
+    std::string known;
+    for (const std::string& n : ShapeNames()) known += (known.empty() ? "" : ", ") + n;
+    protocol::ThrowParamError(JoinField(field, "shape"), "must be one of " + known, name);
+  }
+  ShapeParams reader(params, JoinField(field, "params"));
+  geometry::Mesh mesh = it->second(reader);
+  reader.RefuseUnknown();
+  return mesh;
+}
+
+}  // namespace imap::server

@@ -1,0 +1,34 @@
+// Status: version, protocol, uptime, pool and queue, the loaded scene by name, roadmaps.
+#include "protocol/params.h"
+#include "protocol/version.h"
+#include "server/dispatcher.h"
+#include "server/server_state.h"
+#include "server/worker_pool.h"
+
+namespace imap::server::handlers {
+
+nlohmann::json HandleStatus(RequestContext& ctx) {
+  protocol::RequireObject(ctx.params, "params");
+  const ServerState& s = ctx.server;
+  nlohmann::json scene{{"name", nullptr}, {"robots", nlohmann::json::array()},
+                       {"objects", nlohmann::json::array()}, {"supports", nlohmann::json::array()}};
+  if (const auto loaded = s.scene()) {
+    scene = {{"name", loaded->name}, {"path", loaded->path}, {"robots", loaded->robots},
+             {"objects", loaded->objects}, {"supports", loaded->supports}};
+  }
+  return {
+      {"version", protocol::kSoftwareVersion},
+      {"protocol", protocol::kProtocolVersion},
+      {"uptime_s", s.uptime_s()},
+      {"workers", s.pool().threads()},
+      {"queue", {{"queued", s.pool().queued()}, {"active", s.pool().active()}, {"limit", s.pool().queue_limit()}}},
+      {"connections", s.connections.load()},
+      {"requests", {{"in_flight", s.requests_in_flight.load()}, {"total", s.requests_total.load()}}},
+      {"methods", s.dispatcher().methods()},
+      {"scene", std::move(scene)},
+      // Warm roadmaps arrive with core/planning; until then there are none.
+      {"roadmaps", nlohmann::json::array()},
+  };
+}
+
+}  // namespace imap::server::handlers

@@ -1,0 +1,144 @@
+#include "core/grasp/grasp_planner.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <numbers>
+
+#include "core/common/check.h"
+#include "core/geometry/shapes.h"
+#include "core/grasp/force_closure.h"
+#include "core/grasp/quality.h"
+
+namespace imap::grasp {
+namespace {
+
+using Eigen::Isometry3d;
+using Eigen::Vector3d;
+
+HandModel Gripper() {
+  HandModel h;
+  h.type = EndEffectorType::kGripper3;
+  h.gripper3.tip_radius = 0.008;
+  h.gripper3.tip_spacing = 0.03;
+  h.gripper3.max_opening = 0.14;
+  return h;
+}
+
+HandModel Barrett() {
+  HandModel h;
+  h.type = EndEffectorType::kBarrett;
+  h.multi = MakeBarrettHand(0.07, 0.058, 1.0 / 3.0, 2.44, std::numbers::pi, 0.008);
+  return h;
+}
+
+/// Re-checks a grasp independently: contacts on the surface, quality recomputed.
+void Recheck(const GraspObject& obj, const Grasp& g, const GraspPlannerOptions& opt) {
+  for (const Contact& c : g.contacts) {
+    EXPECT_LT(obj.caster->ClosestPoint(c.point).distance, 1e-6 * obj.mesh.CalcBoundingBox().diagonal());
+    EXPECT_NEAR(c.normal.norm(), 1.0, 1e-12);
+  }
+  WrenchSpaceParams p;
+  p.friction = opt.friction;
+  p.num_edges = opt.cone_edges;
+  p.center_of_mass = obj.mass.center_of_mass;
+  p.torque_radius = obj.mass.max_radius;
+  QualityData data;
+  const HullMargin m = CalcEpsilonQuality(g.contacts, p, data);
+  EXPECT_TRUE(m.force_closure);
+  EXPECT_NEAR(m.epsilon, g.quality.epsilon, 1e-12);
+  EXPECT_GT(g.quality.epsilon, 0.0);
+}
+
+TEST(GraspPlannerTest, Gripper3OnABoxFindsForceClosureGrasps) {
+  const auto obj = MakeGraspObject(geometry::MakeBox(0.05, 0.07, 0.12), true);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 8;
+  const GraspPlanResult r = PlanGrasps(*obj, Gripper(), opt, nullptr);
+  ASSERT_EQ(r.status, GraspPlanStatus::kOk) << r.reason;
+  ASSERT_EQ(r.grasps.size(), 8u);
+  for (std::size_t i = 0; i < r.grasps.size(); ++i) {
+    Recheck(*obj, r.grasps[i], opt);
+    if (i > 0) {
+      EXPECT_GE(r.grasps[i - 1].quality.total, r.grasps[i].quality.total);
+    }
+  }
+  EXPECT_GE(r.stats.evaluated, 8);
+  EXPECT_EQ(r.stats.force_closure >= r.stats.collision_free, true);
+  EXPECT_NEAR(r.torque_scale, 1.0 / obj->mass.max_radius, 1e-15);
+}
+
+TEST(GraspPlannerTest, ResultsAreBitIdenticalAtAnyThreadCount) {
+  const auto obj = MakeGraspObject(geometry::MakeCylinder(0.03, 0.14, 40), true);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 6;
+  const auto a = PlanGrasps(*obj, Barrett(), opt, nullptr);
+  opt.threads = 3;
+  const auto b = PlanGrasps(*obj, Barrett(), opt, nullptr);
+  ASSERT_EQ(a.grasps.size(), b.grasps.size());
+  ASSERT_FALSE(a.grasps.empty());
+  for (std::size_t i = 0; i < a.grasps.size(); ++i) {
+    EXPECT_EQ(a.grasps[i].candidate, b.grasps[i].candidate);
+    EXPECT_EQ(std::memcmp(&a.grasps[i].quality.total, &b.grasps[i].quality.total, sizeof(double)), 0);
+    for (std::size_t k = 0; k < a.grasps[i].contacts.size(); ++k) {
+      EXPECT_TRUE(a.grasps[i].contacts[k].point == b.grasps[i].contacts[k].point);
+    }
+  }
+  EXPECT_EQ(a.stats.evaluated, b.stats.evaluated);
+}
+
+TEST(GraspPlannerTest, ObstacleChangesTheChosenGraspWhichStaysCollisionFree) {
+  const geometry::Mesh box = geometry::MakeBox(0.05, 0.05, 0.12);
+  const auto obj = MakeGraspObject(box, true);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 5;
+  const auto free = PlanGrasps(*obj, Gripper(), opt, nullptr);
+  ASSERT_FALSE(free.grasps.empty());
+  // A wall just beside the best grasp's hand: put it where the best hand's palm is.
+  const Grasp& best = free.grasps.front();
+  geometry::Mesh wall = geometry::MakeBox(0.02, 0.3, 0.3);
+  Isometry3d X = Isometry3d::Identity();
+  X.translation() = best.X_OH.translation();
+  wall.Transform(X);
+  const GraspCollisionWorld world(box, {wall});
+  const auto blocked = PlanGrasps(*obj, Gripper(), opt, &world);
+  ASSERT_FALSE(blocked.grasps.empty()) << blocked.reason;
+  EXPECT_NE(blocked.grasps.front().candidate, best.candidate);
+  for (const Grasp& g : blocked.grasps) {
+    Recheck(*obj, g, opt);
+    EXPECT_GT(g.quality.clearance, 0.0);
+  }
+  bool counted = false;
+  for (const auto& [reason, n] : blocked.stats.rejected) counted |= (reason == "hand_hits_obstacle" && n > 0);
+  EXPECT_TRUE(counted);
+}
+
+TEST(GraspPlannerTest, HumanHandOnABottle) {
+  const auto obj = MakeGraspObject(geometry::MakeBottle(), true);
+  HandModel h;
+  h.type = EndEffectorType::kHumanHand;
+  h.multi = MakeHumanHand({0.045, 0.025, 0.02}, {0.05, 0.03, 0.02}, {0.04, 0.03, 0.025}, 0.8);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 3;
+  const auto r = PlanGrasps(*obj, h, opt, nullptr);
+  ASSERT_FALSE(r.grasps.empty()) << r.reason;
+  for (const Grasp& g : r.grasps) Recheck(*obj, g, opt);
+}
+
+TEST(GraspPlannerTest, RejectsBadOptionsWithTheirName) {
+  const auto obj = MakeGraspObject(geometry::MakeCube(0.05), true);
+  GraspPlannerOptions opt;
+  opt.friction = -0.1;
+  try {
+    PlanGrasps(*obj, Gripper(), opt, nullptr);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "friction must be > 0, got -0.1");
+  }
+  opt.friction = 0.5;
+  opt.cone_edges = 2;
+  EXPECT_THROW(PlanGrasps(*obj, Gripper(), opt, nullptr), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace imap::grasp

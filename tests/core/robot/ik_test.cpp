@@ -1,0 +1,202 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/robot/ik_analytic.h"
+#include "core/robot/ik_numeric.h"
+#include "core/robot/kinematics.h"
+#include "core/robot/reach.h"
+#include "robot_test_util.h"
+
+namespace imap::robot {
+namespace {
+
+using testing::LoadBundled;
+using testing::PoseError;
+using testing::RandomConfiguration;
+
+Vector6d ArmOf(const SphericalWristIk& ik, const Eigen::VectorXd& q) {
+  Vector6d a;
+  for (int j = 0; j < 6; ++j) a[j] = q[ik.q_indices()[static_cast<std::size_t>(j)]];
+  return a;
+}
+
+TEST(SphericalWristIkTest, PoeMatchesUrdfForwardKinematics) {
+  const auto jido = LoadBundled("jido");
+  const SphericalWristIk ik(*jido);
+  RobotData data(*jido);
+  Rng rng(3);
+  for (int t = 0; t < 100; ++t) {
+    const Eigen::VectorXd q = RandomConfiguration(*jido, rng);
+    CalcForwardKinematics(*jido, q, data);
+    const Eigen::Isometry3d X_BT =
+        data.X_WL[static_cast<std::size_t>(ik.base_link())].inverse() * CalcToolPose(*jido, data);
+    EXPECT_LT(PoseError(ik.CalcToolPose(ArmOf(ik, q)), X_BT), 1e-12);
+  }
+}
+
+TEST(SphericalWristIkTest, RoundTripOver10000RandomConfigurations) {
+  const auto jido = LoadBundled("jido");
+  const SphericalWristIk ik(*jido);
+  RobotData data(*jido);
+  Rng rng(20240611);
+  IkSolutions sols;
+  int success = 0, max_count = 0;
+  constexpr int kTrials = 10000;
+  for (int t = 0; t < kTrials; ++t) {
+    const Eigen::VectorXd q = RandomConfiguration(*jido, rng);
+    const Vector6d qa = ArmOf(ik, q);
+    const Eigen::Isometry3d X_BT = ik.CalcToolPose(qa);
+    const int n = ik.Solve(X_BT, sols);
+    max_count = std::max(max_count, n);
+    bool all_exact = n > 0, found_original = false;
+    for (int k = 0; k < n; ++k) {
+      const Vector6d& s = sols.q[static_cast<std::size_t>(k)];
+      all_exact = all_exact && PoseError(ik.CalcToolPose(s), X_BT) < 1e-9;
+      for (int j = 0; j < 6; ++j) {
+        const int i = ik.q_indices()[static_cast<std::size_t>(j)];
+        all_exact = all_exact && s[j] >= jido->q_lower()[i] - 1e-9 && s[j] <= jido->q_upper()[i] + 1e-9;
+      }
+      found_original = found_original || (s - qa).cwiseAbs().maxCoeff() < 1e-6;
+    }
+    success += all_exact && found_original;
+  }
+  EXPECT_GE(success, kTrials * 999 / 1000) << "successes " << success;
+  EXPECT_LE(max_count, IkSolutions::kMaxSolutions);
+  EXPECT_GT(max_count, 8);  // the +-255 deg wrist joints add 2 pi aliases
+}
+
+TEST(SphericalWristIkTest, GenericPoseHasEightBranchesWithinWideLimits) {
+  // Well inside the workspace, every branch exists; count distinct solutions modulo 2 pi.
+  const auto jido = LoadBundled("jido");
+  const SphericalWristIk ik(*jido);
+  Vector6d q0;
+  q0 << 0.3, 0.4, 0.8, 0.5, 0.7, 0.2;
+  IkSolutions sols;
+  const int n = ik.Solve(ik.CalcToolPose(q0), sols);
+  std::vector<Vector6d> distinct;
+  for (int k = 0; k < n; ++k) {
+    Vector6d w = sols.q[static_cast<std::size_t>(k)];
+    for (int j = 0; j < 6; ++j) w[j] = std::remainder(w[j], 2 * M_PI);
+    bool dup = false;
+    for (const Vector6d& d : distinct) dup = dup || (d - w).cwiseAbs().maxCoeff() < 1e-7;
+    if (!dup) distinct.push_back(w);
+  }
+  // Shoulder-back branches need |q2| > 94 deg or |q3| > 137 deg for some; at least the 4
+  // "elbow/wrist flip" branches with the shoulder in front are within limits.
+  EXPECT_GE(distinct.size(), 4u);
+  EXPECT_LE(distinct.size(), 8u);
+}
+
+TEST(SphericalWristIkTest, OutOfReachHasNoSolution) {
+  const auto jido = LoadBundled("jido");
+  const SphericalWristIk ik(*jido);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(3.0, 0.0, 0.5);
+  IkSolutions sols;
+  EXPECT_EQ(ik.Solve(X, sols), 0);
+  EXPECT_NEAR(ik.max_wrist_reach(), 0.93, 1e-6);  // straight arm: 0.45 + 0.48
+}
+
+TEST(SphericalWristIkTest, RejectsArmsThatAreNotSphericalWrist6R) {
+  const auto human = LoadBundled("human");
+  EXPECT_THAT([&] { SphericalWristIk ik(*human); },
+              ::testing::ThrowsMessage<InvalidArgument>(::testing::HasSubstr("more than 6 joints")));
+}
+
+TEST(NumericIkTest, HumanArmReachesPosesOfRandomConfigurations) {
+  const auto human = LoadBundled("human");
+  const IkChain chain = MakeArmChain(*human);
+  EXPECT_EQ(chain.q_indices.size(), 7u);
+  RobotData data(*human);
+  Rng rng(11), solver_rng(12);
+  int solved = 0;
+  constexpr int kTrials = 200;
+  for (int t = 0; t < kTrials; ++t) {
+    const Eigen::VectorXd q_goal = RandomConfiguration(*human, rng);
+    CalcForwardKinematics(*human, q_goal, data);
+    const Eigen::Isometry3d X_WT = CalcToolPose(*human, data);
+    Eigen::VectorXd q = q_goal;
+    for (int i : chain.q_indices) q[i] = 0.5 * (human->q_lower()[i] + human->q_upper()[i]);
+    const NumericIkResult r = SolveIkNumeric(*human, chain, X_WT, q, data, solver_rng);
+    if (!r.solved) continue;
+    ++solved;
+    CalcForwardKinematics(*human, q, data);
+    EXPECT_LT(PoseError(CalcToolPose(*human, data), X_WT), 1e-8);
+    EXPECT_TRUE(human->WithinLimits(q));
+  }
+  EXPECT_GE(solved, kTrials * 97 / 100);
+}
+
+TEST(NumericIkTest, SameSeedSameAnswer) {
+  const auto human = LoadBundled("human");
+  const IkChain chain = MakeArmChain(*human);
+  RobotData data(*human);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(0.35, -0.3, 1.1);
+  Eigen::VectorXd a = human->NeutralConfiguration(), b = a;
+  Rng r1(5), r2(5);
+  const NumericIkResult ra = SolveIkNumeric(*human, chain, X, a, data, r1);
+  const NumericIkResult rb = SolveIkNumeric(*human, chain, X, b, data, r2);
+  EXPECT_EQ(ra.iterations, rb.iterations);
+  EXPECT_EQ(a, b);  // bit-identical
+}
+
+TEST(NumericIkTest, UnreachablePoseReportsNotSolved) {
+  const auto human = LoadBundled("human");
+  const IkChain chain = MakeArmChain(*human);
+  RobotData data(*human);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(2.0, 0.0, 1.0);
+  Eigen::VectorXd q = human->NeutralConfiguration();
+  Rng rng(1);
+  NumericIkOptions opt;
+  opt.max_restarts = 3;
+  const NumericIkResult r = SolveIkNumeric(*human, chain, X, q, data, rng, opt);
+  EXPECT_FALSE(r.solved);
+  EXPECT_GT(r.position_error, 1.0);
+  EXPECT_EQ(r.starts, 4);
+}
+
+TEST(ReachTest, JidoPlacesItsBaseInTheAnnulusAndReachesTheGrasp) {
+  const auto jido = LoadBundled("jido");
+  const SphericalWristIk ik(*jido);
+  RobotData data(*jido);
+  Rng rng(99);
+  // A top grasp 0.1 m above an object on a 0.75 m table at (3, 1).
+  const Eigen::Vector3d p_WO(3.0, 1.0, 0.80);
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+  X_WT.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();  // pointing down
+  X_WT.translation() = p_WO + Eigen::Vector3d(0, 0, 0.10);
+  const Eigen::VectorXd q0 = jido->NeutralConfiguration();
+  const ReachResult r = FindReachingConfiguration(*jido, &ik, X_WT, p_WO, q0, data, rng);
+  ASSERT_TRUE(r.found) << r.reason;
+  CalcForwardKinematics(*jido, r.q, data);
+  EXPECT_LT(PoseError(CalcToolPose(*jido, data), X_WT), 1e-9);
+  EXPECT_TRUE(jido->WithinLimits(r.q, 1e-9));
+  // The arm's shoulder is within reach of the object.
+  const Eigen::Vector3d p_WS = data.X_WL[static_cast<std::size_t>(ik.base_link())] * ik.p_BS();
+  EXPECT_LE((p_WS - p_WO).norm(), ik.max_wrist_reach() + ik.wrist_to_tool() + 1e-9);
+  // The filter is honoured: rejecting everything gives a status, not an exception.
+  const ReachResult none = FindReachingConfiguration(*jido, &ik, X_WT, p_WO, q0, data, rng, {},
+                                                     [](const Eigen::VectorXd&) { return false; });
+  EXPECT_FALSE(none.found);
+  EXPECT_THAT(none.reason, ::testing::HasSubstr("no base placement"));
+}
+
+TEST(ReachTest, HumanUsesNumericIk) {
+  const auto human = LoadBundled("human");
+  RobotData data(*human);
+  Rng rng(4);
+  const Eigen::Vector3d p_WO(1.0, 0.0, 1.0);
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+  X_WT.translation() = p_WO;
+  ReachOptions opt;
+  opt.numeric.max_restarts = 5;
+  const ReachResult r = FindReachingConfiguration(*human, nullptr, X_WT, p_WO, human->NeutralConfiguration(), data, rng, opt);
+  ASSERT_TRUE(r.found) << r.reason;
+  CalcForwardKinematics(*human, r.q, data);
+  EXPECT_LT(PoseError(CalcToolPose(*human, data), X_WT), 1e-8);
+}
+
+}  // namespace
+}  // namespace imap::robot

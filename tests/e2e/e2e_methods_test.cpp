@@ -1,0 +1,249 @@
+// End to end through the client library: every offered method, and the ones not offered.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "clients/client.h"
+#include "protocol/base64.h"
+#include "protocol/error_codes.h"
+#include "tests/e2e/imapd_process.h"
+
+namespace imap::e2e {
+namespace {
+
+namespace pc = imap::protocol;
+
+class MethodsTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    models_ = new TempDir();
+    std::filesystem::create_directories(models_->path() / "objects");
+    // A unit right tetrahedron (volume 1/6) as ASCII STL, outward normals.
+    std::ofstream(models_->path() / "objects" / "tet.stl") << R"(solid t
+facet normal 0 0 -1
+outer loop
+vertex 0 0 0
+vertex 0 1 0
+vertex 1 0 0
+endloop
+endfacet
+facet normal 0 -1 0
+outer loop
+vertex 0 0 0
+vertex 1 0 0
+vertex 0 0 1
+endloop
+endfacet
+facet normal -1 0 0
+outer loop
+vertex 0 0 0
+vertex 0 0 1
+vertex 0 1 0
+endloop
+endfacet
+facet normal 1 1 1
+outer loop
+vertex 1 0 0
+vertex 0 1 0
+vertex 0 0 1
+endloop
+endfacet
+endsolid t
+)";
+    std::filesystem::create_symlink("/etc", models_->path() / "escape");
+    server_ = new ImapdProcess({"--workers", "2", "--models-root", models_->path().string()});
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    delete models_;
+  }
+  Client Connect() {
+    ClientOptions o;
+    o.port = server_->port();
+    o.reply_timeout = std::chrono::seconds(60);
+    return Client(o);
+  }
+  static int ErrorCode(Client& c, const std::string& method, const Json& params) {
+    try {
+      c.call(method, params);
+    } catch (const RpcError& e) {
+      last_message_ = e.what();
+      return e.code();
+    }
+    return 0;
+  }
+
+  static inline TempDir* models_ = nullptr;
+  static inline ImapdProcess* server_ = nullptr;
+  static inline std::string last_message_;
+};
+
+TEST_F(MethodsTest, StatusReportsVersionProtocolAndEmptyScene) {
+  Client c = Connect();
+  const StatusReply s = c.status();
+  EXPECT_EQ(s.protocol, "imap/1");
+  EXPECT_EQ(s.version, "0.1.0");
+  EXPECT_EQ(s.workers, 2);
+  EXPECT_GE(s.uptime_s, 0.0);
+  EXPECT_FALSE(s.scene_name);
+  EXPECT_TRUE(s.robots.empty());
+  EXPECT_TRUE(s.raw["roadmaps"].is_array());
+  EXPECT_EQ(s.raw["queue"]["limit"], 1024);
+  EXPECT_EQ(s.methods, (std::vector<std::string>{"Cancel", "Inspect", "Status"}));
+}
+
+TEST_F(MethodsTest, MethodsWithoutACapabilityAreNotFound) {
+  Client c = Connect();
+  for (const char* m : {"GraspPlan", "Decompose", "PlanPath", "PickPlace", "HandOver", "Scenes", "LoadScene", "status"}) {
+    EXPECT_EQ(ErrorCode(c, m, Json::object()), pc::kMethodNotFound) << m;
+    EXPECT_NE(last_message_.find(m), std::string::npos);
+  }
+}
+
+TEST_F(MethodsTest, InspectBoxWithPoseGivesWorldFrameMassProperties) {
+  Client c = Connect();
+  pc::ObjectSpec box;
+  box.kind = pc::ObjectSpec::Kind::kShape;
+  box.shape = "box";
+  box.shape_params = {{"sx", 1.0}, {"sy", 2.0}, {"sz", 3.0}};
+  pc::Pose pose;
+  pose.position = {1.0, -2.0, 0.5};
+  const double h = std::sqrt(0.5);
+  pose.orientation = {0.0, 0.0, h, h};  // 90 degrees about z: x <- -y
+  box.pose = pose;
+  const InspectReply r = c.inspect(box, /*density=*/2.0);
+  EXPECT_TRUE(r.closed);
+  EXPECT_TRUE(r.oriented);
+  EXPECT_EQ(r.components, 1);
+  EXPECT_EQ(r.genus, 0);
+  EXPECT_EQ(r.triangles, 12);
+  EXPECT_EQ(r.vertices, 8);
+  ASSERT_TRUE(r.volume && r.center_of_mass && r.inertia && r.principal_moments);
+  EXPECT_NEAR(*r.volume, 6.0, 1e-12);
+  EXPECT_NEAR(r.raw["mass"].get<double>(), 12.0, 1e-12);
+  EXPECT_NEAR((*r.center_of_mass)[0], 1.0, 1e-12);
+  EXPECT_NEAR((*r.center_of_mass)[1], -2.0, 1e-12);
+  EXPECT_NEAR((*r.center_of_mass)[2], 0.5, 1e-12);
+  // Box inertia m/12 (b^2 + c^2): body Ixx = 13, Iyy = 10, Izz = 5; rotated 90 deg about z
+  // the world x axis is the body y axis.
+  EXPECT_NEAR((*r.inertia)[0][0], 10.0, 1e-9);
+  EXPECT_NEAR((*r.inertia)[1][1], 13.0, 1e-9);
+  EXPECT_NEAR((*r.inertia)[2][2], 5.0, 1e-9);
+  EXPECT_NEAR((*r.inertia)[0][1], 0.0, 1e-9);
+  EXPECT_NEAR((*r.principal_moments)[0], 5.0, 1e-9);
+  EXPECT_NEAR((*r.principal_moments)[2], 13.0, 1e-9);
+  // Rotated bbox: x extent 2 (was y), y extent 1.
+  EXPECT_NEAR(r.bbox_max[0] - r.bbox_min[0], 2.0, 1e-12);
+  EXPECT_NEAR(r.bbox_max[1] - r.bbox_min[1], 1.0, 1e-12);
+  EXPECT_NEAR(r.hull_volume, 6.0, 1e-9);
+  EXPECT_TRUE(r.issues.empty());
+  EXPECT_TRUE(r.raw["principal_axes"].is_array());
+  EXPECT_GE(r.raw["stats"]["elapsed_ms"].get<double>(), 0.0);
+}
+
+TEST_F(MethodsTest, InspectFileUnderTheModelsRootWithScale) {
+  Client c = Connect();
+  const Json r = c.call("Inspect", Json::parse(R"({"object":{"file":"objects/tet.stl","scale":2}})"));
+  EXPECT_TRUE(r["closed"].get<bool>());
+  EXPECT_EQ(r["triangles"], 4);
+  EXPECT_NEAR(r["volume"].get<double>(), 8.0 / 6.0, 1e-12);
+  EXPECT_NEAR(r["center_of_mass"][0].get<double>(), 0.5, 1e-12);  // 2 * 1/4
+  EXPECT_NEAR(r["hull_volume"].get<double>(), 8.0 / 6.0, 1e-12);
+}
+
+TEST_F(MethodsTest, InspectInlineMeshAndBase64Data) {
+  Client c = Connect();
+  const Json mesh = Json::parse(R"({"vertices":[[0,0,0],[1,0,0],[0,1,0],[0,0,1]],
+      "triangles":[[0,2,1],[0,1,3],[0,3,2],[1,2,3]]})");
+  const Json r = c.call("Inspect", Json{{"object", {{"mesh", mesh}}}});
+  EXPECT_NEAR(r["volume"].get<double>(), 1.0 / 6.0, 1e-12);
+  const std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  const Json d = c.call("Inspect", Json{{"object", {{"data", pc::EncodeBase64(obj)}, {"format", "obj"}}}});
+  EXPECT_NEAR(d["volume"].get<double>(), 1.0 / 6.0, 1e-12);
+  EXPECT_EQ(d["genus"], 0);
+}
+
+TEST_F(MethodsTest, InspectOpenMeshReportsIssuesInsteadOfMass) {
+  Client c = Connect();
+  const Json r = c.call("Inspect", Json::parse(R"({"object":{"mesh":{"vertices":[[0,0,0],[1,0,0],[0,1,0]],"triangles":[[0,1,2]]}}})"));
+  EXPECT_FALSE(r["closed"].get<bool>());
+  EXPECT_TRUE(r["volume"].is_null());
+  EXPECT_TRUE(r["genus"].is_null());
+  EXPECT_GE(r["issues"].size(), 2u);
+  EXPECT_EQ(r["hull_volume"], 0.0);
+}
+
+TEST_F(MethodsTest, PathsOutsideTheModelsRootAreRefused) {
+  Client c = Connect();
+  for (const char* path : {"../etc/passwd", "/etc/passwd", "objects/../../x.stl"}) {
+    EXPECT_EQ(ErrorCode(c, "Inspect", Json{{"object", {{"file", path}}}}), pc::kInvalidParams) << path;
+    EXPECT_NE(last_message_.find("params.object.file"), std::string::npos) << last_message_;
+  }
+  // Through a symlink inside the root.
+  EXPECT_EQ(ErrorCode(c, "Inspect", Json{{"object", {{"file", "escape/passwd"}}}}), pc::kInvalidParams);
+  EXPECT_NE(last_message_.find("inside the models root"), std::string::npos) << last_message_;
+  EXPECT_EQ(ErrorCode(c, "Inspect", Json{{"object", {{"file", "objects/none.stl"}}}}), pc::kNotFound);
+}
+
+TEST_F(MethodsTest, MeshWithNonFiniteVertexIsRefusedWithItsIndex) {
+  Client c = Connect();
+  const Json params = Json::parse(R"({"object":{"mesh":{"vertices":[[0,0,0],[1,0,0],[0,1,0],[0,0,null],[1,1,1]],"triangles":[[0,1,2]]}}})");
+  EXPECT_EQ(ErrorCode(c, "Inspect", params), pc::kInvalidParams);
+  EXPECT_NE(last_message_.find("vertices[3]"), std::string::npos) << last_message_;
+  // NaN inside a mesh file: the loader names the vertex.
+  const std::string obj = "v 0 0 0\nv 1 0 0\nv nan 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  const int code = ErrorCode(c, "Inspect", Json{{"object", {{"data", pc::EncodeBase64(obj)}, {"format", "obj"}}}});
+  EXPECT_EQ(code, pc::kIoError);
+  EXPECT_NE(last_message_.find("vertex 2"), std::string::npos) << last_message_;
+}
+
+TEST_F(MethodsTest, WrongTypesAndMissingFieldsNameTheField) {
+  Client c = Connect();
+  EXPECT_EQ(ErrorCode(c, "Inspect", Json::object()), pc::kInvalidParams);
+  EXPECT_EQ(last_message_, "params.object is required");
+  EXPECT_EQ(ErrorCode(c, "Inspect", Json::parse(R"({"object":{"shape":"box"},"density":"heavy"})")), pc::kInvalidParams);
+  EXPECT_EQ(last_message_, "params.density must be a positive number, got \"heavy\"");
+  EXPECT_EQ(ErrorCode(c, "Inspect", Json::parse(R"({"object":{"shape":"box","params":{"sx":-1}}})")), pc::kInvalidParams);
+  EXPECT_NE(last_message_.find("params.object.params.sx"), std::string::npos);
+  EXPECT_EQ(ErrorCode(c, "Inspect", Json::parse(R"({"object":{"shape":"box","params":{"radius":1}}})")), pc::kInvalidParams);
+  EXPECT_NE(last_message_.find("not a parameter"), std::string::npos);
+  EXPECT_EQ(ErrorCode(c, "Inspect", Json::parse(R"({"object":{"shape":"teapot"}})")), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "Inspect", Json::parse(R"({"object":{"scene_object":"mug"}})")), pc::kNotFound);
+  EXPECT_EQ(ErrorCode(c, "Inspect", Json::parse(R"({"object":{"data":"AAAA","format":"stl"}})")), pc::kIoError);
+  EXPECT_EQ(ErrorCode(c, "Cancel", Json::object()), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "Cancel", Json{{"id", 12345}}), pc::kNotFound);
+  EXPECT_EQ(ErrorCode(c, "Status", Json::array({1})), pc::kInvalidParams);
+}
+
+TEST_F(MethodsTest, DeadlineOnALargeMeshTimesOut) {
+  Client c = Connect();
+  const Json params = Json::parse(R"({"object":{"shape":"icosphere","params":{"subdivisions":7}}})");
+  try {
+    c.call("Inspect", params, /*timeout_ms=*/1.0);
+    FAIL() << "expected a timeout";
+  } catch (const RpcError& e) {
+    EXPECT_EQ(e.code(), pc::kTimedOut);
+    EXPECT_EQ(e.data()["reason"], "deadline");
+  }
+  EXPECT_EQ(c.status().protocol, "imap/1");  // the connection is fine
+}
+
+TEST_F(MethodsTest, CancelStopsAnInFlightRequest) {
+  Client c = Connect();
+  const int64_t slow = c.send("Inspect", Json::parse(R"({"object":{"shape":"icosphere","params":{"subdivisions":8}}})"));
+  const int64_t cancel = c.send("Cancel", Json{{"id", slow}});
+  std::map<int64_t, pc::Response> replies;
+  for (int i = 0; i < 2; ++i) {
+    pc::Response r = c.receive();
+    replies[r.id.get<int64_t>()] = r;
+  }
+  ASSERT_TRUE(replies[cancel].result) << replies[cancel].error->message;
+  EXPECT_EQ((*replies[cancel].result)["cancelled"], true);
+  ASSERT_TRUE(replies[slow].error);
+  EXPECT_EQ(replies[slow].error->code, pc::kCancelled);
+  EXPECT_EQ(replies[slow].error->data["reason"], "cancelled");
+}
+
+}  // namespace
+}  // namespace imap::e2e

@@ -1,0 +1,53 @@
+#include "server/config.h"
+
+#include <gtest/gtest.h>
+
+namespace imap::server {
+namespace {
+
+TEST(ConfigTest, ParsesListenAddresses) {
+  EXPECT_EQ(ParseListenAddress("127.0.0.1:7070"), (std::pair<std::string, uint16_t>{"127.0.0.1", 7070}));
+  EXPECT_EQ(ParseListenAddress("[::1]:0"), (std::pair<std::string, uint16_t>{"::1", 0}));
+  EXPECT_THROW(ParseListenAddress("localhost"), std::invalid_argument);
+  EXPECT_THROW(ParseListenAddress("h:70000"), std::invalid_argument);
+  EXPECT_THROW(ParseListenAddress("h:12x"), std::invalid_argument);
+}
+
+TEST(ConfigTest, TokenIsRequiredOffLoopback) {
+  ServerConfig c;
+  c.workers = 1;
+  c.listen_host = "0.0.0.0";
+  try {
+    ValidateConfig(c);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--token"), std::string::npos);
+  }
+  c.token = "s3cret";
+  EXPECT_NO_THROW(ValidateConfig(c));
+  c.listen_host = "127.0.0.1";
+  c.token.clear();
+  EXPECT_NO_THROW(ValidateConfig(c));
+}
+
+TEST(ConfigTest, CommandLineFlagsAndErrors) {
+  const char* argv[] = {"imapd", "--listen", "127.0.0.1:0", "--workers", "3", "--queue-limit", "5",
+                        "--max-request-bytes", "4096", "--request-timeout-ms", "250"};
+  auto parsed = ParseCommandLine(static_cast<int>(std::size(argv)), const_cast<char**>(argv));
+  ASSERT_TRUE(std::holds_alternative<ServerConfig>(parsed));
+  const auto& c = std::get<ServerConfig>(parsed);
+  EXPECT_EQ(c.listen_port, 0);
+  EXPECT_EQ(c.workers, 3);
+  EXPECT_EQ(c.queue_limit, 5);
+  EXPECT_EQ(c.max_request_bytes, 4096u);
+  EXPECT_EQ(c.request_timeout_ms, 250);
+  EXPECT_EQ(c.models_root, DefaultModelsRoot());
+
+  const char* bad[] = {"imapd", "--listen", "0.0.0.0:7070"};
+  auto refused = ParseCommandLine(3, const_cast<char**>(bad));
+  ASSERT_TRUE(std::holds_alternative<int>(refused));
+  EXPECT_NE(std::get<int>(refused), 0);
+}
+
+}  // namespace
+}  // namespace imap::server
