@@ -19,11 +19,12 @@ imap_set_warnings(imap)
 add_subdirectory(examples)
 
 # Install + package config.
+# Component imap_client: what find_package(imap) needs (cmake --install B --component imap_client).
 install(TARGETS imap_client imap_protocol EXPORT imapTargets
-  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(TARGETS imap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES client.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/imap/clients)
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT imap_client
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT imap_client)
+install(TARGETS imap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT imap_tools)
+install(FILES client.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/imap/clients COMPONENT imap_client)
 install(FILES
   ${PROJECT_SOURCE_DIR}/protocol/base64.h
   ${PROJECT_SOURCE_DIR}/protocol/error_codes.h
@@ -32,11 +33,11 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/protocol/params.h
   ${PROJECT_SOURCE_DIR}/protocol/version.h
   ${PROJECT_SOURCE_DIR}/protocol/wire_types.h
-  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/imap/protocol)
-install(EXPORT imapTargets NAMESPACE imap:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imap)
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/imap/protocol COMPONENT imap_client)
+install(EXPORT imapTargets NAMESPACE imap:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imap COMPONENT imap_client)
 configure_package_config_file(imapConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/imapConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imap)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/imapConfigVersion.cmake
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/imapConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/imapConfigVersion.cmake
-  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imap)
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imap COMPONENT imap_client)

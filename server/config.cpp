@@ -67,6 +67,7 @@ std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
                                         std::string(protocol::kProtocolVersion) + ")");
   app.add_option("--listen", listen, "HOST:PORT to listen on; port 0 picks a free one")->capture_default_str();
   app.add_option("--scene", scene, "Scene file to load (default: the bundled deploy/scenes/default.json)");
+  app.add_flag("--empty-scene", c.empty_scene, "Start without a scene (skip the bundled default scene)");
   app.add_option("--models-root", models_root, "Root directory of {\"file\": ...} object specs")
       ->default_str(DefaultModelsRoot().string());
   app.add_option("--cache-dir", cache_dir, "Directory for caches (roadmaps); none by default");

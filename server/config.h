@@ -18,6 +18,8 @@ struct ServerConfig {
   uint16_t listen_port = 7070;            ///< 0 picks a free port (logged)
   /// Scene file; empty = the bundled default scene when it exists.
   std::filesystem::path scene;
+  /// Start without any scene (skip the bundled default scene).
+  bool empty_scene = false;
   /// Root of `{"file": ...}` object specs and scene assets.
   std::filesystem::path models_root;
   /// Directory for warm roadmaps and other caches; empty = no on-disk cache.

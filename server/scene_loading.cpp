@@ -2,19 +2,60 @@
 
 #include <spdlog/spdlog.h>
 
-#include <stdexcept>
+#include <chrono>
 
-#include "server/server_state.h"
+#include "core/scene/scene_file.h"
+#include "core/scene/scene_model.h"
 
 namespace imap::server {
 
+namespace {
+
+scene::SceneLoadOptions Options(const ServerConfig& config) {
+  scene::SceneLoadOptions options;
+  options.acm.cache_dir = config.cache_dir;  // empty: no self-collision cache
+  return options;
+}
+
+std::shared_ptr<const LoadedScene> Summarize(std::shared_ptr<const scene::SceneModel> model, std::string source) {
+  auto out = std::make_shared<LoadedScene>();
+  out->name = model->name();
+  out->source = std::move(source);
+  for (const auto& r : model->robots()) out->robots.push_back(r.name);
+  for (const auto& o : model->objects()) out->objects.push_back(o.name);
+  for (const auto& s : model->supports()) out->supports.push_back(s.name);
+  out->model = std::move(model);
+  return out;
+}
+
+}  // namespace
+
+std::shared_ptr<const LoadedScene> LoadSceneFile(const std::filesystem::path& file, const ServerConfig& config) {
+  return Summarize(scene::LoadScene(file, config.models_root, Options(config)), file.string());
+}
+
+std::shared_ptr<const LoadedScene> LoadSceneDocument(const nlohmann::json& doc, const std::string& source,
+                                                     const ServerConfig& config) {
+  return Summarize(scene::LoadSceneFromJson(doc, source, config.models_root, Options(config)), source);
+}
+
 void LoadStartupScene(ServerState& state) {
   const ServerConfig& config = state.config();
-  if (!config.scene.empty())
-    throw std::runtime_error("--scene " + config.scene.string() +
-                             ": this build has no scene loader yet (core/scene); run without --scene");
-  spdlog::info("no scene loader in this build: serving with an empty scene (default scene {} not loaded)",
-               DefaultScenePath().string());
+  std::filesystem::path file = config.scene;
+  if (file.empty()) {
+    if (config.empty_scene || !std::filesystem::is_regular_file(DefaultScenePath())) {
+      spdlog::info("serving with an empty scene{}", config.empty_scene ? " (--empty-scene)" : " (no default scene found)");
+      return;
+    }
+    file = DefaultScenePath();
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto loaded = LoadSceneFile(file, config);
+  spdlog::info("scene '{}' loaded from {} in {:.0f} ms: {} robots, {} objects, {} supports", loaded->name,
+               file.string(),
+               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
+               loaded->robots.size(), loaded->objects.size(), loaded->supports.size());
+  state.AddScene(std::move(loaded));
 }
 
 }  // namespace imap::server

@@ -77,9 +77,12 @@ int Server::Run(bool handle_signals) {
                state_->config().io_threads, state_->config().queue_limit, state_->config().models_root.string(),
                fmt::join(dispatcher_.methods(), ","));
   // Always printed (tools parse it to find the port), even when --log-level hides info.
-  const auto level = std::max(spdlog::level::info, spdlog::default_logger()->level());
-  if (level >= spdlog::level::off) std::fprintf(stderr, "listening on %s\n", local_address().c_str());
-  else spdlog::log(level, "listening on {}", local_address());
+  if (spdlog::default_logger()->should_log(spdlog::level::info)) {
+    spdlog::info("listening on {}", local_address());
+  } else {
+    std::fprintf(stderr, "listening on %s\n", local_address().c_str());
+    std::fflush(stderr);
+  }
   {
     std::unique_lock lock(mutex_);
     cv_.wait(lock, [this] { return stop_requested_; });

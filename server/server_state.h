@@ -12,15 +12,20 @@
 
 #include "server/config.h"
 
+namespace imap::scene {
+class SceneModel;
+}
+
 namespace imap::server {
 
 class WorkerPool;
 class Dispatcher;
 
-/// What Status and Scenes report about a loaded scene, by name.
-struct SceneSummary {
+/// A loaded, immutable scene and what Status and Scenes report about it, by name.
+struct LoadedScene {
   std::string name;
-  std::string path;
+  std::string source;  ///< the file it came from, or "<request>"
+  std::shared_ptr<const scene::SceneModel> model;
   std::vector<std::string> robots;
   std::vector<std::string> objects;
   std::vector<std::string> supports;
@@ -40,14 +45,23 @@ class ServerState {
   /// Seconds since start-up.
   double uptime_s() const { return std::chrono::duration<double>(Clock::now() - started_).count(); }
 
-  /// The loaded scene (nullptr when none is loaded).
-  std::shared_ptr<const SceneSummary> scene() const {
+  /// The active scene (nullptr when none is loaded); requests keep the pointer they got,
+  /// so loading another scene never changes one under a running request.
+  std::shared_ptr<const LoadedScene> scene() const {
     std::lock_guard lock(mutex_);
-    return scene_;
+    return active_;
   }
-  void set_scene(std::shared_ptr<const SceneSummary> scene) {
+  /// Every loaded scene, in load order.
+  std::vector<std::shared_ptr<const LoadedScene>> scenes() const {
     std::lock_guard lock(mutex_);
-    scene_ = std::move(scene);
+    return scenes_;
+  }
+  /// Adds `scene` (replacing a loaded scene of the same name) and makes it the active one.
+  void AddScene(std::shared_ptr<const LoadedScene> scene) {
+    std::lock_guard lock(mutex_);
+    std::erase_if(scenes_, [&](const auto& s) { return s->name == scene->name; });
+    scenes_.push_back(scene);
+    active_ = std::move(scene);
   }
 
   /// Open connections (maintained by the listener and sessions).
@@ -63,7 +77,8 @@ class ServerState {
   const Dispatcher& dispatcher_;
   const Clock::time_point started_;
   mutable std::mutex mutex_;
-  std::shared_ptr<const SceneSummary> scene_;
+  std::vector<std::shared_ptr<const LoadedScene>> scenes_;
+  std::shared_ptr<const LoadedScene> active_;
 };
 
 }  // namespace imap::server

@@ -17,7 +17,7 @@ inline std::optional<std::filesystem::path> SharedDataDir() {
   if (const char* env = std::getenv("IMAP_SHARED_DATA")) {
     if (std::filesystem::is_directory(env)) return std::filesystem::path(env);
   }
-  for (const std::filesystem::path p :
+  for (const std::filesystem::path& p :
        {SourceDir() / ".." / "shared" / "data", std::filesystem::path("/work/shared/data")}) {
     if (std::filesystem::is_directory(p / "objects")) return std::filesystem::canonical(p);
   }

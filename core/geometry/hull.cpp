@@ -337,10 +337,12 @@ ConvexHull CalcConvexHull(const Mesh& mesh, double coplanar_tolerance) {
     nx[p] = hull.planes[p][0], ny[p] = hull.planes[p][1], nz[p] = hull.planes[p][2], d[p] = hull.planes[p][3];
   }
   std::vector<int> start(points.size() + 1, 0), facets_of_point;
+  std::vector<double> distance(num_facets);  // scratch: a branch-free, vectorisable pass per point
   for (size_t i = 0; i < points.size(); ++i) {
-    const Eigen::Vector3d& x = points[i];
+    const double x = points[i].x(), y = points[i].y(), z = points[i].z();
+    for (int p = 0; p < num_facets; ++p) distance[p] = nx[p] * x + ny[p] * y + nz[p] * z - d[p];
     for (int p = 0; p < num_facets; ++p) {
-      if (nx[p] * x.x() + ny[p] * x.y() + nz[p] * x.z() - d[p] >= -tol) facets_of_point.push_back(p);
+      if (distance[p] >= -tol) facets_of_point.push_back(p);
     }
     start[i + 1] = static_cast<int>(facets_of_point.size());
   }

@@ -21,6 +21,9 @@ struct MassProperties {
   Eigen::Vector3d principal_moments = Eigen::Vector3d::Zero();
   /// Columns are the principal axes (unit, matching principal_moments), a
   /// right-handed frame: R_OP, the rotation of the principal frame P in O.
+  /// Signs are deterministic: the largest-magnitude component of columns 0 and 1
+  /// is positive (first index on ties), column 2 = column 0 x column 1. Axes of
+  /// repeated moments (sphere, cube) are any orthonormal basis of their eigenspace.
   Eigen::Matrix3d principal_axes = Eigen::Matrix3d::Identity();
   /// Largest distance from the COM to a vertex [m] (the r of Ferrari–Canny's torque scale).
   double max_radius = 0.0;

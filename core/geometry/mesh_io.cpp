@@ -182,6 +182,22 @@ void CheckOptions(const MeshLoadOptions& options) {
                  fmt::format("MeshLoadOptions.scale must be finite and > 0, got {}", options.scale));
 }
 
+/// Bytes of a PLY file searched for the end of the header.
+constexpr std::size_t kPlyHeaderLimit = 1 << 20;
+
+/// Checks that `head` (the first bytes of a PLY file) holds a complete header. assimp 5.2's
+/// PLY reader loops forever on a header cut short, so such input never reaches it.
+void CheckPlyHeader(std::string_view head, std::string_view name) {
+  if (head.substr(0, 3) != "ply" || head.size() < 4 || (head[3] != '\n' && head[3] != '\r')) {
+    ThrowLoad(name, "file is corrupt or not a valid ply file (does not start with 'ply')");
+  }
+  const std::size_t end = head.find("end_header");
+  if (end == std::string_view::npos || end + 10 >= head.size() ||
+      (head[end + 10] != '\n' && head[end + 10] != '\r')) {
+    ThrowLoad(name, "file is truncated or corrupt (PLY header has no end_header line)");
+  }
+}
+
 // Faces kept as stored: no JoinIdenticalVertices (we weld positions ourselves), no
 // FindDegenerates, no FixInfacingNormals. ValidateDataStructure rejects inconsistent
 // scenes (bad indices, …) that a corrupt file can produce before we walk them.
@@ -355,6 +371,14 @@ Mesh LoadMesh(const fs::path& file, const MeshLoadOptions& options) {
     if (!probe) ThrowLoad(name, "cannot open file for reading");
   }
 
+  if (format == "ply") {
+    std::string head(std::min<std::uintmax_t>(size, kPlyHeaderLimit), '\0');
+    std::ifstream in(file, std::ios::binary);
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<std::size_t>(std::max<std::streamsize>(in.gcount(), 0)));
+    CheckPlyHeader(head, name);
+  }
+
   Assimp::Importer importer;
   ConfigureImporter(importer);
   const aiScene* scene = RunImporter(importer, name, format, [&] {
@@ -373,6 +397,9 @@ Mesh LoadMeshFromMemory(const void* data, std::size_t size, std::string_view for
                                 format));
   }
   if (data == nullptr || size == 0) ThrowLoad(name, "buffer is empty");
+  if (fmt_lower == "ply") {
+    CheckPlyHeader(std::string_view(static_cast<const char*>(data), std::min(size, kPlyHeaderLimit)), name);
+  }
   Assimp::Importer importer;
   ConfigureImporter(importer);
   const aiScene* scene = RunImporter(importer, name, fmt_lower, [&] {

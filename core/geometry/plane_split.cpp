@@ -124,6 +124,9 @@ struct Work {
   std::vector<std::vector<Tri>> region_caps;  ///< per region, counter-clockwise from +n
   int open_chains = 0;
   bool caps_complete = true;
+  /// Snapped points may sit up to the snap tolerance off the plane and off straight
+  /// section edges: within twice that, boundary points count as collinear [m].
+  double collinear_tolerance = 0.0;
 
   void Clear() {
     extra.clear();
@@ -374,7 +377,7 @@ void BuildRegions(Work& w) {
     add_loop(w.regions[r].outer);
     for (const int h : w.regions[r].holes) add_loop(h);
     tris.clear();
-    if (!TriangulatePolygon(pts, local_loops, tris, scratch)) w.caps_complete = false;
+    if (!TriangulatePolygon(pts, local_loops, tris, scratch, w.collinear_tolerance)) w.caps_complete = false;
     auto& cap = w.region_caps[r];
     cap.reserve(tris.size());
     for (const Tri& t : tris) cap.emplace_back(global[t[0]], global[t[1]], global[t[2]]);
@@ -608,6 +611,7 @@ void SplitMeshByPlane(const Mesh& mesh, const Plane& plane, const PlaneSplitOpti
   const Eigen::Vector3d c = box.empty() ? Eigen::Vector3d::Zero() : box.center();
   w.origin = c - (w.n.dot(c) - offset) * w.n;
   const double tol = options.snap_tolerance * box.diagonal();
+  w.collinear_tolerance = 2.0 * tol;
   w.side.resize(nv);
   w.dist.resize(nv);
   std::vector<double>& dist = w.dist;

@@ -171,7 +171,6 @@ Vector3d ClosestPointOnTriangle(const Vector3d& p, const Vector3d& a, const Vect
 
 namespace internal {
 
-/// Everything a query reads; RayCaster::Impl adds nothing but a name the header can forward-declare.
 /// The plane of one face in the BVH frame: all the fast refinement path reads
 /// (32 bytes, one cache line; refinement right after a traversal is bound by
 /// this one miss).
@@ -180,6 +179,8 @@ struct alignas(32) FacePlane {
   double w;    ///< n · (a − center) [m]
 };
 
+/// Everything a query reads. RayCaster::Impl derives from it only to have a
+/// name the header can forward-declare; the helpers here take this type.
 struct RayCasterData {
   Mesh mesh;
   std::vector<Vector3d> normals;
@@ -215,14 +216,17 @@ Vector3d CheckRay(const char* query, const internal::RayCasterData& m, const Vec
                              kMaxFloatCoordinate, Format(origin)));
   IMAP_CHECK_ARG(direction.allFinite(),
                  fmt::format("{}: direction must be finite, got {}", query, Format(direction)));
-  const double max_abs = direction.cwiseAbs().maxCoeff();
-  IMAP_CHECK_ARG(max_abs > 0.0,
-                 fmt::format("{}: direction must be non-zero, got {}", query, Format(direction)));
   IMAP_CHECK_ARG(t_min >= 0.0 && std::isfinite(t_min),
                  fmt::format("{}: t_min must be finite and >= 0, got {}", query, t_min));
   IMAP_CHECK_ARG(t_max >= t_min,
                  fmt::format("{}: t_max must be >= t_min = {}, got {}", query, t_min, t_max));
-  return (direction / max_abs).normalized();  // pre-scaled: no overflow or underflow
+  const double norm2 = direction.squaredNorm();
+  if (norm2 > 1e-200 && norm2 < 1e200) return direction / std::sqrt(norm2);
+  // Rare: |direction| near under- or overflow of its square; pre-scale.
+  const double max_abs = direction.cwiseAbs().maxCoeff();
+  IMAP_CHECK_ARG(max_abs > 0.0,
+                 fmt::format("{}: direction must be non-zero, got {}", query, Format(direction)));
+  return (direction / max_abs).normalized();
 }
 
 void FillRay(const internal::RayCasterData& m, const Vector3d& origin, const Vector3d& d, double t_min,
@@ -259,8 +263,9 @@ RayHit RefineHit(const internal::RayCasterData& m, int f, const Vector3d& origin
   // bound (positions rounded to float in a frame of radius ~ half_diagonal +
   // |origin| + t), so the double hit is inside too: intersect the double plane.
   const double t0 = t_f;
+  // (L1 norm: an upper bound of the Euclidean one without a square root.)
   const double bary_error = 16.0 * std::numeric_limits<float>::epsilon() *
-                            (m.half_diagonal + (origin - m.center).norm() + t0) *
+                            (m.half_diagonal + (origin - m.center).lpNorm<1>() + t0) *
                             m.inv_altitude[f];
   const double margin = std::min({static_cast<double>(u_f), static_cast<double>(v_f),
                                   1.0 - static_cast<double>(u_f) - static_cast<double>(v_f)});

@@ -17,6 +17,8 @@ using Chain = PolygonTriangulationScratch::Chain;
 
 /// Sine of the angle below which a boundary point counts as collinear with its neighbours.
 constexpr double kFlatSine = 1e-10;
+/// Least sine of an ear's corner angle (no near-zero-area ears), dropped if nothing else is left.
+constexpr double kEarSine = 1e-12;
 
 /// Twice the signed area of (a, b, c): > 0 when counter-clockwise.
 double Orient(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
@@ -152,12 +154,14 @@ class Linked {
   }
 
   /// Whether `ear` can be clipped; with no reflex corner left, every convex one can.
-  bool IsEar(int ear, int reflex_count) const {
+  bool IsEar(int ear, int reflex_count, double min_sine) const {
     const int a = prev(ear), c = next(ear);
     const Eigen::Vector2d& pa = P(a);
     const Eigen::Vector2d& pb = P(ear);
     const Eigen::Vector2d& pc = P(c);
-    if (Orient(pa, pb, pc) <= 0.0) return false;  // reflex or flat
+    const double orient = Orient(pa, pb, pc);
+    if (orient <= 0.0) return false;  // reflex or flat
+    if (orient <= min_sine * (pb - pa).norm() * (pc - pb).norm()) return false;  // a sliver
     if (reflex_count == 0) return true;
     const double x0 = std::min({pa.x(), pb.x(), pc.x()}), x1 = std::max({pa.x(), pb.x(), pc.x()});
     const double y0 = std::min({pa.y(), pb.y(), pc.y()}), y1 = std::max({pa.y(), pb.y(), pc.y()});
@@ -178,8 +182,8 @@ class Linked {
 /// Builds the circular list of `loop` without its collinear points (recorded as
 /// chains on the surviving edges). Returns a node of the list, or -1 when fewer
 /// than three points are not collinear.
-int LinkLoop(const std::vector<Eigen::Vector2d>& points, const std::vector<int>& loop, Linked& list,
-             PolygonTriangulationScratch& s) {
+int LinkLoop(const std::vector<Eigen::Vector2d>& points, const std::vector<int>& loop, double tolerance,
+             Linked& list, PolygonTriangulationScratch& s) {
   const int n = static_cast<int>(loop.size());
   if (n < 3) return -1;
   auto flat = [&](int i) {
@@ -187,7 +191,10 @@ int LinkLoop(const std::vector<Eigen::Vector2d>& points, const std::vector<int>&
     const Eigen::Vector2d& b = points[loop[i]];
     const Eigen::Vector2d& c = points[loop[(i + 1) % n]];
     const Eigen::Vector2d u = b - a, v = c - b;
-    return std::abs(u.x() * v.y() - u.y() * v.x()) <= kFlatSine * u.norm() * v.norm() && u.dot(v) > 0.0;
+    // |u x (u + v)| / |u + v| is b's distance from the line a-c.
+    const double cross = std::abs(u.x() * v.y() - u.y() * v.x());
+    return u.dot(v) > 0.0 &&
+           (cross <= kFlatSine * u.norm() * v.norm() || cross <= tolerance * (u + v).norm());
   };
   int first_kept = -1;
   for (int i = 0; i < n && first_kept < 0; ++i) {
@@ -257,7 +264,7 @@ void ReinsertChains(PolygonTriangulationScratch& s, std::size_t first, std::vect
 bool TriangulatePolygon(const std::vector<Eigen::Vector2d>& points,
                         const std::vector<std::vector<int>>& loops,
                         std::vector<Eigen::Vector3i>& triangles,
-                        PolygonTriangulationScratch& scratch) {
+                        PolygonTriangulationScratch& scratch, double collinear_tolerance) {
   PolygonTriangulationScratch& s = scratch;
   s.nodes.clear();
   s.loop_start.clear();
@@ -268,11 +275,11 @@ bool TriangulatePolygon(const std::vector<Eigen::Vector2d>& points,
   if (loops.empty()) return true;
   Linked list(points, s.nodes);
   bool complete = true;
-  const int outer = LinkLoop(points, loops[0], list, s);
+  const int outer = LinkLoop(points, loops[0], collinear_tolerance, list, s);
   if (outer < 0) return false;
   // Holes in order of their leftmost point, each bridged to the polygon so far.
   for (std::size_t h = 1; h < loops.size(); ++h) {
-    int start = LinkLoop(points, loops[h], list, s);
+    int start = LinkLoop(points, loops[h], collinear_tolerance, list, s);
     if (start < 0) {
       complete = false;
       continue;
@@ -306,19 +313,25 @@ bool TriangulatePolygon(const std::vector<Eigen::Vector2d>& points,
   // Ear clipping (earcut's earcutLinked without the z-order index). Clipping
   // only shrinks the neighbours' angles, so the reflex count never grows.
   int reflex_count = list.MarkReflex(ear);
+  double min_sine = kEarSine;
   int stop = ear;
   while (list.prev(ear) != list.next(ear)) {
     const int prev = list.prev(ear), next = list.next(ear);
-    if (list.IsEar(ear, reflex_count)) {
+    if (list.IsEar(ear, reflex_count, min_sine)) {
       s.work.push_back({s.nodes[prev].point, s.nodes[ear].point, s.nodes[next].point});
       list.Remove(ear);
       reflex_count += list.Remark(prev) + list.Remark(next);
+      min_sine = kEarSine;
       ear = list.next(next);
       stop = ear;
       continue;
     }
     ear = next;
     if (ear == stop) {
+      if (min_sine > 0.0) {  // only slivers left: accept them rather than fail
+        min_sine = 0.0;
+        continue;
+      }
       // No ear left: drop a repeated point (a bridge onto itself) and retry once
       // round; else the rest is degenerate or self-intersecting.
       bool removed = false;

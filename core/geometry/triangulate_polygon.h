@@ -43,10 +43,12 @@ struct PolygonTriangulationScratch {
 /// at shared points). Appends counter-clockwise triangles (point indices) to
 /// `triangles`. Returns false when some part could not be triangulated
 /// (degenerate or self-intersecting input); the triangles found are kept.
+/// A boundary point within `collinear_tolerance` [length] of the line through
+/// its neighbours (or at an angle below 1e-10 rad) is treated as collinear.
 /// Cost O(n^2) for n points in the worst case.
 bool TriangulatePolygon(const std::vector<Eigen::Vector2d>& points,
                         const std::vector<std::vector<int>>& loops,
                         std::vector<Eigen::Vector3i>& triangles,
-                        PolygonTriangulationScratch& scratch);
+                        PolygonTriangulationScratch& scratch, double collinear_tolerance = 0.0);
 
 }  // namespace imap::geometry

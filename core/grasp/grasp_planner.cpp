@@ -54,6 +54,7 @@ constexpr int kChunk = 64;
 struct Candidate {
   int frame;
   double spread;
+  double standoff;
 };
 
 /// Per-thread scratch: nothing here is shared, and it is reused across candidates.
@@ -111,7 +112,8 @@ std::optional<Grasp> Evaluate(const GraspObject& object, const HandModel& hand, 
     g.fingertips.assign(s.g3.tips.begin(), s.g3.tips.end());
     g.hand_joints = {{"opening", s.g3.opening}};
   } else {
-    const MultiFingerReject r = CalcMultiFingerContacts(hand.multi, geom, frame.X_OG, cand.spread, s.mf);
+    const MultiFingerReject r =
+        CalcMultiFingerContacts(hand.multi, geom, frame.X_OG, cand.spread, s.mf, cand.standoff);
     if (r != MultiFingerReject::kNone) {
       ++s.mf_rejects[static_cast<int>(r)];
       s.ms_generate += Ms(t0, Clock::now());
@@ -181,6 +183,7 @@ void CheckOptions(const GraspPlannerOptions& o) {
                  fmt::format("cone_edges must be in [3, {}], got {}", kMaxConeEdges, o.cone_edges));
   IMAP_CHECK_ARG(o.threads >= 1 && o.threads <= 256, fmt::format("threads must be in [1, 256], got {}", o.threads));
   IMAP_CHECK_ARG(o.spread_steps >= 1, fmt::format("spread_steps must be >= 1, got {}", o.spread_steps));
+  IMAP_CHECK_ARG(o.standoff_steps >= 1, fmt::format("standoff_steps must be >= 1, got {}", o.standoff_steps));
   IMAP_CHECK_ARG(o.contact_tolerance >= 0.0, fmt::format("contact_tolerance must be >= 0, got {}", o.contact_tolerance));
 }
 
@@ -208,13 +211,23 @@ GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand, con
   std::vector<Candidate> candidates;
   const bool spreads = hand.type == EndEffectorType::kBarrett && hand.multi.spread_max > hand.multi.spread_min;
   const int n_spread = spreads ? options.spread_steps : 1;
-  candidates.reserve(frames.size() * n_spread);
+  const bool multi = hand.type != EndEffectorType::kGripper3;
+  const int n_standoff = multi ? options.standoff_steps : 1;
+  double finger_length = 0.0;
+  for (const CoupledFinger& f : hand.multi.fingers) {
+    double l = 0.0;
+    for (int k = 0; k < f.num_links; ++k) l += f.length[k];
+    finger_length = std::max(finger_length, l);
+  }
+  candidates.reserve(frames.size() * n_spread * n_standoff);
   for (int f = 0; f < static_cast<int>(frames.size()); ++f) {
-    for (int k = 0; k < n_spread; ++k) {
-      const double spread = n_spread == 1 ? hand.multi.spread_min
-                                          : hand.multi.spread_min + (hand.multi.spread_max - hand.multi.spread_min) *
-                                                                        k / (n_spread - 1);
-      candidates.push_back({f, spread});
+    for (int j = 0; j < n_standoff; ++j) {
+      for (int k = 0; k < n_spread; ++k) {
+        const double spread = n_spread == 1 ? hand.multi.spread_min
+                                            : hand.multi.spread_min + (hand.multi.spread_max - hand.multi.spread_min) *
+                                                                          k / (n_spread - 1);
+        candidates.push_back({f, spread, finger_length * j / n_standoff});
+      }
     }
   }
   result.stats.candidates = static_cast<int>(candidates.size());

@@ -67,7 +67,7 @@ double Bisect(double lo, double hi, Gap&& gap) {
 
 MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, const ObjectGeometry& object,
                                           const Isometry3d& X_OG, double spread,
-                                          MultiFingerContacts& out) {
+                                          MultiFingerContacts& out, double standoff) {
   IMAP_CHECK_ARG(!hand.fingers.empty() &&
                      static_cast<int>(hand.fingers.size()) <= MultiFingerContacts::kMaxFingers,
                  "hand must have 1..5 fingers");
@@ -78,9 +78,9 @@ MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, cons
   Isometry3d X_OH = X_OG;
   if (const auto hit = object.caster.CastRay(o - object.extent * z, z, 0.0, 2.0 * object.extent)) {
     if (!hit->front_facing) return MultiFingerReject::kBackFacing;
-    X_OH.translation() = hit->point - hand.palm_clearance * z;
+    X_OH.translation() = hit->point - (hand.palm_clearance + standoff) * z;
   } else {
-    X_OH.translation() = o - hand.default_standoff * z;
+    X_OH.translation() = o - (hand.default_standoff + standoff) * z;
   }
 
   out.num_fingers = static_cast<int>(hand.fingers.size());

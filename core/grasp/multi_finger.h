@@ -89,9 +89,12 @@ Eigen::Vector3d CalcFingertip(const CoupledFinger& finger, double theta, double 
 /// 3.19 with the tip radius) is solved for theta by safeguarded Newton, and
 /// the result is verified against the exact sphere-to-mesh distance (falling
 /// back to bisection on that distance for edge and vertex contacts).
+/// `standoff` [m] >= 0 moves the palm further back along -Z_G (small objects are
+/// grasped with the fingertips only when the palm stays back, as the thesis'
+/// hand frame half a finger length in front of the palm does).
 MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, const ObjectGeometry& object,
                                           const Eigen::Isometry3d& X_OG, double spread,
-                                          MultiFingerContacts& out);
+                                          MultiFingerContacts& out, double standoff = 0.0);
 
 /// A Barrett BH8 hand from its link lengths [m], coupling tau, ranges [rad] and the
 /// palm layout (finger 3 fixed opposite fingers 1 and 2, which spread synchronously).

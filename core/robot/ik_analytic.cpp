@@ -80,9 +80,11 @@ double Wrap(double a) {
   return a;
 }
 
-double PoseError(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B) {
+
+/// max(|dp|, |R_a^T R_b - I|_F / sqrt 2), equal to the rotation angle to first order; cheap.
+double FastPoseError(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B) {
   const double dp = (A.translation() - B.translation()).norm();
-  const double dr = Eigen::AngleAxisd(A.linear().transpose() * B.linear()).angle();
+  const double dr = (A.linear().transpose() * B.linear() - Eigen::Matrix3d::Identity()).norm() * M_SQRT1_2;
   return std::max(dp, dr);
 }
 
@@ -190,7 +192,9 @@ int SphericalWristIk::Solve(const Eigen::Isometry3d& X_BT, IkSolutions& out) con
         const double t6 = Subproblem1(w_[5], r_[5], p_off6_, E45.inverse() * G1 * p_off6_);
         Vector6d q;
         q << Wrap(t1[i12]), Wrap(t2[i12]), Wrap(t3[i3]), Wrap(t4[i45]), Wrap(t5[i45]), Wrap(t6);
-        if (PoseError(CalcToolPose(q), X_BT) > kAcceptError) continue;
+        // Reject spurious branches (tolerance clamps near the workspace boundary): the chain
+        // product re-uses E123 and E45, one more exponential.
+        if (FastPoseError(E123 * E45 * Exp(w_[5], r_[5], t6) * X_BT0_, X_BT) > kAcceptError) continue;
         // Aliases q + 2 pi k within limits, every combination.
         std::array<std::array<double, 5>, 6> alias{};
         std::array<int, 6> na{};

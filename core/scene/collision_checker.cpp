@@ -64,7 +64,7 @@ bool CollideSets(const std::vector<Object>& a, const std::vector<Object>& b) {
   return false;
 }
 
-void Place(std::vector<Object>& shapes, const std::vector<PlacedGeometry>& geometry, const Eigen::Isometry3d& X_WB,
+void PlaceShapes(std::vector<Object>& shapes, const std::vector<PlacedGeometry>& geometry, const Eigen::Isometry3d& X_WB,
            fcl::AABBd& box) {
   bool first = true;
   for (std::size_t k = 0; k < shapes.size(); ++k) {
@@ -95,7 +95,7 @@ void PoseRobot(const SceneModel& scene, CollisionData& data, int r, const Eigen:
   for (std::size_t l = 0; l < links.size(); ++l) {
     if (links[l].empty()) continue;
     fcl::AABBd box;
-    Place(links[l], inst.collision->link_geometry[l], rd.X_WL[l], box);
+    PlaceShapes(links[l], inst.collision->link_geometry[l], rd.X_WL[l], box);
     if (first) {
       total = box;
       first = false;
@@ -119,7 +119,7 @@ void PoseObjects(const SceneModel& scene, const SceneState& state, CollisionData
       const Attachment& at = state.attachments[static_cast<std::size_t>(a)];
       X_WO = data.robot_data(at.robot).X_WL[static_cast<std::size_t>(at.link)] * at.X_LO;
     }
-    Place(impl.objects[o], scene.objects()[o].shapes, X_WO, impl.object_aabb[o]);
+    PlaceShapes(impl.objects[o], scene.objects()[o].shapes, X_WO, impl.object_aabb[o]);
   }
 }
 
@@ -358,6 +358,12 @@ void Distance(const Object& a, const Object& b, double& best, Eigen::Vector3d& p
   }
 }
 
+/// Lower bound of the distance between two boxes [m].
+double AabbDistance(const fcl::AABBd& a, const fcl::AABBd& b) {
+  const Eigen::Vector3d gap = (a.min_ - b.max_).cwiseMax(b.min_ - a.max_).cwiseMax(0.0);
+  return gap.norm();
+}
+
 bool EnvDistanceCallback(Object* o1, Object* o2, void* cdata, double& dist) {
   auto* q = static_cast<EnvDistance*>(cdata);
   const bool first_is_query = o1 == q->query;
@@ -401,6 +407,7 @@ Clearance CalcClearance(const SceneModel& scene, const SceneState& state, int ro
       }
       auto versus = [&](const std::vector<Object>& other, const Part& other_part) {
         for (const Object& o : other) {
+          if (AabbDistance(s.getAABB(), o.getAABB()) >= c.distance) continue;  // cannot beat the best
           bool better = false;
           Distance(s, o, c.distance, c.p_W_robot, c.p_W_obstacle, better);
           if (better) {
@@ -448,7 +455,7 @@ bool IsObjectInCollision(const SceneModel& scene, const SceneState& state, int o
   CollisionData::Impl& impl = data.impl();
   std::vector<Object>& shapes = impl.objects[static_cast<std::size_t>(object)];
   fcl::AABBd box;
-  Place(shapes, scene.objects()[static_cast<std::size_t>(object)].shapes, X_WO, box);
+  PlaceShapes(shapes, scene.objects()[static_cast<std::size_t>(object)].shapes, X_WO, box);
   for (Object& s : shapes) {
     std::vector<int> bodies;
     EnvQuery eq;

@@ -13,6 +13,7 @@
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/shapes.h"
 #include "core/robot/json_fields.h"
+#include "core/robot/kinematics.h"
 #include "core/robot/robot_loader.h"
 
 namespace imap::scene {
@@ -201,7 +202,7 @@ Support SupportFromBoxTop(const Field& f, const Body& body) {
     best = top;
     s.height = top;
     s.polygon_W.clear();
-    for (const Eigen::Vector2d c : {Eigen::Vector2d(-h.x(), -h.y()), Eigen::Vector2d(h.x(), -h.y()),
+    for (const Eigen::Vector2d& c : {Eigen::Vector2d(-h.x(), -h.y()), Eigen::Vector2d(h.x(), -h.y()),
                                     Eigen::Vector2d(h.x(), h.y()), Eigen::Vector2d(-h.x(), h.y())}) {
       const Eigen::Vector3d p = X_WG * Eigen::Vector3d(c.x(), c.y(), h.z());
       s.polygon_W.emplace_back(p.x(), p.y());

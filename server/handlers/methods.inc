@@ -6,3 +6,5 @@
 IMAP_METHOD(Status, kInline)
 IMAP_METHOD(Cancel, kInline)
 IMAP_METHOD(Inspect, kWorker)
+IMAP_METHOD(Scenes, kInline)
+IMAP_METHOD(LoadScene, kWorker)

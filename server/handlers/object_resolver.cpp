@@ -4,6 +4,7 @@
 #include <system_error>
 
 #include "core/geometry/mesh_io.h"
+#include "core/scene/scene_model.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
 #include "server/handlers/shape_factory.h"
@@ -65,12 +66,21 @@ ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, c
   bool scaled = false;
   switch (spec.kind) {
     case ObjectSpec::Kind::kSceneObject: {
-      // Scene objects come with core/scene; until a scene is loaded none exists.
       const auto scene = state.scene();
-      throw RpcError(protocol::kNotFound,
-                     field + ".scene_object: no object \"" + spec.name + "\" in the loaded scene" +
-                         (scene ? "" : " (no scene is loaded)"),
-                     nlohmann::json{{"scene_object", spec.name}});
+      const std::optional<int> index = scene ? scene->model->FindObject(spec.name) : std::nullopt;
+      if (!index)
+        throw RpcError(protocol::kNotFound,
+                       field + ".scene_object: no object \"" + spec.name + "\" in the loaded scene" +
+                           (scene ? " '" + scene->name + "'" : " (no scene is loaded)"),
+                       nlohmann::json{{"scene_object", spec.name}});
+      const scene::Body& body = scene->model->objects()[*index];
+      out.mesh_W = *body.mesh;  // in the body frame B
+      out.X_WO = body.X_WB;     // its pose in the scene, unless the spec gives one
+      out.source = "scene_object:" + spec.name;
+      if (spec.scale != 1.0) out.mesh_W.Scale(spec.scale);
+      if (spec.pose) out.X_WO = ToIsometry(*spec.pose);
+      out.mesh_W.Transform(out.X_WO);
+      return out;
     }
     case ObjectSpec::Kind::kFile: {
       const fs::path path = ResolveModelPath(state.config().models_root, spec.file, field + ".file");

@@ -13,7 +13,7 @@ nlohmann::json HandleStatus(RequestContext& ctx) {
   nlohmann::json scene{{"name", nullptr}, {"robots", nlohmann::json::array()},
                        {"objects", nlohmann::json::array()}, {"supports", nlohmann::json::array()}};
   if (const auto loaded = s.scene()) {
-    scene = {{"name", loaded->name}, {"path", loaded->path}, {"robots", loaded->robots},
+    scene = {{"name", loaded->name}, {"source", loaded->source}, {"robots", loaded->robots},
              {"objects", loaded->objects}, {"supports", loaded->supports}};
   }
   return {

@@ -14,3 +14,7 @@ add_test(NAME e2e.haproxy
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/haproxy_test.sh $<TARGET_FILE:imapd> $<TARGET_FILE:imap>
           ${CMAKE_CURRENT_SOURCE_DIR}/../../deploy/haproxy/haproxy.cfg)
 set_tests_properties(e2e.haproxy PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS e2e)
+
+add_test(NAME e2e.find_package
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/find_package_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} $<TARGET_FILE:imapd>)
+set_tests_properties(e2e.find_package PROPERTIES TIMEOUT 300 LABELS e2e)

@@ -90,7 +90,9 @@ TEST_F(CliTest, BatchKeepsInputOrderWithConcurrency) {
   for (int i = 1; i <= 60; ++i) {
     const Json& l = lines[i - 1];
     if (i % 10 == 0) {
-      EXPECT_EQ(l["id"], "s" + std::to_string(i));
+      std::string expected_id = "s";  // (not "s" + ...: GCC 12 -Wrestrict false positive)
+      expected_id += std::to_string(i);
+      EXPECT_EQ(l["id"], expected_id);
       EXPECT_EQ(l["result"]["protocol"], "imap/1");
     } else {
       EXPECT_EQ(l["id"], i);  // the line number

@@ -28,7 +28,10 @@ Client Connect(uint16_t port, std::string token = "") {
 
 Json ReadJson(Client& c) { return Json::parse(c.read_line()); }
 
-const char* kSlowInspect = R"({"object":{"shape":"icosphere","params":{"subdivisions":8}}})";
+// ~2-4 s of work (the convex hull of 40 962 points dominates): long enough to be in flight.
+const char* kSlowInspect = R"({"object":{"shape":"icosphere","params":{"subdivisions":6}}})";
+// Cancelled long before it would finish (minutes): for disconnect/cancel tests only.
+const char* kVerySlowInspect = R"({"object":{"shape":"icosphere","params":{"subdivisions":8}}})";
 
 TEST(RobustnessTest, MalformedLinesGetErrorsAndTheConnectionStaysUsable) {
   ImapdProcess server({"--workers", "1", "--max-request-bytes", "4096"});
@@ -56,8 +59,8 @@ TEST(RobustnessTest, MalformedLinesGetErrorsAndTheConnectionStaysUsable) {
   c.send_line(R"({"jsonrpc":"2.0","method":"Status"})");
   EXPECT_EQ(c.call("Status")["protocol"], "imap/1");
   // Batch: replies in one array, in order, notifications omitted, bad elements answered.
-  c.send_line(R"([{"jsonrpc":"2.0","id":"a","method":"Status"},{"jsonrpc":"2.0","method":"Status"},17,
-                 {"jsonrpc":"2.0","id":"b","method":"Inspect","params":{"object":{"shape":"cube"}}}])");
+  c.send_line(R"([{"jsonrpc":"2.0","id":"a","method":"Status"},{"jsonrpc":"2.0","method":"Status"},17,)"
+              R"({"jsonrpc":"2.0","id":"b","method":"Inspect","params":{"object":{"shape":"cube"}}}])");
   r = ReadJson(c);
   ASSERT_TRUE(r.is_array());
   ASSERT_EQ(r.size(), 3u);
@@ -80,7 +83,7 @@ TEST(RobustnessTest, ClientDisconnectingMidRequestCancelsItAndOthersAreServed) {
   ImapdProcess server({"--workers", "1"});
   {
     Client quitter = Connect(server.port());
-    quitter.send("Inspect", Json::parse(kSlowInspect));
+    quitter.send("Inspect", Json::parse(kVerySlowInspect));
   }  // closed with the request in flight
   ASSERT_TRUE(server.WaitForLog("method=Inspect .*code=-32005", std::chrono::seconds(30)));
   EXPECT_TRUE(server.WaitForLog("method=Inspect .*message=\"cancelled \\(disconnected\\)\"", std::chrono::seconds(1)));
@@ -194,7 +197,7 @@ TEST(RobustnessTest, SigtermDrainsInFlightRequestsAndExitsZero) {
 TEST(RobustnessTest, SigintWithExpiredGraceCancelsAndExitsZero) {
   ImapdProcess server({"--workers", "1", "--shutdown-grace-ms", "0"});
   Client c = Connect(server.port());
-  c.send("Inspect", Json::parse(kSlowInspect));
+  c.send("Inspect", Json::parse(kVerySlowInspect));
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_EQ(server.Stop(SIGINT), 0);
 }

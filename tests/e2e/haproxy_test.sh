@@ -16,12 +16,12 @@ cleanup() {
 }
 trap cleanup EXIT
 
-start_replica() {  # $1 = name; prints the port
+start_replica() {  # $1 = name; the port goes to $WORK/$1.port
   "$IMAPD" --listen 127.0.0.1:0 --workers 1 >/dev/null 2>"$WORK/$1.log" &
   PIDS+=($!)
   for _ in $(seq 1 200); do
     if grep -q "listening on" "$WORK/$1.log"; then
-      grep -o "listening on [0-9.]*:[0-9]*" "$WORK/$1.log" | head -1 | sed 's/.*://'
+      grep -o "listening on [0-9.]*:[0-9]*" "$WORK/$1.log" | head -1 | sed 's/.*://' > "$WORK/$1.port"
       return 0
     fi
     sleep 0.05
@@ -30,8 +30,8 @@ start_replica() {  # $1 = name; prints the port
 }
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
 
-P1="$(start_replica a)"; P1_PID="${PIDS[-1]}"
-P2="$(start_replica b)"
+start_replica a; P1="$(cat "$WORK/a.port")"; P1_PID="${PIDS[-1]}"
+start_replica b; P2="$(cat "$WORK/b.port")"
 FRONT="$(free_port)"
 # The shipped config with the loopback addresses of this test.
 sed -e "s/^\(\s*bind\s\+\).*:7070/\1127.0.0.1:$FRONT/" \

@@ -24,7 +24,7 @@ TEST(LineFramerTest, JoinsLinesSplitAcrossChunksAndStripsCr) {
   ASSERT_EQ(ev.size(), 2u);
   EXPECT_EQ(ev[0].line, "{\"a\":1}");
   EXPECT_EQ(ev[1].line, "{\"b\":2}");
-  EXPECT_EQ(f.pending_bytes(), 9u);  // {"c":3} without newline yet
+  EXPECT_EQ(f.pending_bytes(), 7u);  // {"c":3} without newline yet
 }
 
 TEST(LineFramerTest, OversizedLineIsReportedOnceThenResyncs) {

@@ -158,6 +158,19 @@ TEST(HullTest, PointsOnFacesAndEdgesAreDropped) {
   EXPECT_NEAR(hull.volume, 0.4 * 0.3 * 0.2, 1e-15);
   ExpectAllInside(hull, points);
   for (const auto& faces : hull.mesh_faces_on_facet) EXPECT_TRUE(faces.empty());
+
+  // Noise far below the tolerance (1e-9 * diagonal) merges back into the same 6 facets.
+  Rng rng(3);
+  for (auto& p : points) {
+    const bool corner = (p.array().abs() < 1e-12 || (p - Eigen::Vector3d(0.4, 0.3, 0.2)).array().abs() < 1e-12).all();
+    if (!corner) p += 1e-12 * Eigen::Vector3d(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+  }
+  const ConvexHull noisy = CalcConvexHull(points);
+  ExpectClosedConvexMesh(noisy);
+  EXPECT_EQ(noisy.planes.size(), 6u);
+  EXPECT_EQ(noisy.mesh.num_vertices(), 8);
+  EXPECT_NEAR(noisy.volume, 0.4 * 0.3 * 0.2, 1e-11);
+  ExpectAllInside(noisy, points);
 }
 
 TEST(HullTest, LShapeHullIsAPentagonalPrism) {

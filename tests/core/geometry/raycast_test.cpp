@@ -522,6 +522,14 @@ TEST(RayCasterTest, ClosestPointMatchesBruteForce) {
               1e-12)
         << i;
   }
+  // Far away (float pruning margins scale with the distance).
+  for (int i = 0; i < 200; ++i) {
+    const Vector3d p = box.center() + rng.Uniform(10.0, 1000.0) * RandomUnit(rng);
+    const ClosestPointResult got = caster.ClosestPoint(p);
+    const auto [distance, point] = BruteClosest(sphere, spheres, p);
+    ASSERT_NEAR(got.distance, distance, 1e-12 * distance) << i;
+    EXPECT_LT((got.point - point).norm(), 1e-9) << i;
+  }
 }
 
 TEST(RayCasterTest, ClosestPointOnCubeIsAnalytic) {

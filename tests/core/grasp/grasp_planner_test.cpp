@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "core/common/check.h"
+#include "core/geometry/mass_properties.h"
 #include "core/geometry/shapes.h"
 #include "core/grasp/force_closure.h"
 #include "core/grasp/quality.h"
@@ -138,6 +139,49 @@ TEST(GraspPlannerTest, RejectsBadOptionsWithTheirName) {
   opt.friction = 0.5;
   opt.cone_edges = 2;
   EXPECT_THROW(PlanGrasps(*obj, Gripper(), opt, nullptr), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace imap::grasp
+
+namespace imap::grasp {
+namespace {
+
+// Thesis fig. 3.14 / 5.15: a banana standing in a mug can only be grasped from the top.
+TEST(GraspPlannerTest, BananaInsideAMugIsGraspedFromTheTop) {
+  geometry::Mesh banana = geometry::MakeBanana(0.17, 0.015, 20, 28);
+  const geometry::MassProperties mp0 = geometry::CalcMassProperties(banana);
+  // Stand it up: long axis (smallest moment) along +Z, COM on the mug's axis.
+  Isometry3d X = Isometry3d::Identity();
+  X.linear() = Eigen::Quaterniond::FromTwoVectors(mp0.principal_axes.col(0), Vector3d::UnitZ()).toRotationMatrix();
+  banana.Transform(X);
+  const double zmin = banana.CalcBoundingBox().min.z();
+  const Vector3d c = X.linear() * mp0.center_of_mass;
+  Isometry3d T = Isometry3d::Identity();
+  T.translation() = Vector3d(-c.x(), -c.y(), 0.012 - zmin);
+  banana.Transform(T);
+  const geometry::Mesh mug = geometry::MakeMug(0.045, 0.1, 0.004, 40);
+  const double rim = mug.CalcBoundingBox().max.z();
+
+  const auto obj = MakeGraspObject(banana, true);
+  const GraspCollisionWorld world(banana, {mug});
+  GraspPlannerOptions opt;
+  opt.max_grasps = 5;
+  const auto r = PlanGrasps(*obj, Gripper(), opt, &world);
+  ASSERT_FALSE(r.grasps.empty()) << r.reason;
+  for (const Grasp& g : r.grasps) {
+    Recheck(*obj, g, opt);
+    // The hand holds the part sticking out of the mug: every fingertip sphere above the rim.
+    for (const Vector3d& tip : g.fingertips) EXPECT_GT(tip.z() - 0.008, rim);
+  }
+  // Without the mug, grasps around the COM (below the rim) are accepted too.
+  const auto r_free = PlanGrasps(*obj, Gripper(), opt, nullptr);
+  ASSERT_FALSE(r_free.grasps.empty());
+  double lowest = 1.0;
+  for (const Grasp& g : r_free.grasps) {
+    for (const Contact& ct : g.contacts) lowest = std::min(lowest, ct.point.z());
+  }
+  EXPECT_LT(lowest, rim);
 }
 
 }  // namespace

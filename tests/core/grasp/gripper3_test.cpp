@@ -70,9 +70,11 @@ TEST(Gripper3Test, ContactsLieOnTheSurfaceOfACylinder) {
     for (int i = 0; i < 3; ++i) {
       const auto cp = caster.ClosestPoint(out.contacts[i].point);
       EXPECT_LT(cp.distance, 1e-9);
-      // The tip sphere touches the contact facet's plane at the contact.
-      const Vector3d n = cyl.FaceNormal(out.contacts[i].face);
-      EXPECT_NEAR(n.dot(out.tips[i] - out.contacts[i].point), hand.tip_radius, 1e-9);
+      // The tip sphere touches the surface at the contact and nowhere penetrates it;
+      // the inward normal points from the tip centre to the contact.
+      EXPECT_NEAR((out.tips[i] - out.contacts[i].point).norm(), hand.tip_radius, 1e-9);
+      EXPECT_NEAR(caster.ClosestPoint(out.tips[i]).distance, hand.tip_radius, 1e-9);
+      EXPECT_TRUE(out.contacts[i].normal.isApprox((out.contacts[i].point - out.tips[i]) / hand.tip_radius, 1e-6));
     }
     EXPECT_NEAR((out.tips[1] - out.tips[0]).norm(), hand.tip_spacing, 1e-9);
   }

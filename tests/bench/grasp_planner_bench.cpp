@@ -1,0 +1,60 @@
+// Thesis table 5.1 for the free-flying hand: time to the best grasp, number of
+// force-closure grasps found, best quality, facets; per object and hand.
+#include <benchmark/benchmark.h>
+
+#include <numbers>
+
+#include "core/geometry/shapes.h"
+#include "core/grasp/grasp_planner.h"
+
+namespace imap::grasp {
+namespace {
+
+geometry::Mesh Object(int which) {
+  switch (which) {
+    case 0: return geometry::MakeCube(0.06);                    // 12 facets
+    case 1: return geometry::MakeCylinder(0.03, 0.12, 125);     // ~500 facets
+    case 2: return geometry::MakeBottle(0.035, 0.25, 20);       // ~600 facets
+    case 3: return geometry::MakeDrinkingGlass(0.035, 0.15, 20);
+    default: return geometry::MakeTorus(0.05, 0.018, 25, 20);   // 1000 facets
+  }
+}
+
+HandModel Hand(int which) {
+  HandModel h;
+  if (which == 0) {
+    h.type = EndEffectorType::kGripper3;
+    h.gripper3.tip_radius = 0.008;
+    h.gripper3.tip_spacing = 0.03;
+    h.gripper3.max_opening = 0.14;
+  } else {
+    h.type = EndEffectorType::kBarrett;
+    h.multi = MakeBarrettHand(0.07, 0.058, 1.0 / 3.0, 2.44, std::numbers::pi, 0.008);
+  }
+  return h;
+}
+
+void BM_PlanGraspsFreeHand(benchmark::State& state) {
+  const auto obj = MakeGraspObject(Object(static_cast<int>(state.range(0))), true);
+  const HandModel hand = Hand(static_cast<int>(state.range(1)));
+  GraspPlannerOptions opt;
+  opt.max_grasps = 10;
+  const GraspCollisionWorld world(obj->mesh, {});
+  GraspPlanResult r;
+  for (auto _ : state) {
+    r = PlanGrasps(*obj, hand, opt, &world);
+    benchmark::DoNotOptimize(r.grasps.data());
+  }
+  state.counters["facets"] = obj->mesh.num_triangles();
+  state.counters["fc_grasps"] = static_cast<double>(r.grasps.size());
+  state.counters["best_quality"] = r.grasps.empty() ? 0.0 : r.grasps.front().quality.epsilon;
+  state.counters["evaluated"] = r.stats.evaluated;
+  state.SetLabel(std::string(ToString(hand.type)));
+}
+BENCHMARK(BM_PlanGraspsFreeHand)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})
+    ->ArgNames({"object", "hand"})
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace imap::grasp

@@ -1,0 +1,215 @@
+#include "core/scene/collision_checker.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "core/common/check.h"
+#include "core/common/rng.h"
+#include "scene_test_util.h"
+
+namespace imap::scene {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::DefaultScene;
+using testing::SceneFromText;
+
+bool HasPair(const std::vector<CollisionPair>& pairs, const std::string& a, const std::string& b) {
+  for (const CollisionPair& p : pairs) {
+    if ((p.a == a && p.b == b) || (p.a == b && p.b == a)) return true;
+  }
+  return false;
+}
+
+Eigen::VectorXd JidoQ(const SceneModel& scene, int r, std::initializer_list<std::pair<const char*, double>> v) {
+  const robot::RobotModel& m = scene.robots()[static_cast<std::size_t>(r)].model();
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(m.num_q());
+  for (const auto& [n, x] : v) q[*m.FindQ(n)] = x;
+  return q;
+}
+
+TEST(CollisionCheckerTest, ArmThroughTheTableTopCollidesWithTheTable) {
+  const auto scene = DefaultScene();
+  SceneState state(*scene);
+  CollisionData data(*scene);
+  const int jido = scene->GetRobot("jido");
+  // Base under the living table (body 0.6 m high, under the 0.71 m top), arm straight up: the
+  // first arm link spans z 0.717..0.917 at (1.7, 2.0), through the top slab (z 0.71..0.75).
+  const Eigen::VectorXd q = JidoQ(*scene, jido, {{"base_x", 1.5}, {"base_y", 2.0}});
+  EXPECT_TRUE(IsInCollision(*scene, state, jido, q, data));
+  const auto pairs = FindCollisions(*scene, state, jido, q, data);
+  EXPECT_TRUE(HasPair(pairs, "jido/arm_link1", "environment/living_table"));
+  // The camera mast on the base goes through the top too; the base body fits under it.
+  EXPECT_TRUE(HasPair(pairs, "jido/base_link", "environment/living_table"));
+  CollisionFilter no_env;
+  no_env.environment = false;
+  EXPECT_FALSE(IsInCollision(*scene, state, jido, q, data, no_env));
+}
+
+TEST(CollisionCheckerTest, ArmFoldedIntoTheBaseIsSelfCollision) {
+  const auto scene = DefaultScene();
+  SceneState state(*scene);
+  CollisionData data(*scene);
+  const int jido = scene->GetRobot("jido");
+  // Upper arm backwards (-94 deg), forearm straight down: the wrist centre comes down to
+  // z = 0.917 - 0.48 = 0.437 at x = 0.2 - 0.45 sin(94 deg) = -0.249, inside the base box.
+  const Eigen::VectorXd q = JidoQ(*scene, jido, {{"base_x", 2.6}, {"base_y", 1.0}, {"arm_joint2", -94.0 * M_PI / 180.0},
+                                                 {"arm_joint3", -86.0 * M_PI / 180.0}});
+  robot::RobotData& rd = data.robot_data(jido);
+  EXPECT_TRUE(IsInCollision(*scene, state, jido, q, data));
+  const Eigen::Vector3d p_W5 = rd.X_WL[static_cast<std::size_t>(*scene->robots()[0].model().FindLink("arm_link5"))].translation();
+  EXPECT_NEAR(p_W5.x() - 2.6, 0.2 - 0.45 * std::sin(94.0 * M_PI / 180.0), 1e-9);
+  EXPECT_LT(p_W5.z(), 0.6);
+  const auto pairs = FindCollisions(*scene, state, jido, q, data);
+  bool self_with_base = false;
+  for (const CollisionPair& p : pairs) self_with_base |= (p.a == "jido/base_link" || p.b == "jido/base_link");
+  EXPECT_TRUE(self_with_base);
+  CollisionFilter self_only;
+  self_only.environment = self_only.objects = self_only.other_robots = false;
+  EXPECT_TRUE(IsInCollision(*scene, state, jido, q, data, self_only));
+}
+
+TEST(CollisionCheckerTest, RobotsCollideWithEachOtherAndWithObjects) {
+  const auto scene = DefaultScene();
+  SceneState state(*scene);
+  CollisionData data(*scene);
+  const int jido = scene->GetRobot("jido");
+  // Drive jido onto the human standing at (4, 2).
+  Eigen::VectorXd q = state.q[static_cast<std::size_t>(jido)];
+  q[0] = 4.0;
+  q[1] = 2.0;
+  const auto pairs = FindCollisions(*scene, state, jido, q, data);
+  EXPECT_TRUE(HasPair(pairs, "jido/base_link", "human/pelvis"));
+  CollisionFilter no_robots;
+  no_robots.other_robots = false;
+  EXPECT_FALSE(IsInCollision(*scene, state, jido, q, data, no_robots));
+  // A movable object put inside jido's base.
+  SceneState moved(*scene);
+  const int mug = scene->GetObject("mug");
+  moved.X_WO[static_cast<std::size_t>(mug)].translation() = Eigen::Vector3d(2.6, 1.0, 0.3);
+  EXPECT_TRUE(HasPair(FindCollisions(*scene, moved, jido, moved.q[static_cast<std::size_t>(jido)], data), "jido/base_link",
+                      "object/mug"));
+}
+
+/// jido at the origin, arm straight up (gripper tips at 2.05 m), a wall whose face is 0.5 m in
+/// front of the base and a ceiling at 2.95 m.
+constexpr const char* kSmallScene = R"({
+  "environment": [{"name": "wall", "box": [0.2, 4, 2], "pose": {"xyz": [1.0, 0, 1]}},
+                  {"name": "ceiling", "box": [4, 4, 0.1], "pose": {"xyz": [0, 0, 3.0]}}],
+  "objects": [{"name": "rod", "box": [0.04, 0.04, 1.2], "pose": {"xyz": [-1.5, 0, 0.6]}}],
+  "robots": [{"name": "jido", "model": "robots/jido.json", "base": [0, 0, 0]}]})";
+
+TEST(CollisionCheckerTest, ClearanceIsTheBaseToWallDistance) {
+  const auto scene = SceneFromText(kSmallScene);
+  SceneState state(*scene);
+  CollisionData data(*scene);
+  const Clearance c = CalcClearance(*scene, state, 0, state.q[0], data);
+  // Base front face at x = 0.4, wall face at x = 0.9. The arm is at x <= 0.29, the tool at z 2.2.
+  EXPECT_NEAR(c.distance, 0.5, 1e-6);
+  EXPECT_EQ(c.robot_part, "jido/base_link");
+  EXPECT_EQ(c.obstacle, "environment/wall");
+  EXPECT_NEAR(c.p_W_robot.x(), 0.4, 1e-6);
+  EXPECT_NEAR(c.p_W_obstacle.x(), 0.9, 1e-6);
+  // Driving 0.3 m towards the wall leaves 0.2 m.
+  Eigen::VectorXd q = state.q[0];
+  q[0] = 0.3;
+  EXPECT_NEAR(CalcClearance(*scene, state, 0, q, data).distance, 0.2, 1e-6);
+}
+
+TEST(CollisionCheckerTest, AttachedObjectMovesWithTheLinkAndCollides) {
+  const auto scene = SceneFromText(kSmallScene);
+  SceneState state(*scene);
+  CollisionData data(*scene);
+  const int rod = scene->GetObject("rod");
+  const robot::RobotModel& m = scene->robots()[0].model();
+  // Hold the rod along the tool axis, 0.1 m beyond the tool frame: it spans 0.1..1.3 above it.
+  Eigen::Isometry3d X_LO = m.description().tool.X_LT;
+  X_LO.translation().z() += 0.7;
+  Attach(*scene, state, rod, 0, "gripper_palm", X_LO);
+  EXPECT_THAT([&] { Attach(*scene, state, rod, 0, "gripper_palm", X_LO); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("already attached")));
+  // Arm straight up: tool frame at z 2.037, rod top at 3.337 > ceiling bottom 2.95.
+  EXPECT_TRUE(HasPair(FindCollisions(*scene, state, 0, state.q[0], data), "object/rod", "environment/ceiling"));
+  CollisionFilter no_attached;
+  no_attached.attached = false;
+  EXPECT_FALSE(IsInCollision(*scene, state, 0, state.q[0], data, no_attached));
+  // Rotating joint 1 by 90 deg rotates the rod about the vertical axis through the arm base.
+  Eigen::VectorXd q = state.q[0];
+  q[*m.FindQ("arm_joint2")] = 0.6;
+  const Eigen::Isometry3d X_before = [&] { SceneState s = state; s.q[0] = q; return CalcObjectPose(*scene, s, rod); }();
+  q[*m.FindQ("arm_joint1")] = M_PI_2;
+  state.q[0] = q;
+  const Eigen::Isometry3d X_after = CalcObjectPose(*scene, state, rod);
+  const Eigen::Vector3d axis_point(0.2, 0.0, 0.0);
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(M_PI_2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  EXPECT_TRUE(X_after.translation().isApprox(axis_point + Rz * (X_before.translation() - axis_point), 1e-12));
+  EXPECT_TRUE(X_after.linear().isApprox(Rz * X_before.linear(), 1e-12));
+  // Detach leaves it where it is.
+  Detach(*scene, state, rod);
+  EXPECT_TRUE(state.X_WO[static_cast<std::size_t>(rod)].isApprox(X_after, 1e-12));
+  EXPECT_THROW(Detach(*scene, state, rod), InvalidArgument);
+}
+
+TEST(CollisionCheckerTest, GraspedObjectDoesNotCollideWithTheHandHoldingIt) {
+  const auto scene = SceneFromText(kSmallScene);
+  SceneState state(*scene);
+  CollisionData data(*scene);
+  const int rod = scene->GetObject("rod");
+  Eigen::Isometry3d X_LO = scene->robots()[0].model().description().tool.X_LT;
+  X_LO.translation().z() += 0.55;
+  Attach(*scene, state, rod, 0, "gripper_palm", X_LO);
+  // The rod starts 5 cm below the tool frame, between the fingertips (end-effector links): allowed.
+  CollisionFilter self_only;
+  self_only.environment = self_only.objects = self_only.other_robots = false;
+  EXPECT_FALSE(IsInCollision(*scene, state, 0, state.q[0], data, self_only));
+  // Pushed 0.2 m further into the hand it reaches the wrist (arm_link6), which is not allowed.
+  Detach(*scene, state, rod);
+  X_LO.translation().z() -= 0.2;
+  Attach(*scene, state, rod, 0, "gripper_palm", X_LO);
+  EXPECT_TRUE(HasPair(FindCollisions(*scene, state, 0, state.q[0], data, self_only), "object/rod", "jido/arm_link6"));
+}
+
+TEST(CollisionCheckerTest, ThreadsWithTheirOwnDataAgree) {
+  const auto scene = DefaultScene();
+  const int jido = scene->GetRobot("jido");
+  const robot::RobotModel& m = scene->robots()[static_cast<std::size_t>(jido)].model();
+  std::vector<Eigen::VectorXd> qs;
+  Rng rng(3);
+  for (int i = 0; i < 200; ++i) {
+    Eigen::VectorXd q(m.num_q());
+    q[0] = rng.Uniform(0.5, 4.5);
+    q[1] = rng.Uniform(0.5, 3.5);
+    q[2] = rng.Uniform(-M_PI, M_PI);
+    for (int k = 3; k < m.num_q(); ++k) q[k] = rng.Uniform(m.q_lower()[k], m.q_upper()[k]);
+    qs.push_back(q);
+  }
+  std::vector<int> a(qs.size()), b(qs.size());
+  const SceneState state(*scene);
+  auto run = [&](std::vector<int>& out) {
+    CollisionData data(*scene);
+    for (std::size_t i = 0; i < qs.size(); ++i) out[i] = IsInCollision(*scene, state, jido, qs[i], data);
+  };
+  std::thread t1(run, std::ref(a)), t2(run, std::ref(b));
+  t1.join();
+  t2.join();
+  EXPECT_EQ(a, b);
+  int hits = 0;
+  for (int x : a) hits += x;
+  EXPECT_GT(hits, 0);
+  EXPECT_LT(hits, static_cast<int>(qs.size()));
+}
+
+TEST(CollisionCheckerTest, BadInputIsRejected) {
+  const auto scene = DefaultScene();
+  SceneState state(*scene);
+  CollisionData data(*scene);
+  EXPECT_THAT([&] { IsInCollision(*scene, state, 7, state.q[0], data); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("robot index 7 out of range")));
+  EXPECT_THAT([&] { IsInCollision(*scene, state, 0, Eigen::VectorXd::Zero(2), data); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("must have 10 entries, got 2")));
+}
+
+}  // namespace
+}  // namespace imap::scene
