@@ -12,8 +12,8 @@ namespace imap::server {
 namespace {
 
 scene::SceneLoadOptions Options(const ServerConfig& config) {
-  scene::SceneLoadOptions options;
-  options.acm.cache_dir = config.cache_dir;  // empty: no self-collision cache
+  scene::SceneLoadOptions options;  // self-collision cache: scene::DefaultCacheDir()
+  if (!config.cache_dir.empty()) options.acm.cache_dir = config.cache_dir / "acm";
   return options;
 }
 

@@ -131,22 +131,27 @@ void AppendNode(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d&
       const Eigen::Vector3d q = A * Eigen::Vector3d(p.x, p.y, p.z) + t;
       out.vertices.push_back(q);
     }
+    if (m.mNumFaces > 0 && m.mFaces == nullptr) ThrowLoad(name, "file is corrupt (mesh without faces)");
     for (unsigned f = 0; f < m.mNumFaces; ++f) {
       const aiFace& face = m.mFaces[f];
-      if (face.mNumIndices != 3) {
+      if (face.mNumIndices < 3) {
         ++stats.skipped_primitives;
         continue;
       }
-      Mesh::Triangle tri;
-      for (int c = 0; c < 3; ++c) {
+      for (unsigned c = 0; c < face.mNumIndices; ++c) {
         if (face.mIndices[c] >= m.mNumVertices) {
           ThrowLoad(name, fmt::format("file is corrupt (face {} has vertex index {} >= {})", f,
                                       face.mIndices[c], m.mNumVertices));
         }
-        tri[c] = static_cast<int>(offset + face.mIndices[c]);
       }
-      if (mirrored) std::swap(tri[1], tri[2]);
-      out.triangles.push_back(tri);
+      // Polygons are fanned from their first corner (as SOURCES.md counts them).
+      for (unsigned c = 1; c + 1 < face.mNumIndices; ++c) {
+        Mesh::Triangle tri(static_cast<int>(offset + face.mIndices[0]),
+                           static_cast<int>(offset + face.mIndices[c]),
+                           static_cast<int>(offset + face.mIndices[c + 1]));
+        if (mirrored) std::swap(tri[1], tri[2]);
+        out.triangles.push_back(tri);
+      }
     }
   }
   for (unsigned c = 0; c < node.mNumChildren; ++c) {
@@ -200,8 +205,10 @@ void CheckPlyHeader(std::string_view head, std::string_view name) {
 
 // Faces kept as stored: no JoinIdenticalVertices (we weld positions ourselves), no
 // FindDegenerates, no FixInfacingNormals. ValidateDataStructure rejects inconsistent
-// scenes (bad indices, …) that a corrupt file can produce before we walk them.
-constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_ValidateDataStructure;
+// scenes (bad indices, wrong primitive flags, …) that a corrupt file can produce. No
+// aiProcess_Triangulate either: on such scenes assimp 5.2 (Debian builds keep ai_assert)
+// aborts the process, so polygons are fanned in AppendNode instead.
+constexpr unsigned kImportFlags = aiProcess_ValidateDataStructure;
 
 void ConfigureImporter(Assimp::Importer& importer) {
   // Robotics convention (ROS, URDF): keep COLLADA Z-up geometry as stored instead of

@@ -3,7 +3,7 @@
 /// Reading triangle meshes through assimp and writing them in a few exchange formats.
 ///
 /// Loading flattens the scene graph (every node transform is applied), merges all
-/// meshes of a scene into one Mesh, triangulates polygons (fan, as assimp does) and,
+/// meshes of a scene into one Mesh, fans polygons into triangles from their first corner and,
 /// by default, welds vertices with identical coordinates, so UV/normal seams and
 /// STL triangle soups become shared vertices. Faces are kept as stored: degenerate
 /// or inside-out faces are not removed or flipped, so that ValidateMesh (validation.h)

@@ -59,6 +59,8 @@ struct HandModel {
   MultiFingerHandModel multi;   ///< barrett / human_hand
   double palm_size = 0.09;      ///< multi-finger palm box side [m]
   double palm_thickness = 0.03; ///< [m]
+  /// Multi-finger hands: the robot's tool frame T in the palm frame H (identity for a free hand).
+  Eigen::Isometry3d X_HT = Eigen::Isometry3d::Identity();
 };
 
 /// Planner parameters (all have defaults; ranges checked by PlanGrasps).

@@ -150,7 +150,11 @@ void AddShape(const Field& spec, const std::filesystem::path& models_root, Body&
       const double scale = spec.has("scale") ? spec["scale"].positive() : 1.0;
       geometry::MeshLoadOptions mo;
       mo.scale = scale;
-      surface = geometry::LoadMesh(models_root / rel, mo);  // IoError names the file
+      try {
+        surface = geometry::LoadMesh(models_root / rel, mo);
+      } catch (const IoError& e) {
+        throw IoError(fmt::format("{}: {}", spec["mesh"].where(), e.what()));
+      }
       source = "mesh " + rel;
     } else {
       surface = MakeProcedural(spec);
@@ -220,6 +224,12 @@ std::filesystem::path DefaultCacheDir() {
   if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return std::filesystem::path(d) / "imap";
   if (const char* d = std::getenv("HOME"); d && *d) return std::filesystem::path(d) / ".cache" / "imap";
   return std::filesystem::temp_directory_path() / "imap-cache";
+}
+
+AcmOptions DefaultAcmOptions() {
+  AcmOptions o;
+  o.cache_dir = DefaultCacheDir();
+  return o;
 }
 
 std::shared_ptr<const SceneModel> LoadSceneFromJson(const nlohmann::json& doc, const std::string& source,
@@ -326,7 +336,14 @@ std::shared_ptr<const SceneModel> LoadSceneFromJson(const nlohmann::json& doc, c
       const std::string model_file = f["model"].string();
       auto& cm = loaded[model_file];
       if (!cm) {
-        const auto model = robot::LoadRobot(models_root / model_file, robot::PackageMap{models_root, {}});
+        std::shared_ptr<const robot::RobotModel> model;
+        try {
+          model = robot::LoadRobot(models_root / model_file, robot::PackageMap{models_root, {}});
+        } catch (const IoError& e) {
+          throw IoError(fmt::format("{}: {}", f["model"].where(), e.what()));
+        } catch (const InvalidArgument& e) {
+          throw InvalidArgument(fmt::format("{}: {}", f["model"].where(), e.what()));
+        }
         cm = MakeRobotCollisionModel(model, options.acm);
       }
       inst.collision = cm;

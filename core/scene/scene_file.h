@@ -15,15 +15,18 @@
 
 namespace imap::scene {
 
-/// Loader settings.
-struct SceneLoadOptions {
-  /// Self-collision matrix computation and cache (AcmOptions::cache_dir empty: no cache).
-  AcmOptions acm;
-};
-
 /// The default folder of the self-collision cache: $IMAP_CACHE_DIR, else
 /// $XDG_CACHE_HOME/imap, else $HOME/.cache/imap, else <tmp>/imap-cache.
 std::filesystem::path DefaultCacheDir();
+
+/// AcmOptions with 10 000 samples, seed 1 and DefaultCacheDir().
+AcmOptions DefaultAcmOptions();
+
+/// Loader settings.
+struct SceneLoadOptions {
+  /// Self-collision matrix computation and cache (AcmOptions::cache_dir empty: no cache).
+  AcmOptions acm = DefaultAcmOptions();
+};
 
 /// Loads the scene file `file`; model paths ("robots/jido.json", "objects/mug.obj") are relative
 /// to `models_root`, which is also the package root for the robots' URDFs. Throws imap::IoError

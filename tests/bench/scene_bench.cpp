@@ -21,9 +21,7 @@ using namespace imap::scene;
 std::shared_ptr<const SceneModel> Default() {
   static const auto scene = [] {
     const std::filesystem::path src = imap::testing::SourceDir();
-    SceneLoadOptions o;
-    o.acm.cache_dir = DefaultCacheDir();
-    return LoadScene(src / "deploy/scenes/default.json", src / "deploy/models", o);
+    return LoadScene(src / "deploy/scenes/default.json", src / "deploy/models");
   }();
   return scene;
 }

@@ -123,7 +123,9 @@ TEST(SceneFileTest, ErrorsNameTheField) {
   EXPECT_THAT([] { SceneFromText(R"({"objects": [{"name": "a", "box": [1,1,1]}, {"name": "a", "box": [1,1,1]}]})"); },
               ThrowsMessage<InvalidArgument>(HasSubstr("duplicate object name 'a'")));
   EXPECT_THAT([] { SceneFromText(R"({"objects": [{"name": "a", "mesh": "objects/none.obj"}]})"); },
-              ThrowsMessage<IoError>(HasSubstr("objects/none.obj")));
+              ThrowsMessage<IoError>(HasSubstr("test.json: objects[0].mesh")));
+  EXPECT_THAT([] { SceneFromText(R"({"robots": [{"name": "r", "model": "robots/nobody.json"}]})"); },
+              ThrowsMessage<IoError>(HasSubstr("test.json: robots[0].model")));
   EXPECT_THAT([] { LoadScene("/nonexistent/scene.json", testing::ModelsRoot()); },
               ThrowsMessage<IoError>(HasSubstr("/nonexistent/scene.json")));
 }

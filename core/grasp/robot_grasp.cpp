@@ -1,0 +1,263 @@
+#include "core/grasp/robot_grasp.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <optional>
+#include <variant>
+
+#include "core/common/check.h"
+#include "core/common/rng.h"
+#include "core/robot/ik_analytic.h"
+#include "core/robot/reach.h"
+
+namespace imap::grasp {
+
+using Eigen::Isometry3d;
+using Eigen::Vector3d;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+/// Obstacles within this distance of the object's bounding box are given to the hand filter [m].
+constexpr double kObstacleMargin = 0.4;
+
+}  // namespace
+
+HandModel MakeHandModel(const robot::RobotModel& robot) {
+  const robot::EndEffectorDescription& ee = robot.description().end_effector;
+  IMAP_CHECK_ARG(!ee.links.empty(), fmt::format("robot '{}' has no end-effector", robot.name()));
+  HandModel hand;
+  const Isometry3d X_LT = robot.description().tool.X_LT;
+  if (const auto* g = std::get_if<robot::Gripper3Params>(&ee.params)) {
+    hand.type = EndEffectorType::kGripper3;
+    hand.gripper3.tip_radius = g->tip_radius;
+    hand.gripper3.tip_spacing = g->tip_spacing;
+    // The sidecar's opening is the gap between the fingertip surfaces; ours is
+    // between the tip-centre lines.
+    hand.gripper3.min_opening = g->min_opening + 2 * g->tip_radius;
+    hand.gripper3.max_opening = g->max_opening + 2 * g->tip_radius;
+    hand.gripper3_body.finger_length = X_LT.translation().z();
+  } else if (const auto* b = std::get_if<robot::BarrettParams>(&ee.params)) {
+    hand.type = EndEffectorType::kBarrett;
+    hand.multi = MakeBarrettHand(b->inner_link_length, b->outer_link_length, b->coupling, b->inner_max,
+                                 b->spread_max, b->finger_radius);
+    hand.multi.spread_min = b->spread_min;
+    hand.X_HT = X_LT;
+  } else if (const auto* h = std::get_if<robot::HumanHandParams>(&ee.params)) {
+    hand.type = EndEffectorType::kHumanHand;
+    std::array<double, 3> thumb{}, index{}, middle{};
+    double tau = 1.0;
+    bool have_t = false, have_i = false, have_m = false;
+    for (const robot::HumanFinger& f : h->fingers) {
+      IMAP_CHECK_ARG(f.link_lengths.size() == 3,
+                     fmt::format("human_hand finger '{}' needs 3 link lengths, got {}", f.name, f.link_lengths.size()));
+      const std::array<double, 3> l{f.link_lengths[0], f.link_lengths[1], f.link_lengths[2]};
+      if (f.name == "thumb") { thumb = l; have_t = true; tau = f.coupling; }
+      if (f.name == "index") { index = l; have_i = true; }
+      if (f.name == "middle") { middle = l; have_m = true; }
+    }
+    IMAP_CHECK_ARG(have_t && have_i && have_m, "human_hand needs fingers named thumb, index and middle (thesis 3.7.1)");
+    hand.multi = MakeHumanHand(index, middle, thumb, tau);
+    hand.X_HT = X_LT;
+  }
+  return hand;
+}
+
+Isometry3d CalcToolInGrasp(const HandModel& hand, const Grasp& grasp) {
+  if (hand.type == EndEffectorType::kGripper3) {
+    Isometry3d X_GT = Isometry3d::Identity();
+    X_GT.linear() << -Vector3d::UnitY(), Vector3d::UnitX(), Vector3d::UnitZ();
+    return X_GT;
+  }
+  return grasp.X_OG.inverse() * grasp.X_OH * hand.X_HT;
+}
+
+RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
+                                 int object, const GraspPlannerOptions& options, const StopToken& stop) {
+  IMAP_CHECK_ARG(robot >= 0 && robot < static_cast<int>(scene.robots().size()),
+                 fmt::format("robot index {} out of range", robot));
+  IMAP_CHECK_ARG(object >= 0 && object < static_cast<int>(scene.objects().size()),
+                 fmt::format("object index {} out of range", object));
+  const auto t0 = Clock::now();
+  const scene::RobotInstance& inst = scene.robots()[robot];
+  const robot::RobotModel& model = inst.model();
+  const scene::Body& body = scene.objects()[object];
+  IMAP_CHECK_ARG(body.mesh != nullptr, fmt::format("object '{}' has no surface mesh", body.name));
+  const HandModel hand = MakeHandModel(model);
+
+  // The object in its frame O, and the obstacles near it expressed in O.
+  const Isometry3d X_WO = scene::CalcObjectPose(scene, state, object);
+  const Isometry3d X_OW = X_WO.inverse();
+  const auto grasp_object = MakeGraspObject(*body.mesh, true);
+  geometry::Aabb box_W = geometry::Transformed(*body.mesh, X_WO).CalcBoundingBox();
+  box_W.min.array() -= kObstacleMargin;
+  box_W.max.array() += kObstacleMargin;
+  std::vector<geometry::Mesh> obstacles;
+  auto add_obstacle = [&](const scene::Body& b, const Isometry3d& X_WB) {
+    if (!b.mesh) return;
+    geometry::Mesh m = geometry::Transformed(*b.mesh, X_WB);
+    const geometry::Aabb bb = m.CalcBoundingBox();
+    if ((bb.max.array() < box_W.min.array()).any() || (bb.min.array() > box_W.max.array()).any()) return;
+    m.Transform(X_OW);
+    obstacles.push_back(std::move(m));
+  };
+  for (const scene::Body& e : scene.environment()) add_obstacle(e, e.X_WB);
+  for (int i = 0; i < static_cast<int>(scene.objects().size()); ++i) {
+    if (i != object) add_obstacle(scene.objects()[i], scene::CalcObjectPose(scene, state, i));
+  }
+  const GraspCollisionWorld world(grasp_object->mesh, obstacles);
+
+  // Hand grasps: more than asked, since some will not be reachable.
+  GraspPlannerOptions hand_options = options;
+  hand_options.max_grasps = std::max(options.max_grasps * 4, 16);
+  const GraspPlanResult hand_result = PlanGrasps(*grasp_object, hand, hand_options, &world, stop);
+  RobotGraspResult result;
+  result.hand_stats = hand_result.stats;
+  result.torque_scale = hand_result.torque_scale;
+  const auto t1 = Clock::now();
+  result.robot_stats.ms_hand = Ms(t0, t1);
+
+  // Candidate order (not quality order) keeps the result independent of ties.
+  std::vector<const Grasp*> order;
+  for (const Grasp& g : hand_result.grasps) order.push_back(&g);
+  std::sort(order.begin(), order.end(), [](const Grasp* a, const Grasp* b) { return a->candidate < b->candidate; });
+
+  // The target is checked by the hand filter; the arm and base must avoid everything else.
+  scene::SceneState without_target = state;
+  without_target.X_WO[static_cast<std::size_t>(object)].translation() += Vector3d(1e6, 1e6, 1e6);
+  scene::CollisionData cdata(scene);
+  robot::RobotData rdata(model);
+  std::optional<robot::SphericalWristIk> ik;
+  if (model.description().arm.ik == robot::IkKind::kAnalyticSphericalWrist) ik.emplace(model);
+  const Eigen::VectorXd& q_start = state.q[static_cast<std::size_t>(robot)];
+
+  // Hand joints, each with its open and closed value (thesis 3.6: fingers close
+  // from the open state). gripper3: the opening joint, open at its upper limit.
+  // Multi-finger hands: every non-mimic joint moving an end-effector link, open
+  // at the limit nearest zero (straight fingers), the spread set to the plan's.
+  struct HandJoint {
+    int q;
+    double open, closed;
+  };
+  std::vector<HandJoint> fingers;
+  std::optional<int> spread_q;
+  const robot::EndEffectorDescription& ee = model.description().end_effector;
+  if (const auto* gp = std::get_if<robot::Gripper3Params>(&ee.params)) {
+    if (!gp->opening_joint.empty()) {
+      if (const auto qi = model.FindQ(gp->opening_joint)) {
+        fingers.push_back({*qi, model.q_upper()[*qi], model.q_lower()[*qi]});
+      }
+    }
+  } else {
+    for (const robot::Joint& j : model.joints()) {
+      if (j.q_index < 0 || j.num_q != 1 || j.mimic_q_index >= 0) continue;
+      const std::string& child = model.links()[static_cast<std::size_t>(j.child_link)].name;
+      if (std::find(ee.links.begin(), ee.links.end(), child) == ee.links.end()) continue;
+      if (j.name.find("spread") != std::string::npos) {
+        spread_q = j.q_index;
+        continue;
+      }
+      const bool lower_is_open = std::abs(j.lower) <= std::abs(j.upper);
+      fingers.push_back({j.q_index, lower_is_open ? j.lower : j.upper, lower_is_open ? j.upper : j.lower});
+    }
+  }
+  auto open_hand = [&](Eigen::VectorXd& q) {
+    for (const HandJoint& f : fingers) q[f.q] = f.open;
+  };
+
+  for (const Grasp* g : order) {
+    if (static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
+    if (stop.stop_requested()) break;
+    ++result.robot_stats.hand_grasps;
+    const Isometry3d X_WT = X_WO * g->X_OG * CalcToolInGrasp(hand, *g);
+    Rng rng(Rng::Derive(options.seed, static_cast<std::uint64_t>(g->candidate)));
+    Eigen::VectorXd q_hand_open = q_start;
+    open_hand(q_hand_open);
+    double spread = 0.0;
+    for (const auto& [name, value] : g->hand_joints) {
+      if (name == "spread") spread = value;
+    }
+    if (spread_q) {
+      q_hand_open[*spread_q] = std::clamp(spread, model.q_lower()[*spread_q], model.q_upper()[*spread_q]);
+    }
+    auto free_of_collision = [&](const Eigen::VectorXd& q) {
+      Eigen::VectorXd qq = q;
+      open_hand(qq);
+      if (spread_q) qq[*spread_q] = q_hand_open[*spread_q];
+      return !scene::IsInCollision(scene, without_target, robot, qq, cdata);
+    };
+    const robot::ReachResult reach = robot::FindReachingConfiguration(
+        model, ik ? &*ik : nullptr, X_WT, X_WO.translation(), q_hand_open, rdata, rng, robot::ReachOptions{},
+        free_of_collision, inst.X_WM);
+    if (!reach.found) {
+      ++result.robot_stats.unreachable;
+      continue;
+    }
+    Eigen::VectorXd q = reach.q;
+    open_hand(q);
+    if (spread_q) q[*spread_q] = q_hand_open[*spread_q];
+    // Fingertip placement (thesis 3.6, eq. 3.18): each finger from open towards
+    // closed until it collides, then bisection on mu to the last value free of
+    // collision — the fingers end touching the object.
+    if (scene::IsInCollision(scene, state, robot, q, cdata)) {
+      ++result.robot_stats.finger_collision;
+      continue;
+    }
+    constexpr int kCloseSteps = 24;
+    for (const HandJoint& f : fingers) {
+      double free_value = f.open;
+      for (int k = 1; k <= kCloseSteps; ++k) {
+        const double v = f.open + (f.closed - f.open) * k / kCloseSteps;
+        q[f.q] = v;
+        if (!scene::IsInCollision(scene, state, robot, q, cdata)) {
+          free_value = v;
+          continue;
+        }
+        double lo = free_value, hi = v;  // lo free, hi in collision
+        for (int it = 0; it < 40; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          q[f.q] = mid;
+          if (scene::IsInCollision(scene, state, robot, q, cdata)) hi = mid; else lo = mid;
+        }
+        free_value = lo;
+        break;
+      }
+      q[f.q] = free_value;
+    }
+    RobotGrasp rg;
+    rg.grasp = *g;
+    rg.q = q;
+    rg.X_WT = X_WT;
+    rg.base_samples = reach.base_samples;
+    rg.ik_solutions = reach.ik_solutions;
+    result.grasps.push_back(std::move(rg));
+  }
+  std::stable_sort(result.grasps.begin(), result.grasps.end(), [](const RobotGrasp& a, const RobotGrasp& b) {
+    if (a.grasp.quality.total != b.grasp.quality.total) return a.grasp.quality.total > b.grasp.quality.total;
+    return a.grasp.candidate < b.grasp.candidate;
+  });
+  result.robot_stats.ms_robot = Ms(t1, Clock::now());
+  if (!result.grasps.empty()) {
+    result.status = GraspPlanStatus::kOk;
+  } else if (stop.stop_requested()) {
+    result.status = GraspPlanStatus::kStopped;
+    result.reason = std::string(ToString(stop.reason()));
+  } else {
+    result.status = GraspPlanStatus::kNoGrasp;
+    result.reason = hand_result.grasps.empty()
+                        ? hand_result.reason
+                        : fmt::format("{} hand grasps, none reachable by robot '{}' without collision ({} unreachable, "
+                                      "{} finger collisions)",
+                                      hand_result.grasps.size(), inst.name, result.robot_stats.unreachable,
+                                      result.robot_stats.finger_collision);
+  }
+  return result;
+}
+
+}  // namespace imap::grasp

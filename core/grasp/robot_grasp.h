@@ -1,0 +1,62 @@
+#pragma once
+/// @file
+/// Whole-robot grasp planning (thesis 3.2.1, 3.4.2): the free-flying hand
+/// planner on a scene object, then for each grasp in candidate order a base
+/// placement in the grasp reachable zone with arm IK, a whole-robot collision
+/// check in the scene, and the fingers closed onto the object (3.6).
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/common/stop_token.h"
+#include "core/grasp/grasp_planner.h"
+#include "core/scene/collision_checker.h"
+#include "core/scene/scene_model.h"
+
+namespace imap::grasp {
+
+/// The hand model of a robot's end-effector, from its sidecar parameters.
+/// Throws InvalidArgument when the robot has no end-effector.
+HandModel MakeHandModel(const robot::RobotModel& robot);
+
+/// Pose of the robot's tool frame T in the grasp frame G for a planned grasp:
+/// gripper3: T's Z along the approach, its Y along the closing direction X_G
+/// (the double finger on +Y), origin between the tips; multi-finger hands: T
+/// is the palm frame H.
+Eigen::Isometry3d CalcToolInGrasp(const HandModel& hand, const Grasp& grasp);
+
+/// A grasp with the robot configuration that realises it.
+struct RobotGrasp {
+  Grasp grasp;                 ///< in the object frame O
+  Eigen::VectorXd q;           ///< full configuration (base, arm, hand) in the model's order
+  Eigen::Isometry3d X_WT;      ///< tool pose in the world
+  int base_samples = 0;
+  int ik_solutions = 0;
+};
+
+struct RobotGraspStats {
+  int hand_grasps = 0;       ///< free-flying grasps tried on the robot
+  int unreachable = 0;       ///< no base placement + IK solution without collision
+  int finger_collision = 0;  ///< the fingers could not be placed without collision
+  double ms_hand = 0, ms_robot = 0;
+};
+
+struct RobotGraspResult {
+  GraspPlanStatus status = GraspPlanStatus::kNoGrasp;
+  std::string reason;
+  std::vector<RobotGrasp> grasps;  ///< best first
+  GraspPlanStats hand_stats;
+  RobotGraspStats robot_stats;
+  double torque_scale = 0.0;
+  bool mass_approximate = false;
+};
+
+/// Plans grasps of scene object `object` for scene robot `robot` in `state`.
+/// Candidates come from PlanGrasps on the object in its current pose with the
+/// scene's other bodies as obstacles; each is then placed on the robot in
+/// candidate order (deterministic). `options.max_grasps` robot grasps at most.
+RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
+                                 int object, const GraspPlannerOptions& options, const StopToken& stop = {});
+
+}  // namespace imap::grasp
