@@ -61,12 +61,15 @@ std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
   std::string models_root;
   std::string scene;
   std::string cache_dir;
+  std::string scenes_dir;
   CLI::App app{"imapd: the IMAP grasp and manipulation planning daemon (JSON-RPC 2.0 over TCP, one message per line)"};
   app.set_config("--config", "", "Read options from an INI/TOML file (keys = long flag names)");
   app.set_version_flag("--version", std::string(protocol::kSoftwareVersion) + " (" +
                                         std::string(protocol::kProtocolVersion) + ")");
   app.add_option("--listen", listen, "HOST:PORT to listen on; port 0 picks a free one")->capture_default_str();
   app.add_option("--scene", scene, "Scene file to load (default: the bundled deploy/scenes/default.json)");
+  app.add_option("--scenes-dir", scenes_dir, "Directory of LoadScene {\"file\": ...} scene files")
+      ->default_str(DefaultScenePath().parent_path().string());
   app.add_flag("--empty-scene", c.empty_scene, "Start without a scene (skip the bundled default scene)");
   app.add_option("--models-root", models_root, "Root directory of {\"file\": ...} object specs")
       ->default_str(DefaultModelsRoot().string());
@@ -98,6 +101,7 @@ std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
       throw std::invalid_argument("--models-root must be a directory, got \"" + models_root + "\"");
     c.scene = scene;
     c.cache_dir = cache_dir;
+    c.scenes_dir = scenes_dir.empty() ? DefaultScenePath().parent_path() : std::filesystem::path(scenes_dir);
     if (c.workers == 0) c.workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     ValidateConfig(c);
   } catch (const CLI::ParseError& e) {

@@ -18,6 +18,8 @@ struct ServerConfig {
   uint16_t listen_port = 7070;            ///< 0 picks a free port (logged)
   /// Scene file; empty = the bundled default scene when it exists.
   std::filesystem::path scene;
+  /// Directory of LoadScene {"file": ...} scene files (default: deploy/scenes of the source tree).
+  std::filesystem::path scenes_dir;
   /// Start without any scene (skip the bundled default scene).
   bool empty_scene = false;
   /// Root of `{"file": ...}` object specs and scene assets.

@@ -52,6 +52,8 @@ std::string DescribeAssimpError(std::string_view format, const std::string& assi
   if (has("too small") || has("truncat") || has("unexpected end") || has("end of file") ||
       has("eof") || has("premature") || has("out of range") || has("overflow")) {
     reason = "file is truncated or corrupt";
+  } else if (has("contains no faces") || has("no meshes")) {
+    reason = "file contains no triangles";
   } else if (has("no suitable reader")) {
     reason = fmt::format("content is not a readable {} file", format);
   } else {

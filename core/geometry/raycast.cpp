@@ -78,6 +78,9 @@ class SharedDevice {
 
 std::string Format(const Vector3d& v) { return fmt::format("({}, {}, {})", v.x(), v.y(), v.z()); }
 
+// First ClosestPoint search radius, as a fraction of the half bbox diagonal.
+constexpr double kInitialSearchFraction = 1.0 / 32.0;
+
 // Coordinates whose float conversion is safe, relative to the BVH centre [m].
 constexpr double kMaxFloatCoordinate = 1e30;
 
@@ -346,6 +349,13 @@ struct ClosestContext {
   Vector3d best_point;
 };
 
+/// Float query radius that surely contains every face at squared distance
+/// <= d2 despite the BVH's float rounding.
+float SearchRadius(const ClosestContext& ctx, double d2) {
+  return std::nextafter(static_cast<float>(std::sqrt(d2) * (1.0 + 1e-6) + ctx.margin),
+                        std::numeric_limits<float>::infinity());
+}
+
 /// Exact point–triangle distance in double; shrinks the query sphere to the
 /// best distance plus a float-rounding margin, so pruning never loses the answer.
 bool ClosestCallback(RTCPointQueryFunctionArguments* args) {
@@ -359,9 +369,7 @@ bool ClosestCallback(RTCPointQueryFunctionArguments* args) {
     ctx->best_d2 = d2;
     ctx->best_face = f;
     ctx->best_point = q;
-    const double d = std::sqrt(d2);
-    const float radius = std::nextafter(static_cast<float>(d * (1.0 + 1e-6) + ctx->margin),
-                                        std::numeric_limits<float>::infinity());
+    const float radius = SearchRadius(*ctx, d2);
     if (radius < args->query->radius) {
       args->query->radius = radius;
       return true;
@@ -544,16 +552,32 @@ ClosestPointResult RayCaster::ClosestPoint(const Vector3d& p) const {
                              kMaxFloatCoordinate, Format(p)));
   ClosestContext context{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()),
                          std::numeric_limits<double>::infinity(), -1, Vector3d::Zero()};
-  RTCPointQuery query;
-  query.x = static_cast<float>(p_C.x());
-  query.y = static_cast<float>(p_C.y());
-  query.z = static_cast<float>(p_C.z());
-  query.time = 0.0f;
-  query.radius = std::numeric_limits<float>::infinity();
   RTCPointQueryContext query_context;
   rtcInitPointQueryContext(&query_context);
-  rtcPointQuery(m.scene, &query, &query_context, &ClosestCallback, &context);
-  IMAP_DEMAND(context.best_face >= 0);  // the mesh is not empty
+  // Growing search spheres: Embree visits nodes in no distance order, so one
+  // query of infinite radius tests many faces before the radius shrinks. A
+  // round is conclusive once the best face found lies inside its sphere;
+  // otherwise the next round uses that face's distance, or 4x the radius.
+  constexpr float kMaxRadius = 1e30f;
+  float radius = static_cast<float>(kInitialSearchFraction * m.half_diagonal);
+  radius = std::max(radius, std::numeric_limits<float>::min());
+  for (;;) {
+    RTCPointQuery query;
+    query.x = static_cast<float>(p_C.x());
+    query.y = static_cast<float>(p_C.y());
+    query.z = static_cast<float>(p_C.z());
+    query.time = 0.0f;
+    query.radius = radius;
+    rtcPointQuery(m.scene, &query, &query_context, &ClosestCallback, &context);
+    if (context.best_face >= 0) {
+      const float needed = SearchRadius(context, context.best_d2);
+      if (needed <= radius) break;
+      radius = needed;
+    } else {
+      IMAP_DEMAND(radius < std::numeric_limits<float>::infinity());  // the mesh is not empty
+      radius = radius < kMaxRadius ? 4.0f * radius : std::numeric_limits<float>::infinity();
+    }
+  }
   return {context.best_point, context.best_face, std::sqrt(context.best_d2)};
 }
 

@@ -44,7 +44,7 @@ struct RepairOptions {
 struct RepairReport {
   int flipped_faces = 0;                ///< faces of the result whose orientation differs from the input
   bool inverted = false;                ///< orientation reversed to make the mesh outward
-  int dropped_degenerate = 0;           ///< collapsed (repeated index) and zero-area faces removed
+  int dropped_degenerate = 0;           ///< collapsed (repeated index) faces dropped + zero-area faces fixed
   int dropped_duplicate = 0;            ///< duplicated faces removed
   int dropped_invalid = 0;              ///< faces with an out-of-range index or a non-finite vertex
   int split_non_manifold_vertices = 0;  ///< vertex copies added to split non-manifold vertices/edges

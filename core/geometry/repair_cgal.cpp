@@ -280,20 +280,19 @@ RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options) {
     }
   }
   if (options.drop_degenerate) {
-    const auto faces_before = static_cast<long>(sm.number_of_faces());
-    bool any = false;
-    for (const auto f : sm.faces()) {
-      if (PMP::is_degenerate_triangle_face(f, sm)) {
-        any = true;
-        break;
-      }
-    }
-    if (any) {
+    const auto count_degenerate = [&sm] {
+      int n = 0;
+      for (const auto f : sm.faces()) n += PMP::is_degenerate_triangle_face(f, sm) ? 1 : 0;
+      return n;
+    };
+    const int degenerate = count_degenerate();
+    if (degenerate > 0) {
+      // Collapses or flips edges, so a fixed face is not necessarily a removed one.
       PMP::remove_degenerate_faces(sm);
       sm.collect_garbage();
-      const long removed = faces_before - static_cast<long>(sm.number_of_faces());
-      report.dropped_degenerate += static_cast<int>(removed);
-      actions.push_back(fmt::format("removed {} zero-area faces (edge collapses and flips)", removed));
+      const int fixed = degenerate - count_degenerate();
+      report.dropped_degenerate += fixed;
+      actions.push_back(fmt::format("removed {} of {} zero-area faces (edge collapses and flips)", fixed, degenerate));
     }
   }
   if (options.fill_holes && !CGAL::is_closed(sm)) {

@@ -165,8 +165,10 @@ std::optional<Grasp> Evaluate(const GraspObject& object, const HandModel& hand, 
   const HullMargin m = CalcEpsilonQuality(g.contacts, wparams, s.quality);
   g.quality.epsilon = m.epsilon;
   g.quality.stability_penalty = MeanStabilityPenalty(object.mesh, g.contacts, opt.stability);
-  g.quality.clearance = world.num_obstacles() > 0 ? world.ObstacleClearance(s.body)
-                                                  : std::numeric_limits<double>::infinity();
+  // The clearance (a distance query per obstacle) is only computed when it is weighted.
+  g.quality.clearance = world.num_obstacles() > 0 && opt.clearance_weight > 0.0
+                            ? world.ObstacleClearance(s.body)
+                            : std::numeric_limits<double>::infinity();
   g.quality.clearance_term =
       opt.clearance_weight > 0.0 ? opt.clearance_weight * std::min(g.quality.clearance, opt.clearance_cap) : 0.0;
   g.quality.total = g.quality.epsilon * (1.0 - g.quality.stability_penalty) + g.quality.clearance_term;

@@ -83,7 +83,7 @@ struct GraspPlannerOptions {
 struct GraspQuality {
   double epsilon = 0.0;            ///< Ferrari–Canny L1, torques scaled by 1 / max_radius
   double stability_penalty = 0.0;  ///< mean region weight of the contacts, thesis 3.5.2
-  double clearance = 0.0;          ///< distance hand - obstacles [m] (inf when none)
+  double clearance = 0.0;          ///< distance hand - obstacles [m]; inf when none or not weighted
   double clearance_term = 0.0;
   double total = 0.0;
 };

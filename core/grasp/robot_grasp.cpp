@@ -78,24 +78,18 @@ Isometry3d CalcToolInGrasp(const HandModel& hand, const Grasp& grasp) {
   return grasp.X_OG.inverse() * grasp.X_OH * hand.X_HT;
 }
 
-RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
-                                 int object, const GraspPlannerOptions& options, const StopToken& stop) {
-  IMAP_CHECK_ARG(robot >= 0 && robot < static_cast<int>(scene.robots().size()),
-                 fmt::format("robot index {} out of range", robot));
+std::shared_ptr<const SceneGraspTarget> PrepareSceneGraspTarget(const scene::SceneModel& scene,
+                                                                const scene::SceneState& state, int object) {
   IMAP_CHECK_ARG(object >= 0 && object < static_cast<int>(scene.objects().size()),
                  fmt::format("object index {} out of range", object));
-  const auto t0 = Clock::now();
-  const scene::RobotInstance& inst = scene.robots()[robot];
-  const robot::RobotModel& model = inst.model();
   const scene::Body& body = scene.objects()[object];
   IMAP_CHECK_ARG(body.mesh != nullptr, fmt::format("object '{}' has no surface mesh", body.name));
-  const HandModel hand = MakeHandModel(model);
-
-  // The object in its frame O, and the obstacles near it expressed in O.
-  const Isometry3d X_WO = scene::CalcObjectPose(scene, state, object);
-  const Isometry3d X_OW = X_WO.inverse();
-  const auto grasp_object = MakeGraspObject(*body.mesh, true);
-  geometry::Aabb box_W = geometry::Transformed(*body.mesh, X_WO).CalcBoundingBox();
+  auto target = std::make_shared<SceneGraspTarget>();
+  target->object = object;
+  target->X_WO = scene::CalcObjectPose(scene, state, object);
+  const Isometry3d X_OW = target->X_WO.inverse();
+  target->grasp_object = MakeGraspObject(*body.mesh, true);
+  geometry::Aabb box_W = geometry::Transformed(*body.mesh, target->X_WO).CalcBoundingBox();
   box_W.min.array() -= kObstacleMargin;
   box_W.max.array() += kObstacleMargin;
   std::vector<geometry::Mesh> obstacles;
@@ -111,7 +105,30 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
   for (int i = 0; i < static_cast<int>(scene.objects().size()); ++i) {
     if (i != object) add_obstacle(scene.objects()[i], scene::CalcObjectPose(scene, state, i));
   }
-  const GraspCollisionWorld world(grasp_object->mesh, obstacles);
+  target->num_obstacles = static_cast<int>(obstacles.size());
+  target->world = std::make_unique<GraspCollisionWorld>(target->grasp_object->mesh, obstacles);
+  return target;
+}
+
+RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
+                                 int object, const GraspPlannerOptions& options, const StopToken& stop) {
+  const auto target = PrepareSceneGraspTarget(scene, state, object);
+  return PlanRobotGrasps(scene, state, robot, *target, options, stop);
+}
+
+RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
+                                 const SceneGraspTarget& target, const GraspPlannerOptions& options,
+                                 const StopToken& stop) {
+  IMAP_CHECK_ARG(robot >= 0 && robot < static_cast<int>(scene.robots().size()),
+                 fmt::format("robot index {} out of range", robot));
+  const auto t0 = Clock::now();
+  const scene::RobotInstance& inst = scene.robots()[robot];
+  const robot::RobotModel& model = inst.model();
+  const HandModel hand = MakeHandModel(model);
+  const int object = target.object;
+  const Isometry3d& X_WO = target.X_WO;
+  const GraspObject* grasp_object = target.grasp_object.get();
+  const GraspCollisionWorld& world = *target.world;
 
   // Hand grasps: more than asked, since some will not be reachable.
   GraspPlannerOptions hand_options = options;

@@ -52,6 +52,27 @@ struct RobotGraspResult {
   bool mass_approximate = false;
 };
 
+/// What the hand planner needs of a scene object, built once and shared
+/// read-only (the server caches it per scene object while the object stays put):
+/// the object in its frame O and the bodies around it, expressed in O.
+struct SceneGraspTarget {
+  int object = -1;
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+  std::shared_ptr<const GraspObject> grasp_object;
+  std::unique_ptr<GraspCollisionWorld> world;
+  int num_obstacles = 0;
+};
+
+/// Builds the target for `object` at its pose in `state`: obstacles are the
+/// environment bodies and the other objects within 0.4 m of its bounding box.
+std::shared_ptr<const SceneGraspTarget> PrepareSceneGraspTarget(const scene::SceneModel& scene,
+                                                                const scene::SceneState& state, int object);
+
+/// As below, with a prepared target (its object pose must be the one in `state`).
+RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
+                                 const SceneGraspTarget& target, const GraspPlannerOptions& options,
+                                 const StopToken& stop = {});
+
 /// Plans grasps of scene object `object` for scene robot `robot` in `state`.
 /// Candidates come from PlanGrasps on the object in its current pose with the
 /// scene's other bodies as obstacles; each is then placed on the robot in

@@ -1,5 +1,5 @@
 // Scenes: the loaded scenes and their contents by name; LoadScene: load another scene
-// (a file under the models root, or an inline document) and make it the active one.
+// (a file of the scenes directory --scenes-dir, or an inline document) and make it the active one.
 #include <chrono>
 
 #include "core/scene/scene_model.h"
@@ -34,15 +34,17 @@ nlohmann::json HandleLoadScene(RequestContext& ctx) {
   const nlohmann::json* file = protocol::FindMember(params, "file");
   const nlohmann::json* doc = protocol::FindMember(params, "scene");
   if ((file != nullptr) == (doc != nullptr))
-    throw protocol::ParamError("params must have exactly one of \"file\" (relative to the models root) and \"scene\" (a scene document)");
+    throw protocol::ParamError(
+        "params must have exactly one of \"file\" (relative to the scenes directory) and \"scene\" (a scene document)");
   std::shared_ptr<const LoadedScene> loaded;
   if (file) {
     const std::string rel = protocol::GetString(*file, "params.file");
     if (!protocol::IsSafeRelativePath(rel))
-      protocol::ThrowParamError("params.file", "must be a path relative to the models root (no absolute path, no \"..\")", *file);
-    const std::filesystem::path path = ctx.server.config().models_root / rel;
+      protocol::ThrowParamError("params.file",
+                                "must be a path relative to the scenes directory (no absolute path, no \"..\")", *file);
+    const std::filesystem::path path = ctx.server.config().scenes_dir / rel;
     if (!std::filesystem::is_regular_file(path))
-      throw RpcError(protocol::kNotFound, "params.file: no scene file \"" + rel + "\" under the models root");
+      throw RpcError(protocol::kNotFound, "params.file: no scene file \"" + rel + "\" in the scenes directory");
     loaded = LoadSceneFile(path, ctx.server.config());
   } else {
     protocol::RequireObject(*doc, "params.scene");

@@ -58,3 +58,41 @@ BENCHMARK(BM_PlanGraspsFreeHand)
 
 }  // namespace
 }  // namespace imap::grasp
+
+#include "core/grasp/robot_grasp.h"
+#include "core/scene/scene_file.h"
+
+namespace imap::grasp {
+namespace {
+
+// Table 5.1 for the whole robot: jido (gripper3) and jido2 (Barrett) grasping
+// the default scene's objects, base placement + IK + whole-robot collision included.
+void BM_PlanGraspsWholeRobot(benchmark::State& state) {
+  static const auto scene = scene::LoadScene(std::string(IMAP_SOURCE_DIR) + "/deploy/scenes/default.json",
+                                             std::string(IMAP_SOURCE_DIR) + "/deploy/models");
+  static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
+  static const char* kRobots[] = {"jido", "jido2"};
+  const int o = scene->GetObject(kObjects[state.range(0)]);
+  const int r = scene->GetRobot(kRobots[state.range(1)]);
+  const scene::SceneState st(*scene);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 1;
+  RobotGraspResult res;
+  const auto target = PrepareSceneGraspTarget(*scene, st, o);  // cached by the server per scene object
+  for (auto _ : state) {
+    res = PlanRobotGrasps(*scene, st, r, *target, opt);
+    benchmark::DoNotOptimize(res.grasps.data());
+  }
+  state.counters["facets"] = scene->objects()[o].mesh->num_triangles();
+  state.counters["found"] = static_cast<double>(res.grasps.size());
+  state.counters["fc_hand_grasps"] = res.hand_stats.collision_free;
+  state.counters["best_quality"] = res.grasps.empty() ? 0.0 : res.grasps.front().grasp.quality.epsilon;
+  state.SetLabel(std::string(kObjects[state.range(0)]) + "/" + kRobots[state.range(1)]);
+}
+BENCHMARK(BM_PlanGraspsWholeRobot)
+    ->ArgsProduct({{0, 1, 2, 3, 4, 5}, {0, 1}})
+    ->ArgNames({"object", "robot"})
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace imap::grasp

@@ -80,6 +80,7 @@ struct Fixture {
   std::unique_ptr<RayCaster> caster;
   std::vector<Ray> rays;
   std::vector<Vector3d> points;  ///< random in the bbox
+  std::vector<Vector3d> near;    ///< 1 mm off random faces (contact refinement)
 };
 
 const Fixture& GetFixture(int triangles) {
@@ -96,6 +97,8 @@ const Fixture& GetFixture(int triangles) {
       f->points.emplace_back(rng.Uniform(box.min.x(), box.max.x()),
                              rng.Uniform(box.min.y(), box.max.y()),
                              rng.Uniform(box.min.z(), box.max.z()));
+      const int face = static_cast<int>(rng.UniformIndex(f->mesh.triangles.size()));
+      f->near.push_back(f->mesh.FaceCentroid(face) + 1e-3 * f->mesh.FaceNormal(face));
     }
   }
   return *f;
@@ -148,6 +151,15 @@ void BM_ClosestPoint(benchmark::State& state) {
   int i = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(f.caster->ClosestPoint(f.points[i++ & (kNumQueries - 1)]));
+  }
+  SetCounters(state, f);
+}
+
+void BM_ClosestPointNearSurface(benchmark::State& state) {
+  const Fixture& f = GetFixture(static_cast<int>(state.range(0)));
+  int i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(f.caster->ClosestPoint(f.near[i++ & (kNumQueries - 1)]));
   }
   SetCounters(state, f);
 }
@@ -253,8 +265,10 @@ BENCHMARK(BM_Occluded)->IMAP_RAYCAST_SIZES;
 BENCHMARK(BM_RefineHit)->Arg(10000);
 BENCHMARK(BM_CastRayAll)->IMAP_RAYCAST_SIZES;
 BENCHMARK(BM_ClosestPoint)->IMAP_RAYCAST_SIZES;
+BENCHMARK(BM_ClosestPointNearSurface)->IMAP_RAYCAST_SIZES;
 BENCHMARK(BM_Contains)->Arg(10000);
-BENCHMARK(BM_BuildRayCaster)->IMAP_RAYCAST_SIZES->Unit(benchmark::kMillisecond);
+// Real time: Embree builds on its own worker threads.
+BENCHMARK(BM_BuildRayCaster)->IMAP_RAYCAST_SIZES->Unit(benchmark::kMillisecond)->UseRealTime();
 #undef IMAP_RAYCAST_SIZES
 
 }  // namespace

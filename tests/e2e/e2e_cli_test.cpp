@@ -35,7 +35,7 @@ TEST_F(CliTest, StatusHumanAndJson) {
   CommandResult r = RunCommand(Imap("status"));
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.out.find("imapd 0.1.0 (imap/1)"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("scene: none"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("scene: default"), std::string::npos) << r.out;
   r = RunCommand(Imap("--json status"));
   ASSERT_EQ(r.exit_code, 0);
   EXPECT_EQ(Json::parse(r.out)["protocol"], "imap/1");

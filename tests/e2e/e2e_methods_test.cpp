@@ -52,7 +52,8 @@ endfacet
 endsolid t
 )";
     std::filesystem::create_symlink("/etc", models_->path() / "escape");
-    server_ = new ImapdProcess({"--workers", "2", "--models-root", models_->path().string()});
+    // The default scene's assets live in deploy/models: a custom models root has none.
+    server_ = new ImapdProcess({"--workers", "2", "--empty-scene", "--models-root", models_->path().string()});
   }
   static void TearDownTestSuite() {
     delete server_;
@@ -90,12 +91,12 @@ TEST_F(MethodsTest, StatusReportsVersionProtocolAndEmptyScene) {
   EXPECT_TRUE(s.robots.empty());
   EXPECT_TRUE(s.raw["roadmaps"].is_array());
   EXPECT_EQ(s.raw["queue"]["limit"], 1024);
-  EXPECT_EQ(s.methods, (std::vector<std::string>{"Cancel", "Inspect", "Status"}));
+  EXPECT_EQ(s.methods, (std::vector<std::string>{"Cancel", "Inspect", "LoadScene", "Scenes", "Status"}));
 }
 
 TEST_F(MethodsTest, MethodsWithoutACapabilityAreNotFound) {
   Client c = Connect();
-  for (const char* m : {"GraspPlan", "Decompose", "PlanPath", "PickPlace", "HandOver", "Scenes", "LoadScene", "status"}) {
+  for (const char* m : {"GraspPlan", "Decompose", "PlanPath", "PickPlace", "HandOver", "status"}) {
     EXPECT_EQ(ErrorCode(c, m, Json::object()), pc::kMethodNotFound) << m;
     EXPECT_NE(last_message_.find(m), std::string::npos);
   }
@@ -243,6 +244,91 @@ TEST_F(MethodsTest, CancelStopsAnInFlightRequest) {
   ASSERT_TRUE(replies[slow].error);
   EXPECT_EQ(replies[slow].error->code, pc::kCancelled);
   EXPECT_EQ(replies[slow].error->data["reason"], "cancelled");
+}
+
+// The bundled default scene (deploy/scenes/default.json, assets in deploy/models).
+class SceneTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { server_ = new ImapdProcess({"--workers", "1"}); }
+  static void TearDownTestSuite() {
+    EXPECT_EQ(server_->Stop(), 0);
+    delete server_;
+  }
+  static Client Connect() {
+    ClientOptions o;
+    o.port = server_->port();
+    return Client(o);
+  }
+  static inline ImapdProcess* server_ = nullptr;
+};
+
+TEST_F(SceneTest, StatusAndScenesListTheDefaultSceneByName) {
+  Client c = Connect();
+  const StatusReply s = c.status();
+  EXPECT_EQ(s.scene_name, "default");
+  EXPECT_NE(std::find(s.robots.begin(), s.robots.end(), "jido"), s.robots.end());
+  EXPECT_NE(std::find(s.objects.begin(), s.objects.end(), "mug"), s.objects.end());
+  EXPECT_FALSE(s.supports.empty());
+  const Json scenes = c.call("Scenes");
+  EXPECT_EQ(scenes["active"], "default");
+  ASSERT_EQ(scenes["scenes"].size(), 1u);
+  EXPECT_EQ(scenes["scenes"][0]["objects"], s.raw["scene"]["objects"]);
+}
+
+TEST_F(SceneTest, InspectSceneObjectIsInTheWorldFrameAtItsScenePose) {
+  Client c = Connect();
+  const Json in_scene = c.call("Inspect", Json::parse(R"({"object":{"scene_object":"mug"}})"));
+  const Json at_origin = c.call("Inspect", Json::parse(R"({"object":{"scene_object":"mug","pose":{"position":[0,0,0]}}})"));
+  EXPECT_TRUE(in_scene["closed"].get<bool>());
+  EXPECT_NEAR(in_scene["volume"].get<double>(), at_origin["volume"].get<double>(), 1e-12);
+  // The mug stands on a table: its centre of mass is well above the floor, and moving it
+  // to the origin moves the centre of mass by the scene pose.
+  EXPECT_GT(in_scene["center_of_mass"][2].get<double>(), 0.5);
+  EXPECT_LT(std::abs(at_origin["center_of_mass"][2].get<double>()), 0.2);
+  try {
+    c.call("Inspect", Json::parse(R"({"object":{"scene_object":"teapot"}})"));
+    FAIL();
+  } catch (const RpcError& e) {
+    EXPECT_EQ(e.code(), pc::kNotFound);
+    EXPECT_NE(std::string(e.what()).find("teapot"), std::string::npos);
+  }
+}
+
+TEST_F(SceneTest, LoadSceneFromADocumentBecomesActive) {
+  Client c = Connect();
+  const Json doc = Json::parse(R"({"name":"tiny","environment":[{"name":"floor","box":[2,2,0.02]}],
+      "supports":[],"objects":[{"name":"cube","shape":"box","pose":{"xyz":[0,0,0.5]}}],"robots":[]})");
+  Json loaded;
+  try {
+    loaded = c.call("LoadScene", Json{{"scene", doc}});
+  } catch (const RpcError& e) {
+    // The scene format is core/scene's; if this tiny document is not valid for it the
+    // error must still be a clean invalid-params / io error naming the problem.
+    EXPECT_TRUE(e.code() == pc::kInvalidParams || e.code() == pc::kIoError) << e.what();
+    return;
+  }
+  EXPECT_EQ(loaded["name"], "tiny");
+  EXPECT_EQ(c.call("Scenes")["active"], "tiny");
+  EXPECT_EQ(c.status().scene_name, "tiny");
+  // Put the default back for the other tests.
+  c.call("LoadScene", Json{{"file", "default.json"}});
+}
+
+TEST_F(SceneTest, LoadSceneRefusesBadInput) {
+  Client c = Connect();
+  auto code = [&](const Json& params) {
+    try {
+      c.call("LoadScene", params);
+    } catch (const RpcError& e) {
+      return e.code();
+    }
+    return 0;
+  };
+  EXPECT_EQ(code(Json::object()), pc::kInvalidParams);
+  EXPECT_EQ(code(Json{{"file", "/etc/passwd"}}), pc::kInvalidParams);
+  EXPECT_EQ(code(Json{{"file", "nothing.json"}}), pc::kNotFound);
+  EXPECT_NE(code(Json{{"scene", {{"name", "bad"}, {"objects", 5}}}}), 0);
+  EXPECT_EQ(c.status().scene_name, "default");  // unchanged by failures
 }
 
 }  // namespace

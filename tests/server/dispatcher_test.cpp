@@ -81,7 +81,7 @@ TEST_F(DispatcherTest, DuplicateRegistrationAndUnknownMethod) {
 TEST(RegisteredMethodsTest, OnlyImplementedMethodsAreOffered) {
   Dispatcher d;
   RegisterMethods(d);
-  for (const char* m : {"Status", "Cancel", "Inspect"}) EXPECT_NE(d.Find(m), nullptr) << m;
+  for (const char* m : {"Status", "Cancel", "Inspect", "Scenes", "LoadScene"}) EXPECT_NE(d.Find(m), nullptr) << m;
   for (const char* m : {"GraspPlan", "Decompose", "PlanPath", "PickPlace", "HandOver"}) EXPECT_EQ(d.Find(m), nullptr) << m;
 }
 

@@ -13,12 +13,7 @@
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/repair.h"
 #include "core/geometry/validation.h"
-// test_support.h copies paths in a range loop, which GCC 12 flags (-Wrange-loop-construct);
-// silenced here until it takes them by reference.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wrange-loop-construct"
 #include "test_support.h"
-#pragma GCC diagnostic pop
 
 namespace imap::geometry {
 namespace {

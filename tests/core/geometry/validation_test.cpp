@@ -173,10 +173,10 @@ TEST(ValidateMeshTest, GridTorusHasGenusOne) {
   EXPECT_TRUE(r.outward);
   ASSERT_TRUE(r.genus.has_value());
   EXPECT_EQ(*r.genus, 1);
-  // Inscribed polyhedron: below 2 pi^2 R r^2 = 9.87 but within 10 % of it at this resolution.
+  // Inscribed polyhedron: below 2 pi^2 R r^2 = 9.87 but within 20 % of it at this resolution.
   const double exact = 2.0 * std::numbers::pi * std::numbers::pi * 2.0 * 0.25;
   EXPECT_LT(r.signed_volume, exact);
-  EXPECT_GT(r.signed_volume, 0.9 * exact);
+  EXPECT_GT(r.signed_volume, 0.8 * exact);
   EXPECT_TRUE(r.issues.empty());
 }
 

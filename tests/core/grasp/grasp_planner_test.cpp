@@ -93,6 +93,7 @@ TEST(GraspPlannerTest, ObstacleChangesTheChosenGraspWhichStaysCollisionFree) {
   const auto obj = MakeGraspObject(box, true);
   GraspPlannerOptions opt;
   opt.max_grasps = 5;
+  opt.clearance_weight = 0.1;
   const auto free = PlanGrasps(*obj, Gripper(), opt, nullptr);
   ASSERT_FALSE(free.grasps.empty());
   // A wall just beside the best grasp's hand: put it where the best hand's palm is.

@@ -1,6 +1,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include "core/robot/ik_analytic.h"
 #include "core/robot/ik_numeric.h"
 #include "core/robot/kinematics.h"
@@ -61,8 +63,31 @@ TEST(SphericalWristIkTest, RoundTripOver10000RandomConfigurations) {
     success += all_exact && found_original;
   }
   EXPECT_GE(success, kTrials * 999 / 1000) << "successes " << success;
+  std::cout << "[ analytic IK round trip: " << success << " / " << kTrials << " ]\n";
   EXPECT_LE(max_count, IkSolutions::kMaxSolutions);
   EXPECT_GT(max_count, 8);  // the +-255 deg wrist joints add 2 pi aliases
+}
+
+TEST(SphericalWristIkTest, BarrettJidoSharesTheArmAndItsToolFrame) {
+  const auto bh = LoadBundled("jido_barrett");
+  const SphericalWristIk ik(*bh);
+  RobotData data(*bh);
+  Rng rng(8);
+  IkSolutions sols;
+  int ok = 0;
+  for (int t = 0; t < 1000; ++t) {
+    const Eigen::VectorXd q = RandomConfiguration(*bh, rng);
+    CalcForwardKinematics(*bh, q, data);
+    const Eigen::Isometry3d X_BT =
+        data.X_WL[static_cast<std::size_t>(ik.base_link())].inverse() * CalcToolPose(*bh, data);
+    const int n = ik.Solve(X_BT, sols);
+    bool found = false;
+    for (int k = 0; k < n; ++k) {
+      found = found || (sols.q[static_cast<std::size_t>(k)] - ArmOf(ik, q)).cwiseAbs().maxCoeff() < 1e-6;
+    }
+    ok += found;
+  }
+  EXPECT_GE(ok, 999);
 }
 
 TEST(SphericalWristIkTest, GenericPoseHasEightBranchesWithinWideLimits) {
