@@ -112,7 +112,6 @@ void Session::OnRead(const boost::system::error_code& ec, std::size_t bytes) {
 }
 
 void Session::HandleLine(const std::string& line) {
-  const auto t0 = Clock::now();
   protocol::ParsedLine parsed = protocol::ParseLine(line);
   if (parsed.line_error) {
     LogRequest("-", nullptr, 0.0, *parsed.line_error);
@@ -149,7 +148,6 @@ void Session::HandleLine(const std::string& line) {
     StartRequest(std::get<protocol::Request>(std::move(parsed.items[i])),
                  [complete_one, i](Json response) { complete_one(i, std::move(response)); });
   }
-  (void)t0;
 }
 
 void Session::StartRequest(protocol::Request request, Completion done) {

@@ -1,7 +1,6 @@
 #include "core/geometry/mesh_io.h"
 
 #include <assimp/config.h>
-#include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <fmt/format.h>
 
@@ -9,6 +8,7 @@
 #include <array>
 #include <assimp/Importer.hpp>
 #include <bit>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -115,6 +115,7 @@ void AppendNode(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d&
   // A mirroring transform turns counter-clockwise faces clockwise; swap two corners so
   // that the stored orientation survives.
   const bool mirrored = A.determinant() < 0.0;
+  if (node.mNumMeshes > 0 && node.mMeshes == nullptr) ThrowLoad(name, "file is corrupt (node without mesh list)");
   for (unsigned k = 0; k < node.mNumMeshes; ++k) {
     const unsigned mesh_index = node.mMeshes[k];
     if (mesh_index >= scene.mNumMeshes || scene.mMeshes[mesh_index] == nullptr) {
@@ -140,6 +141,7 @@ void AppendNode(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d&
         ++stats.skipped_primitives;
         continue;
       }
+      if (face.mIndices == nullptr) ThrowLoad(name, fmt::format("file is corrupt (face {} without indices)", f));
       for (unsigned c = 0; c < face.mNumIndices; ++c) {
         if (face.mIndices[c] >= m.mNumVertices) {
           ThrowLoad(name, fmt::format("file is corrupt (face {} has vertex index {} >= {})", f,
@@ -205,12 +207,13 @@ void CheckPlyHeader(std::string_view head, std::string_view name) {
   }
 }
 
-// Faces kept as stored: no JoinIdenticalVertices (we weld positions ourselves), no
-// FindDegenerates, no FixInfacingNormals. ValidateDataStructure rejects inconsistent
-// scenes (bad indices, wrong primitive flags, …) that a corrupt file can produce. No
-// aiProcess_Triangulate either: on such scenes assimp 5.2 (Debian builds keep ai_assert)
-// aborts the process, so polygons are fanned in AppendNode instead.
-constexpr unsigned kImportFlags = aiProcess_ValidateDataStructure;
+// No post-processing at all. Faces are kept as stored: no JoinIdenticalVertices (we weld
+// positions ourselves), no FindDegenerates, no FixInfacingNormals. No Triangulate: on
+// the inconsistent scenes a corrupt file yields, assimp 5.2 (Debian builds keep ai_assert)
+// aborts the process, so polygons are fanned in AppendNode. No ValidateDataStructure: it
+// rejects a whole file for one empty mesh; AppendNode checks every pointer and index it
+// follows instead.
+constexpr unsigned kImportFlags = 0;
 
 void ConfigureImporter(Assimp::Importer& importer) {
   // Robotics convention (ROS, URDF): keep COLLADA Z-up geometry as stored instead of

@@ -302,4 +302,26 @@ bool RobotModel::WithinLimits(const Eigen::VectorXd& q, double tol) const {
   return true;
 }
 
+Eigen::VectorXd ConfigurationFromNamed(const RobotModel& model, const std::vector<std::pair<std::string, double>>& named,
+                                       const Eigen::VectorXd* defaults) {
+  Eigen::VectorXd q = defaults != nullptr ? *defaults : model.NeutralConfiguration();
+  model.CheckConfiguration(q, "ConfigurationFromNamed defaults");
+  for (const auto& [name, value] : named) {
+    const std::optional<int> i = model.FindQ(name);
+    IMAP_CHECK_ARG(i.has_value(), fmt::format("robot '{}' has no configuration entry '{}'", model.name(), name));
+    IMAP_CHECK_ARG(std::isfinite(value) && value >= model.q_lower()[*i] && value <= model.q_upper()[*i],
+                   fmt::format("robot '{}' entry '{}' = {} is outside [{}, {}]", model.name(), name, value,
+                               model.q_lower()[*i], model.q_upper()[*i]));
+    q[*i] = value;
+  }
+  return q;
+}
+
+std::vector<std::pair<std::string, double>> NamedConfiguration(const RobotModel& model, const Eigen::VectorXd& q) {
+  model.CheckConfiguration(q, "NamedConfiguration");
+  std::vector<std::pair<std::string, double>> out;
+  for (int i = 0; i < model.num_q(); ++i) out.emplace_back(model.q_name(i), q[i]);
+  return out;
+}
+
 }  // namespace imap::robot

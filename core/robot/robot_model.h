@@ -151,4 +151,13 @@ class RobotModel {
   std::uint64_t hash_ = 0;
 };
 
+/// Configuration from named entries (the wire format): starts from `defaults` (size num_q(); the
+/// neutral configuration when null) and sets every named entry. Throws imap::InvalidArgument
+/// naming an unknown entry or a value outside its limits.
+Eigen::VectorXd ConfigurationFromNamed(const RobotModel& model, const std::vector<std::pair<std::string, double>>& named,
+                                       const Eigen::VectorXd* defaults = nullptr);
+
+/// (name, value) for every configuration entry, in order.
+std::vector<std::pair<std::string, double>> NamedConfiguration(const RobotModel& model, const Eigen::VectorXd& q);
+
 }  // namespace imap::robot

@@ -331,7 +331,11 @@ std::vector<CollisionPair> FindCollisions(const SceneModel& scene, const SceneSt
                                           int max_pairs) {
   std::vector<CollisionPair> out;
   Run(scene, state, robot, q, data, filter, false, [&](const Part& a, const Part& b) {
-    out.push_back({Name(scene, a), Name(scene, b)});
+    CollisionPair p{Name(scene, a), Name(scene, b)};
+    for (const CollisionPair& e : out) {
+      if (e.a == p.a && e.b == p.b) return false;  // another shape of the same two parts
+    }
+    out.push_back(std::move(p));
     return static_cast<int>(out.size()) >= max_pairs;
   });
   return out;

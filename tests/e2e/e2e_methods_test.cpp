@@ -297,16 +297,8 @@ TEST_F(SceneTest, InspectSceneObjectIsInTheWorldFrameAtItsScenePose) {
 TEST_F(SceneTest, LoadSceneFromADocumentBecomesActive) {
   Client c = Connect();
   const Json doc = Json::parse(R"({"name":"tiny","environment":[{"name":"floor","box":[2,2,0.02]}],
-      "supports":[],"objects":[{"name":"cube","shape":"box","pose":{"xyz":[0,0,0.5]}}],"robots":[]})");
-  Json loaded;
-  try {
-    loaded = c.call("LoadScene", Json{{"scene", doc}});
-  } catch (const RpcError& e) {
-    // The scene format is core/scene's; if this tiny document is not valid for it the
-    // error must still be a clean invalid-params / io error naming the problem.
-    EXPECT_TRUE(e.code() == pc::kInvalidParams || e.code() == pc::kIoError) << e.what();
-    return;
-  }
+      "supports":[],"objects":[{"name":"cube","box":[0.1,0.1,0.1],"pose":{"xyz":[0,0,0.5]}}],"robots":[]})");
+  const Json loaded = c.call("LoadScene", Json{{"scene", doc}});
   EXPECT_EQ(loaded["name"], "tiny");
   EXPECT_EQ(c.call("Scenes")["active"], "tiny");
   EXPECT_EQ(c.status().scene_name, "tiny");

@@ -191,3 +191,25 @@ TEST(RobotLoaderTest, CheckConfigurationNamesSizeAndEntry) {
 
 }  // namespace
 }  // namespace imap::robot
+
+namespace imap::robot {
+namespace {
+
+TEST(RobotModelTest, NamedConfigurationsRoundTrip) {
+  const auto jido = testing::LoadBundled("jido");
+  const Eigen::VectorXd q = ConfigurationFromNamed(*jido, {{"base_x", 1.5}, {"arm_joint3", 0.7}});
+  EXPECT_DOUBLE_EQ(q[0], 1.5);
+  EXPECT_DOUBLE_EQ(q[*jido->FindQ("arm_joint3")], 0.7);
+  EXPECT_DOUBLE_EQ(q[*jido->FindQ("arm_joint2")], 0.0);
+  const auto named = NamedConfiguration(*jido, q);
+  ASSERT_EQ(named.size(), 10u);
+  EXPECT_EQ(named[5].first, "arm_joint3");
+  EXPECT_EQ(ConfigurationFromNamed(*jido, named), q);
+  EXPECT_THAT([&] { ConfigurationFromNamed(*jido, {{"elbow", 0.1}}); },
+              ::testing::ThrowsMessage<InvalidArgument>(::testing::HasSubstr("no configuration entry 'elbow'")));
+  EXPECT_THAT([&] { ConfigurationFromNamed(*jido, {{"gripper_joint", 0.2}}); },
+              ::testing::ThrowsMessage<InvalidArgument>(::testing::HasSubstr("'gripper_joint' = 0.2 is outside [0, 0.05]")));
+}
+
+}  // namespace
+}  // namespace imap::robot
