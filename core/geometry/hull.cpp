@@ -13,12 +13,18 @@
 #include <unordered_map>
 #include <utility>
 
-// Qhull's reentrant C API. (Debian 12's qhullcpp headers, orgQhull::Qhull, do not
-// compile as C++20 — template-id constructors, DR 2237 — so we call qhull_r directly;
-// it reports errors by return code, never exits, and writes only to the FILE* we pass.)
+// Qhull through its reentrant C API on an orgQhull::QhullQh instance. Debian 12's
+// orgQhull::Qhull headers do not compile as C++20 (template-id constructors, DR 2237),
+// but QhullQh does; it must be the qhT we run on, because once libqhullcpp is loaded
+// its qh_fprintf replaces qhull_r's and exits the process for a plain qhT. With a
+// QhullQh, Qhull's messages go to its message buffer (or our FILE*), never stdout.
 extern "C" {
 #include <libqhull_r/qhull_ra.h>
 }
+#include <libqhullcpp/QhullQh.h>
+
+#include <csetjmp>
+#include <memory>
 
 #include "core/common/check.h"
 #include "core/geometry/mass_properties.h"
@@ -83,22 +89,22 @@ class MemoryStream {
   FILE* file_ = nullptr;
 };
 
-// One Qhull run; frees Qhull's memory however it ends.
-class QhullRun {
- public:
-  explicit QhullRun(FILE* err) { qh_zero(&qh_, err); }
-  ~QhullRun() {
-    qh_freeqhull(&qh_, !qh_ALL);
-    int curlong = 0, totlong = 0;
-    qh_memfreeshort(&qh_, &curlong, &totlong);
+// qh_new_qhull without its re-initialisation of qh (which would clear
+// QhullQh's ISqhullQh): errors longjmp back here and become a return code.
+// Only C calls and trivially destructible locals between setjmp and longjmp.
+int BuildHull(qhT* qh, int num_points, coordT* coords, char* command) {
+  const int exitcode = setjmp(qh->errexit);
+  if (exitcode == 0) {
+    qh->NOerrexit = False;
+    qh_initflags(qh, command);
+    qh_init_B(qh, coords, num_points, 3, False);
+    qh_qhull(qh);
+    qh_check_output(qh);
+    qh_prepare_output(qh);  // applies "Qt"
   }
-  QhullRun(const QhullRun&) = delete;
-  QhullRun& operator=(const QhullRun&) = delete;
-  qhT* qh() { return &qh_; }
-
- private:
-  qhT qh_;
-};
+  qh->NOerrexit = True;
+  return exitcode;
+}
 
 RawHull RunQhull(const std::vector<Eigen::Vector3d>& points, double tol) {
   std::vector<coordT> coords(3 * points.size());
@@ -108,13 +114,13 @@ RawHull RunQhull(const std::vector<Eigen::Vector3d>& points, double tol) {
   // Qt: triangulated output; C-tol: pre-merge facets coplanar within tol.
   std::string command = fmt::format("qhull Qt C-{:.17g}", tol);
   MemoryStream err;
-  QhullRun run(err.file() != nullptr ? err.file() : stderr);
-  qhT* qh = run.qh();
-  const int exitcode = qh_new_qhull(qh, 3, static_cast<int>(points.size()), coords.data(), False,
-                                    command.data(), nullptr, err.file());
+  const auto qhull = std::make_unique<orgQhull::QhullQh>();  // frees Qhull's memory when it ends
+  qhT* qh = qhull.get();
+  if (err.file() != nullptr) qh->ferr = qh->qhmem.ferr = err.file();
+  const int exitcode = BuildHull(qh, static_cast<int>(points.size()), coords.data(), command.data());
   if (exitcode != 0) {
     // Qhull's first line names the error (e.g. "QH6154 ... Initial simplex is flat ...").
-    std::string message = err.Text();
+    std::string message = qhull->qhullMessage() + err.Text();
     message = message.substr(0, message.find('\n'));
     while (!message.empty() && std::isspace(static_cast<unsigned char>(message.back()))) message.pop_back();
     throw InvalidArgument(
