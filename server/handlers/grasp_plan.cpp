@@ -1,0 +1,265 @@
+// GraspPlan: the random grasp planner of thesis chapter 3 (core/grasp/grasp_planner.h) for a
+// free-flying hand, or for a scene robot (core/grasp/robot_grasp.h: base placement, arm IK,
+// whole-robot collision, fingertip placement). Everything on the wire is in the world frame W.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "core/geometry/validation.h"
+#include "core/grasp/grasp_planner.h"
+#include "core/grasp/robot_grasp.h"
+#include "core/scene/collision_checker.h"
+#include "core/scene/scene_model.h"
+#include "protocol/error_codes.h"
+#include "protocol/params.h"
+#include "protocol/wire_types.h"
+#include "server/handlers/object_resolver.h"
+#include "server/request_context.h"
+#include "server/rpc_error.h"
+#include "server/server_state.h"
+
+namespace imap::server::handlers {
+
+namespace {
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using Eigen::Isometry3d;
+using Eigen::Vector3d;
+
+json Vec(const Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+json PoseJson(const Isometry3d& X) {
+  const Eigen::Quaterniond q(X.linear());
+  return {{"position", Vec(X.translation())},
+          {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
+}
+double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+grasp::EndEffectorType ParseEndEffector(const std::string& s) {
+  if (s == "gripper3") return grasp::EndEffectorType::kGripper3;
+  if (s == "barrett") return grasp::EndEffectorType::kBarrett;
+  if (s == "human_hand") return grasp::EndEffectorType::kHumanHand;
+  throw protocol::ParamError(
+      fmt::format("params.end_effector must be \"gripper3\", \"barrett\" or \"human_hand\", got \"{}\"", s));
+}
+
+/// The free-flying hand of a given type, with optional overrides in params.hand.
+grasp::HandModel MakeFreeHand(grasp::EndEffectorType type, const json& params) {
+  grasp::HandModel hand;
+  hand.type = type;
+  const json empty = json::object();
+  const json& h = params.contains("hand") ? protocol::RequireObject(params["hand"], "params.hand") : empty;
+  if (type == grasp::EndEffectorType::kGripper3) {
+    // Defaults: jido's gripper (deploy/models/robots/jido.json).
+    hand.gripper3.tip_radius = protocol::GetPositiveNumberOr(h, "params.hand", "tip_radius", 0.01);
+    hand.gripper3.tip_spacing = protocol::GetPositiveNumberOr(h, "params.hand", "tip_spacing", 0.04);
+    hand.gripper3.max_opening = protocol::GetPositiveNumberOr(h, "params.hand", "max_opening", 0.12);
+    hand.gripper3.min_opening = protocol::GetNumberOr(h, "params.hand", "min_opening", 0.0);
+    hand.gripper3_body.finger_length = protocol::GetPositiveNumberOr(h, "params.hand", "finger_length", 0.12);
+  } else if (type == grasp::EndEffectorType::kBarrett) {
+    // Defaults: BH8-280 (the bhand_model URDF): links 0.0699 / 0.0593 m, tau = 0.3217.
+    hand.multi = grasp::MakeBarrettHand(protocol::GetPositiveNumberOr(h, "params.hand", "inner_link_length", 0.069936),
+                                        protocol::GetPositiveNumberOr(h, "params.hand", "outer_link_length", 0.0593),
+                                        protocol::GetPositiveNumberOr(h, "params.hand", "coupling", 0.3217213115),
+                                        protocol::GetPositiveNumberOr(h, "params.hand", "inner_max", 2.44),
+                                        protocol::GetPositiveNumberOr(h, "params.hand", "spread_max", std::numbers::pi),
+                                        protocol::GetPositiveNumberOr(h, "params.hand", "tip_radius", 0.01));
+  } else {
+    hand.multi = grasp::MakeHumanHand({0.045, 0.025, 0.02}, {0.05, 0.03, 0.022}, {0.04, 0.032, 0.025},
+                                      protocol::GetPositiveNumberOr(h, "params.hand", "coupling", 1.0));
+  }
+  return hand;
+}
+
+grasp::GraspPlannerOptions ParseOptions(const json& p) {
+  grasp::GraspPlannerOptions o;
+  o.max_grasps = static_cast<int>(protocol::GetIntegerOr(p, "params", "max_grasps", 1, 1000, 10));
+  o.friction = protocol::GetPositiveNumberOr(p, "params", "friction", 0.5);
+  o.cone_edges = static_cast<int>(protocol::GetIntegerOr(p, "params", "cone_edges", 3, 64, 8));
+  o.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(p, "params", "seed", 0, (1LL << 53), 0));
+  o.threads = static_cast<int>(protocol::GetIntegerOr(p, "params", "threads", 1, 16, 1));
+  o.spread_steps = static_cast<int>(protocol::GetIntegerOr(p, "params", "spread_steps", 1, 64, 3));
+  o.standoff_steps = static_cast<int>(protocol::GetIntegerOr(p, "params", "standoff_steps", 1, 16, 3));
+  o.clearance_weight = protocol::GetNumberOr(p, "params", "clearance_weight", 0.0);
+  if (!(o.clearance_weight >= 0.0)) throw protocol::ParamError("params.clearance_weight must be >= 0");
+  if (p.contains("frames")) {
+    const json& f = protocol::RequireObject(p["frames"], "params.frames");
+    o.frames.tilt_steps = static_cast<int>(protocol::GetIntegerOr(f, "params.frames", "tilt_steps", 0, 10, 1));
+    o.frames.tilt_angle = protocol::GetNumberOr(f, "params.frames", "tilt_angle", 0.15);
+    o.frames.roll_steps = static_cast<int>(protocol::GetIntegerOr(f, "params.frames", "roll_steps", 1, 64, 4));
+    o.frames.displacement_steps =
+        static_cast<int>(protocol::GetIntegerOr(f, "params.frames", "displacement_steps", 0, 64, 4));
+  }
+  if (p.contains("stability")) {
+    const json& s = protocol::RequireObject(p["stability"], "params.stability");
+    o.stability.inner = protocol::GetNumberOr(s, "params.stability", "inner", 0.0);
+    o.stability.middle = protocol::GetNumberOr(s, "params.stability", "middle", 0.5);
+    o.stability.outer = protocol::GetNumberOr(s, "params.stability", "outer", 1.0);
+  }
+  return o;
+}
+
+json GraspJson(const grasp::Grasp& g, const Isometry3d& X_WO) {
+  json contacts = json::array();
+  for (const grasp::Contact& c : g.contacts) {
+    contacts.push_back({{"point", Vec(X_WO * c.point)},
+                        {"normal", Vec(X_WO.linear() * c.normal)},
+                        {"tangent", Vec(X_WO.linear() * c.tangent)},
+                        {"face", c.face}});
+  }
+  json tips = json::array();
+  for (const Vector3d& t : g.fingertips) tips.push_back(Vec(X_WO * t));
+  json joints = json::object();
+  for (const auto& [name, value] : g.hand_joints) joints[name] = value;
+  json quality{{"epsilon", g.quality.epsilon},
+               {"stability_penalty", g.quality.stability_penalty},
+               {"clearance_term", g.quality.clearance_term},
+               {"total", g.quality.total}};
+  if (std::isfinite(g.quality.clearance)) quality["clearance"] = g.quality.clearance;
+  return {{"quality", quality},
+          {"contacts", contacts},
+          {"fingertips", tips},
+          {"frame", PoseJson(X_WO * g.X_OG)},
+          {"hand_pose", PoseJson(X_WO * g.X_OH)},
+          {"hand_joints", joints},
+          {"candidate", g.candidate}};
+}
+
+json StatsJson(const grasp::GraspPlanStats& s) {
+  json rejected = json::object();
+  for (const auto& [reason, n] : s.rejected) rejected[reason] = n;
+  return {{"candidates", s.candidates},         {"evaluated", s.evaluated},
+          {"contacts_found", s.contacts_found}, {"force_closure", s.force_closure},
+          {"collision_free", s.collision_free}, {"rejected", rejected},
+          {"frames_ms", s.ms_frames},           {"generate_ms", s.ms_generate},
+          {"force_closure_ms", s.ms_force_closure}, {"collision_ms", s.ms_collision},
+          {"quality_ms", s.ms_quality},         {"planner_ms", s.ms_total}};
+}
+
+[[noreturn]] void ThrowOutcome(grasp::GraspPlanStatus status, const std::string& reason, const StopToken& stop,
+                               int failure_code, const json& stats) {
+  if (status == grasp::GraspPlanStatus::kStopped) throw StoppedError(stop.reason());
+  throw RpcError(failure_code, reason, {{"stats", stats}});
+}
+
+}  // namespace
+
+json HandleGraspPlan(RequestContext& ctx) {
+  const auto t0 = Clock::now();
+  const json& params = protocol::RequireObject(ctx.params, "params");
+  const protocol::ObjectSpec spec =
+      protocol::ParseObjectSpec(protocol::RequireMember(params, "params", "object"), "params.object");
+  const grasp::GraspPlannerOptions options = ParseOptions(params);
+  const std::optional<std::string> robot_name = protocol::GetStringOpt(params, "params", "robot");
+  const double density = protocol::GetPositiveNumberOr(params, "params", "density", 1.0);
+
+  json result;
+  result["friction"] = options.friction;
+  result["cone_edges"] = options.cone_edges;
+
+  if (robot_name) {
+    // Whole robot: the object must be a scene object of the loaded scene.
+    if (spec.kind != protocol::ObjectSpec::Kind::kSceneObject) {
+      throw protocol::ParamError("params.object must be {\"scene_object\": NAME} when params.robot is given");
+    }
+    const auto loaded = ctx.server.scene();
+    if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
+    const scene::SceneModel& model = *loaded->model;
+    const auto r = model.FindRobot(*robot_name);
+    if (!r) throw RpcError(protocol::kNotFound, fmt::format("params.robot: no robot '{}' in scene '{}'", *robot_name, model.name()));
+    const auto o = model.FindObject(spec.name);
+    if (!o) throw RpcError(protocol::kNotFound, fmt::format("params.object: no object '{}' in scene '{}'", spec.name, model.name()));
+    if (params.contains("end_effector")) {
+      const std::string want = protocol::GetString(params["end_effector"], "params.end_effector");
+      const grasp::HandModel h = grasp::MakeHandModel(model.robots()[*r].model());
+      if (ParseEndEffector(want) != h.type) {
+        throw protocol::ParamError(fmt::format("params.end_effector \"{}\" does not match robot '{}', which has a {}",
+                                               want, *robot_name, grasp::ToString(h.type)));
+      }
+    }
+    const scene::SceneState state(model);
+    const grasp::RobotGraspResult res = grasp::PlanRobotGrasps(model, state, *r, *o, options, ctx.stop);
+    const Isometry3d X_WO = scene::CalcObjectPose(model, state, *o);
+    json stats = StatsJson(res.hand_stats);
+    stats["robot"] = {{"hand_grasps", res.robot_stats.hand_grasps},
+                      {"unreachable", res.robot_stats.unreachable},
+                      {"finger_collision", res.robot_stats.finger_collision},
+                      {"hand_ms", res.robot_stats.ms_hand},
+                      {"robot_ms", res.robot_stats.ms_robot}};
+    if (res.grasps.empty()) {
+      const bool hand_ok = res.hand_stats.collision_free > 0;
+      ThrowOutcome(res.status, res.reason, ctx.stop, hand_ok ? protocol::kNoIkSolution : protocol::kPlanningFailed, stats);
+    }
+    const robot::RobotModel& rm = model.robots()[*r].model();
+    json grasps = json::array();
+    for (const grasp::RobotGrasp& g : res.grasps) {
+      json j = GraspJson(g.grasp, X_WO);
+      json q = json::object();
+      for (int i = 0; i < static_cast<int>(g.q.size()); ++i) q[rm.q_names()[static_cast<std::size_t>(i)]] = g.q[i];
+      j["robot_configuration"] = q;
+      j["tool_pose"] = PoseJson(g.X_WT);
+      grasps.push_back(std::move(j));
+    }
+    result["grasps"] = grasps;
+    result["robot"] = *robot_name;
+    result["end_effector"] = grasp::ToString(grasp::MakeHandModel(rm).type);
+    const auto& mp = grasp::PrepareSceneGraspTarget(model, state, *o)->grasp_object->mass;
+    result["object"] = {{"name", spec.name},
+                        {"pose", PoseJson(X_WO)},
+                        {"center_of_mass", Vec(X_WO * mp.center_of_mass)},
+                        {"torque_scale", res.torque_scale},
+                        {"mass_approximate", false}};
+    stats["elapsed_ms"] = Ms(t0, Clock::now());
+    result["stats"] = stats;
+    return result;
+  }
+
+  // Free-flying hand on any object spec; scene objects keep their scene neighbours as obstacles.
+  const grasp::EndEffectorType type =
+      ParseEndEffector(params.contains("end_effector")
+                           ? protocol::GetString(params["end_effector"], "params.end_effector")
+                           : std::string("gripper3"));
+  const grasp::HandModel hand = MakeFreeHand(type, params);
+  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object");
+  ThrowIfStopped(ctx.stop);
+  // Plan in the object frame: the mesh back in O (the pose is reapplied on output).
+  const Isometry3d X_WO = object.X_WO;
+  geometry::Mesh mesh_O = geometry::Transformed(object.mesh_W, X_WO.inverse());
+  const geometry::MeshReport report = geometry::ValidateMesh(mesh_O);
+  if (report.non_finite_vertices > 0) throw protocol::ParamError("params.object: mesh has non-finite vertices");
+  const bool exact = report.IsSolid();
+  if (!(std::abs(geometry::CalcSignedVolume(mesh_O)) > 0.0)) {
+    throw protocol::ParamError("params.object: the mesh encloses no volume; grasp planning needs a solid");
+  }
+  const auto gobj = grasp::MakeGraspObject(std::move(mesh_O), exact, density);
+  std::vector<geometry::Mesh> obstacles;
+  if (params.contains("obstacles")) {
+    const json& list = params["obstacles"];
+    if (!list.is_array()) throw protocol::ParamError("params.obstacles must be an array of object specs");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string field = fmt::format("params.obstacles[{}]", i);
+      const ResolvedObject ob = ResolveObject(protocol::ParseObjectSpec(list[i], field), ctx.server, field);
+      obstacles.push_back(geometry::Transformed(ob.mesh_W, X_WO.inverse()));
+    }
+  }
+  const grasp::GraspCollisionWorld world(gobj->mesh, obstacles);
+  const grasp::GraspPlanResult res = grasp::PlanGrasps(*gobj, hand, options, &world, ctx.stop);
+  json stats = StatsJson(res.stats);
+  if (res.grasps.empty()) ThrowOutcome(res.status, res.reason, ctx.stop, protocol::kPlanningFailed, stats);
+  json grasps = json::array();
+  for (const grasp::Grasp& g : res.grasps) grasps.push_back(GraspJson(g, X_WO));
+  result["grasps"] = grasps;
+  result["end_effector"] = grasp::ToString(type);
+  result["object"] = {{"pose", PoseJson(X_WO)},
+                      {"center_of_mass", Vec(X_WO * gobj->mass.center_of_mass)},
+                      {"torque_scale", res.torque_scale},
+                      {"mass_approximate", !exact},
+                      {"source", object.source}};
+  if (!exact) result["warnings"] = json::array({"the mesh is not a closed, outward solid: mass properties are approximate"});
+  stats["elapsed_ms"] = Ms(t0, Clock::now());
+  result["stats"] = stats;
+  return result;
+}
+
+}  // namespace imap::server::handlers
