@@ -81,8 +81,8 @@ TEST_F(DispatcherTest, DuplicateRegistrationAndUnknownMethod) {
 TEST(RegisteredMethodsTest, OnlyImplementedMethodsAreOffered) {
   Dispatcher d;
   RegisterMethods(d);
-  for (const char* m : {"Status", "Cancel", "Inspect", "Scenes", "LoadScene"}) EXPECT_NE(d.Find(m), nullptr) << m;
-  for (const char* m : {"GraspPlan", "Decompose", "PlanPath", "PickPlace", "HandOver"}) EXPECT_EQ(d.Find(m), nullptr) << m;
+  for (const char* m : {"Status", "Cancel", "Inspect", "Scenes", "LoadScene", "GraspPlan"}) EXPECT_NE(d.Find(m), nullptr) << m;
+  for (const char* m : {"Decompose", "PlanPath", "PickPlace", "HandOver"}) EXPECT_EQ(d.Find(m), nullptr) << m;
 }
 
 }  // namespace

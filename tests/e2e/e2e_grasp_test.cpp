@@ -1,0 +1,109 @@
+// GraspPlan end to end: free-flying hand on a procedural box in a pose, and a scene robot.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "clients/client.h"
+#include "protocol/error_codes.h"
+#include "tests/e2e/imapd_process.h"
+
+namespace imap {
+namespace {
+
+namespace pc = imap::protocol;
+using Json = nlohmann::json;
+
+class GraspE2eTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { server_ = new e2e::ImapdProcess({"--workers", "2"}); }
+  static void TearDownTestSuite() {
+    EXPECT_EQ(server_->Stop(), 0);
+    delete server_;
+  }
+  static Client Connect() {
+    ClientOptions o;
+    o.port = server_->port();
+    o.reply_timeout = std::chrono::seconds(120);
+    return Client(o);
+  }
+  static int ErrorCode(Client& c, const Json& params, std::string* message = nullptr) {
+    try {
+      c.call("GraspPlan", params);
+    } catch (const RpcError& e) {
+      if (message) *message = e.what();
+      return e.code();
+    }
+    return 0;
+  }
+  static inline e2e::ImapdProcess* server_ = nullptr;
+};
+
+TEST_F(GraspE2eTest, FreeHandOnAPosedBoxGivesWorldFrameContactsOnItsSurface) {
+  Client c = Connect();
+  const Json params = Json::parse(R"({"object":{"shape":"box","params":{"sx":0.05,"sy":0.07,"sz":0.12},
+      "pose":{"position":[1.0,2.0,0.5]}},"end_effector":"gripper3","max_grasps":4,"seed":3})");
+  const Json r = c.call("GraspPlan", params);
+  ASSERT_EQ(r["grasps"].size(), 4u);
+  EXPECT_EQ(r["friction"], 0.5);
+  EXPECT_EQ(r["cone_edges"], 8);
+  EXPECT_NEAR(r["object"]["center_of_mass"][0].get<double>(), 1.0, 1e-12);
+  double last = 1e9;
+  for (const Json& g : r["grasps"]) {
+    const double total = g["quality"]["total"].get<double>();
+    EXPECT_LE(total, last);
+    last = total;
+    EXPECT_GT(g["quality"]["epsilon"].get<double>(), 0.0);
+    ASSERT_EQ(g["contacts"].size(), 3u);
+    for (const Json& ct : g["contacts"]) {
+      // On the box surface in the world: one coordinate at its half extent.
+      const double x = std::abs(ct["point"][0].get<double>() - 1.0), y = std::abs(ct["point"][1].get<double>() - 2.0),
+                   z = std::abs(ct["point"][2].get<double>() - 0.5);
+      const double on = std::min({std::abs(x - 0.025), std::abs(y - 0.035), std::abs(z - 0.06)});
+      EXPECT_LT(on, 1e-9);
+      EXPECT_LE(x, 0.025 + 1e-9);
+      EXPECT_LE(y, 0.035 + 1e-9);
+      EXPECT_LE(z, 0.06 + 1e-9);
+      double n2 = 0, dot = 0;
+      for (int k = 0; k < 3; ++k) {
+        n2 += std::pow(ct["normal"][k].get<double>(), 2);
+        dot += ct["normal"][k].get<double>() * ct["tangent"][k].get<double>();
+      }
+      EXPECT_NEAR(n2, 1.0, 1e-12);
+      EXPECT_NEAR(dot, 0.0, 1e-12);
+    }
+    EXPECT_TRUE(g["hand_joints"].contains("opening"));
+  }
+  // Same request, same answer, bit for bit (results only; timings differ).
+  Json again = c.call("GraspPlan", params);
+  EXPECT_EQ(again["grasps"], r["grasps"]);
+}
+
+TEST_F(GraspE2eTest, SceneRobotGetsAFullConfigurationByJointName) {
+  Client c = Connect();
+  const Json r = c.call("GraspPlan", Json::parse(R"({"object":{"scene_object":"bottle"},"robot":"jido","max_grasps":1})"));
+  ASSERT_EQ(r["grasps"].size(), 1u);
+  const Json& q = r["grasps"][0]["robot_configuration"];
+  for (const char* joint : {"arm_joint1", "arm_joint6", "gripper_joint"}) EXPECT_TRUE(q.contains(joint)) << joint;
+  EXPECT_EQ(r["end_effector"], "gripper3");
+  EXPECT_TRUE(r["stats"].contains("elapsed_ms"));
+}
+
+TEST_F(GraspE2eTest, BadRequestsNameTheField) {
+  Client c = Connect();
+  std::string msg;
+  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"friction":-1})"), &msg), pc::kInvalidParams);
+  EXPECT_NE(msg.find("friction"), std::string::npos) << msg;
+  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"end_effector":"claw"})"), &msg), pc::kInvalidParams);
+  EXPECT_NE(msg.find("end_effector"), std::string::npos) << msg;
+  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"robot":"jido"})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"scene_object":"bottle"},"robot":"r2d2"})"), &msg), pc::kNotFound);
+  EXPECT_NE(msg.find("r2d2"), std::string::npos) << msg;
+  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"max_grasps":0})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, Json::parse(R"({})"), &msg), pc::kInvalidParams);
+  // An object too large for the hand: planning failed, with the statistics.
+  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box","params":{"sx":1,"sy":1,"sz":1}}})"), &msg),
+            pc::kPlanningFailed);
+}
+
+}  // namespace
+}  // namespace imap
