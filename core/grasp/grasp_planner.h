@@ -71,7 +71,10 @@ struct GraspPlannerOptions {
   int max_grasps = 10;           ///< stop once this many grasps are accepted, >= 1
   double friction = 0.5;         ///< Coulomb mu > 0
   int cone_edges = 8;            ///< m, 3..64
-  StabilityWeights stability;    ///< stable-grasp penalty (3.5.2)
+  /// Stable-grasp penalty (3.5.2) per region of the contact's triangle. Milder than
+  /// StabilityWeights' defaults: on triangulated faces a contact at a face's centre can lie
+  /// on a triangle edge, so the border region is penalised by a quarter, not zeroed.
+  StabilityWeights stability{0.0, 0.1, 0.25};
   double clearance_weight = 0.0; ///< optional term: + w * min(clearance, clearance_cap)
   double clearance_cap = 0.05;   ///< [m]
   std::uint64_t seed = 0;        ///< orders equal-quality ties; reserved for random perturbations

@@ -94,8 +94,8 @@ grasp::GraspPlannerOptions ParseOptions(const json& p) {
   if (p.contains("stability")) {
     const json& s = protocol::RequireObject(p["stability"], "params.stability");
     o.stability.inner = protocol::GetNumberOr(s, "params.stability", "inner", 0.0);
-    o.stability.middle = protocol::GetNumberOr(s, "params.stability", "middle", 0.5);
-    o.stability.outer = protocol::GetNumberOr(s, "params.stability", "outer", 1.0);
+    o.stability.middle = protocol::GetNumberOr(s, "params.stability", "middle", 0.1);
+    o.stability.outer = protocol::GetNumberOr(s, "params.stability", "outer", 0.25);
   }
   return o;
 }
