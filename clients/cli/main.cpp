@@ -1,4 +1,4 @@
-// imap: command-line client for imapd. Commands: status, inspect, call, batch.
+// imap: command-line client for imapd. Commands: status, inspect, grasp, call, batch.
 // Exit codes: 0 ok, 1 the server answered an error, 2 usage, 3 connection failure.
 // Commands for methods the server does not offer yet (grasp, decompose, plan, pickplace,
 // handover) are not offered; `imap call GraspPlan '{...}'` reaches the server and prints
@@ -92,6 +92,19 @@ int main(int argc, char** argv) {
   inspect->add_option("--density", density, "Density [kg/m^3]")->capture_default_str();
   inspect->add_option("--scale", scale, "Uniform scale")->capture_default_str();
 
+  auto* grasp = app.add_subcommand("grasp", "Plan grasps (GraspPlan) on a mesh, a shape or a scene object");
+  std::string grasp_mesh, grasp_scene_object, grasp_shape, grasp_params = "{}", end_effector, robot;
+  int max_grasps = 5;
+  long long seed = 0;
+  grasp->add_option("MESH", grasp_mesh, "Local mesh file (stl, obj, ply, off, glb), sent inline");
+  grasp->add_option("--scene-object", grasp_scene_object, "An object of the server's scene instead");
+  grasp->add_option("--shape", grasp_shape, "A procedural shape instead (box, mug, bottle, ...)");
+  grasp->add_option("--params", grasp_params, "Shape parameters (JSON object)");
+  grasp->add_option("--end-effector", end_effector, "gripper3 | barrett | human_hand");
+  grasp->add_option("--robot", robot, "Plan for this scene robot (needs --scene-object)");
+  grasp->add_option("--max-grasps", max_grasps, "Grasps to return")->capture_default_str();
+  grasp->add_option("--seed", seed, "Random seed")->capture_default_str();
+
   auto* call = app.add_subcommand("call", "Call any method; prints the raw result JSON");
   std::string method, params_text;
   call->add_option("METHOD", method, "Method name")->required();
@@ -153,6 +166,46 @@ int main(int argc, char** argv) {
       const Json r = client.call("Inspect", Json{{"object", imap::protocol::ToJson(spec)}, {"density", density}}, timeout);
       if (json_output) std::cout << r.dump() << "\n";
       else PrintInspect(r);
+      return 0;
+    }
+    if (*grasp) {
+      const int sources = !grasp_mesh.empty() + !grasp_scene_object.empty() + !grasp_shape.empty();
+      if (sources != 1) {
+        std::cerr << "imap grasp: give exactly one of MESH, --scene-object NAME, --shape NAME\n";
+        return 2;
+      }
+      Json object;
+      if (!grasp_mesh.empty()) {
+        object = imap::protocol::ToJson(imap::ObjectFromLocalFile(grasp_mesh));
+      } else if (!grasp_scene_object.empty()) {
+        object = {{"scene_object", grasp_scene_object}};
+      } else {
+        const Json p = Json::parse(grasp_params, nullptr, false);
+        if (!p.is_object()) {
+          std::cerr << "imap grasp: --params must be a JSON object\n";
+          return 2;
+        }
+        object = {{"shape", grasp_shape}, {"params", p}};
+      }
+      Json params{{"object", object}, {"max_grasps", max_grasps}, {"seed", seed}};
+      if (!end_effector.empty()) params["end_effector"] = end_effector;
+      if (!robot.empty()) params["robot"] = robot;
+      const Json r = client.call("GraspPlan", params, timeout);
+      if (json_output) {
+        std::cout << r.dump() << "\n";
+        return 0;
+      }
+      std::cout << r["grasps"].size() << " grasps (" << r.value("end_effector", "") << ")";
+      if (r.contains("robot")) std::cout << " for robot " << r["robot"].get<std::string>();
+      std::cout << ", " << r["stats"]["elapsed_ms"].get<double>() << " ms, " << r["stats"]["evaluated"] << " of "
+                << r["stats"]["candidates"] << " candidates evaluated\n";
+      int k = 0;
+      for (const Json& g : r["grasps"]) {
+        const Json& pos = g["hand_pose"]["position"];
+        std::cout << "  #" << k++ << " epsilon " << g["quality"]["epsilon"].get<double>() << " total "
+                  << g["quality"]["total"].get<double>() << "  hand at [" << pos[0].get<double>() << ", "
+                  << pos[1].get<double>() << ", " << pos[2].get<double>() << "]\n";
+      }
       return 0;
     }
     if (*call) {

@@ -1,7 +1,10 @@
 // GraspPlan end to end: free-flying hand on a procedural box in a pose, and a scene robot.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
@@ -103,6 +106,30 @@ TEST_F(GraspE2eTest, BadRequestsNameTheField) {
   // An object too large for the hand: planning failed, with the statistics.
   EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box","params":{"sx":1,"sy":1,"sz":1}}})"), &msg),
             pc::kPlanningFailed);
+}
+
+TEST_F(GraspE2eTest, CliGraspPrintsASummaryOrJson) {
+  const std::string cli = std::string(IMAP_E2E_CLI) + " --port " + std::to_string(server_->port());
+  std::array<char, 4096> buf{};
+  auto run = [&](const std::string& cmd, int& code) {
+    std::string out;
+    FILE* f = popen(cmd.c_str(), "r");
+    while (f && fgets(buf.data(), static_cast<int>(buf.size()), f)) out += buf.data();
+    code = f ? pclose(f) : -1;
+    return out;
+  };
+  int code = 0;
+  std::string out = run(cli + " grasp --shape box --max-grasps 2", code);
+  EXPECT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("2 grasps (gripper3)"), std::string::npos) << out;
+  out = run(cli + " --json grasp --scene-object bottle --robot jido --max-grasps 1", code);
+  EXPECT_EQ(code, 0) << out;
+  const Json j = Json::parse(out);
+  EXPECT_EQ(j["grasps"].size(), 1u);
+  EXPECT_TRUE(j["grasps"][0].contains("robot_configuration"));
+  out = run(cli + " grasp 2>&1", code);
+  EXPECT_NE(code, 0);
+  EXPECT_NE(out.find("give exactly one of"), std::string::npos) << out;
 }
 
 }  // namespace
