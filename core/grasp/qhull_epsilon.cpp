@@ -4,6 +4,10 @@
 extern "C" {
 #include <libqhull_r/qhull_ra.h>
 }
+#include <libqhullcpp/QhullQh.h>
+
+#include <csetjmp>
+#include <memory>
 
 #include <cstdio>
 #include <limits>
@@ -17,17 +21,28 @@ HullMargin CalcWrenchHullMarginQhull(std::span<const Wrench> w, const char* opti
   std::vector<coordT> coords(w.size() * 6);
   for (std::size_t i = 0; i < w.size(); ++i)
     for (int k = 0; k < 6; ++k) coords[i * 6 + k] = w[i][k];
-  qhT qh_qh;
-  qhT* qh = &qh_qh;
-  QHULL_LIB_CHECK
-  qh_zero(qh, nullptr);
+  // Run on an orgQhull::QhullQh, not a plain qhT: once libqhullcpp is loaded (the
+  // geometry library's hull uses it) its qh_fprintf replaces qhull_r's and exits the
+  // process when Qhull prints for a plain qhT (see core/geometry/hull.cpp).
+  const auto qhull = std::make_unique<orgQhull::QhullQh>();  // frees Qhull's memory when it ends
+  qhT* qh = qhull.get();
   char command[128];
   std::snprintf(command, sizeof(command), "qhull %s", options);
-  // Qhull's diagnostics for flat inputs are expected outcomes: send them to /dev/null
-  // (a null errfile would mean stderr).
+  // Qhull's diagnostics for flat inputs are expected outcomes: send them to /dev/null.
   static FILE* const sink = std::fopen("/dev/null", "w");
-  const int exitcode = qh_new_qhull(qh, 6, static_cast<int>(w.size()), coords.data(), False, command,
-                                    nullptr, sink);
+  if (sink != nullptr) qh->ferr = qh->qhmem.ferr = sink;
+  // qh_new_qhull without its re-initialisation of qh (which would clear QhullQh's
+  // ISqhullQh); errors longjmp back here. Only C calls between setjmp and longjmp.
+  int exitcode = setjmp(qh->errexit);
+  if (exitcode == 0) {
+    qh->NOerrexit = False;
+    qh_initflags(qh, command);
+    qh_init_B(qh, coords.data(), static_cast<int>(w.size()), 6, False);
+    qh_qhull(qh);
+    qh_check_output(qh);
+    qh_prepare_output(qh);
+  }
+  qh->NOerrexit = True;
   if (exitcode == 0) {
     double best = std::numeric_limits<double>::infinity();
     Wrench best_n = Wrench::Zero();
@@ -48,9 +63,6 @@ HullMargin CalcWrenchHullMarginQhull(std::span<const Wrench> w, const char* opti
       out.worst_direction = best_n;
     }
   }
-  qh_freeqhull(qh, !qh_ALL);
-  int curlong, totlong;
-  qh_memfreeshort(qh, &curlong, &totlong);
   return out;
 }
 
