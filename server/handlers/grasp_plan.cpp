@@ -179,8 +179,9 @@ json HandleGraspPlan(RequestContext& ctx) {
       }
     }
     const scene::SceneState state(model);
-    const grasp::RobotGraspResult res = grasp::PlanRobotGrasps(model, state, *r, *o, options, ctx.stop);
-    const Isometry3d X_WO = scene::CalcObjectPose(model, state, *o);
+    const auto target = grasp::PrepareSceneGraspTarget(model, state, *o);
+    const grasp::RobotGraspResult res = grasp::PlanRobotGrasps(model, state, *r, *target, options, ctx.stop);
+    const Isometry3d X_WO = target->X_WO;
     json stats = StatsJson(res.hand_stats);
     stats["robot"] = {{"hand_grasps", res.robot_stats.hand_grasps},
                       {"unreachable", res.robot_stats.unreachable},
@@ -204,7 +205,7 @@ json HandleGraspPlan(RequestContext& ctx) {
     result["grasps"] = grasps;
     result["robot"] = *robot_name;
     result["end_effector"] = grasp::ToString(grasp::MakeHandModel(rm).type);
-    const auto& mp = grasp::PrepareSceneGraspTarget(model, state, *o)->grasp_object->mass;
+    const geometry::MassProperties& mp = target->grasp_object->mass;
     result["object"] = {{"name", spec.name},
                         {"pose", PoseJson(X_WO)},
                         {"center_of_mass", Vec(X_WO * mp.center_of_mass)},
