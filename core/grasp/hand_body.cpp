@@ -60,7 +60,7 @@ void BuildGripper3Body(const Gripper3Model& hand, const Gripper3BodyModel& body,
                        const Gripper3Contacts& grasp, HandBody& out) {
   out.count = 0;
   const Eigen::Matrix3d R = grasp.X_OG.linear();
-  const Vector3d x = R.col(0), y = R.col(1), z = R.col(2);
+  const Vector3d x = R.col(0), z = R.col(2);
   const Vector3d back = -body.finger_length * z;
   for (int i = 0; i < 3; ++i) {
     out.Add(Sphere(grasp.tips[i], hand.tip_radius, true));
@@ -77,7 +77,6 @@ void BuildGripper3Body(const Gripper3Model& hand, const Gripper3BodyModel& body,
   const double sx = std::abs((mid12 - grasp.tips[2]).dot(x)) + 2 * body.finger_radius;
   const double sy = hand.tip_spacing + 2 * hand.tip_radius;
   out.Add(Box(X_OP, Vector3d(sx, sy, body.palm_thickness)));
-  (void)y;
 }
 
 void BuildMultiFingerBody(const MultiFingerHandModel& hand, const MultiFingerContacts& grasp,

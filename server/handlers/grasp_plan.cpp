@@ -170,12 +170,12 @@ json HandleGraspPlan(RequestContext& ctx) {
     if (!r) throw RpcError(protocol::kNotFound, fmt::format("params.robot: no robot '{}' in scene '{}'", *robot_name, model.name()));
     const auto o = model.FindObject(spec.name);
     if (!o) throw RpcError(protocol::kNotFound, fmt::format("params.object: no object '{}' in scene '{}'", spec.name, model.name()));
+    const grasp::EndEffectorType robot_hand = grasp::MakeHandModel(model.robots()[*r].model()).type;
     if (params.contains("end_effector")) {
       const std::string want = protocol::GetString(params["end_effector"], "params.end_effector");
-      const grasp::HandModel h = grasp::MakeHandModel(model.robots()[*r].model());
-      if (ParseEndEffector(want) != h.type) {
+      if (ParseEndEffector(want) != robot_hand) {
         throw protocol::ParamError(fmt::format("params.end_effector \"{}\" does not match robot '{}', which has a {}",
-                                               want, *robot_name, grasp::ToString(h.type)));
+                                               want, *robot_name, grasp::ToString(robot_hand)));
       }
     }
     const scene::SceneState state(model);
@@ -204,7 +204,7 @@ json HandleGraspPlan(RequestContext& ctx) {
     }
     result["grasps"] = grasps;
     result["robot"] = *robot_name;
-    result["end_effector"] = grasp::ToString(grasp::MakeHandModel(rm).type);
+    result["end_effector"] = grasp::ToString(robot_hand);
     const geometry::MassProperties& mp = target->grasp_object->mass;
     result["object"] = {{"name", spec.name},
                         {"pose", PoseJson(X_WO)},
