@@ -49,7 +49,9 @@ enum class Stage : int {
 };
 constexpr const char* kStageReason[] = {"not_force_closure", "hand_hits_object", "hand_hits_obstacle"};
 
-constexpr int kChunk = 64;
+/// Candidates evaluated between two looks at the accepted count. Fixed (not a
+/// function of the thread count) so that the statistics are thread-independent too.
+constexpr int kChunk = 16;
 
 struct Candidate {
   int frame;
@@ -186,13 +188,14 @@ void CheckOptions(const GraspPlannerOptions& o) {
   IMAP_CHECK_ARG(o.threads >= 1 && o.threads <= 256, fmt::format("threads must be in [1, 256], got {}", o.threads));
   IMAP_CHECK_ARG(o.spread_steps >= 1, fmt::format("spread_steps must be >= 1, got {}", o.spread_steps));
   IMAP_CHECK_ARG(o.standoff_steps >= 1, fmt::format("standoff_steps must be >= 1, got {}", o.standoff_steps));
+  IMAP_CHECK_ARG(o.robot_attempts >= 0, fmt::format("robot_attempts must be >= 0, got {}", o.robot_attempts));
   IMAP_CHECK_ARG(o.contact_tolerance >= 0.0, fmt::format("contact_tolerance must be >= 0, got {}", o.contact_tolerance));
 }
 
 }  // namespace
 
 GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand, const GraspPlannerOptions& options,
-                           const GraspCollisionWorld* world_in, const StopToken& stop) {
+                           const GraspCollisionWorld* world_in, const StopToken& stop, const GraspFilter& filter) {
   CheckOptions(options);
   const auto t_start = Clock::now();
   GraspPlanResult result;
@@ -266,10 +269,14 @@ GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand, con
       stopped = true;  // a partially evaluated chunk is dropped: the result stays deterministic
       break;
     }
+    bool filter_stopped = false;
     for (auto& s : slot) {
-      if (s && static_cast<int>(result.grasps.size()) < options.max_grasps) result.grasps.push_back(std::move(*s));
+      if (!s || static_cast<int>(result.grasps.size()) >= options.max_grasps || filter_stopped) continue;
+      const FilterVerdict verdict = filter ? filter(*s) : FilterVerdict::kAccept;
+      if (verdict == FilterVerdict::kAccept) result.grasps.push_back(std::move(*s));
+      if (verdict == FilterVerdict::kStop) filter_stopped = true;
     }
-    if (static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
+    if (filter_stopped || static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
   }
 
   // Statistics, summed over threads.

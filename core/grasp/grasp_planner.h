@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -79,6 +80,9 @@ struct GraspPlannerOptions {
   double clearance_cap = 0.05;   ///< [m]
   std::uint64_t seed = 0;        ///< orders equal-quality ties; reserved for random perturbations
   int threads = 1;               ///< evaluation threads, >= 1; results do not depend on it
+  /// Whole-robot planning (robot_grasp.h): hand grasps tried on the robot at most;
+  /// 0 = max(4 * max_grasps, 16).
+  int robot_attempts = 0;
   double contact_tolerance = 1e-6;  ///< allowed fingertip penetration in the collision test [m]
 };
 
@@ -125,11 +129,26 @@ struct GraspPlanResult {
   double torque_scale = 0.0;  ///< lambda = 1 / max_radius [1/m]
 };
 
+/// What a GraspFilter decides about a grasp that passed the hand's filters.
+enum class FilterVerdict {
+  kAccept,  ///< keep it (counts towards max_grasps)
+  kReject,  ///< drop it and go on
+  kStop,    ///< drop it and stop planning (e.g. an attempt budget is spent)
+};
+
+/// A later stage run on each grasp that passed the hand's filters, on the
+/// calling thread, in candidate order — so its decisions are deterministic
+/// whatever the thread count. The whole-robot planner is one (robot_grasp.h):
+/// it stops the hand planner as soon as it has enough reachable grasps.
+using GraspFilter = std::function<FilterVerdict(const Grasp& grasp)>;
+
 /// Plans grasps on `object` with `hand`, avoiding `world`'s obstacles (world
 /// may be null: then only the object is checked, through a world built here).
-/// Throws InvalidArgument for out-of-range options.
+/// With a `filter`, only grasps it accepts are kept and counted. Candidates are
+/// evaluated lazily, a chunk at a time, so planning stops as soon as
+/// `max_grasps` are kept. Throws InvalidArgument for out-of-range options.
 GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand,
                            const GraspPlannerOptions& options, const GraspCollisionWorld* world,
-                           const StopToken& stop = {});
+                           const StopToken& stop = {}, const GraspFilter& filter = {});
 
 }  // namespace imap::grasp

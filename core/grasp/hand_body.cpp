@@ -74,8 +74,8 @@ void BuildGripper3Body(const Gripper3Model& hand, const Gripper3BodyModel& body,
   Isometry3d X_OP = Isometry3d::Identity();
   X_OP.linear() = R;
   X_OP.translation() = centre;
-  const double sx = std::abs((mid12 - grasp.tips[2]).dot(x)) + 2 * body.finger_radius;
-  const double sy = hand.tip_spacing + 2 * hand.tip_radius;
+  const double sx = std::max(body.palm_size_x, std::abs((mid12 - grasp.tips[2]).dot(x)) + 2 * body.finger_radius);
+  const double sy = std::max(body.palm_size_y, hand.tip_spacing + 2 * hand.tip_radius);
   out.Add(Box(X_OP, Vector3d(sx, sy, body.palm_thickness)));
 }
 

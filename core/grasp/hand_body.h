@@ -39,6 +39,10 @@ struct Gripper3BodyModel {
   double finger_length = 0.08;    ///< from the tip centres back to the palm along -Z_G [m]
   double finger_radius = 0.006;   ///< capsule radius of the finger links [m]
   double palm_thickness = 0.02;   ///< [m]
+  /// Palm extents along X_G (the closing direction) and Y_G [m]; 0 = just wide enough to
+  /// join the fingers. A robot's hand model takes them from its palm link (MakeHandModel).
+  double palm_size_x = 0.0;
+  double palm_size_y = 0.0;
 };
 
 /// Body of a gripper3 grasp: three tip spheres, a capsule from each tip back to

@@ -27,6 +27,9 @@ double Ms(Clock::time_point a, Clock::time_point b) {
 /// Obstacles within this distance of the object's bounding box are given to the hand filter [m].
 constexpr double kObstacleMargin = 0.4;
 
+/// Fingertip placement bisects each finger joint to this width [rad or m].
+constexpr double kFingerTolerance = 1e-9;
+
 }  // namespace
 
 HandModel MakeHandModel(const robot::RobotModel& robot) {
@@ -42,7 +45,26 @@ HandModel MakeHandModel(const robot::RobotModel& robot) {
     // between the tip-centre lines.
     hand.gripper3.min_opening = g->min_opening + 2 * g->tip_radius;
     hand.gripper3.max_opening = g->max_opening + 2 * g->tip_radius;
+    // The palm is the tool link's own geometry: its front face (towards the tips) sets the
+    // finger length, its extents the palm box (tool frame T: Z approach, Y closing = X_G).
     hand.gripper3_body.finger_length = X_LT.translation().z();
+    const robot::Link& palm = robot.links()[static_cast<std::size_t>(robot.GetLink(robot.description().tool.link,
+                                                                                    "tool_frame.link"))];
+    Eigen::AlignedBox3d box_T;
+    for (const robot::CollisionShape& c : palm.collisions) {
+      if (c.type != robot::ShapeType::kBox) continue;  // palms are boxes in our models; others keep the defaults
+      const Isometry3d X_TG = X_LT.inverse() * c.X_LG;
+      for (int k = 0; k < 8; ++k) {
+        const Vector3d corner(k & 1 ? 0.5 : -0.5, k & 2 ? 0.5 : -0.5, k & 4 ? 0.5 : -0.5);
+        box_T.extend(X_TG * corner.cwiseProduct(c.size));
+      }
+    }
+    if (!box_T.isEmpty() && box_T.max().z() < 0.0) {
+      hand.gripper3_body.finger_length = -box_T.max().z();
+      hand.gripper3_body.palm_thickness = box_T.max().z() - box_T.min().z();
+      hand.gripper3_body.palm_size_x = box_T.max().y() - box_T.min().y();
+      hand.gripper3_body.palm_size_y = box_T.max().x() - box_T.min().x();
+    }
   } else if (const auto* b = std::get_if<robot::BarrettParams>(&ee.params)) {
     hand.type = EndEffectorType::kBarrett;
     hand.multi = MakeBarrettHand(b->inner_link_length, b->outer_link_length, b->coupling, b->inner_max,
@@ -130,30 +152,14 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
   const GraspObject* grasp_object = target.grasp_object.get();
   const GraspCollisionWorld& world = *target.world;
 
-  // Hand grasps: more than asked, since some will not be reachable.
-  GraspPlannerOptions hand_options = options;
-  hand_options.max_grasps = std::max(options.max_grasps * 4, 16);
-  const GraspPlanResult hand_result = PlanGrasps(*grasp_object, hand, hand_options, &world, stop);
   RobotGraspResult result;
-  result.hand_stats = hand_result.stats;
-  result.torque_scale = hand_result.torque_scale;
-  const auto t1 = Clock::now();
-  result.robot_stats.ms_hand = Ms(t0, t1);
-
-  // Candidate order (not quality order) keeps the result independent of ties.
-  std::vector<const Grasp*> order;
-  for (const Grasp& g : hand_result.grasps) order.push_back(&g);
-  std::sort(order.begin(), order.end(), [](const Grasp* a, const Grasp* b) { return a->candidate < b->candidate; });
-
   // The target is checked by the hand filter; the arm and base must avoid everything else.
   scene::SceneState without_target = state;
   without_target.X_WO[static_cast<std::size_t>(object)].translation() += Vector3d(1e6, 1e6, 1e6);
   scene::CollisionData cdata(scene);
   robot::RobotData rdata(model);
-  std::optional<robot::SphericalWristIk> ik;
-  if (model.description().arm.ik == robot::IkKind::kAnalyticSphericalWrist) ik.emplace(model);
+  const robot::SphericalWristIk* ik = inst.collision->ik.get();
   const Eigen::VectorXd& q_start = state.q[static_cast<std::size_t>(robot)];
-
   // Hand joints, each with its open and closed value (thesis 3.6: fingers close
   // from the open state). gripper3: the opening joint, open at its upper limit.
   // Multi-finger hands: every non-mimic joint moving an end-effector link, open
@@ -184,13 +190,27 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
       fingers.push_back({j.q_index, lower_is_open ? j.lower : j.upper, lower_is_open ? j.upper : j.lower});
     }
   }
+  // While the fingers close only the end-effector's links move: only they are tested.
+  std::vector<int> ee_link_ids;
+  for (const std::string& name : ee.links) ee_link_ids.push_back(model.GetLink(name, "end_effector.links"));
+  scene::CollisionFilter finger_filter;
+  finger_filter.links = ee_link_ids;
   auto open_hand = [&](Eigen::VectorXd& q) {
     for (const HandJoint& f : fingers) q[f.q] = f.open;
   };
 
-  for (const Grasp* g : order) {
-    if (static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
-    if (stop.stop_requested()) break;
+  // The robot stage, run on each hand grasp in candidate order (deterministic);
+  // the hand planner stops once max_grasps are reachable or the budget is spent.
+  const int attempts = options.robot_attempts > 0 ? options.robot_attempts : std::max(4 * options.max_grasps, 16);
+  const GraspFilter robot_filter = [&](const Grasp& grasp) -> FilterVerdict {
+    if (result.robot_stats.hand_grasps >= attempts) return FilterVerdict::kStop;
+    const auto t_robot = Clock::now();
+    struct AddTime {  // robot-stage time, whichever way the verdict leaves
+      Clock::time_point t;
+      double& ms;
+      ~AddTime() { ms += Ms(t, Clock::now()); }
+    } add_time{t_robot, result.robot_stats.ms_robot};
+    const Grasp* g = &grasp;
     ++result.robot_stats.hand_grasps;
     const Isometry3d X_WT = X_WO * g->X_OG * CalcToolInGrasp(hand, *g);
     Rng rng(Rng::Derive(options.seed, static_cast<std::uint64_t>(g->candidate)));
@@ -210,11 +230,11 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
       return !scene::IsInCollision(scene, without_target, robot, qq, cdata);
     };
     const robot::ReachResult reach = robot::FindReachingConfiguration(
-        model, ik ? &*ik : nullptr, X_WT, X_WO.translation(), q_hand_open, rdata, rng, robot::ReachOptions{},
+        model, ik, X_WT, X_WO.translation(), q_hand_open, rdata, rng, robot::ReachOptions{},
         free_of_collision, inst.X_WM);
     if (!reach.found) {
       ++result.robot_stats.unreachable;
-      continue;
+      return FilterVerdict::kReject;
     }
     Eigen::VectorXd q = reach.q;
     open_hand(q);
@@ -224,7 +244,7 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
     // collision — the fingers end touching the object.
     if (scene::IsInCollision(scene, state, robot, q, cdata)) {
       ++result.robot_stats.finger_collision;
-      continue;
+      return FilterVerdict::kReject;
     }
     constexpr int kCloseSteps = 24;
     for (const HandJoint& f : fingers) {
@@ -232,15 +252,15 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
       for (int k = 1; k <= kCloseSteps; ++k) {
         const double v = f.open + (f.closed - f.open) * k / kCloseSteps;
         q[f.q] = v;
-        if (!scene::IsInCollision(scene, state, robot, q, cdata)) {
+        if (!scene::IsInCollision(scene, state, robot, q, cdata, finger_filter)) {
           free_value = v;
           continue;
         }
         double lo = free_value, hi = v;  // lo free, hi in collision
-        for (int it = 0; it < 40; ++it) {
+        while (std::abs(hi - lo) > kFingerTolerance) {
           const double mid = 0.5 * (lo + hi);
           q[f.q] = mid;
-          if (scene::IsInCollision(scene, state, robot, q, cdata)) hi = mid; else lo = mid;
+          if (scene::IsInCollision(scene, state, robot, q, cdata, finger_filter)) hi = mid; else lo = mid;
         }
         free_value = lo;
         break;
@@ -254,12 +274,18 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
     rg.base_samples = reach.base_samples;
     rg.ik_solutions = reach.ik_solutions;
     result.grasps.push_back(std::move(rg));
-  }
+    return FilterVerdict::kAccept;
+  };
+
+  const GraspPlanResult hand_result = PlanGrasps(*grasp_object, hand, options, &world, stop, robot_filter);
+  result.hand_stats = hand_result.stats;
+  result.torque_scale = hand_result.torque_scale;
+  const double ms_all = Ms(t0, Clock::now());
+  result.robot_stats.ms_hand = ms_all - result.robot_stats.ms_robot;
   std::stable_sort(result.grasps.begin(), result.grasps.end(), [](const RobotGrasp& a, const RobotGrasp& b) {
     if (a.grasp.quality.total != b.grasp.quality.total) return a.grasp.quality.total > b.grasp.quality.total;
     return a.grasp.candidate < b.grasp.candidate;
   });
-  result.robot_stats.ms_robot = Ms(t1, Clock::now());
   if (!result.grasps.empty()) {
     result.status = GraspPlanStatus::kOk;
   } else if (stop.stop_requested()) {
@@ -267,11 +293,11 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
     result.reason = std::string(ToString(stop.reason()));
   } else {
     result.status = GraspPlanStatus::kNoGrasp;
-    result.reason = hand_result.grasps.empty()
+    result.reason = result.robot_stats.hand_grasps == 0
                         ? hand_result.reason
-                        : fmt::format("{} hand grasps, none reachable by robot '{}' without collision ({} unreachable, "
-                                      "{} finger collisions)",
-                                      hand_result.grasps.size(), inst.name, result.robot_stats.unreachable,
+                        : fmt::format("{} hand grasps tried, none reachable by robot '{}' without collision ({} "
+                                      "unreachable, {} finger collisions)",
+                                      result.robot_stats.hand_grasps, inst.name, result.robot_stats.unreachable,
                                       result.robot_stats.finger_collision);
   }
   return result;

@@ -10,15 +10,17 @@
 
 namespace imap::robot {
 
+ArmReach CalcArmReach(const SphericalWristIk& ik) {
+  ArmReach reach;
+  reach.p_BC = ik.p_BS();
+  reach.min = std::max(0.0, ik.min_wrist_reach() - ik.wrist_to_tool());
+  reach.max = ik.max_wrist_reach() + ik.wrist_to_tool();
+  return reach;
+}
+
 ArmReach CalcArmReach(const RobotModel& model, Rng& rng, int samples) {
   ArmReach reach;
-  if (model.description().arm.ik == IkKind::kAnalyticSphericalWrist) {
-    const SphericalWristIk ik(model);
-    reach.p_BC = ik.p_BS();
-    reach.min = std::max(0.0, ik.min_wrist_reach() - ik.wrist_to_tool());
-    reach.max = ik.max_wrist_reach() + ik.wrist_to_tool();
-    return reach;
-  }
+  if (model.description().arm.ik == IkKind::kAnalyticSphericalWrist) return CalcArmReach(SphericalWristIk(model));
   IMAP_CHECK_ARG(samples > 0, fmt::format("CalcArmReach: samples must be > 0, got {}", samples));
   const IkChain chain = MakeArmChain(model);
   RobotData data(model);
@@ -94,7 +96,7 @@ ReachResult FindReachingConfiguration(const RobotModel& model, const SphericalWr
     return result;
   }
 
-  const ArmReach reach = CalcArmReach(model, rng);
+  const ArmReach reach = ik != nullptr ? CalcArmReach(*ik) : CalcArmReach(model, rng);
   // Arm base in the root frame R (base entries zero, mount identity).
   Eigen::VectorXd q0 = q_start;
   q0.head<3>().setZero();

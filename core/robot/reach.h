@@ -29,6 +29,9 @@ struct ArmReach {
 /// otherwise the extremes over `samples` random arm configurations drawn from `rng`.
 ArmReach CalcArmReach(const RobotModel& model, Rng& rng, int samples = 2000);
 
+/// Exact arm reach of an analytic arm from its solver (no sampling, no allocation).
+ArmReach CalcArmReach(const SphericalWristIk& ik);
+
 /// Settings of FindReachingConfiguration.
 struct ReachOptions {
   int max_base_samples = 300;   ///< base placements tried

@@ -159,10 +159,14 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
   }
   PoseObjects(scene, state, data);
   const auto& links = impl.links[static_cast<std::size_t>(r)];
+  auto tested = [&](int l) {
+    return filter.links.empty() || std::find(filter.links.begin(), filter.links.end(), l) != filter.links.end();
+  };
 
   // Self collision over the checked pairs of the allowed-collision matrix.
   if (filter.self) {
     for (const auto& [a, b] : inst.collision->self_pairs) {
+      if (!tested(a) && !tested(b)) continue;
       if (CollideSets(links[static_cast<std::size_t>(a)], links[static_cast<std::size_t>(b)]) &&
           sink(Part{Part::Kind::kLink, r, a}, Part{Part::Kind::kLink, r, b})) {
         return true;
@@ -212,7 +216,7 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
     return false;
   };
   for (std::size_t l = 0; l < links.size(); ++l) {
-    if (links[l].empty()) continue;
+    if (links[l].empty() || !tested(static_cast<int>(l))) continue;
     fcl::AABBd box = links[l][0].getAABB();
     for (const Object& s : links[l]) box += s.getAABB();
     if (against_world(links[l], box, Part{Part::Kind::kLink, r, static_cast<int>(l)}, -1)) return true;

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,9 @@ struct CollisionFilter {
   bool objects = true;      ///< robot (and attached objects) against movable objects
   bool other_robots = true; ///< against the other robots at their state configurations
   bool attached = true;     ///< include objects attached to the robot
+  /// When non-empty, only these links of the robot are tested: self pairs with at least
+  /// one of them, and these links against the world (e.g. the fingers while they close).
+  std::span<const int> links;
 };
 
 /// Per-thread FCL objects and FK scratch for one SceneModel. Not thread-safe; one per thread.

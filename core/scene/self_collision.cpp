@@ -180,6 +180,9 @@ std::shared_ptr<const RobotCollisionModel> MakeRobotCollisionModel(std::shared_p
     if (!options.cache_dir.empty()) WriteCache(AcmCacheFile(*robot, options), *robot, options, model->acm);
   }
   model->self_pairs = model->acm.CheckedPairs();
+  if (robot->description().arm.ik == robot::IkKind::kAnalyticSphericalWrist) {
+    model->ik = std::make_shared<const robot::SphericalWristIk>(*robot);
+  }
   return model;
 }
 

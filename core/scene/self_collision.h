@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/robot/ik_analytic.h"
 #include "core/robot/robot_model.h"
 #include "core/scene/collision_geometry.h"
 
@@ -62,6 +63,8 @@ struct RobotCollisionModel {
   AllowedCollisionMatrix acm;
   /// Checked self pairs (a < b), precomputed from acm.
   std::vector<std::pair<int, int>> self_pairs;
+  /// The arm's analytic IK solver, built once, when the sidecar asks for one; null otherwise.
+  std::shared_ptr<const robot::SphericalWristIk> ik;
 };
 
 /// FCL geometry for every link of `robot` (no matrix yet).

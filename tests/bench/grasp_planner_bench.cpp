@@ -87,6 +87,11 @@ void BM_PlanGraspsWholeRobot(benchmark::State& state) {
   state.counters["found"] = static_cast<double>(res.grasps.size());
   state.counters["fc_hand_grasps"] = res.hand_stats.collision_free;
   state.counters["best_quality"] = res.grasps.empty() ? 0.0 : res.grasps.front().grasp.quality.epsilon;
+  state.counters["ms_hand"] = res.robot_stats.ms_hand;
+  state.counters["ms_robot"] = res.robot_stats.ms_robot;
+  state.counters["ms_hand_quality"] = res.hand_stats.ms_quality;
+  state.counters["ms_hand_collision"] = res.hand_stats.ms_collision;
+  state.counters["hand_tried"] = res.robot_stats.hand_grasps;
   state.SetLabel(std::string(kObjects[state.range(0)]) + "/" + kRobots[state.range(1)]);
 }
 BENCHMARK(BM_PlanGraspsWholeRobot)
