@@ -164,7 +164,7 @@ std::optional<Grasp> Evaluate(const GraspObject& object, const HandModel& hand, 
   s.ms_collision += Ms(t2, t3);
 
   // Quality (3.5): epsilon, stable-grasp penalty, optional clearance.
-  const HullMargin m = CalcEpsilonQuality(g.contacts, wparams, s.quality);
+  const HullMargin m = CalcEpsilonQuality(g.contacts, wparams, opt.quality_metric, s.quality);
   g.quality.epsilon = m.epsilon;
   g.quality.stability_penalty = MeanStabilityPenalty(object.mesh, g.contacts, opt.stability);
   // The clearance (a distance query per obstacle) is only computed when it is weighted.
@@ -197,6 +197,14 @@ void CheckOptions(const GraspPlannerOptions& o) {
 GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand, const GraspPlannerOptions& options,
                            const GraspCollisionWorld* world_in, const StopToken& stop, const GraspFilter& filter) {
   CheckOptions(options);
+  if (options.quality_metric == QualityMetric::kLInf) {
+    // Checked here, not in the workers: (m + 1)^n Minkowski-sum points per grasp.
+    const int n = hand.type == EndEffectorType::kGripper3 ? 3 : static_cast<int>(hand.multi.fingers.size());
+    IMAP_CHECK_ARG(std::pow(options.cone_edges + 1.0, n) <= kMaxLInfPoints,
+                   fmt::format("quality_metric linf with cone_edges {} and {} contacts needs {}^{} wrench sums, more "
+                               "than {}; use fewer cone edges",
+                               options.cone_edges, n, options.cone_edges + 1, n, kMaxLInfPoints));
+  }
   const auto t_start = Clock::now();
   GraspPlanResult result;
   result.torque_scale = 1.0 / object.mass.max_radius;

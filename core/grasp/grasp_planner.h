@@ -28,6 +28,7 @@
 #include "core/grasp/gripper3.h"
 #include "core/grasp/hand_body.h"
 #include "core/grasp/multi_finger.h"
+#include "core/grasp/quality.h"
 #include "core/grasp/stability.h"
 #include "core/grasp/wrench_space.h"
 
@@ -68,10 +69,11 @@ struct HandModel {
 struct GraspPlannerOptions {
   GraspFrameOptions frames;
   int spread_steps = 3;          ///< Barrett spread samples in [spread_min, spread_max]
-  int standoff_steps = 3;        ///< multi-finger palm standoffs: k / steps of the finger length, k < steps
+  int standoff_steps = 4;        ///< multi-finger palm standoffs: k / steps of the finger length, k < steps
   int max_grasps = 10;           ///< stop once this many grasps are accepted, >= 1
   double friction = 0.5;         ///< Coulomb mu > 0
   int cone_edges = 8;            ///< m, 3..64
+  QualityMetric quality_metric = QualityMetric::kL1;  ///< epsilon's force bound (quality.h)
   /// Stable-grasp penalty (3.5.2) per region of the contact's triangle. Milder than
   /// StabilityWeights' defaults: on triangulated faces a contact at a face's centre can lie
   /// on a triangle edge, so the border region is penalised by a quarter, not zeroed.
@@ -88,7 +90,7 @@ struct GraspPlannerOptions {
 
 /// Quality terms of a grasp; total = epsilon * (1 - stability_penalty) + clearance_term.
 struct GraspQuality {
-  double epsilon = 0.0;            ///< Ferrari–Canny L1, torques scaled by 1 / max_radius
+  double epsilon = 0.0;            ///< Ferrari–Canny (L1 or L-infinity), torques scaled by 1 / max_radius
   double stability_penalty = 0.0;  ///< mean region weight of the contacts, thesis 3.5.2
   double clearance = 0.0;          ///< distance hand - obstacles [m]; inf when none or not weighted
   double clearance_term = 0.0;

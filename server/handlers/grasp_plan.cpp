@@ -73,29 +73,39 @@ grasp::HandModel MakeFreeHand(grasp::EndEffectorType type, const json& params) {
 }
 
 grasp::GraspPlannerOptions ParseOptions(const json& p) {
+  // Every default is the core's own (GraspPlannerOptions), never a copy of it.
+  const grasp::GraspPlannerOptions d;
   grasp::GraspPlannerOptions o;
-  o.max_grasps = static_cast<int>(protocol::GetIntegerOr(p, "params", "max_grasps", 1, 1000, 10));
-  o.friction = protocol::GetPositiveNumberOr(p, "params", "friction", 0.5);
-  o.cone_edges = static_cast<int>(protocol::GetIntegerOr(p, "params", "cone_edges", 3, 64, 8));
+  o.max_grasps = static_cast<int>(protocol::GetIntegerOr(p, "params", "max_grasps", 1, 1000, d.max_grasps));
+  o.friction = protocol::GetPositiveNumberOr(p, "params", "friction", d.friction);
+  o.cone_edges = static_cast<int>(protocol::GetIntegerOr(p, "params", "cone_edges", 3, 64, d.cone_edges));
   o.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(p, "params", "seed", 0, (1LL << 53), 0));
-  o.threads = static_cast<int>(protocol::GetIntegerOr(p, "params", "threads", 1, 16, 1));
-  o.spread_steps = static_cast<int>(protocol::GetIntegerOr(p, "params", "spread_steps", 1, 64, 3));
-  o.standoff_steps = static_cast<int>(protocol::GetIntegerOr(p, "params", "standoff_steps", 1, 16, 3));
-  o.clearance_weight = protocol::GetNumberOr(p, "params", "clearance_weight", 0.0);
+  o.threads = static_cast<int>(protocol::GetIntegerOr(p, "params", "threads", 1, 16, d.threads));
+  o.spread_steps = static_cast<int>(protocol::GetIntegerOr(p, "params", "spread_steps", 1, 64, d.spread_steps));
+  o.standoff_steps = static_cast<int>(protocol::GetIntegerOr(p, "params", "standoff_steps", 1, 16, d.standoff_steps));
+  o.robot_attempts = static_cast<int>(protocol::GetIntegerOr(p, "params", "robot_attempts", 0, 10000, d.robot_attempts));
+  o.clearance_weight = protocol::GetNumberOr(p, "params", "clearance_weight", d.clearance_weight);
+  if (p.contains("quality_metric")) {
+    const json& m = p["quality_metric"];
+    if (!m.is_string() || (m != "l1" && m != "linf")) {
+      throw protocol::ParamError("params.quality_metric must be \"l1\" or \"linf\"");
+    }
+    o.quality_metric = m == "linf" ? grasp::QualityMetric::kLInf : grasp::QualityMetric::kL1;
+  }
   if (!(o.clearance_weight >= 0.0)) throw protocol::ParamError("params.clearance_weight must be >= 0");
   if (p.contains("frames")) {
     const json& f = protocol::RequireObject(p["frames"], "params.frames");
-    o.frames.tilt_steps = static_cast<int>(protocol::GetIntegerOr(f, "params.frames", "tilt_steps", 0, 10, 1));
-    o.frames.tilt_angle = protocol::GetNumberOr(f, "params.frames", "tilt_angle", 0.15);
-    o.frames.roll_steps = static_cast<int>(protocol::GetIntegerOr(f, "params.frames", "roll_steps", 1, 64, 4));
-    o.frames.displacement_steps =
-        static_cast<int>(protocol::GetIntegerOr(f, "params.frames", "displacement_steps", 0, 64, 4));
+    o.frames.tilt_steps = static_cast<int>(protocol::GetIntegerOr(f, "params.frames", "tilt_steps", 0, 10, d.frames.tilt_steps));
+    o.frames.tilt_angle = protocol::GetNumberOr(f, "params.frames", "tilt_angle", d.frames.tilt_angle);
+    o.frames.roll_steps = static_cast<int>(protocol::GetIntegerOr(f, "params.frames", "roll_steps", 1, 64, d.frames.roll_steps));
+    o.frames.displacement_steps = static_cast<int>(
+        protocol::GetIntegerOr(f, "params.frames", "displacement_steps", 0, 64, d.frames.displacement_steps));
   }
   if (p.contains("stability")) {
     const json& s = protocol::RequireObject(p["stability"], "params.stability");
-    o.stability.inner = protocol::GetNumberOr(s, "params.stability", "inner", 0.0);
-    o.stability.middle = protocol::GetNumberOr(s, "params.stability", "middle", 0.1);
-    o.stability.outer = protocol::GetNumberOr(s, "params.stability", "outer", 0.25);
+    o.stability.inner = protocol::GetNumberOr(s, "params.stability", "inner", d.stability.inner);
+    o.stability.middle = protocol::GetNumberOr(s, "params.stability", "middle", d.stability.middle);
+    o.stability.outer = protocol::GetNumberOr(s, "params.stability", "outer", d.stability.outer);
   }
   return o;
 }
@@ -157,6 +167,7 @@ json HandleGraspPlan(RequestContext& ctx) {
   json result;
   result["friction"] = options.friction;
   result["cone_edges"] = options.cone_edges;
+  result["quality_metric"] = grasp::ToString(options.quality_metric);
 
   if (robot_name) {
     // Whole robot: the object must be a scene object of the loaded scene.

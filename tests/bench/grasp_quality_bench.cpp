@@ -46,6 +46,30 @@ void BM_EpsilonFast(benchmark::State& state) {
 }
 BENCHMARK(BM_EpsilonFast)->Arg(3)->Arg(4)->Arg(6);
 
+// L-infinity: (m + 1)^n Minkowski-sum points (729 for 3 contacts, m = 8).
+void BM_EpsilonFastLInf(benchmark::State& state) {
+  const Pool& pool = GetPool(static_cast<int>(state.range(0)));
+  QualityData data;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& g = pool.grasps[i++ % pool.grasps.size()];
+    benchmark::DoNotOptimize(CalcEpsilonQualityLInf(g.contacts, g.params, data));
+  }
+}
+BENCHMARK(BM_EpsilonFastLInf)->Arg(3)->Unit(benchmark::kMicrosecond);
+
+void BM_EpsilonQhullLInf(benchmark::State& state) {
+  const Pool& pool = GetPool(static_cast<int>(state.range(0)));
+  std::vector<Wrench> primitive, sums;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& g = pool.grasps[i++ % pool.grasps.size()];
+    CalcLInfWrenchPoints(g.contacts, g.params, primitive, sums);
+    benchmark::DoNotOptimize(CalcWrenchHullMarginQhull(sums));
+  }
+}
+BENCHMARK(BM_EpsilonQhullLInf)->Arg(3)->Unit(benchmark::kMillisecond);
+
 void BM_EpsilonQhull(benchmark::State& state) {
   const Pool& pool = GetPool(static_cast<int>(state.range(0)));
   std::size_t i = 0;

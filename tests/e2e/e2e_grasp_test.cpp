@@ -91,6 +91,25 @@ TEST_F(GraspE2eTest, SceneRobotGetsAFullConfigurationByJointName) {
   EXPECT_TRUE(r["stats"].contains("elapsed_ms"));
 }
 
+TEST_F(GraspE2eTest, LInfinityQualityIsReportedAndNotBelowL1) {
+  Client c = Connect();
+  Json params = Json::parse(R"({"object":{"shape":"cylinder"},"max_grasps":3})");
+  const Json l1 = c.call("GraspPlan", params);
+  params["quality_metric"] = "linf";
+  const Json linf = c.call("GraspPlan", params);
+  EXPECT_EQ(l1["quality_metric"], "l1");
+  EXPECT_EQ(linf["quality_metric"], "linf");
+  ASSERT_EQ(l1["grasps"].size(), linf["grasps"].size());
+  // Same candidates pass; each one's L-infinity epsilon is at least its L1 epsilon.
+  for (const Json& g : linf["grasps"]) {
+    for (const Json& h : l1["grasps"]) {
+      if (h["candidate"] == g["candidate"]) {
+        EXPECT_GE(g["quality"]["epsilon"].get<double>(), h["quality"]["epsilon"].get<double>() - 1e-12);
+      }
+    }
+  }
+}
+
 TEST_F(GraspE2eTest, BadRequestsNameTheField) {
   Client c = Connect();
   std::string msg;
@@ -103,6 +122,12 @@ TEST_F(GraspE2eTest, BadRequestsNameTheField) {
   EXPECT_NE(msg.find("r2d2"), std::string::npos) << msg;
   EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"max_grasps":0})"), &msg), pc::kInvalidParams);
   EXPECT_EQ(ErrorCode(c, Json::parse(R"({})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"quality_metric":"l2"})"), &msg), pc::kInvalidParams);
+  EXPECT_NE(msg.find("quality_metric"), std::string::npos) << msg;
+  // L-infinity with 64-edge cones would need 65^3 sums per grasp: refused before planning.
+  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"quality_metric":"linf","cone_edges":64})"), &msg),
+            pc::kInvalidParams);
+  EXPECT_NE(msg.find("cone_edges"), std::string::npos) << msg;
   // An object too large for the hand: planning failed, with the statistics.
   EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box","params":{"sx":1,"sy":1,"sz":1}}})"), &msg),
             pc::kPlanningFailed);
