@@ -55,15 +55,47 @@ Touch MakeTouch(const geometry::RayCaster& caster, const Vector3d& c) {
 /// Sphere tracing along a path p(s), s in [0, s_max], for the first s at which
 /// a sphere of radius rf centred at p(s) touches the mesh: advancing by the
 /// free distance never overshoots, so the first touch is exact (to `tol`).
-/// `speed` bounds |dp/ds| (1 for a line, R for a circle parameterised by angle).
-template <typename Path>
-std::optional<double> TraceFirstTouch(const geometry::RayCaster& caster, Path&& p, double s_max, double speed,
-                                      double rf, double tol) {
+/// `speed` bounds |dp/ds| (1 for a line, R for a circle parameterised by angle);
+/// `dp` is dp/ds.
+///
+/// Plain sphere tracing converges geometrically, slowly when the path grazes
+/// the surface (hundreds of distance queries). So each step also tries a
+/// Newton step on the distance to the current closest feature, s + gap / rate
+/// with rate = -grad(dist) . dp/ds: exact in one step for a facet met inside
+/// (the distance is then linear in s along a line), an undershoot for an edge
+/// or vertex (convex distance). The Newton step is capped at a path length of
+/// rf and kept only if the sphere there does not penetrate (gap >= -tol);
+/// otherwise the conservative step is taken. The cap keeps the swept sphere's
+/// unexplored sliver under 0.12 rf thick, and the hand-collision filter checks
+/// the tips on the exact geometry afterwards.
+template <typename Path, typename Derivative>
+std::optional<double> TraceFirstTouch(const geometry::RayCaster& caster, Path&& p, Derivative&& dp, double s_max,
+                                      double speed, double rf, double tol) {
   double s = 0.0;
+  Vector3d q = p(s);
+  geometry::ClosestPointResult cp = caster.ClosestPoint(q);
   for (int i = 0; i < kMaxTraceSteps && s <= s_max; ++i) {
-    const double gap = caster.ClosestPoint(p(s)).distance - rf;
+    const double gap = cp.distance - rf;
     if (gap <= tol) return gap < -tol ? std::nullopt : std::optional<double>(s);  // started inside
-    s += gap / speed;
+    const Vector3d d = dp(s);
+    const double rate = cp.distance > 0.0 ? -(q - cp.point).dot(d) / cp.distance : 0.0;
+    const double step = gap / speed;
+    if (rate > 0.0 && gap / rate > step) {
+      const double newton = std::min(gap / rate, rf / std::max(d.norm(), 1e-300));
+      if (newton > step) {
+        const Vector3d q_trial = p(s + newton);
+        const geometry::ClosestPointResult cp_trial = caster.ClosestPoint(q_trial);
+        if (cp_trial.distance - rf >= -tol) {
+          s += newton;
+          q = q_trial;
+          cp = cp_trial;
+          continue;
+        }
+      }
+    }
+    s += step;
+    q = p(s);
+    cp = caster.ClosestPoint(q);
   }
   return std::nullopt;
 }
@@ -106,7 +138,9 @@ Gripper3Reject CalcGripper3Contacts(const Gripper3Model& hand, const ObjectGeome
   if (!h1) return Gripper3Reject::kNoFirstContact;
   if (!h1->front_facing) return Gripper3Reject::kBackFacing;
   const Vector3d start1 = o + far * x;
-  const auto s1 = TraceFirstTouch(caster, [&](double s) { return Vector3d(start1 - s * x); }, 2.0 * far, 1.0, rf, tol);
+  const auto s1 = TraceFirstTouch(
+      caster, [&](double s) { return Vector3d(start1 - s * x); }, [&](double) { return Vector3d(-x); }, 2.0 * far,
+      1.0, rf, tol);
   if (!s1) return Gripper3Reject::kNoFirstContact;
   const Touch t1 = MakeTouch(caster, start1 - *s1 * x);
 
@@ -115,7 +149,8 @@ Gripper3Reject CalcGripper3Contacts(const Gripper3Model& hand, const ObjectGeome
   // of radius R about P'_1 from +X (outside) through +Y until the tip touches.
   const Vector3d c1 = t1.centre;
   const auto circle = [&](double phi) { return Vector3d(c1 + r * (std::cos(phi) * x + std::sin(phi) * y)); };
-  const auto phi2 = TraceFirstTouch(caster, circle, std::numbers::pi, r, rf, tol);
+  const auto circle_d = [&](double phi) { return Vector3d(r * (-std::sin(phi) * x + std::cos(phi) * y)); };
+  const auto phi2 = TraceFirstTouch(caster, circle, circle_d, std::numbers::pi, r, rf, tol);
   if (!phi2) return Gripper3Reject::kNoSecondContact;
   const Touch t2 = MakeTouch(caster, circle(*phi2));
   if ((t2.centre - c1).dot(y) <= 0.0) return Gripper3Reject::kNoSecondContact;
@@ -132,7 +167,9 @@ Gripper3Reject CalcGripper3Contacts(const Gripper3Model& hand, const ObjectGeome
   // P'_1 P'_2, from outside, until its tip touches.
   if (!caster.CastRay(mid - far * xr, xr, 0.0, 2.0 * far)) return Gripper3Reject::kNoThirdContact;
   const Vector3d start3 = mid - far * xr;
-  const auto s3 = TraceFirstTouch(caster, [&](double s) { return Vector3d(start3 + s * xr); }, 2.0 * far, 1.0, rf, tol);
+  const auto s3 = TraceFirstTouch(
+      caster, [&](double s) { return Vector3d(start3 + s * xr); }, [&](double) { return Vector3d(xr); }, 2.0 * far,
+      1.0, rf, tol);
   if (!s3) return Gripper3Reject::kNoThirdContact;
   const Touch t3 = MakeTouch(caster, start3 + *s3 * xr);
 
