@@ -14,6 +14,7 @@ add_subdirectory(e2e)
 imap_add_test_area(robot core/robot LIBS imap::robot)
 imap_add_test_area(scene core/scene LIBS imap::scene)
 imap_add_test_area(grasp core/grasp LIBS imap::grasp)
+imap_add_test_area(decomposition core/decomposition LIBS imap::decomposition)
 
 if(IMAP_BUILD_BENCHMARKS)
   add_subdirectory(bench)
