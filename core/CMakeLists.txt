@@ -5,7 +5,7 @@ imap_add_core_area(geometry DEPS imap::common assimp::assimp embree Qhull::qhull
 target_link_libraries(imap_geometry PRIVATE CGAL::CGAL)
 imap_add_core_area(robot DEPS imap::geometry urdfdom::urdfdom_model nlohmann_json::nlohmann_json)
 imap_add_core_area(scene DEPS imap::robot fcl)
-imap_add_core_area(grasp DEPS imap::geometry imap::scene fcl Qhull::qhullcpp Qhull::qhull_r)
 imap_add_core_area(decomposition DEPS imap::geometry)
 # CGAL stays inside core/decomposition/exact_cgal.cpp.
 target_link_libraries(imap_decomposition PRIVATE CGAL::CGAL)
+imap_add_core_area(grasp DEPS imap::geometry imap::scene imap::decomposition fcl Qhull::qhullcpp Qhull::qhull_r)

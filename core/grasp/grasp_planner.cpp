@@ -175,6 +175,7 @@ std::optional<Grasp> Evaluate(const GraspObject& object, const HandModel& hand, 
       opt.clearance_weight > 0.0 ? opt.clearance_weight * std::min(g.quality.clearance, opt.clearance_cap) : 0.0;
   g.quality.total = g.quality.epsilon * (1.0 - g.quality.stability_penalty) + g.quality.clearance_term;
   g.frame = frame;
+  g.body.assign(s.body.primitives.begin(), s.body.primitives.begin() + s.body.count);
   s.ms_quality += Ms(t3, Clock::now());
   return g;
 }
@@ -197,6 +198,20 @@ void CheckOptions(const GraspPlannerOptions& o) {
 GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand, const GraspPlannerOptions& options,
                            const GraspCollisionWorld* world_in, const StopToken& stop, const GraspFilter& filter) {
   CheckOptions(options);
+  const auto t_start = Clock::now();
+  const std::vector<GraspFrame> frames = GenerateGraspFrames(object.mesh, object.mass, options.frames);
+  GraspPlanResult result = PlanGraspsOnFrames(object, hand, options, frames, world_in, stop, filter);
+  result.stats.ms_frames = Ms(t_start, Clock::now()) - result.stats.ms_total + result.stats.ms_frames;
+  result.stats.ms_total = Ms(t_start, Clock::now());
+  return result;
+}
+
+GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& hand,
+                                   const GraspPlannerOptions& options, const std::vector<GraspFrame>& frames,
+                                   const GraspCollisionWorld* world_in, const StopToken& stop,
+                                   const GraspFilter& filter) {
+  CheckOptions(options);
+  IMAP_CHECK_ARG(!frames.empty(), "PlanGraspsOnFrames: no candidate frames");
   if (options.quality_metric == QualityMetric::kLInf) {
     // Checked here, not in the workers: (m + 1)^n Minkowski-sum points per grasp.
     const int n = hand.type == EndEffectorType::kGripper3 ? 3 : static_cast<int>(hand.multi.fingers.size());
@@ -220,7 +235,6 @@ GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand, con
   wparams.torque_radius = object.mass.max_radius;
   CheckWrenchSpaceParams(wparams);
 
-  const std::vector<GraspFrame> frames = GenerateGraspFrames(object.mesh, object.mass, options.frames);
   std::vector<Candidate> candidates;
   const bool spreads = hand.type == EndEffectorType::kBarrett && hand.multi.spread_max > hand.multi.spread_min;
   const int n_spread = spreads ? options.spread_steps : 1;

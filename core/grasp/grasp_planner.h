@@ -105,6 +105,9 @@ struct Grasp {
   std::vector<std::pair<std::string, double>> hand_joints;  ///< finger values by name [m or rad]
   std::vector<Eigen::Vector3d> fingertips;  ///< fingertip sphere centres [m]
   GraspQuality quality;
+  /// The hand's collision primitives at this grasp, in O (spheres, capsules, boxes): what the
+  /// collision filter tested; used for hand-hand checks of double grasps.
+  std::vector<HandPrimitive> body;
   int candidate = -1;              ///< index in the candidate order
   GraspFrame frame;                ///< the candidate frame it came from
 };
@@ -152,5 +155,13 @@ using GraspFilter = std::function<FilterVerdict(const Grasp& grasp)>;
 GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand,
                            const GraspPlannerOptions& options, const GraspCollisionWorld* world,
                            const StopToken& stop = {}, const GraspFilter& filter = {});
+
+/// As PlanGrasps, with the candidate frames given instead of generated from the object's
+/// inertial axes: the non-convex planner (nonconvex_planner.h) passes the frames of a
+/// component and realises them on the whole object. `frames` must be non-empty.
+GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& hand,
+                                   const GraspPlannerOptions& options, const std::vector<GraspFrame>& frames,
+                                   const GraspCollisionWorld* world, const StopToken& stop = {},
+                                   const GraspFilter& filter = {});
 
 }  // namespace imap::grasp

@@ -184,6 +184,21 @@ bool GraspCollisionWorld::HitsObstacles(const HandBody& body) const {
   return false;
 }
 
+bool HandBodiesIntersect(std::span<const HandPrimitive> a, std::span<const HandPrimitive> b,
+                         const Isometry3d& X_AB) {
+  for (const HandPrimitive& pa : a) {
+    const auto sa = MakeShape(pa, 0.0);
+    for (const HandPrimitive& pb : b) {
+      const auto sb = MakeShape(pb, 0.0);
+      fcl::CollisionRequestd request;
+      fcl::CollisionResultd result;
+      fcl::collide(sa.get(), pa.X_OP, sb.get(), X_AB * pb.X_OP, request, result);
+      if (result.isCollision()) return true;
+    }
+  }
+  return false;
+}
+
 double GraspCollisionWorld::ObstacleClearance(const HandBody& body) const {
   double best = std::numeric_limits<double>::infinity();
   for (int i = 0; i < body.count; ++i) {

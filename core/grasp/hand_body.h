@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "core/geometry/mesh.h"
@@ -54,6 +55,12 @@ void BuildGripper3Body(const Gripper3Model& hand, const Gripper3BodyModel& body,
 /// kinematics at the contact angles, and the palm box behind the palm plane.
 void BuildMultiFingerBody(const MultiFingerHandModel& hand, const MultiFingerContacts& grasp,
                           double palm_size, double palm_thickness, HandBody& out);
+
+/// True when any primitive of hand body `a` intersects any of `b` (FCL, exact for spheres,
+/// capsules and boxes); b's primitives are posed in a's frame by X_AB (identity when both
+/// are in the same object frame). For double grasps: the two hands must not touch.
+bool HandBodiesIntersect(std::span<const HandPrimitive> a, std::span<const HandPrimitive> b,
+                         const Eigen::Isometry3d& X_AB = Eigen::Isometry3d::Identity());
 
 /// Immutable collision geometry in the object frame: the object and the
 /// obstacles around it. Thread-safe to query.
