@@ -64,6 +64,18 @@ GraspPlanResult PlanOnComponent(const GraspObject& whole, const decomposition::D
   return r;
 }
 
+/// IAD per-axis trees (fig. 4.5) hang one whole copy of the object per partition below the
+/// root: such a node's children are alternatives, not components of one another.
+bool ChildrenArePartitions(const decomposition::DecompositionResult& d, int node) {
+  const decomposition::TreeNode& n = d.tree[static_cast<std::size_t>(node)];
+  for (int c : n.children) {
+    if (d.tree[static_cast<std::size_t>(c)].partition != d.tree[static_cast<std::size_t>(n.children[0])].partition) {
+      return true;
+    }
+  }
+  return false;
+}
+
 bool BetterGrasp(const Grasp& a, const Grasp& b) {
   if (a.quality.total != b.quality.total) return a.quality.total > b.quality.total;
   return a.candidate < b.candidate;
@@ -96,7 +108,11 @@ NonConvexGraspResult PlanNonConvexGrasps(const GraspObject& whole,
   std::vector<int> order;
   if (options.try_whole_first) order.push_back(0);
   if (options.strategy == DecompositionStrategy::kIterative) {
-    for (int n = 1; n < static_cast<int>(decomposition.tree.size()); ++n) order.push_back(n);
+    for (int n = 1; n < static_cast<int>(decomposition.tree.size()); ++n) {
+      const int parent = decomposition.tree[static_cast<std::size_t>(n)].parent;
+      if (parent >= 0 && ChildrenArePartitions(decomposition, parent)) continue;  // a whole copy
+      order.push_back(n);
+    }
   } else {
     for (const decomposition::Part& p : decomposition.parts) order.push_back(p.node);
   }
@@ -146,7 +162,7 @@ DoubleGraspResult PlanDoubleGrasps(const GraspObject& whole, const decomposition
   bool exhausted = true;
   for (int n = 0; n < static_cast<int>(decomposition.tree.size()); ++n) {
     const decomposition::TreeNode& cut = decomposition.tree[static_cast<std::size_t>(n)];
-    if (cut.children.size() < 2) continue;
+    if (cut.children.size() < 2 || ChildrenArePartitions(decomposition, n)) continue;
     if (result.tries >= options.max_tries || stop.stop_requested()) {
       exhausted = false;
       break;

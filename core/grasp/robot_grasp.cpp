@@ -141,6 +141,16 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
 RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
                                  const SceneGraspTarget& target, const GraspPlannerOptions& options,
                                  const StopToken& stop) {
+  return PlanRobotGrasps(scene, state, robot, target, options, stop,
+                         [&](const HandModel& hand, const GraspFilter& robot_filter) {
+                           return PlanGrasps(*target.grasp_object, hand, options, target.world.get(), stop,
+                                             robot_filter);
+                         });
+}
+
+RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
+                                 const SceneGraspTarget& target, const GraspPlannerOptions& options,
+                                 const StopToken& stop, const HandStage& hand_stage) {
   IMAP_CHECK_ARG(robot >= 0 && robot < static_cast<int>(scene.robots().size()),
                  fmt::format("robot index {} out of range", robot));
   const auto t0 = Clock::now();
@@ -149,8 +159,6 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
   const HandModel hand = MakeHandModel(model);
   const int object = target.object;
   const Isometry3d& X_WO = target.X_WO;
-  const GraspObject* grasp_object = target.grasp_object.get();
-  const GraspCollisionWorld& world = *target.world;
 
   RobotGraspResult result;
   // The target is checked by the hand filter; the arm and base must avoid everything else.
@@ -277,7 +285,7 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
     return FilterVerdict::kAccept;
   };
 
-  const GraspPlanResult hand_result = PlanGrasps(*grasp_object, hand, options, &world, stop, robot_filter);
+  const GraspPlanResult hand_result = hand_stage(hand, robot_filter);
   result.hand_stats = hand_result.stats;
   result.torque_scale = hand_result.torque_scale;
   const double ms_all = Ms(t0, Clock::now());

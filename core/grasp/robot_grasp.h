@@ -73,6 +73,16 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
                                  const SceneGraspTarget& target, const GraspPlannerOptions& options,
                                  const StopToken& stop = {});
 
+/// The free-hand stage of the whole-robot planner: plans hand grasps on the target (frame O,
+/// its GraspCollisionWorld) and passes each to `robot_filter`, as PlanGrasps does with a filter.
+/// The non-convex planner is one (nonconvex_planner.h). `robot` is the robot's hand model.
+using HandStage = std::function<GraspPlanResult(const HandModel& robot_hand, const GraspFilter& robot_filter)>;
+
+/// As above, with the hand grasps coming from `hand_stage` instead of PlanGrasps.
+RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
+                                 const SceneGraspTarget& target, const GraspPlannerOptions& options,
+                                 const StopToken& stop, const HandStage& hand_stage);
+
 /// Plans grasps of scene object `object` for scene robot `robot` in `state`.
 /// Candidates come from PlanGrasps on the object in its current pose with the
 /// scene's other bodies as obstacles; each is then placed on the robot in

@@ -9,12 +9,14 @@
 
 #include "core/geometry/validation.h"
 #include "core/grasp/grasp_planner.h"
+#include "core/grasp/nonconvex_planner.h"
 #include "core/grasp/robot_grasp.h"
 #include "core/scene/collision_checker.h"
 #include "core/scene/scene_model.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
 #include "protocol/wire_types.h"
+#include "server/handlers/decomposition_json.h"
 #include "server/handlers/object_resolver.h"
 #include "server/request_context.h"
 #include "server/rpc_error.h"
@@ -153,6 +155,62 @@ json StatsJson(const grasp::GraspPlanStats& s) {
   throw RpcError(failure_code, reason, {{"stats", stats}});
 }
 
+/// GraspPlan's "decomposition" parameter: the non-convex planner (thesis 4.5.1, alg. 15).
+struct DecompositionRequest {
+  decomposition::DecompositionOptions options;
+  grasp::DecompositionStrategy strategy = grasp::DecompositionStrategy::kIterative;
+  bool try_whole_first = false;
+};
+
+std::optional<DecompositionRequest> ParseDecompositionRequest(const json& params) {
+  const json* d = protocol::FindMember(params, "decomposition");
+  if (!d) return std::nullopt;
+  DecompositionRequest r;
+  r.options = ParseDecompositionOptions(*d, "params.decomposition");
+  const std::string strategy = protocol::GetStringOpt(*d, "params.decomposition", "strategy").value_or("iterative");
+  if (strategy != "iterative" && strategy != "complete") {
+    throw protocol::ParamError(fmt::format(
+        "params.decomposition.strategy must be \"iterative\" or \"complete\", got \"{}\"", strategy));
+  }
+  r.strategy = strategy == "complete" ? grasp::DecompositionStrategy::kComplete
+                                      : grasp::DecompositionStrategy::kIterative;
+  r.try_whole_first = protocol::GetBoolOr(*d, "params.decomposition", "try_whole_first", false);
+  return r;
+}
+
+/// Runs the non-convex planner as a hand stage, remembering its decomposition and components.
+struct NonConvexRun {
+  decomposition::DecompositionResult decomposition;
+  grasp::NonConvexGraspResult result;
+
+  grasp::GraspPlanResult Plan(const grasp::GraspObject& object, const grasp::HandModel& hand,
+                              const DecompositionRequest& request, const grasp::GraspPlannerOptions& options,
+                              const grasp::GraspCollisionWorld* world, const StopToken& stop,
+                              const grasp::GraspFilter& filter) {
+    grasp::NonConvexOptions o;
+    o.grasp = options;
+    o.strategy = request.strategy;
+    o.try_whole_first = request.try_whole_first;
+    result = grasp::PlanNonConvexGrasps(object, decomposition, hand, o, world, stop, filter);
+    grasp::GraspPlanResult r;
+    r.status = result.status;
+    r.reason = result.reason;
+    r.grasps = result.grasps;
+    r.torque_scale = result.torque_scale;
+    for (const grasp::ComponentAttempt& a : result.attempts) r.stats.evaluated += a.evaluated;
+    return r;
+  }
+
+  json ComponentsJson() const {
+    json tried = json::array();
+    for (const grasp::ComponentAttempt& a : result.attempts) {
+      tried.push_back({{"node", a.node}, {"triangles", a.num_triangles}, {"volume", a.volume},
+                       {"grasps", a.grasps}, {"evaluated", a.evaluated}, {"ms", a.ms}});
+    }
+    return tried;
+  }
+};
+
 }  // namespace
 
 json HandleGraspPlan(RequestContext& ctx) {
@@ -163,6 +221,8 @@ json HandleGraspPlan(RequestContext& ctx) {
   const grasp::GraspPlannerOptions options = ParseOptions(params);
   const std::optional<std::string> robot_name = protocol::GetStringOpt(params, "params", "robot");
   const double density = protocol::GetPositiveNumberOr(params, "params", "density", 1.0);
+  const std::optional<DecompositionRequest> decompose = ParseDecompositionRequest(params);
+  NonConvexRun non_convex;
 
   json result;
   result["friction"] = options.friction;
@@ -191,7 +251,14 @@ json HandleGraspPlan(RequestContext& ctx) {
     }
     const scene::SceneState state(model);
     const auto target = grasp::PrepareSceneGraspTarget(model, state, *o);
-    const grasp::RobotGraspResult res = grasp::PlanRobotGrasps(model, state, *r, *target, options, ctx.stop);
+    if (decompose) non_convex.decomposition = decomposition::Decompose(target->grasp_object->mesh, decompose->options);
+    const grasp::RobotGraspResult res =
+        decompose ? grasp::PlanRobotGrasps(model, state, *r, *target, options, ctx.stop,
+                                           [&](const grasp::HandModel& hand, const grasp::GraspFilter& filter) {
+                                             return non_convex.Plan(*target->grasp_object, hand, *decompose, options,
+                                                                    target->world.get(), ctx.stop, filter);
+                                           })
+                  : grasp::PlanRobotGrasps(model, state, *r, *target, options, ctx.stop);
     const Isometry3d X_WO = target->X_WO;
     json stats = StatsJson(res.hand_stats);
     stats["robot"] = {{"hand_grasps", res.robot_stats.hand_grasps},
@@ -207,6 +274,14 @@ json HandleGraspPlan(RequestContext& ctx) {
     json grasps = json::array();
     for (const grasp::RobotGrasp& g : res.grasps) {
       json j = GraspJson(g.grasp, X_WO);
+      if (decompose) {
+        for (std::size_t k = 0; k < non_convex.result.grasps.size(); ++k) {
+          const grasp::Grasp& h = non_convex.result.grasps[k];
+          if (h.candidate == g.grasp.candidate && h.X_OG.isApprox(g.grasp.X_OG, 0.0)) {
+            j["component"] = non_convex.result.grasp_node[k];
+          }
+        }
+      }
       json q = json::object();
       for (int i = 0; i < static_cast<int>(g.q.size()); ++i) q[rm.q_names()[static_cast<std::size_t>(i)]] = g.q[i];
       j["robot_configuration"] = q;
@@ -222,6 +297,11 @@ json HandleGraspPlan(RequestContext& ctx) {
                         {"center_of_mass", Vec(X_WO * mp.center_of_mass)},
                         {"torque_scale", res.torque_scale},
                         {"mass_approximate", false}};
+    if (decompose) {
+      result["decomposition"] = DecompositionJson(non_convex.decomposition, X_WO, false);
+      result["decomposition"]["strategy"] = grasp::ToString(decompose->strategy);
+      result["decomposition"]["components_tried"] = non_convex.ComponentsJson();
+    }
     stats["elapsed_ms"] = Ms(t0, Clock::now());
     result["stats"] = stats;
     return result;
@@ -256,11 +336,23 @@ json HandleGraspPlan(RequestContext& ctx) {
     }
   }
   const grasp::GraspCollisionWorld world(gobj->mesh, obstacles);
-  const grasp::GraspPlanResult res = grasp::PlanGrasps(*gobj, hand, options, &world, ctx.stop);
+  if (decompose) non_convex.decomposition = decomposition::Decompose(gobj->mesh, decompose->options);
+  const grasp::GraspPlanResult res =
+      decompose ? non_convex.Plan(*gobj, hand, *decompose, options, &world, ctx.stop, {})
+                : grasp::PlanGrasps(*gobj, hand, options, &world, ctx.stop);
   json stats = StatsJson(res.stats);
+  if (decompose) stats["components_tried"] = non_convex.ComponentsJson();
   if (res.grasps.empty()) ThrowOutcome(res.status, res.reason, ctx.stop, protocol::kPlanningFailed, stats);
   json grasps = json::array();
-  for (const grasp::Grasp& g : res.grasps) grasps.push_back(GraspJson(g, X_WO));
+  for (std::size_t k = 0; k < res.grasps.size(); ++k) {
+    json j = GraspJson(res.grasps[k], X_WO);
+    if (decompose) j["component"] = non_convex.result.grasp_node[k];
+    grasps.push_back(std::move(j));
+  }
+  if (decompose) {
+    result["decomposition"] = DecompositionJson(non_convex.decomposition, X_WO, false);
+    result["decomposition"]["strategy"] = grasp::ToString(decompose->strategy);
+  }
   result["grasps"] = grasps;
   result["end_effector"] = grasp::ToString(type);
   result["object"] = {{"pose", PoseJson(X_WO)},

@@ -244,3 +244,30 @@ TEST(NonConvexPlannerRealTest, YcbMugTooWideForTheGripperIsGraspedOnAComponent) 
 
 }  // namespace
 }  // namespace imap::grasp
+
+namespace imap::grasp {
+namespace {
+
+// IAD per axis (thesis fig. 4.5) hangs one whole copy of the bottle per partition under the
+// root; those copies are not components: double grasps pair two halves of one cut.
+TEST(DoubleGraspTest, IadPartitionsArePairedWithinACutOnly) {
+  const auto whole = MakeGraspObject(geometry::MakeBottle(0.035, 0.25, 24), true);
+  decomposition::DecompositionOptions d;
+  d.method = decomposition::Method::kInertialAxis;
+  const auto dec = decomposition::Decompose(whole->mesh, d);
+  ASSERT_EQ(dec.parts.size(), 6u);
+  const DoubleGraspResult r = PlanDoubleGrasps(*whole, dec, SmallGripper(0.09), SmallGripper(0.09), {}, nullptr);
+  ASSERT_EQ(r.status, GraspPlanStatus::kOk) << r.reason;
+  const auto& t = dec.tree;
+  EXPECT_EQ(t[static_cast<std::size_t>(r.grasp->first_node)].parent, t[static_cast<std::size_t>(r.grasp->second_node)].parent);
+  EXPECT_NE(t[static_cast<std::size_t>(r.grasp->first_node)].parent, 0);
+  ExpectHandsApart(r.grasp->first, r.grasp->second);
+  // The non-convex planner never tries a whole copy either.
+  NonConvexOptions o;
+  o.grasp.max_grasps = 50;
+  const NonConvexGraspResult nc = PlanNonConvexGrasps(*whole, dec, SmallGripper(0.09), o, nullptr);
+  for (const ComponentAttempt& a : nc.attempts) EXPECT_NE(t[static_cast<std::size_t>(a.node)].parent, 0) << a.node;
+}
+
+}  // namespace
+}  // namespace imap::grasp
