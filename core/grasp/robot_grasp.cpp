@@ -148,82 +148,97 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
                          });
 }
 
-RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
-                                 const SceneGraspTarget& target, const GraspPlannerOptions& options,
-                                 const StopToken& stop, const HandStage& hand_stage) {
-  IMAP_CHECK_ARG(robot >= 0 && robot < static_cast<int>(scene.robots().size()),
-                 fmt::format("robot index {} out of range", robot));
-  const auto t0 = Clock::now();
-  const scene::RobotInstance& inst = scene.robots()[robot];
-  const robot::RobotModel& model = inst.model();
-  const HandModel hand = MakeHandModel(model);
-  const int object = target.object;
-  const Isometry3d& X_WO = target.X_WO;
-
-  RobotGraspResult result;
-  // The target is checked by the hand filter; the arm and base must avoid everything else.
-  scene::SceneState without_target = state;
-  without_target.X_WO[static_cast<std::size_t>(object)].translation() += Vector3d(1e6, 1e6, 1e6);
-  scene::CollisionData cdata(scene);
-  robot::RobotData rdata(model);
-  const robot::SphericalWristIk* ik = inst.collision->ik.get();
-  const Eigen::VectorXd& q_start = state.q[static_cast<std::size_t>(robot)];
-  // Hand joints, each with its open and closed value (thesis 3.6: fingers close
-  // from the open state). gripper3: the opening joint, open at its upper limit.
-  // Multi-finger hands: every non-mimic joint moving an end-effector link, open
-  // at the limit nearest zero (straight fingers), the spread set to the plan's.
+struct RobotGraspStage::Impl {
+  const scene::SceneModel& scene;
+  const scene::SceneState& state;
+  int robot;
+  const SceneGraspTarget& target;
+  GraspPlannerOptions options;
+  const scene::RobotInstance& inst;
+  const robot::RobotModel& model;
+  HandModel hand;
+  scene::SceneState without_target;
+  scene::CollisionData cdata;
+  robot::RobotData rdata;
+  /// Hand joints, each with its open and closed value (thesis 3.6: fingers close from the
+  /// open state). gripper3: the opening joint, open at its upper limit. Multi-finger hands:
+  /// every non-mimic joint moving an end-effector link, open at the limit nearest zero
+  /// (straight fingers), the spread set to the plan's.
   struct HandJoint {
     int q;
     double open, closed;
   };
   std::vector<HandJoint> fingers;
   std::optional<int> spread_q;
-  const robot::EndEffectorDescription& ee = model.description().end_effector;
-  if (const auto* gp = std::get_if<robot::Gripper3Params>(&ee.params)) {
-    if (!gp->opening_joint.empty()) {
-      if (const auto qi = model.FindQ(gp->opening_joint)) {
-        fingers.push_back({*qi, model.q_upper()[*qi], model.q_lower()[*qi]});
-      }
-    }
-  } else {
-    for (const robot::Joint& j : model.joints()) {
-      if (j.q_index < 0 || j.num_q != 1 || j.mimic_q_index >= 0) continue;
-      const std::string& child = model.links()[static_cast<std::size_t>(j.child_link)].name;
-      if (std::find(ee.links.begin(), ee.links.end(), child) == ee.links.end()) continue;
-      if (j.name.find("spread") != std::string::npos) {
-        spread_q = j.q_index;
-        continue;
-      }
-      const bool lower_is_open = std::abs(j.lower) <= std::abs(j.upper);
-      fingers.push_back({j.q_index, lower_is_open ? j.lower : j.upper, lower_is_open ? j.upper : j.lower});
-    }
-  }
-  // While the fingers close only the end-effector's links move: only they are tested.
   std::vector<int> ee_link_ids;
-  for (const std::string& name : ee.links) ee_link_ids.push_back(model.GetLink(name, "end_effector.links"));
   scene::CollisionFilter finger_filter;
-  finger_filter.links = ee_link_ids;
-  auto open_hand = [&](Eigen::VectorXd& q) {
-    for (const HandJoint& f : fingers) q[f.q] = f.open;
-  };
+  int attempts = 0;
+  std::vector<RobotGrasp> grasps;
+  RobotGraspStats stats;
 
-  // The robot stage, run on each hand grasp in candidate order (deterministic);
-  // the hand planner stops once max_grasps are reachable or the budget is spent.
-  const int attempts = options.robot_attempts > 0 ? options.robot_attempts : std::max(4 * options.max_grasps, 16);
-  const GraspFilter robot_filter = [&](const Grasp& grasp) -> FilterVerdict {
-    if (result.robot_stats.hand_grasps >= attempts) return FilterVerdict::kStop;
+  Impl(const scene::SceneModel& scene_in, const scene::SceneState& state_in, int robot_in,
+       const SceneGraspTarget& target_in, const GraspPlannerOptions& options_in)
+      : scene(scene_in),
+        state(state_in),
+        robot(robot_in),
+        target(target_in),
+        options(options_in),
+        inst(scene_in.robots()[static_cast<std::size_t>(robot_in)]),
+        model(inst.model()),
+        hand(MakeHandModel(model)),
+        without_target(state_in),
+        cdata(scene_in),
+        rdata(model) {
+    // The target is checked by the hand filter; the arm and base must avoid everything else.
+    without_target.X_WO[static_cast<std::size_t>(target.object)].translation() += Vector3d(1e6, 1e6, 1e6);
+    const robot::EndEffectorDescription& ee = model.description().end_effector;
+    if (const auto* gp = std::get_if<robot::Gripper3Params>(&ee.params)) {
+      if (!gp->opening_joint.empty()) {
+        if (const auto qi = model.FindQ(gp->opening_joint)) {
+          fingers.push_back({*qi, model.q_upper()[*qi], model.q_lower()[*qi]});
+        }
+      }
+    } else {
+      for (const robot::Joint& j : model.joints()) {
+        if (j.q_index < 0 || j.num_q != 1 || j.mimic_q_index >= 0) continue;
+        const std::string& child = model.links()[static_cast<std::size_t>(j.child_link)].name;
+        if (std::find(ee.links.begin(), ee.links.end(), child) == ee.links.end()) continue;
+        if (j.name.find("spread") != std::string::npos) {
+          spread_q = j.q_index;
+          continue;
+        }
+        const bool lower_is_open = std::abs(j.lower) <= std::abs(j.upper);
+        fingers.push_back({j.q_index, lower_is_open ? j.lower : j.upper, lower_is_open ? j.upper : j.lower});
+      }
+    }
+    // While the fingers close only the end-effector's links move: only they are tested.
+    for (const std::string& name : ee.links) ee_link_ids.push_back(model.GetLink(name, "end_effector.links"));
+    finger_filter.links = ee_link_ids;
+    attempts = options.robot_attempts > 0 ? options.robot_attempts : std::max(4 * options.max_grasps, 16);
+  }
+
+  void OpenHand(Eigen::VectorXd& q) const {
+    for (const HandJoint& f : fingers) q[f.q] = f.open;
+  }
+
+  FilterVerdict Try(const Grasp& grasp) {
+    if (stats.hand_grasps >= attempts) return FilterVerdict::kStop;
     const auto t_robot = Clock::now();
     struct AddTime {  // robot-stage time, whichever way the verdict leaves
       Clock::time_point t;
       double& ms;
       ~AddTime() { ms += Ms(t, Clock::now()); }
-    } add_time{t_robot, result.robot_stats.ms_robot};
+    } add_time{t_robot, stats.ms_robot};
+    const Isometry3d& X_WO = target.X_WO;
+    const robot::SphericalWristIk* ik = inst.collision->ik.get();
+    const Eigen::VectorXd& q_start = state.q[static_cast<std::size_t>(robot)];
+    ++stats.hand_grasps;
     const Grasp* g = &grasp;
-    ++result.robot_stats.hand_grasps;
+    ++stats.hand_grasps;
     const Isometry3d X_WT = X_WO * g->X_OG * CalcToolInGrasp(hand, *g);
     Rng rng(Rng::Derive(options.seed, static_cast<std::uint64_t>(g->candidate)));
     Eigen::VectorXd q_hand_open = q_start;
-    open_hand(q_hand_open);
+    OpenHand(q_hand_open);
     double spread = 0.0;
     for (const auto& [name, value] : g->hand_joints) {
       if (name == "spread") spread = value;
@@ -233,7 +248,7 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
     }
     auto free_of_collision = [&](const Eigen::VectorXd& q) {
       Eigen::VectorXd qq = q;
-      open_hand(qq);
+      OpenHand(qq);
       if (spread_q) qq[*spread_q] = q_hand_open[*spread_q];
       return !scene::IsInCollision(scene, without_target, robot, qq, cdata);
     };
@@ -241,17 +256,17 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
         model, ik, X_WT, X_WO.translation(), q_hand_open, rdata, rng, robot::ReachOptions{},
         free_of_collision, inst.X_WM);
     if (!reach.found) {
-      ++result.robot_stats.unreachable;
+      ++stats.unreachable;
       return FilterVerdict::kReject;
     }
     Eigen::VectorXd q = reach.q;
-    open_hand(q);
+    OpenHand(q);
     if (spread_q) q[*spread_q] = q_hand_open[*spread_q];
     // Fingertip placement (thesis 3.6, eq. 3.18): each finger from open towards
     // closed until it collides, then bisection on mu to the last value free of
     // collision — the fingers end touching the object.
     if (scene::IsInCollision(scene, state, robot, q, cdata)) {
-      ++result.robot_stats.finger_collision;
+      ++stats.finger_collision;
       return FilterVerdict::kReject;
     }
     constexpr int kCloseSteps = 24;
@@ -281,11 +296,49 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
     rg.X_WT = X_WT;
     rg.base_samples = reach.base_samples;
     rg.ik_solutions = reach.ik_solutions;
-    result.grasps.push_back(std::move(rg));
+    grasps.push_back(std::move(rg));
     return FilterVerdict::kAccept;
-  };
+    return FilterVerdict::kAccept;
+  }
+};
 
-  const GraspPlanResult hand_result = hand_stage(hand, robot_filter);
+RobotGraspStage::RobotGraspStage(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
+                                 const SceneGraspTarget& target, const GraspPlannerOptions& options) {
+  IMAP_CHECK_ARG(robot >= 0 && robot < static_cast<int>(scene.robots().size()),
+                 fmt::format("robot index {} out of range", robot));
+  impl_ = std::make_unique<Impl>(scene, state, robot, target, options);
+}
+
+RobotGraspStage::~RobotGraspStage() = default;
+
+FilterVerdict RobotGraspStage::operator()(const Grasp& grasp) { return impl_->Try(grasp); }
+GraspFilter RobotGraspStage::filter() {
+  return [this](const Grasp& g) { return impl_->Try(g); };
+}
+const HandModel& RobotGraspStage::hand() const { return impl_->hand; }
+const std::vector<RobotGrasp>& RobotGraspStage::grasps() const { return impl_->grasps; }
+const RobotGraspStats& RobotGraspStage::stats() const { return impl_->stats; }
+const RobotGrasp* RobotGraspStage::Find(const Grasp& grasp) const {
+  for (const RobotGrasp& rg : impl_->grasps) {
+    if (rg.grasp.candidate == grasp.candidate && rg.grasp.X_OG.isApprox(grasp.X_OG, 0.0) &&
+        rg.grasp.contacts.size() == grasp.contacts.size() &&
+        (rg.grasp.contacts.empty() || rg.grasp.contacts[0].point == grasp.contacts[0].point)) {
+      return &rg;
+    }
+  }
+  return nullptr;
+}
+
+RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
+                                 const SceneGraspTarget& target, const GraspPlannerOptions& options,
+                                 const StopToken& stop, const HandStage& hand_stage) {
+  const auto t0 = Clock::now();
+  RobotGraspStage stage(scene, state, robot, target, options);
+  const scene::RobotInstance& inst = scene.robots()[static_cast<std::size_t>(robot)];
+  const GraspPlanResult hand_result = hand_stage(stage.hand(), stage.filter());
+  RobotGraspResult result;
+  result.grasps = stage.grasps();
+  result.robot_stats = stage.stats();
   result.hand_stats = hand_result.stats;
   result.torque_scale = hand_result.torque_scale;
   const double ms_all = Ms(t0, Clock::now());

@@ -73,6 +73,36 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
                                  const SceneGraspTarget& target, const GraspPlannerOptions& options,
                                  const StopToken& stop = {});
 
+/// The whole-robot stage for one robot (thesis 3.2.1, 3.4.2, 3.6) as a GraspFilter: for a hand
+/// grasp of the target, a base placement in the grasp reachable zone with arm IK and a
+/// whole-robot collision check (hand open), then fingertip placement by bisection. Accepted
+/// grasps are recorded with their configuration. At most options.robot_attempts grasps are
+/// tried (0 = max(4 * max_grasps, 16)), then it answers kStop. Not thread-safe; one per plan.
+class RobotGraspStage {
+ public:
+  /// Throws InvalidArgument for a bad robot index or a robot without an end-effector.
+  RobotGraspStage(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
+                  const SceneGraspTarget& target, const GraspPlannerOptions& options);
+  ~RobotGraspStage();
+  RobotGraspStage(const RobotGraspStage&) = delete;
+  RobotGraspStage& operator=(const RobotGraspStage&) = delete;
+
+  FilterVerdict operator()(const Grasp& grasp);
+  /// A filter calling this stage (valid while the stage lives).
+  GraspFilter filter();
+  /// The robot's hand model (MakeHandModel).
+  const HandModel& hand() const;
+  /// Accepted grasps in the order accepted.
+  const std::vector<RobotGrasp>& grasps() const;
+  const RobotGraspStats& stats() const;
+  /// The accepted robot grasp realising `grasp` (same candidate, frame and contacts), or null.
+  const RobotGrasp* Find(const Grasp& grasp) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 /// The free-hand stage of the whole-robot planner: plans hand grasps on the target (frame O,
 /// its GraspCollisionWorld) and passes each to `robot_filter`, as PlanGrasps does with a filter.
 /// The non-convex planner is one (nonconvex_planner.h). `robot` is the robot's hand model.
