@@ -234,7 +234,6 @@ struct RobotGraspStage::Impl {
     const Eigen::VectorXd& q_start = state.q[static_cast<std::size_t>(robot)];
     ++stats.hand_grasps;
     const Grasp* g = &grasp;
-    ++stats.hand_grasps;
     const Isometry3d X_WT = X_WO * g->X_OG * CalcToolInGrasp(hand, *g);
     Rng rng(Rng::Derive(options.seed, static_cast<std::uint64_t>(g->candidate)));
     Eigen::VectorXd q_hand_open = q_start;
@@ -297,7 +296,6 @@ struct RobotGraspStage::Impl {
     rg.base_samples = reach.base_samples;
     rg.ik_solutions = reach.ik_solutions;
     grasps.push_back(std::move(rg));
-    return FilterVerdict::kAccept;
     return FilterVerdict::kAccept;
   }
 };

@@ -27,6 +27,13 @@ ArmReach CalcArmReach(const RobotModel& model, Rng& rng, int samples) {
   Eigen::VectorXd q = model.NeutralConfiguration();
   for (int i = 0; i < model.num_base_q(); ++i) q[i] = 0.0;
   reach.min = std::numeric_limits<double>::infinity();
+  // The reach centre C is the first arm joint's origin (the shoulder), fixed in B whatever the
+  // arm joints: distances from it bound the tool far more tightly than from B's origin.
+  int first_child = -1;
+  for (const Joint& j : model.joints()) {
+    if (!chain.q_indices.empty() && j.q_index == chain.q_indices.front()) first_child = j.child_link;
+  }
+  bool have_centre = false;
   for (int s = 0; s < samples; ++s) {
     for (int i : chain.q_indices) {
       const double lo = std::isfinite(model.q_lower()[i]) ? model.q_lower()[i] : -M_PI;
@@ -36,7 +43,11 @@ ArmReach CalcArmReach(const RobotModel& model, Rng& rng, int samples) {
     CalcForwardKinematics(model, q, data);
     const Eigen::Isometry3d X_WB = data.X_WL[static_cast<std::size_t>(chain.base_link)];
     const Eigen::Vector3d p_WT = data.X_WL[static_cast<std::size_t>(chain.tip_link)] * chain.X_LT.translation();
-    const double d = (X_WB.inverse() * p_WT).norm();
+    if (!have_centre) {
+      if (first_child >= 0) reach.p_BC = X_WB.inverse() * data.X_WL[static_cast<std::size_t>(first_child)].translation();
+      have_centre = true;
+    }
+    const double d = (X_WB.inverse() * p_WT - reach.p_BC).norm();
     reach.min = std::min(reach.min, d);
     reach.max = std::max(reach.max, d);
   }

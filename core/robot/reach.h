@@ -21,7 +21,7 @@ namespace imap::robot {
 struct ArmReach {
   double min = 0.0;
   double max = 0.0;
-  /// C in the arm base frame B: the shoulder point for an analytic arm, B's origin otherwise.
+  /// C in the arm base frame B: the shoulder point (analytic arm) or the first arm joint's origin.
   Eigen::Vector3d p_BC = Eigen::Vector3d::Zero();
 };
 

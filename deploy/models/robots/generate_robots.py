@@ -212,59 +212,50 @@ def human():
     u.link("r_wrist_1")
     u.joint("r_wrist_flexion", "revolute", "r_forearm", "r_wrist_1", xyz=(0, 0, -0.26), axis=(0, 1, 0),
             limits=(-70 * DEG, 70 * DEG))
-    u.link("r_palm", [("box", (0.03, 0.085, 0.095), (0, 0, -0.0525), Z)])
-    u.joint("r_wrist_deviation", "revolute", "r_wrist_1", "r_palm", axis=(1, 0, 0), limits=(-20 * DEG, 30 * DEG))
-    # Fingers hang along -z from the palm's distal edge; flexion about y bends them towards +x
-    # (the palm faces +x). Each finger: spread theta1, then three phalanges theta2..theta4.
-    fingers = [  # name, base (y, z) on the palm, phalanx lengths, tau
-        ("index", (-0.030, -0.100), (0.045, 0.025, 0.020), 1.0),
-        ("middle", (-0.010, -0.105), (0.050, 0.030, 0.022), 1.0),
-        ("ring", (0.010, -0.100), (0.045, 0.028, 0.020), 1.0),
-        ("little", (0.030, -0.092), (0.035, 0.020, 0.018), 1.0),
+    # The hand is the grasp planner's thesis-3.7.1 model (core/grasp/multi_finger.h,
+    # MakeHumanHand) so that planned grasps and the robot's own geometry agree: the palm frame
+    # r_palm has Z distal (the approach), the knuckles in its XY plane, the palm plate behind it;
+    # thumb at y = -0.04 closing towards +y, index and middle at y = +0.04 closing towards -y.
+    # A finger's link k points at angle phi_k from Z towards its closing direction d (axis Z x d);
+    # flex2 = tau flex1 and flex3 = 2/3 flex2 give the model's link angles theta, (1 + tau) theta,
+    # (1 + 5/3 tau) theta (eq. 3.19). Ring and little fingers are not modelled (3.7.1 uses three).
+    u.link("r_hand", [("box", (0.05, 0.07, 0.07), (0, 0, -0.035), Z)])  # back of the hand, wrist to palm
+    u.joint("r_wrist_deviation", "revolute", "r_wrist_1", "r_hand", axis=(1, 0, 0), limits=(-20 * DEG, 30 * DEG))
+    u.link("r_palm", [("box", (0.09, 0.09, 0.03), (0, 0, -0.015), Z)])
+    u.joint("r_palm_mount", "fixed", "r_hand", "r_palm", xyz=(0, 0, -0.10), rpy=(math.pi, 0, 0))
+    fingers = [  # name, base (x, y) on the palm plane, phalanx lengths, flexion axis (Z x d)
+        ("thumb", (0.0, -0.04), (0.040, 0.032, 0.025), (-1, 0, 0)),
+        ("index", (0.015, 0.04), (0.045, 0.025, 0.020), (1, 0, 0)),
+        ("middle", (-0.015, 0.04), (0.050, 0.030, 0.022), (1, 0, 0)),
     ]
-    ee_links, ee_fingers = ["r_palm"], []
-    for fname, (y, z), lengths, tau in fingers:
-        u.link(f"r_{fname}_0")
-        u.joint(f"r_{fname}_spread", "revolute", "r_palm", f"r_{fname}_0", xyz=(0, y, z), axis=(1, 0, 0),
-                limits=(-15 * DEG, 15 * DEG))
-        parent, offset = f"r_{fname}_0", 0.0
+    tau, tip_radius = 1.0, 0.008
+    ee_links, ee_fingers = ["r_hand", "r_palm"], []
+    for fname, (x, y), lengths, axis in fingers:
+        parent, xyz = "r_palm", (x, y, 0.0)
         for i, length in enumerate(lengths):
             child = f"r_{fname}_{i + 1}"
-            u.link(child, [("box", (0.018, 0.016, length), (0, 0, -length / 2), Z)])
+            shapes = [("box", (0.016, 0.016, length), (0, 0, length / 2), Z)]
+            if i == 2:
+                shapes.append(("sphere", (tip_radius,), (0, 0, length), Z))
+            u.link(child, shapes)
             jn = f"r_{fname}_flex{i + 1}"
             if i == 0:
-                u.joint(jn, "revolute", parent, child, xyz=(0, 0, -offset), axis=(0, -1, 0), limits=(0.0, 90 * DEG))
+                u.joint(jn, "revolute", parent, child, xyz=xyz, axis=axis, limits=(-0.5, 1.6))
             elif i == 1:
-                u.joint(jn, "revolute", parent, child, xyz=(0, 0, -offset), axis=(0, -1, 0),
-                        limits=(0.0, 110 * DEG), mimic=(f"r_{fname}_flex1", tau))
+                u.joint(jn, "revolute", parent, child, xyz=xyz, axis=axis, limits=(-0.5, 1.6),
+                        mimic=(f"r_{fname}_flex1", tau))
             else:
-                u.joint(jn, "revolute", parent, child, xyz=(0, 0, -offset), axis=(0, -1, 0),
-                        limits=(0.0, 90 * DEG), mimic=(f"r_{fname}_flex2", 2.0 / 3.0))
-            parent, offset = child, length
+                u.joint(jn, "revolute", parent, child, xyz=xyz, axis=axis, limits=(-0.34, 1.07),
+                        mimic=(f"r_{fname}_flex2", 2.0 / 3.0))
+            parent, xyz = child, (0.0, 0.0, length)
             ee_links.append(child)
         ee_fingers.append({"name": fname, "link_lengths": list(lengths), "coupling": tau,
                            "distal_coupling": 2.0 / 3.0})
-    # Thumb: on the palm's radial side, opposing the fingers (flexion towards +x).
-    u.link("r_thumb_0")
-    u.joint("r_thumb_spread", "revolute", "r_palm", "r_thumb_0", xyz=(0.015, -0.040, -0.030), axis=(0, 0, 1),
-            limits=(0.0, 60 * DEG))
-    parent, offset = "r_thumb_0", 0.0
-    for i, length in enumerate((0.040, 0.032, 0.025)):
-        child = f"r_thumb_{i + 1}"
-        u.link(child, [("box", (0.02, 0.02, length), (0, 0, -length / 2), Z)])
-        jn = f"r_thumb_flex{i + 1}"
-        mimic = None if i == 0 else ((f"r_thumb_flex{i}", 1.0) if i == 1 else (f"r_thumb_flex{i}", 2.0 / 3.0))
-        u.joint(jn, "revolute", parent, child, xyz=(0, 0, -offset), rpy=(0, -0.5, 0) if i == 0 else Z,
-                axis=(1, 0, 0), limits=(0.0, 90 * DEG), mimic=mimic)
-        parent, offset = child, length
-        ee_links.append(child)
-    ee_fingers.insert(0, {"name": "thumb", "link_lengths": [0.040, 0.032, 0.025], "coupling": 1.0,
-                          "distal_coupling": 2.0 / 3.0})
     u.write(os.path.join(HERE, "human.urdf"))
     side = {"name": "human", "urdf": "human.urdf",
             "base": {"type": "holonomic", "x": [-20, 20], "y": [-20, 20], "yaw": [-math.pi, math.pi]},
             "arm": {"base_link": "pelvis", "tip_link": "r_palm", "ik": "numeric"},
-            "tool_frame": {"link": "r_palm", "xyz": [0.04, 0, -0.07], "rpy": [0, 0, 0]},
+            "tool_frame": {"link": "r_palm", "xyz": [0, 0, 0], "rpy": [0, 0, 0]},
             "end_effector": {"type": "human_hand", "links": ee_links, "fingers": ee_fingers}}
     with open(os.path.join(HERE, "human.json"), "w") as out:
         json.dump(side, out, indent=2)

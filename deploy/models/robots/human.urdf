@@ -64,219 +64,121 @@
     <axis xyz="0 1 0"/>
     <limit lower="-1.221730476" upper="1.221730476" effort="100" velocity="1"/>
   </joint>
-  <link name="r_palm">
-    <collision><origin xyz="0 0 -0.0525" rpy="0 0 0"/><geometry><box size="0.03 0.085 0.095"/></geometry></collision>
+  <link name="r_hand">
+    <collision><origin xyz="0 0 -0.035" rpy="0 0 0"/><geometry><box size="0.05 0.07 0.07"/></geometry></collision>
   </link>
   <joint name="r_wrist_deviation" type="revolute">
     <parent link="r_wrist_1"/>
-    <child link="r_palm"/>
+    <child link="r_hand"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.3490658504" upper="0.5235987756" effort="100" velocity="1"/>
   </joint>
-  <link name="r_index_0">
+  <link name="r_palm">
+    <collision><origin xyz="0 0 -0.015" rpy="0 0 0"/><geometry><box size="0.09 0.09 0.03"/></geometry></collision>
   </link>
-  <joint name="r_index_spread" type="revolute">
-    <parent link="r_palm"/>
-    <child link="r_index_0"/>
-    <origin xyz="0 -0.03 -0.1" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.2617993878" upper="0.2617993878" effort="100" velocity="1"/>
-  </joint>
-  <link name="r_index_1">
-    <collision><origin xyz="0 0 -0.0225" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.045"/></geometry></collision>
-  </link>
-  <joint name="r_index_flex1" type="revolute">
-    <parent link="r_index_0"/>
-    <child link="r_index_1"/>
-    <origin xyz="0 0 -0" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
-  </joint>
-  <link name="r_index_2">
-    <collision><origin xyz="0 0 -0.0125" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.025"/></geometry></collision>
-  </link>
-  <joint name="r_index_flex2" type="revolute">
-    <parent link="r_index_1"/>
-    <child link="r_index_2"/>
-    <origin xyz="0 0 -0.045" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.919862177" effort="100" velocity="1"/>
-    <mimic joint="r_index_flex1" multiplier="1" offset="0"/>
-  </joint>
-  <link name="r_index_3">
-    <collision><origin xyz="0 0 -0.01" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.02"/></geometry></collision>
-  </link>
-  <joint name="r_index_flex3" type="revolute">
-    <parent link="r_index_2"/>
-    <child link="r_index_3"/>
-    <origin xyz="0 0 -0.025" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
-    <mimic joint="r_index_flex2" multiplier="0.6666666667" offset="0"/>
-  </joint>
-  <link name="r_middle_0">
-  </link>
-  <joint name="r_middle_spread" type="revolute">
-    <parent link="r_palm"/>
-    <child link="r_middle_0"/>
-    <origin xyz="0 -0.01 -0.105" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.2617993878" upper="0.2617993878" effort="100" velocity="1"/>
-  </joint>
-  <link name="r_middle_1">
-    <collision><origin xyz="0 0 -0.025" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.05"/></geometry></collision>
-  </link>
-  <joint name="r_middle_flex1" type="revolute">
-    <parent link="r_middle_0"/>
-    <child link="r_middle_1"/>
-    <origin xyz="0 0 -0" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
-  </joint>
-  <link name="r_middle_2">
-    <collision><origin xyz="0 0 -0.015" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.03"/></geometry></collision>
-  </link>
-  <joint name="r_middle_flex2" type="revolute">
-    <parent link="r_middle_1"/>
-    <child link="r_middle_2"/>
-    <origin xyz="0 0 -0.05" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.919862177" effort="100" velocity="1"/>
-    <mimic joint="r_middle_flex1" multiplier="1" offset="0"/>
-  </joint>
-  <link name="r_middle_3">
-    <collision><origin xyz="0 0 -0.011" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.022"/></geometry></collision>
-  </link>
-  <joint name="r_middle_flex3" type="revolute">
-    <parent link="r_middle_2"/>
-    <child link="r_middle_3"/>
-    <origin xyz="0 0 -0.03" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
-    <mimic joint="r_middle_flex2" multiplier="0.6666666667" offset="0"/>
-  </joint>
-  <link name="r_ring_0">
-  </link>
-  <joint name="r_ring_spread" type="revolute">
-    <parent link="r_palm"/>
-    <child link="r_ring_0"/>
-    <origin xyz="0 0.01 -0.1" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.2617993878" upper="0.2617993878" effort="100" velocity="1"/>
-  </joint>
-  <link name="r_ring_1">
-    <collision><origin xyz="0 0 -0.0225" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.045"/></geometry></collision>
-  </link>
-  <joint name="r_ring_flex1" type="revolute">
-    <parent link="r_ring_0"/>
-    <child link="r_ring_1"/>
-    <origin xyz="0 0 -0" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
-  </joint>
-  <link name="r_ring_2">
-    <collision><origin xyz="0 0 -0.014" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.028"/></geometry></collision>
-  </link>
-  <joint name="r_ring_flex2" type="revolute">
-    <parent link="r_ring_1"/>
-    <child link="r_ring_2"/>
-    <origin xyz="0 0 -0.045" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.919862177" effort="100" velocity="1"/>
-    <mimic joint="r_ring_flex1" multiplier="1" offset="0"/>
-  </joint>
-  <link name="r_ring_3">
-    <collision><origin xyz="0 0 -0.01" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.02"/></geometry></collision>
-  </link>
-  <joint name="r_ring_flex3" type="revolute">
-    <parent link="r_ring_2"/>
-    <child link="r_ring_3"/>
-    <origin xyz="0 0 -0.028" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
-    <mimic joint="r_ring_flex2" multiplier="0.6666666667" offset="0"/>
-  </joint>
-  <link name="r_little_0">
-  </link>
-  <joint name="r_little_spread" type="revolute">
-    <parent link="r_palm"/>
-    <child link="r_little_0"/>
-    <origin xyz="0 0.03 -0.092" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.2617993878" upper="0.2617993878" effort="100" velocity="1"/>
-  </joint>
-  <link name="r_little_1">
-    <collision><origin xyz="0 0 -0.0175" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.035"/></geometry></collision>
-  </link>
-  <joint name="r_little_flex1" type="revolute">
-    <parent link="r_little_0"/>
-    <child link="r_little_1"/>
-    <origin xyz="0 0 -0" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
-  </joint>
-  <link name="r_little_2">
-    <collision><origin xyz="0 0 -0.01" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.02"/></geometry></collision>
-  </link>
-  <joint name="r_little_flex2" type="revolute">
-    <parent link="r_little_1"/>
-    <child link="r_little_2"/>
-    <origin xyz="0 0 -0.035" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.919862177" effort="100" velocity="1"/>
-    <mimic joint="r_little_flex1" multiplier="1" offset="0"/>
-  </joint>
-  <link name="r_little_3">
-    <collision><origin xyz="0 0 -0.009" rpy="0 0 0"/><geometry><box size="0.018 0.016 0.018"/></geometry></collision>
-  </link>
-  <joint name="r_little_flex3" type="revolute">
-    <parent link="r_little_2"/>
-    <child link="r_little_3"/>
-    <origin xyz="0 0 -0.02" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
-    <mimic joint="r_little_flex2" multiplier="0.6666666667" offset="0"/>
-  </joint>
-  <link name="r_thumb_0">
-  </link>
-  <joint name="r_thumb_spread" type="revolute">
-    <parent link="r_palm"/>
-    <child link="r_thumb_0"/>
-    <origin xyz="0.015 -0.04 -0.03" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="0" upper="1.047197551" effort="100" velocity="1"/>
+  <joint name="r_palm_mount" type="fixed">
+    <parent link="r_hand"/>
+    <child link="r_palm"/>
+    <origin xyz="0 0 -0.1" rpy="3.141592654 0 0"/>
   </joint>
   <link name="r_thumb_1">
-    <collision><origin xyz="0 0 -0.02" rpy="0 0 0"/><geometry><box size="0.02 0.02 0.04"/></geometry></collision>
+    <collision><origin xyz="0 0 0.02" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.04"/></geometry></collision>
   </link>
   <joint name="r_thumb_flex1" type="revolute">
-    <parent link="r_thumb_0"/>
+    <parent link="r_palm"/>
     <child link="r_thumb_1"/>
-    <origin xyz="0 0 -0" rpy="0 -0.5 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
+    <origin xyz="0 -0.04 0" rpy="0 0 0"/>
+    <axis xyz="-1 0 0"/>
+    <limit lower="-0.5" upper="1.6" effort="100" velocity="1"/>
   </joint>
   <link name="r_thumb_2">
-    <collision><origin xyz="0 0 -0.016" rpy="0 0 0"/><geometry><box size="0.02 0.02 0.032"/></geometry></collision>
+    <collision><origin xyz="0 0 0.016" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.032"/></geometry></collision>
   </link>
   <joint name="r_thumb_flex2" type="revolute">
     <parent link="r_thumb_1"/>
     <child link="r_thumb_2"/>
-    <origin xyz="0 0 -0.04" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
+    <origin xyz="0 0 0.04" rpy="0 0 0"/>
+    <axis xyz="-1 0 0"/>
+    <limit lower="-0.5" upper="1.6" effort="100" velocity="1"/>
     <mimic joint="r_thumb_flex1" multiplier="1" offset="0"/>
   </joint>
   <link name="r_thumb_3">
-    <collision><origin xyz="0 0 -0.0125" rpy="0 0 0"/><geometry><box size="0.02 0.02 0.025"/></geometry></collision>
+    <collision><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.025"/></geometry></collision>
+    <collision><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><sphere radius="0.008"/></geometry></collision>
   </link>
   <joint name="r_thumb_flex3" type="revolute">
     <parent link="r_thumb_2"/>
     <child link="r_thumb_3"/>
-    <origin xyz="0 0 -0.032" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="100" velocity="1"/>
+    <origin xyz="0 0 0.032" rpy="0 0 0"/>
+    <axis xyz="-1 0 0"/>
+    <limit lower="-0.34" upper="1.07" effort="100" velocity="1"/>
     <mimic joint="r_thumb_flex2" multiplier="0.6666666667" offset="0"/>
+  </joint>
+  <link name="r_index_1">
+    <collision><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.045"/></geometry></collision>
+  </link>
+  <joint name="r_index_flex1" type="revolute">
+    <parent link="r_palm"/>
+    <child link="r_index_1"/>
+    <origin xyz="0.015 0.04 0" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-0.5" upper="1.6" effort="100" velocity="1"/>
+  </joint>
+  <link name="r_index_2">
+    <collision><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.025"/></geometry></collision>
+  </link>
+  <joint name="r_index_flex2" type="revolute">
+    <parent link="r_index_1"/>
+    <child link="r_index_2"/>
+    <origin xyz="0 0 0.045" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-0.5" upper="1.6" effort="100" velocity="1"/>
+    <mimic joint="r_index_flex1" multiplier="1" offset="0"/>
+  </joint>
+  <link name="r_index_3">
+    <collision><origin xyz="0 0 0.01" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.02"/></geometry></collision>
+    <collision><origin xyz="0 0 0.02" rpy="0 0 0"/><geometry><sphere radius="0.008"/></geometry></collision>
+  </link>
+  <joint name="r_index_flex3" type="revolute">
+    <parent link="r_index_2"/>
+    <child link="r_index_3"/>
+    <origin xyz="0 0 0.025" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-0.34" upper="1.07" effort="100" velocity="1"/>
+    <mimic joint="r_index_flex2" multiplier="0.6666666667" offset="0"/>
+  </joint>
+  <link name="r_middle_1">
+    <collision><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.05"/></geometry></collision>
+  </link>
+  <joint name="r_middle_flex1" type="revolute">
+    <parent link="r_palm"/>
+    <child link="r_middle_1"/>
+    <origin xyz="-0.015 0.04 0" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-0.5" upper="1.6" effort="100" velocity="1"/>
+  </joint>
+  <link name="r_middle_2">
+    <collision><origin xyz="0 0 0.015" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.03"/></geometry></collision>
+  </link>
+  <joint name="r_middle_flex2" type="revolute">
+    <parent link="r_middle_1"/>
+    <child link="r_middle_2"/>
+    <origin xyz="0 0 0.05" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-0.5" upper="1.6" effort="100" velocity="1"/>
+    <mimic joint="r_middle_flex1" multiplier="1" offset="0"/>
+  </joint>
+  <link name="r_middle_3">
+    <collision><origin xyz="0 0 0.011" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.022"/></geometry></collision>
+    <collision><origin xyz="0 0 0.022" rpy="0 0 0"/><geometry><sphere radius="0.008"/></geometry></collision>
+  </link>
+  <joint name="r_middle_flex3" type="revolute">
+    <parent link="r_middle_2"/>
+    <child link="r_middle_3"/>
+    <origin xyz="0 0 0.03" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-0.34" upper="1.07" effort="100" velocity="1"/>
+    <mimic joint="r_middle_flex2" multiplier="0.6666666667" offset="0"/>
   </joint>
 </robot>

@@ -212,9 +212,11 @@ TEST(ReachTest, HumanUsesNumericIk) {
   const auto human = LoadBundled("human");
   RobotData data(*human);
   Rng rng(4);
-  const Eigen::Vector3d p_WO(1.0, 0.0, 1.0);
+  const Eigen::Vector3d p_WO(1.0, 0.0, 1.1);
   Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
   X_WT.translation() = p_WO;
+  // Hand level, fingers (the tool's Z, thesis 3.7.1 hand model) pointing forward along +x.
+  X_WT.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
   ReachOptions opt;
   opt.numeric.max_restarts = 5;
   const ReachResult r = FindReachingConfiguration(*human, nullptr, X_WT, p_WO, human->NeutralConfiguration(), data, rng, opt);

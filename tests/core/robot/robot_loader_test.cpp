@@ -65,7 +65,7 @@ TEST(RobotLoaderTest, HumanHandMimicChainsComposeTheThesisCouplings) {
   const auto human = LoadBundled("human");
   EXPECT_EQ(human->description().base.type, BaseType::kHolonomic);
   const auto& hand = std::get<HumanHandParams>(human->description().end_effector.params);
-  EXPECT_EQ(hand.fingers.size(), 5u);
+  EXPECT_EQ(hand.fingers.size(), 3u);  // thumb, index, middle (thesis 3.7.1)
   // theta4 = 2/3 theta3 = 2/3 tau theta2: flex3 mimics flex1 through flex2.
   const Joint& j = human->joints()[static_cast<std::size_t>(*human->FindJoint("r_index_flex3"))];
   EXPECT_EQ(j.mimic_q_index, *human->FindQ("r_index_flex1"));
