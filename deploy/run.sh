@@ -6,7 +6,9 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${IMAP_BUILD_DIR:-$ROOT/build}"
 IMAP_BUILD_TYPE=Release "$ROOT/deploy/build.sh" "$BUILD_DIR"
 if [ -x "$BUILD_DIR/server/imapd" ]; then
-  exec "$BUILD_DIR/server/imapd" --models-root "$ROOT/deploy/models" "$@"
+  # Warm roadmaps and self-collision matrices persist in the cache folder between runs.
+  exec "$BUILD_DIR/server/imapd" --models-root "$ROOT/deploy/models" \
+    --cache-dir "${IMAP_CACHE_DIR:-$BUILD_DIR/cache}" "$@"
 else
   exec "$BUILD_DIR/clients/examples/imap_demo" "$@"
 fi

@@ -91,6 +91,9 @@ std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--token", c.token, "Shared secret every request must carry as \"auth\" (required off loopback)");
   app.add_option("--log-level", c.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+  app.add_option("--roadmap", c.roadmap, "Warm roadmap per robot of a loaded scene (PlanPath)")
+      ->check(CLI::IsMember({"visibility_prm", "prm", "none"}))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
     auto [host, port] = ParseListenAddress(listen);

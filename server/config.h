@@ -38,6 +38,8 @@ struct ServerConfig {
   int shutdown_grace_ms = 10000;         ///< SIGTERM: time given to in-flight requests [ms]
   std::string token;                     ///< when set, every request must carry "auth"
   std::string log_level = "info";        ///< trace|debug|info|warn|error|off
+  /// Warm roadmap per robot of a loaded scene: "visibility_prm", "prm" or "none".
+  std::string roadmap = "visibility_prm";
 };
 
 /// The source tree's deploy/models (compile definition), the default models root.

@@ -6,6 +6,7 @@
 
 #include "core/scene/scene_file.h"
 #include "core/scene/scene_model.h"
+#include "server/roadmaps.h"
 
 namespace imap::server {
 
@@ -17,13 +18,23 @@ scene::SceneLoadOptions Options(const ServerConfig& config) {
   return options;
 }
 
-std::shared_ptr<const LoadedScene> Summarize(std::shared_ptr<const scene::SceneModel> model, std::string source) {
+RoadmapConfig Roadmaps(const ServerConfig& config) {
+  RoadmapConfig r;
+  r.enabled = config.roadmap != "none";
+  r.options.kind = config.roadmap == "prm" ? planning::RoadmapKind::kPrm : planning::RoadmapKind::kVisibilityPrm;
+  if (!config.cache_dir.empty()) r.cache_dir = config.cache_dir / "roadmaps";
+  return r;
+}
+
+std::shared_ptr<const LoadedScene> Summarize(std::shared_ptr<const scene::SceneModel> model, std::string source,
+                                             const ServerConfig& config) {
   auto out = std::make_shared<LoadedScene>();
   out->name = model->name();
   out->source = std::move(source);
   for (const auto& r : model->robots()) out->robots.push_back(r.name);
   for (const auto& o : model->objects()) out->objects.push_back(o.name);
   for (const auto& s : model->supports()) out->supports.push_back(s.name);
+  out->roadmaps = std::make_shared<SceneRoadmaps>(model, Roadmaps(config));
   out->model = std::move(model);
   return out;
 }
@@ -31,12 +42,12 @@ std::shared_ptr<const LoadedScene> Summarize(std::shared_ptr<const scene::SceneM
 }  // namespace
 
 std::shared_ptr<const LoadedScene> LoadSceneFile(const std::filesystem::path& file, const ServerConfig& config) {
-  return Summarize(scene::LoadScene(file, config.models_root, Options(config)), file.string());
+  return Summarize(scene::LoadScene(file, config.models_root, Options(config)), file.string(), config);
 }
 
 std::shared_ptr<const LoadedScene> LoadSceneDocument(const nlohmann::json& doc, const std::string& source,
                                                      const ServerConfig& config) {
-  return Summarize(scene::LoadSceneFromJson(doc, source, config.models_root, Options(config)), source);
+  return Summarize(scene::LoadSceneFromJson(doc, source, config.models_root, Options(config)), source, config);
 }
 
 void LoadStartupScene(ServerState& state) {

@@ -18,6 +18,7 @@ class SceneModel;
 
 namespace imap::server {
 
+class SceneRoadmaps;
 class WorkerPool;
 class Dispatcher;
 
@@ -29,6 +30,8 @@ struct LoadedScene {
   std::vector<std::string> robots;
   std::vector<std::string> objects;
   std::vector<std::string> supports;
+  /// Warm roadmaps of its robots, built in the background (server/roadmaps.h); thread-safe.
+  std::shared_ptr<SceneRoadmaps> roadmaps;
 };
 
 /// Shared, thread-safe server services.

@@ -15,6 +15,7 @@ imap_add_test_area(robot core/robot LIBS imap::robot)
 imap_add_test_area(scene core/scene LIBS imap::scene)
 imap_add_test_area(grasp core/grasp LIBS imap::grasp)
 imap_add_test_area(decomposition core/decomposition LIBS imap::decomposition)
+imap_add_test_area(planning core/planning LIBS imap::planning imap::grasp)
 
 if(IMAP_BUILD_BENCHMARKS)
   add_subdirectory(bench)

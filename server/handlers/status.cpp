@@ -2,6 +2,7 @@
 #include "protocol/params.h"
 #include "protocol/version.h"
 #include "server/dispatcher.h"
+#include "server/roadmaps.h"
 #include "server/server_state.h"
 #include "server/worker_pool.h"
 
@@ -12,9 +13,26 @@ nlohmann::json HandleStatus(RequestContext& ctx) {
   const ServerState& s = ctx.server;
   nlohmann::json scene{{"name", nullptr}, {"robots", nlohmann::json::array()},
                        {"objects", nlohmann::json::array()}, {"supports", nlohmann::json::array()}};
+  nlohmann::json roadmaps = nlohmann::json::array();
   if (const auto loaded = s.scene()) {
     scene = {{"name", loaded->name}, {"source", loaded->source}, {"robots", loaded->robots},
              {"objects", loaded->objects}, {"supports", loaded->supports}};
+    if (loaded->roadmaps) {
+      for (const SceneRoadmaps::Entry& e : loaded->roadmaps->Status()) {
+        roadmaps.push_back({{"robot", e.robot},
+                            {"state", e.state},
+                            {"progress", e.progress},
+                            {"source", e.source},
+                            {"message", e.message},
+                            {"seconds", e.seconds},
+                            {"nodes", e.stats.nodes},
+                            {"edges", e.stats.edges},
+                            {"components", e.stats.components},
+                            {"guards", e.stats.guards},
+                            {"revalidated_edges", e.stats.revalidated_edges},
+                            {"invalidated_edges", e.stats.invalidated_edges}});
+      }
+    }
   }
   return {
       {"version", protocol::kSoftwareVersion},
@@ -26,8 +44,7 @@ nlohmann::json HandleStatus(RequestContext& ctx) {
       {"requests", {{"in_flight", s.requests_in_flight.load()}, {"total", s.requests_total.load()}}},
       {"methods", s.dispatcher().methods()},
       {"scene", std::move(scene)},
-      // Warm roadmaps arrive with core/planning; until then there are none.
-      {"roadmaps", nlohmann::json::array()},
+      {"roadmaps", std::move(roadmaps)},
   };
 }
 

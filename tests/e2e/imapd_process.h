@@ -3,6 +3,7 @@
 /// Test helper: runs imapd as a child process on an ephemeral port (parses the
 /// "listening on HOST:PORT" log line), collects its stderr log, stops it with a signal.
 
+#include <algorithm>
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -32,6 +33,10 @@ class ImapdProcess {
     int fds[2];
     if (pipe(fds) != 0) throw std::runtime_error("pipe failed");
     std::vector<std::string> argv_s = {ImapdPath(), "--listen", "127.0.0.1:0"};
+    // Warm roadmaps cost seconds of CPU per server start: only the tests that ask get them.
+    if (std::find(args.begin(), args.end(), "--roadmap") == args.end()) {
+      argv_s.insert(argv_s.end(), {"--roadmap", "none"});
+    }
     argv_s.insert(argv_s.end(), args.begin(), args.end());
     std::vector<char*> argv;  // built before fork: the child only calls async-signal-safe functions
     for (auto& s : argv_s) argv.push_back(s.data());

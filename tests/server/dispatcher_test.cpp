@@ -81,10 +81,10 @@ TEST_F(DispatcherTest, DuplicateRegistrationAndUnknownMethod) {
 TEST(RegisteredMethodsTest, OnlyImplementedMethodsAreOffered) {
   Dispatcher d;
   RegisterMethods(d);
-  for (const char* m : {"Status", "Cancel", "Inspect", "Scenes", "LoadScene", "GraspPlan", "Decompose"}) {
+  for (const char* m : {"Status", "Cancel", "Inspect", "Scenes", "LoadScene", "GraspPlan", "Decompose", "PlanPath"}) {
     EXPECT_NE(d.Find(m), nullptr) << m;
   }
-  for (const char* m : {"PlanPath", "PickPlace", "HandOver"}) EXPECT_EQ(d.Find(m), nullptr) << m;
+  for (const char* m : {"PickPlace", "HandOver"}) EXPECT_EQ(d.Find(m), nullptr) << m;
 }
 
 }  // namespace

@@ -1,0 +1,249 @@
+#include "core/planning/roadmap_graph.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+#include <queue>
+
+#include "core/common/check.h"
+
+namespace imap::planning {
+
+namespace ob = ompl::base;
+
+RoadmapGraph::RoadmapGraph(const RobotSpace& space) : space_(space) {}
+
+RoadmapGraph::~RoadmapGraph() { Clear(); }
+
+void RoadmapGraph::Clear() {
+  for (ob::State* s : states_) space_.space()->freeState(s);
+  states_.clear();
+  guard_.clear();
+  edges_.clear();
+  adjacency_.clear();
+  parent_.clear();
+  size_.clear();
+  num_components_ = 0;
+}
+
+void RoadmapGraph::Truncate(int num_nodes, int num_edges) {
+  IMAP_DEMAND(num_nodes >= 0 && num_nodes <= this->num_nodes() && num_edges >= 0 && num_edges <= this->num_edges());
+  for (std::size_t i = static_cast<std::size_t>(num_nodes); i < states_.size(); ++i) space_.space()->freeState(states_[i]);
+  states_.resize(static_cast<std::size_t>(num_nodes));
+  guard_.resize(static_cast<std::size_t>(num_nodes));
+  edges_.resize(static_cast<std::size_t>(num_edges));
+  adjacency_.assign(static_cast<std::size_t>(num_nodes), {});
+  parent_.resize(static_cast<std::size_t>(num_nodes));
+  size_.assign(static_cast<std::size_t>(num_nodes), 1);
+  for (int i = 0; i < num_nodes; ++i) parent_[static_cast<std::size_t>(i)] = i;
+  num_components_ = num_nodes;
+  std::vector<Edge> edges;
+  edges.swap(edges_);
+  for (const Edge& e : edges) {
+    IMAP_DEMAND(e.a < num_nodes && e.b < num_nodes);
+    AddEdge(e.a, e.b);
+  }
+}
+
+int RoadmapGraph::FindEdge(int a, int b) const {
+  for (const auto& [v, e] : adjacency_[static_cast<std::size_t>(a)])
+    if (v == b) return e;
+  return -1;
+}
+
+int RoadmapGraph::AddNode(const ob::State* state, bool guard) {
+  ob::State* s = space_.space()->allocState();
+  space_.space()->copyState(s, state);
+  states_.push_back(s);
+  guard_.push_back(guard ? 1 : 0);
+  adjacency_.emplace_back();
+  parent_.push_back(num_nodes() - 1);
+  size_.push_back(1);
+  ++num_components_;
+  return num_nodes() - 1;
+}
+
+int RoadmapGraph::AddEdge(int a, int b) {
+  IMAP_DEMAND(a >= 0 && b >= 0 && a < num_nodes() && b < num_nodes() && a != b);
+  const int e = num_edges();
+  edges_.push_back({a, b, space_.space()->distance(state(a), state(b))});
+  adjacency_[static_cast<std::size_t>(a)].emplace_back(b, e);
+  adjacency_[static_cast<std::size_t>(b)].emplace_back(a, e);
+  int ra = Component(a), rb = Component(b);
+  if (ra != rb) {
+    if (size_[static_cast<std::size_t>(ra)] < size_[static_cast<std::size_t>(rb)]) std::swap(ra, rb);
+    parent_[static_cast<std::size_t>(rb)] = ra;
+    size_[static_cast<std::size_t>(ra)] += size_[static_cast<std::size_t>(rb)];
+    --num_components_;
+  }
+  return e;
+}
+
+int RoadmapGraph::Component(int i) const {
+  while (parent_[static_cast<std::size_t>(i)] != i) i = parent_[static_cast<std::size_t>(i)];
+  return i;
+}
+
+int RoadmapGraph::num_guards() const {
+  return static_cast<int>(std::count(guard_.begin(), guard_.end(), 1));
+}
+
+void RoadmapGraph::FindNearest(const ob::State* s, int k, std::vector<int>& out,
+                               std::vector<std::pair<double, int>>& scratch) const {
+  scratch.clear();
+  for (int i = 0; i < num_nodes(); ++i) scratch.emplace_back(space_.space()->distance(s, state(i)), i);
+  const std::size_t m = std::min<std::size_t>(static_cast<std::size_t>(std::max(k, 0)), scratch.size());
+  std::partial_sort(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(m), scratch.end());
+  out.clear();
+  for (std::size_t j = 0; j < m; ++j) out.push_back(scratch[j].second);
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// Samples until a valid state is found or `stop` fires; false when stopped.
+bool SampleValid(ob::StateSampler& sampler, const RobotValidity& validity, ob::State* q, GrowStats& stats,
+                 const StopTest& stop) {
+  while (!(stop && stop())) {
+    sampler.sampleUniform(q);
+    ++stats.samples;
+    if (validity.IsValid(q)) return true;
+    ++stats.invalid_samples;
+  }
+  return false;
+}
+
+double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+}  // namespace
+
+GrowStats GrowPrm(RoadmapGraph& graph, const RobotValidity& validity, ob::StateSampler& sampler,
+                  const PrmParams& params, const StopTest& stop, const ProgressCallback& progress) {
+  IMAP_CHECK_ARG(params.max_nodes >= 1, fmt::format("PrmParams.max_nodes must be >= 1, got {}", params.max_nodes));
+  IMAP_CHECK_ARG(params.k_neighbours >= 1,
+                 fmt::format("PrmParams.k_neighbours must be >= 1, got {}", params.k_neighbours));
+  const auto t0 = Clock::now();
+  GrowStats stats;
+  const ob::StateSpacePtr& space = graph.space().space();
+  ob::State* q = space->allocState();
+  std::vector<int> near;
+  std::vector<std::pair<double, int>> scratch;
+  const int start_nodes = graph.num_nodes();
+  const int target = std::max(params.max_nodes, start_nodes);
+  while (graph.num_nodes() < target) {
+    if (!SampleValid(sampler, validity, q, stats, stop)) {
+      stats.stopped = true;
+      break;
+    }
+    graph.FindNearest(q, params.k_neighbours, near, scratch);
+    const int n = graph.AddNode(q);
+    for (int m : near) {
+      if (!params.connect_same_component && graph.Component(m) == graph.Component(n)) continue;
+      ++stats.motion_checks;
+      if (validity.CheckMotion(graph.state(m), graph.state(n))) graph.AddEdge(m, n);
+    }
+    if (progress) progress(static_cast<double>(graph.num_nodes() - start_nodes) / (target - start_nodes), graph);
+  }
+  space->freeState(q);
+  stats.seconds = Seconds(t0);
+  return stats;
+}
+
+GrowStats GrowVisibilityPrm(RoadmapGraph& graph, const RobotValidity& validity, ob::StateSampler& sampler,
+                            const VisPrmParams& params, const StopTest& stop, const ProgressCallback& progress) {
+  IMAP_CHECK_ARG(params.max_failures >= 1,
+                 fmt::format("VisPrmParams.max_failures must be >= 1, got {}", params.max_failures));
+  IMAP_CHECK_ARG(params.max_nodes >= 1, fmt::format("VisPrmParams.max_nodes must be >= 1, got {}", params.max_nodes));
+  const auto t0 = Clock::now();
+  GrowStats stats;
+  const ob::StateSpacePtr& space = graph.space().space();
+  ob::State* q = space->allocState();
+  std::vector<int> order;
+  std::vector<std::pair<double, int>> scratch;
+  // One visible guard per component: (component representative, guard).
+  std::vector<std::pair<int, int>> visible;
+  int ntry = 0;
+  while (ntry < params.max_failures && graph.num_nodes() < params.max_nodes) {
+    if (!SampleValid(sampler, validity, q, stats, stop)) {
+      stats.stopped = true;
+      break;
+    }
+    // Guards nearest first: the first visible guard of a component is found sooner.
+    graph.FindNearest(q, graph.num_nodes(), order, scratch);
+    visible.clear();
+    for (int g : order) {
+      if (!graph.is_guard(g)) continue;
+      const int comp = graph.Component(g);
+      if (std::any_of(visible.begin(), visible.end(), [comp](const auto& v) { return v.first == comp; })) continue;
+      ++stats.motion_checks;
+      if (validity.CheckMotion(q, graph.state(g))) visible.emplace_back(comp, g);
+    }
+    if (visible.empty()) {
+      graph.AddNode(q, /*guard=*/true);  // q sees no guard: a new guard
+      ntry = 0;
+    } else if (visible.size() >= 2) {
+      const int c = graph.AddNode(q, /*guard=*/false);  // connector: merges the components it sees
+      for (const auto& v : visible) graph.AddEdge(c, v.second);
+      ++ntry;
+    } else {
+      ++stats.rejected;  // seen by one component only: adds nothing to coverage or connectivity
+      ++ntry;
+    }
+    if (progress) progress(static_cast<double>(ntry) / params.max_failures, graph);
+  }
+  // Useful cycles: direct edges between nearby nodes that see each other (never two guards:
+  // they do not, by construction).
+  const int nodes = graph.num_nodes();
+  for (int a = 0; a < nodes && params.cycle_neighbours > 0 && !(stop && stop()); ++a) {
+    graph.FindNearest(graph.state(a), params.cycle_neighbours + 1, order, scratch);
+    for (int b : order) {
+      if (b <= a || (graph.is_guard(a) && graph.is_guard(b)) || graph.FindEdge(a, b) >= 0) continue;
+      ++stats.motion_checks;
+      if (validity.CheckMotion(graph.state(a), graph.state(b))) graph.AddEdge(a, b);
+    }
+  }
+  space->freeState(q);
+  stats.seconds = Seconds(t0);
+  return stats;
+}
+
+std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked) {
+  const int n = graph.num_nodes();
+  IMAP_DEMAND(from >= 0 && from < n && to >= 0 && to < n);
+  if (graph.Component(from) != graph.Component(to)) return {};
+  const ob::StateSpacePtr& space = graph.space().space();
+  std::vector<double> g(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
+  std::vector<int> prev(static_cast<std::size_t>(n), -1);
+  std::vector<char> closed(static_cast<std::size_t>(n), 0);
+  using Item = std::pair<double, int>;  // (f = g + h, node)
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  g[static_cast<std::size_t>(from)] = 0.0;
+  open.emplace(space->distance(graph.state(from), graph.state(to)), from);
+  while (!open.empty()) {
+    const int u = open.top().second;
+    open.pop();
+    if (closed[static_cast<std::size_t>(u)]) continue;
+    closed[static_cast<std::size_t>(u)] = 1;
+    if (u == to) break;
+    for (const auto& [v, e] : graph.neighbours(u)) {
+      if (closed[static_cast<std::size_t>(v)]) continue;
+      if (blocked != nullptr && (*blocked)[static_cast<std::size_t>(e)]) continue;
+      const double gv = g[static_cast<std::size_t>(u)] + graph.edge(e).length;
+      if (gv < g[static_cast<std::size_t>(v)]) {
+        g[static_cast<std::size_t>(v)] = gv;
+        prev[static_cast<std::size_t>(v)] = u;
+        open.emplace(gv + space->distance(graph.state(v), graph.state(to)), v);
+      }
+    }
+  }
+  if (!closed[static_cast<std::size_t>(to)]) return {};
+  std::vector<int> path;
+  for (int v = to; v != -1; v = prev[static_cast<std::size_t>(v)]) path.push_back(v);
+  std::reverse(path.begin(), path.end());
+  return path;
+}
+
+}  // namespace imap::planning

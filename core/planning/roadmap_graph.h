@@ -1,0 +1,125 @@
+#pragma once
+/// @file
+/// A roadmap graph over a RobotSpace and its two constructions (thesis 1.1.2):
+///   - GrowPrm, algorithm 1 (basic PRM, Kavraki 96): every collision-free sample is a node,
+///     connected to its k nearest neighbours lying in other components;
+///   - GrowVisibilityPrm, algorithm 2 (Visibility-PRM, Nissoux 99 / Simeon 2000): only guards
+///     (samples seeing no guard) and connectors (samples seeing guards of two or more
+///     components) are kept; stops after M consecutive samples added no guard, so the
+///     visibility regions of the guards cover probably more than 1 - 1/M of CS_free.
+/// Both are deterministic for a sampler seed (single-threaded, no time-based switching).
+
+#include <functional>
+#include <ompl/base/State.h>
+#include <ompl/base/StateSampler.h>
+#include <vector>
+
+#include "core/planning/robot_space.h"
+#include "core/planning/validity.h"
+
+namespace imap::planning {
+
+/// An undirected graph of states with connected components (union-find).
+class RoadmapGraph {
+ public:
+  /// `space` must outlive the graph.
+  explicit RoadmapGraph(const RobotSpace& space);
+  ~RoadmapGraph();
+  RoadmapGraph(const RoadmapGraph&) = delete;
+  RoadmapGraph& operator=(const RoadmapGraph&) = delete;
+
+  /// One edge; `length` in the space's metric.
+  struct Edge {
+    int a = -1;
+    int b = -1;
+    double length = 0.0;
+  };
+
+  const RobotSpace& space() const { return space_; }
+  /// Adds a copy of `state`; `guard` marks Visibility-PRM guards. Returns its index.
+  int AddNode(const ompl::base::State* state, bool guard = false);
+  /// Adds the edge a - b (lengths from the space's distance) and merges the components.
+  int AddEdge(int a, int b);
+  /// Removes every node and edge.
+  void Clear();
+  /// Removes the nodes >= num_nodes and edges >= num_edges added last (edges must not join a
+  /// kept node to a removed one unless removed too); components are recomputed. O(V + E).
+  void Truncate(int num_nodes, int num_edges);
+  /// Index of the edge joining a and b, or -1 (scans a's neighbours).
+  int FindEdge(int a, int b) const;
+
+  int num_nodes() const { return static_cast<int>(states_.size()); }
+  int num_edges() const { return static_cast<int>(edges_.size()); }
+  int num_components() const { return num_components_; }
+  int num_guards() const;
+  const ompl::base::State* state(int i) const { return states_[static_cast<std::size_t>(i)]; }
+  bool is_guard(int i) const { return guard_[static_cast<std::size_t>(i)] != 0; }
+  const Edge& edge(int e) const { return edges_[static_cast<std::size_t>(e)]; }
+  /// (neighbour, edge index) pairs of node i.
+  const std::vector<std::pair<int, int>>& neighbours(int i) const { return adjacency_[static_cast<std::size_t>(i)]; }
+  /// Representative of i's component (no path compression: safe for concurrent readers).
+  int Component(int i) const;
+  /// Up to k node indices nearest to `s` in the space's metric, nearest first (linear scan).
+  void FindNearest(const ompl::base::State* s, int k, std::vector<int>& out,
+                   std::vector<std::pair<double, int>>& scratch) const;
+
+ private:
+  const RobotSpace& space_;
+  std::vector<ompl::base::State*> states_;
+  std::vector<char> guard_;
+  std::vector<Edge> edges_;
+  std::vector<std::vector<std::pair<int, int>>> adjacency_;
+  std::vector<int> parent_;
+  std::vector<int> size_;
+  int num_components_ = 0;
+};
+
+/// Basic PRM parameters (algorithm 1).
+struct PrmParams {
+  int max_nodes = 300;      ///< stop condition nb_nodes < Max_nodes
+  int k_neighbours = 10;    ///< candidate neighbours N_q
+  /// Also connect neighbours already in q's component (cycles: shorter paths, slower build).
+  bool connect_same_component = false;
+};
+
+/// Visibility-PRM parameters (algorithm 2).
+struct VisPrmParams {
+  int max_failures = 100;  ///< M: consecutive samples that added no guard before stopping
+  int max_nodes = 2000;    ///< safety bound on guards + connectors
+  /// After the loop, each node tries direct edges to this many nearest nodes (the roadmap of
+  /// algorithm 2 is a forest; cycles give lazy re-validation alternatives when a movable
+  /// object blocks an edge — Nieuwenhuisen & Overmars 2004, "Useful cycles"). 0: pure alg. 2.
+  int cycle_neighbours = 6;
+};
+
+/// Polled once per sample; true stops a construction.
+using StopTest = std::function<bool()>;
+
+/// Progress of a construction: fraction in [0, 1] and the graph so far.
+using ProgressCallback = std::function<void(double fraction, const RoadmapGraph& graph)>;
+
+/// What a construction did.
+struct GrowStats {
+  int samples = 0;          ///< sampled configurations
+  int invalid_samples = 0;  ///< in collision
+  int rejected = 0;         ///< Visibility-PRM: valid samples neither guard nor connector
+  int motion_checks = 0;    ///< local paths checked
+  bool stopped = false;     ///< the stop token fired before the stop condition
+  double seconds = 0.0;
+};
+
+/// Grows `graph` by algorithm 1 until it has params.max_nodes nodes or `stop` fires.
+GrowStats GrowPrm(RoadmapGraph& graph, const RobotValidity& validity, ompl::base::StateSampler& sampler,
+                  const PrmParams& params, const StopTest& stop, const ProgressCallback& progress = {});
+
+/// Grows `graph` by algorithm 2 until M consecutive failures, max_nodes or `stop`.
+GrowStats GrowVisibilityPrm(RoadmapGraph& graph, const RobotValidity& validity, ompl::base::StateSampler& sampler,
+                            const VisPrmParams& params, const StopTest& stop,
+                            const ProgressCallback& progress = {});
+
+/// A* over `graph` from node `from` to node `to` (edge costs = lengths, heuristic = distance
+/// to `to`, admissible for a metric). Edges with (*blocked)[e] != 0 are skipped. Returns the
+/// node sequence from..to, or empty when not connected. Cost O((V + E) log V).
+std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked = nullptr);
+
+}  // namespace imap::planning

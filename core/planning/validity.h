@@ -1,0 +1,141 @@
+#pragma once
+/// @file
+/// State and motion validity for one scene robot (thesis 1.1.2: collision-free configurations
+/// and local paths). A state is valid when it is within bounds and the whole robot — links
+/// against each other, the environment, the movable objects, the other robots and through any
+/// attached object (2.3.1) — is collision-free, as selected by a scene::CollisionFilter.
+///
+/// Motion resolution is physical: a local path q(t) = interpolate(q1, q2, t) is checked at
+/// n + 1 evenly spaced configurations such that no point of the robot (attached objects
+/// included) moves more than `resolution` metres between two checks. The displacement of any
+/// robot point along the segment is bounded by
+///     D(q1, q2) = |dxy| + R_root |dyaw| + sum_k r_k |dq_k|
+/// where r_k is an upper bound on the distance of any point moved by entry k from its joint
+/// axis (the radius of the subtree beyond the joint, over all configurations) and 1 for
+/// prismatic entries; n = ceil(D / resolution).
+///
+/// Thread safety: IsValid / CheckMotion may run concurrently; each thread lazily gets its own
+/// scene::CollisionData and scratch states, reused across calls (no allocation after the first).
+
+#include <Eigen/Core>
+#include <atomic>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <ompl/base/MotionValidator.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/StateValidityChecker.h>
+#include <thread>
+#include <vector>
+
+#include "core/planning/robot_space.h"
+#include "core/scene/collision_checker.h"
+#include "core/scene/scene_model.h"
+
+namespace imap::planning {
+
+/// Filter for roadmaps built against the static environment: self and environment only.
+scene::CollisionFilter StaticFilter();
+/// Filter for what a static roadmap did not check: movable objects, other robots, attachments.
+scene::CollisionFilter DynamicFilter();
+
+/// Upper bound on the distance of any point of the robot from its root link's origin, over all
+/// configurations within limits [m] (the subtree radius of validity.h's bound).
+double CalcRobotRadius(const robot::RobotModel& model);
+/// Largest distance of a vertex of `mesh` from its frame's origin [m] (0 for null).
+double CalcMeshRadius(const geometry::Mesh* mesh);
+
+/// Validity of states and local paths of robot `robot` in `scene` at `state` (copied).
+class RobotValidity {
+ public:
+  /// `space` must outlive this object. Throws imap::InvalidArgument for a bad robot index, a
+  /// robot that does not match the space, or a resolution <= 0.
+  RobotValidity(std::shared_ptr<const scene::SceneModel> scene, scene::SceneState state, int robot,
+                const RobotSpace& space, const scene::CollisionFilter& filter, double resolution);
+  ~RobotValidity();
+  RobotValidity(const RobotValidity&) = delete;
+  RobotValidity& operator=(const RobotValidity&) = delete;
+
+  const scene::SceneModel& scene() const { return *scene_; }
+  const scene::SceneState& state() const { return state_; }
+  int robot() const { return robot_; }
+  const RobotSpace& space() const { return space_; }
+  const scene::CollisionFilter& filter() const { return filter_; }
+  /// Maximum displacement of any robot point between two checks of a local path [m].
+  double resolution() const { return resolution_; }
+  /// r_k per planned entry (state order) [m/rad or m/m]; the base x, y share one Euclidean term.
+  const std::vector<double>& radii() const { return radii_; }
+
+  /// True when the planned entries of `s` (others from the space's template) give a valid state.
+  bool IsValid(const ompl::base::State* s) const;
+  /// True when the full configuration q is valid (bounds and collision).
+  bool IsValidConfiguration(const Eigen::VectorXd& q) const;
+  /// Upper bound D(s1, s2) on the displacement of any robot point along the local path [m].
+  double CalcDisplacementBound(const ompl::base::State* s1, const ompl::base::State* s2) const;
+  /// Number of intervals the local path s1 -> s2 is checked with at `resolution` [m].
+  int CalcSteps(const ompl::base::State* s1, const ompl::base::State* s2, double resolution) const;
+  /// True when the local path s1 -> s2 is valid at `resolution` [m] (s1 assumed valid; s2 and
+  /// the intermediate states are checked, in bisection order). `resolution` <= 0: resolution().
+  bool CheckMotion(const ompl::base::State* s1, const ompl::base::State* s2, double resolution = 0.0) const;
+  /// As CheckMotion, in order from s1; on failure *last_valid_t is the fraction of the last
+  /// valid checked state (0 when s1 is the last valid one).
+  bool CheckMotionFrom(const ompl::base::State* s1, const ompl::base::State* s2, double* last_valid_t) const;
+
+  /// As IsValid / CheckMotion (at resolution()) with another filter (e.g. DynamicFilter() for
+  /// re-validating a static roadmap's edges), sharing this object's per-thread scratch.
+  bool IsValidWith(const ompl::base::State* s, const scene::CollisionFilter& filter) const;
+  bool CheckMotionWith(const ompl::base::State* s1, const ompl::base::State* s2,
+                       const scene::CollisionFilter& filter) const;
+
+  /// Number of collision queries run so far (all threads).
+  long num_checks() const { return checks_.load(std::memory_order_relaxed); }
+
+ private:
+  struct Scratch;
+  Scratch& scratch() const;
+  bool IsValidScratch(const ompl::base::State* s, Scratch& sc, const scene::CollisionFilter& filter) const;
+  bool CheckMotionImpl(const ompl::base::State* s1, const ompl::base::State* s2, double resolution,
+                       const scene::CollisionFilter& filter) const;
+
+  std::shared_ptr<const scene::SceneModel> scene_;
+  scene::SceneState state_;
+  int robot_;
+  const RobotSpace& space_;
+  scene::CollisionFilter filter_;
+  double resolution_;
+  std::vector<double> radii_;
+  double radius_yaw_ = 0.0;
+  std::uint64_t serial_;
+  mutable std::mutex mutex_;
+  mutable std::map<std::thread::id, std::unique_ptr<Scratch>> pool_;
+  mutable std::atomic<long> checks_{0};
+};
+
+/// OMPL adaptor: StateValidityChecker over a RobotValidity (which must outlive it).
+class StateValidity : public ompl::base::StateValidityChecker {
+ public:
+  StateValidity(const ompl::base::SpaceInformationPtr& si, const RobotValidity& validity)
+      : ompl::base::StateValidityChecker(si), validity_(validity) {}
+  bool isValid(const ompl::base::State* state) const override { return validity_.IsValid(state); }
+
+ private:
+  const RobotValidity& validity_;
+};
+
+/// OMPL adaptor: MotionValidator at the RobotValidity's physical resolution.
+class MotionValidity : public ompl::base::MotionValidator {
+ public:
+  MotionValidity(const ompl::base::SpaceInformationPtr& si, const RobotValidity& validity)
+      : ompl::base::MotionValidator(si), validity_(validity) {}
+  bool checkMotion(const ompl::base::State* s1, const ompl::base::State* s2) const override;
+  bool checkMotion(const ompl::base::State* s1, const ompl::base::State* s2,
+                   std::pair<ompl::base::State*, double>& last_valid) const override;
+
+ private:
+  const RobotValidity& validity_;
+};
+
+/// A SpaceInformation for `validity` with the two adaptors installed and set up.
+ompl::base::SpaceInformationPtr MakeSpaceInformation(const RobotValidity& validity);
+
+}  // namespace imap::planning

@@ -1,0 +1,185 @@
+// PlanPath: a collision-free path for one scene robot (core/planning/motion_planner.h) —
+// transit, transfer (an object attached at the start) or approach to a grasp configuration —
+// on the scene's warm roadmap (thesis 2.1.6) or with a single-query planner. Waypoints are full
+// configurations, by joint name order `joint_names`.
+#include <fmt/format.h>
+
+#include <chrono>
+
+#include "core/common/check.h"
+#include "core/planning/motion_planner.h"
+#include "core/robot/robot_model.h"
+#include "core/scene/collision_checker.h"
+#include "core/scene/scene_model.h"
+#include "protocol/error_codes.h"
+#include "protocol/params.h"
+#include "protocol/wire_types.h"
+#include "server/handlers/object_resolver.h"
+#include "server/request_context.h"
+#include "server/roadmaps.h"
+#include "server/rpc_error.h"
+#include "server/server_state.h"
+
+namespace imap::server::handlers {
+
+namespace {
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+/// {joint: value} over `defaults` (the robot's current configuration).
+Eigen::VectorXd ParseConfiguration(const json& j, const std::string& field, const robot::RobotModel& model,
+                                   const Eigen::VectorXd& defaults) {
+  const json& o = protocol::RequireObject(j, field);
+  std::vector<std::pair<std::string, double>> named;
+  for (auto it = o.begin(); it != o.end(); ++it) {
+    named.emplace_back(it.key(), protocol::GetNumber(it.value(), protocol::JoinField(field, it.key())));
+  }
+  try {
+    return robot::ConfigurationFromNamed(model, named, &defaults);
+  } catch (const InvalidArgument& e) {
+    throw protocol::ParamError(fmt::format("{}: {}", field, e.what()));
+  }
+}
+
+planning::PlannerType ParsePlanner(const std::string& s) {
+  if (s == "roadmap") return planning::PlannerType::kRoadmap;
+  if (s == "rrt_connect") return planning::PlannerType::kRrtConnect;
+  if (s == "rrt") return planning::PlannerType::kRrt;
+  if (s == "prm") return planning::PlannerType::kPrm;
+  if (s == "visibility_prm") return planning::PlannerType::kVisibilityPrm;
+  throw protocol::ParamError(fmt::format(
+      "params.planner must be \"roadmap\", \"rrt_connect\", \"rrt\", \"prm\" or \"visibility_prm\", got \"{}\"", s));
+}
+
+int FailureCode(planning::PlanStatus s) {
+  switch (s) {
+    case planning::PlanStatus::kInvalidStart: return protocol::kStartInCollision;
+    case planning::PlanStatus::kInvalidGoal: return protocol::kGoalInCollision;
+    case planning::PlanStatus::kTimeout: return protocol::kTimedOut;
+    case planning::PlanStatus::kCancelled: return protocol::kCancelled;
+    default: return protocol::kPlanningFailed;
+  }
+}
+
+}  // namespace
+
+json HandlePlanPath(RequestContext& ctx) {
+  const auto t0 = Clock::now();
+  const json& params = protocol::RequireObject(ctx.params, "params");
+  const auto loaded = ctx.server.scene();
+  if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
+  const std::shared_ptr<const scene::SceneModel>& model = loaded->model;
+  const std::string robot_name = protocol::GetString(protocol::RequireMember(params, "params", "robot"), "params.robot");
+  const auto robot = model->FindRobot(robot_name);
+  if (!robot) {
+    throw RpcError(protocol::kNotFound, fmt::format("params.robot: no robot '{}' in scene '{}'", robot_name, model->name()));
+  }
+  const robot::RobotModel& rm = model->robots()[static_cast<std::size_t>(*robot)].model();
+
+  // The world: the scene's start state, objects moved as asked.
+  auto state = std::make_shared<scene::SceneState>(*model);
+  if (const json* poses = protocol::FindMember(params, "object_poses")) {
+    const json& o = protocol::RequireObject(*poses, "params.object_poses");
+    for (auto it = o.begin(); it != o.end(); ++it) {
+      const auto obj = model->FindObject(it.key());
+      if (!obj) throw RpcError(protocol::kNotFound, fmt::format("params.object_poses: no object '{}'", it.key()));
+      state->X_WO[static_cast<std::size_t>(*obj)] =
+          ToIsometry(protocol::ParsePose(it.value(), protocol::JoinField("params.object_poses", it.key())));
+    }
+  }
+  const Eigen::VectorXd current = state->q[static_cast<std::size_t>(*robot)];
+  planning::PathRequest req;
+  req.scene = model;
+  req.robot = *robot;
+  req.start = params.contains("start") ? ParseConfiguration(params["start"], "params.start", rm, current) : current;
+  req.goal = ParseConfiguration(protocol::RequireMember(params, "params", "goal"), "params.goal", rm, req.start);
+  state->q[static_cast<std::size_t>(*robot)] = req.start;
+
+  // Transfer: the object rides with the robot from the start configuration (thesis 2.3.1).
+  std::string attached;
+  if (const json* at = protocol::FindMember(params, "attach")) {
+    const json& a = protocol::RequireObject(*at, "params.attach");
+    attached = protocol::GetString(protocol::RequireMember(a, "params.attach", "object"), "params.attach.object");
+    const auto obj = model->FindObject(attached);
+    if (!obj) throw RpcError(protocol::kNotFound, fmt::format("params.attach.object: no object '{}'", attached));
+    const std::string link =
+        protocol::GetStringOpt(a, "params.attach", "link").value_or(rm.description().tool.link);
+    try {
+      scene::AttachInPlace(*model, *state, *obj, *robot, link);
+    } catch (const InvalidArgument& e) {
+      throw protocol::ParamError(fmt::format("params.attach: {}", e.what()));
+    }
+  }
+  req.state = state;
+
+  const std::string planner = protocol::GetStringOpt(params, "params", "planner").value_or("roadmap");
+  req.planner = ParsePlanner(planner);
+  std::string roadmap_state = "none";
+  if (req.planner == planning::PlannerType::kRoadmap) {
+    req.roadmap = loaded->roadmaps ? loaded->roadmaps->Ready(*robot) : nullptr;
+    if (!req.roadmap) {
+      // Not ready (still building, disabled or failed): a cold RRT-Connect solve, said so.
+      req.planner = planning::PlannerType::kRrtConnect;
+      roadmap_state = "not_ready";
+    } else {
+      roadmap_state = "ready";
+    }
+  }
+  req.time_limit = protocol::GetPositiveNumberOr(params, "params", "time_limit", req.time_limit);
+  if (req.time_limit > 600.0) throw protocol::ParamError("params.time_limit must be <= 600 s");
+  req.resolution = protocol::GetPositiveNumberOr(params, "params", "resolution", req.resolution);
+  req.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(params, "params", "seed", 0, (1LL << 53), 1));
+  req.simplify = protocol::GetBoolOr(params, "params", "simplify", req.simplify);
+  req.stop = ctx.stop;
+
+  planning::PathResult res;
+  try {
+    if (const json* ap = protocol::FindMember(params, "approach")) {
+      const json& a = protocol::RequireObject(*ap, "params.approach");
+      planning::ApproachRequest areq;
+      areq.path = req;
+      areq.distance = protocol::GetNumberOr(a, "params.approach", "distance", areq.distance);
+      if (const json* d = protocol::FindMember(a, "direction")) {
+        const protocol::Vec3 v = protocol::ParseVec3(*d, "params.approach.direction");
+        areq.approach_T = Eigen::Vector3d(v[0], v[1], v[2]);
+      }
+      if (const auto obj = protocol::GetStringOpt(a, "params.approach", "object")) {
+        const auto o = model->FindObject(*obj);
+        if (!o) throw RpcError(protocol::kNotFound, fmt::format("params.approach.object: no object '{}'", *obj));
+        areq.object = *o;
+      }
+      res = planning::PlanApproach(areq);
+    } else {
+      res = planning::PlanPath(req);
+    }
+  } catch (const InvalidArgument& e) {
+    throw protocol::ParamError(e.what());
+  }
+  json stats = {{"planning_time_ms", 1e3 * res.planning_time},
+                {"collision_checks", res.collision_checks},
+                {"revalidated_edges", res.revalidated_edges},
+                {"roadmap",
+                 {{"state", roadmap_state},
+                  {"nodes", res.roadmap.nodes},
+                  {"edges", res.roadmap.edges},
+                  {"components", res.roadmap.components},
+                  {"guards", res.roadmap.guards}}},
+                {"elapsed_ms", std::chrono::duration<double, std::milli>(Clock::now() - t0).count()}};
+  if (!res.ok()) {
+    if (res.status == planning::PlanStatus::kCancelled) throw StoppedError(ctx.stop.reason());
+    throw RpcError(FailureCode(res.status), res.reason,
+                   {{"status", planning::PlanStatusName(res.status)}, {"stats", stats}});
+  }
+  json waypoints = json::array();
+  for (const Eigen::VectorXd& q : res.waypoints) waypoints.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+  return {{"robot", robot_name},
+          {"planner", planning::PlannerTypeName(req.planner)},
+          {"solved_by", planning::PlannerTypeName(res.solved_by)},
+          {"joint_names", res.joint_names},
+          {"waypoints", std::move(waypoints)},
+          {"length", res.length},
+          {"attached", attached.empty() ? json(nullptr) : json(attached)},
+          {"stats", std::move(stats)}};
+}
+
+}  // namespace imap::server::handlers

@@ -1,0 +1,101 @@
+#include "server/roadmaps.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include "core/planning/roadmap_cache.h"
+#include "core/scene/scene_model.h"
+
+namespace imap::server {
+
+SceneRoadmaps::SceneRoadmaps(std::shared_ptr<const scene::SceneModel> scene, RoadmapConfig config)
+    : scene_(std::move(scene)), config_(std::move(config)) {
+  const int n = static_cast<int>(scene_->robots().size());
+  entries_.resize(static_cast<std::size_t>(n));
+  ready_.resize(static_cast<std::size_t>(n));
+  for (int r = 0; r < n; ++r) {
+    entries_[static_cast<std::size_t>(r)].robot = scene_->robots()[static_cast<std::size_t>(r)].name;
+    entries_[static_cast<std::size_t>(r)].state = config_.enabled ? "queued" : "disabled";
+  }
+  if (config_.enabled && n > 0) thread_ = std::thread([this] { Run(); });
+}
+
+SceneRoadmaps::~SceneRoadmaps() {
+  stop_.RequestStop(StopReason::kShutdown);
+  if (thread_.joinable()) thread_.join();
+}
+
+void SceneRoadmaps::Run() {
+  const StopToken stop = stop_.token();
+  for (std::size_t r = 0; r < entries_.size(); ++r) {
+    if (stop.stop_requested()) {
+      std::lock_guard lock(mutex_);
+      for (std::size_t k = r; k < entries_.size(); ++k) entries_[k].state = "stopped";
+      break;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    {
+      std::lock_guard lock(mutex_);
+      entries_[r].state = "building";
+    }
+    try {
+      auto roadmap = std::make_shared<planning::Roadmap>(scene_, static_cast<int>(r), config_.options);
+      const planning::CacheResult cache = planning::LoadOrBuildRoadmap(
+          *roadmap, config_.cache_dir, stop, [&](double fraction, const planning::RoadmapGraph&) {
+            std::lock_guard lock(mutex_);
+            entries_[r].progress = fraction;
+          });
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::lock_guard lock(mutex_);
+      Entry& e = entries_[r];
+      e.seconds = seconds;
+      e.message = cache.warning;
+      if (!cache.warning.empty()) spdlog::warn("roadmap of '{}': {}", e.robot, cache.warning);
+      if (stop.stop_requested() && cache.status != planning::CacheStatus::kLoaded) {
+        e.state = "stopped";
+        continue;
+      }
+      e.state = "ready";
+      e.progress = 1.0;
+      e.source = cache.status == planning::CacheStatus::kLoaded ? "cache" : "built";
+      e.stats = roadmap->stats();
+      ready_[r] = std::move(roadmap);
+      spdlog::info("roadmap of '{}' {} in {:.2f} s: {} nodes, {} edges, {} components", e.robot, e.source, seconds,
+                   e.stats.nodes, e.stats.edges, e.stats.components);
+    } catch (const std::exception& ex) {
+      std::lock_guard lock(mutex_);
+      entries_[r].state = "failed";
+      entries_[r].message = ex.what();
+      spdlog::error("roadmap of '{}' failed: {}", entries_[r].robot, ex.what());
+    }
+  }
+  done_.notify_all();
+}
+
+std::shared_ptr<planning::Roadmap> SceneRoadmaps::Ready(int robot) const {
+  std::lock_guard lock(mutex_);
+  if (robot < 0 || robot >= static_cast<int>(ready_.size())) return nullptr;
+  return ready_[static_cast<std::size_t>(robot)];
+}
+
+std::vector<SceneRoadmaps::Entry> SceneRoadmaps::Status() const {
+  std::lock_guard lock(mutex_);
+  std::vector<Entry> out = entries_;
+  for (std::size_t r = 0; r < out.size(); ++r) {
+    if (ready_[r]) out[r].stats = ready_[r]->stats();  // queries grow and re-validate it
+  }
+  return out;
+}
+
+void SceneRoadmaps::Wait() const {
+  std::unique_lock lock(mutex_);
+  done_.wait(lock, [&] {
+    for (const Entry& e : entries_) {
+      if (e.state == "queued" || e.state == "building") return false;
+    }
+    return true;
+  });
+}
+
+}  // namespace imap::server

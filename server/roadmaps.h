@@ -1,0 +1,73 @@
+#pragma once
+/// @file
+/// The daemon's warm roadmaps (issue: motion planning): when a scene is loaded, one roadmap per
+/// robot is loaded from the cache directory or built against the static environment in a
+/// background thread, robot after robot, with progress; PlanPath queries a roadmap once it is
+/// ready. Destroying the set (the scene was replaced and its last request finished, or the
+/// server stops) stops the build and joins the thread.
+
+#include <condition_variable>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/common/stop_token.h"
+#include "core/planning/roadmap.h"
+
+namespace imap::scene {
+class SceneModel;
+}
+
+namespace imap::server {
+
+/// How the warm roadmaps are made.
+struct RoadmapConfig {
+  bool enabled = true;
+  planning::RoadmapOptions options;  ///< kind, parameters, seed, resolution
+  std::filesystem::path cache_dir;   ///< empty: no persistence
+};
+
+/// The roadmaps of one loaded scene. Thread-safe.
+class SceneRoadmaps {
+ public:
+  /// One robot's roadmap as Status reports it.
+  struct Entry {
+    std::string robot;
+    std::string state;     ///< "queued", "building", "ready", "failed", "stopped", "disabled"
+    double progress = 0.0; ///< [0, 1]
+    std::string source;    ///< "cache" or "built" once ready
+    std::string message;   ///< cache warning or failure reason
+    double seconds = 0.0;  ///< load or build time
+    planning::RoadmapStats stats;
+  };
+
+  /// Starts the background thread (unless config.enabled is false).
+  SceneRoadmaps(std::shared_ptr<const scene::SceneModel> scene, RoadmapConfig config);
+  ~SceneRoadmaps();
+  SceneRoadmaps(const SceneRoadmaps&) = delete;
+  SceneRoadmaps& operator=(const SceneRoadmaps&) = delete;
+
+  /// The ready roadmap of scene robot `robot`, or null (building, failed or disabled).
+  std::shared_ptr<planning::Roadmap> Ready(int robot) const;
+  /// Every robot's state.
+  std::vector<Entry> Status() const;
+  /// Blocks until every roadmap is ready, failed or stopped (tests, benchmarks).
+  void Wait() const;
+
+ private:
+  void Run();
+
+  std::shared_ptr<const scene::SceneModel> scene_;
+  RoadmapConfig config_;
+  mutable std::mutex mutex_;
+  mutable std::condition_variable done_;
+  std::vector<Entry> entries_;
+  std::vector<std::shared_ptr<planning::Roadmap>> ready_;
+  StopSource stop_;
+  std::thread thread_;
+};
+
+}  // namespace imap::server

@@ -1,0 +1,200 @@
+// Motion planning benchmarks in the default scene (issue 6): a warm-roadmap query vs a cold
+// RRT-Connect solve on the same transit problems (jido, 9-D: base + arm), and roadmap build
+// time and size for PRM vs Visibility-PRM. Goal: warm queries < 1 ms median, >= 10x faster.
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <ompl/util/Console.h>
+#include <vector>
+
+// test_support.h trips -Wrange-loop-construct on GCC 12 (reported to the lead).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wrange-loop-construct"
+#include "test_support.h"
+#pragma GCC diagnostic pop
+
+#include "core/planning/motion_planner.h"
+#include "core/planning/roadmap_cache.h"
+#include "core/scene/collision_checker.h"
+#include "core/scene/scene_file.h"
+
+namespace {
+
+using namespace imap::planning;
+namespace scene = imap::scene;
+
+std::shared_ptr<const scene::SceneModel> Default() {
+  static const auto s = [] {
+    ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+    const std::filesystem::path src = imap::testing::SourceDir();
+    return scene::LoadScene(src / "deploy/scenes/default.json", src / "deploy/models");
+  }();
+  return s;
+}
+
+/// Transit problems: from jido's start pose to base poses around the flat (valid ones only).
+const std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>>& Problems() {
+  static const auto problems = [] {
+    const auto s = Default();
+    const Eigen::VectorXd q0 = s->robots()[0].q_start;
+    const double goals[][3] = {{6.0, 1.0, 0.0}, {5.8, 0.7, 0.3}, {3.5, 1.0, 3.1}, {1.0, 1.0, 1.57},
+                               {4.0, 3.2, 0.0}, {0.8, 3.0, -1.0}, {7.8, 2.2, 1.57}, {2.2, 0.6, 0.0}};
+    scene::CollisionData data(*s);
+    const scene::SceneState st(*s);
+    std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> out;
+    for (const auto& g : goals) {
+      Eigen::VectorXd q = q0;
+      q[0] = g[0];
+      q[1] = g[1];
+      q[2] = g[2];
+      if (!scene::IsInCollision(*s, st, 0, q, data)) out.emplace_back(q0, q);
+    }
+    // Also between the goals, in both directions.
+    const std::size_t n = out.size();
+    for (std::size_t i = 0; i + 1 < n; ++i) out.emplace_back(out[i].second, out[i + 1].second);
+    return out;
+  }();
+  return problems;
+}
+
+/// Median of per-query wall times [ms].
+double MedianMs(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2] * 1e3;
+}
+
+/// arg 0: whole-robot roadmap (base + arm, 9-D); arg 1: base-only roadmap with the arm in its
+/// travel pose (the start configuration's), for transit between travel poses.
+RoadmapOptions WarmOptions(int which = 0) {
+  RoadmapOptions o;
+  o.space.plan_arm = which == 0;
+  o.kind = RoadmapKind::kVisibilityPrm;
+  o.vis_prm.max_failures = 100;
+  o.seed = 1;
+  return o;
+}
+
+/// The warm roadmap, built once and cached on disk; each call returns a fresh copy.
+std::shared_ptr<Roadmap> LoadWarm(int which) {
+  static const std::filesystem::path dir = std::filesystem::temp_directory_path() / "imap-planning-bench";
+  auto r = std::make_shared<Roadmap>(Default(), 0, WarmOptions(which));
+  LoadOrBuildRoadmap(*r, dir);
+  return r;
+}
+
+PathRequest Request(const std::pair<Eigen::VectorXd, Eigen::VectorXd>& p, PlannerType type, std::uint64_t seed,
+                    int which = 0) {
+  PathRequest r;
+  r.space.plan_arm = which == 0;
+  r.scene = Default();
+  r.robot = 0;
+  r.start = p.first;
+  r.goal = p.second;
+  r.planner = type;
+  r.seed = seed;
+  r.time_limit = 10.0;
+  return r;
+}
+
+void BM_ColdRrtConnect(benchmark::State& state) {
+  const auto& problems = Problems();
+  const int which = static_cast<int>(state.range(0));
+  std::size_t k = 0;
+  int failures = 0;
+  std::vector<double> times;
+  for (auto _ : state) {
+    const PathResult res = PlanPath(Request(problems[k % problems.size()], PlannerType::kRrtConnect, k, which));
+    failures += !res.ok();
+    times.push_back(res.planning_time);
+    ++k;
+  }
+  state.counters["failures"] = failures;
+  state.counters["problems"] = static_cast<double>(problems.size());
+  state.counters["median_ms"] = MedianMs(times);
+  state.SetLabel(which == 0 ? "base+arm" : "base only");
+}
+BENCHMARK(BM_ColdRrtConnect)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(30);
+
+/// Each problem asked once on a fresh copy of the warm roadmap: connecting start and goal and
+/// re-validating edges against the movable objects and other robots is all paid.
+void BM_WarmRoadmapFirstQuery(benchmark::State& state) {
+  const auto& problems = Problems();
+  const int which = static_cast<int>(state.range(0));
+  std::size_t k = 0;
+  int fallbacks = 0, failures = 0;
+  std::vector<double> times;
+  for (auto _ : state) {
+    state.PauseTiming();
+    PathRequest r = Request(problems[k % problems.size()], PlannerType::kRoadmap, k, which);
+    r.roadmap = LoadWarm(which);
+    state.ResumeTiming();
+    const PathResult res = PlanPath(r);
+    failures += !res.ok();
+    fallbacks += res.solved_by != PlannerType::kRoadmap;
+    times.push_back(res.planning_time);
+    ++k;
+  }
+  state.counters["fallbacks"] = fallbacks;
+  state.counters["failures"] = failures;
+  state.counters["median_ms"] = MedianMs(times);
+  state.SetLabel(which == 0 ? "base+arm" : "base only");
+}
+BENCHMARK(BM_WarmRoadmapFirstQuery)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(30);
+
+/// The same problems again on one warm roadmap that has answered them before (the daemon's
+/// steady state in an unchanged world): verdicts memoised, start and goal kept as nodes.
+void BM_WarmRoadmapRepeatQuery(benchmark::State& state) {
+  const auto& problems = Problems();
+  const int which = static_cast<int>(state.range(0));
+  const auto roadmap = LoadWarm(which);
+  for (std::size_t k = 0; k < problems.size(); ++k) {
+    PathRequest r = Request(problems[k], PlannerType::kRoadmap, 1, which);
+    r.roadmap = roadmap;
+    for (int pass = 0; pass < 2; ++pass) PlanPath(r);
+  }
+  std::size_t k = 0;
+  int fallbacks = 0;
+  double checks = 0;
+  std::vector<double> times;
+  for (auto _ : state) {
+    PathRequest r = Request(problems[k % problems.size()], PlannerType::kRoadmap, 1, which);
+    r.roadmap = roadmap;
+    const PathResult res = PlanPath(r);
+    times.push_back(res.planning_time);
+    fallbacks += res.solved_by != PlannerType::kRoadmap;
+    checks += static_cast<double>(res.collision_checks);
+    ++k;
+  }
+  state.counters["fallbacks"] = fallbacks;
+  state.counters["checks_per_query"] = checks / static_cast<double>(k);
+  state.counters["nodes"] = roadmap->stats().nodes;
+  state.counters["median_ms"] = MedianMs(times);
+  state.SetLabel(which == 0 ? "base+arm" : "base only");
+}
+BENCHMARK(BM_WarmRoadmapRepeatQuery)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->Iterations(150);
+
+/// Roadmap construction in the default scene: arg 0 = PRM (300 nodes), 1 = Visibility-PRM (M = 100).
+void BM_BuildRoadmap(benchmark::State& state) {
+  RoadmapOptions o = WarmOptions();
+  o.kind = state.range(0) == 0 ? RoadmapKind::kPrm : RoadmapKind::kVisibilityPrm;
+  o.prm.max_nodes = 300;
+  RoadmapStats s;
+  GrowStats g;
+  for (auto _ : state) {
+    Roadmap r(Default(), 0, o);
+    g = r.Build();
+    s = r.stats();
+  }
+  state.counters["nodes"] = s.nodes;
+  state.counters["edges"] = s.edges;
+  state.counters["components"] = s.components;
+  state.counters["samples"] = g.samples;
+  state.counters["motion_checks"] = g.motion_checks;
+  state.SetLabel(RoadmapKindName(o.kind));
+}
+BENCHMARK(BM_BuildRoadmap)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+}  // namespace

@@ -1,0 +1,144 @@
+#include "core/planning/roadmap_graph.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <ompl/base/ScopedState.h>
+
+#include "core/common/check.h"
+#include "planning_test_util.h"
+
+namespace imap::planning {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::NarrowPassageScene;
+using testing::SceneFromText;
+using testing::WithBase;
+
+struct Problem {
+  std::shared_ptr<const scene::SceneModel> scene;
+  std::unique_ptr<RobotSpace> space;
+  std::unique_ptr<RobotValidity> validity;
+  Eigen::VectorXd start, goal;
+};
+
+Problem MakeProblem(double gap) {
+  Problem p;
+  p.scene = SceneFromText(NarrowPassageScene(gap));
+  const auto& ri = p.scene->robots()[0];
+  SpaceOptions o;
+  o.plan_arm = false;
+  o.base_region = Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(10, 4));
+  p.space = std::make_unique<RobotSpace>(ri.collision->robot, ri.q_start, o);
+  p.validity = std::make_unique<RobotValidity>(p.scene, scene::SceneState(*p.scene), 0, *p.space,
+                                               scene::CollisionFilter{}, 0.02);
+  p.start = WithBase(*p.scene, 0, 2.0, 0.8, 0.0);
+  p.goal = WithBase(*p.scene, 0, 8.0, 3.2, M_PI / 2);
+  return p;
+}
+
+/// Grows a roadmap holding start (node 0) and goal (node 1) until they are connected.
+/// Returns the number of nodes then, or -1 when the construction ended first.
+int NodesToConnect(const Problem& p, RoadmapKind kind, std::uint64_t seed) {
+  RoadmapGraph g(*p.space);
+  ompl::base::ScopedState<> s(p.space->space()), t(p.space->space());
+  p.space->ToState(p.start, s.get());
+  p.space->ToState(p.goal, t.get());
+  g.AddNode(s.get(), true);
+  g.AddNode(t.get(), true);
+  SeededStateSampler sampler(*p.space, seed);
+  const StopTest connected = [&g] { return g.Component(0) == g.Component(1); };
+  if (kind == RoadmapKind::kPrm) {
+    PrmParams prm;
+    prm.max_nodes = 4000;
+    GrowPrm(g, *p.validity, sampler, prm, connected);
+  } else {
+    VisPrmParams vis;
+    vis.max_failures = 5000;
+    vis.cycle_neighbours = 0;
+    GrowVisibilityPrm(g, *p.validity, sampler, vis, connected);
+  }
+  if (g.Component(0) != g.Component(1)) return -1;
+  const std::vector<int> path = FindGraphPath(g, 0, 1);
+  EXPECT_GE(path.size(), 2u);
+  EXPECT_EQ(path.front(), 0);
+  EXPECT_EQ(path.back(), 1);
+  for (std::size_t i = 0; i + 1 < path.size(); ++i)
+    EXPECT_TRUE(p.validity->CheckMotion(g.state(path[i]), g.state(path[i + 1]), 0.002));
+  return g.num_nodes();
+}
+
+TEST(RoadmapGraphTest, VisibilityPrmNeedsFarFewerNodesThanPrmForTheSameSuccess) {
+  const Problem p = MakeProblem(0.9);  // 0.6 m wide base: 15 cm clearance each side
+  double prm_nodes = 0, vis_nodes = 0;
+  const int kSeeds = 4;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    const int a = NodesToConnect(p, RoadmapKind::kPrm, seed);
+    const int b = NodesToConnect(p, RoadmapKind::kVisibilityPrm, seed);
+    ASSERT_GT(a, 0) << "PRM seed " << seed;  // both succeed on every seed
+    ASSERT_GT(b, 0) << "Visibility-PRM seed " << seed;
+    prm_nodes += a;
+    vis_nodes += b;
+  }
+  std::printf("nodes to connect: PRM %.1f, Visibility-PRM %.1f (mean of %d seeds)\n", prm_nodes / kSeeds,
+              vis_nodes / kSeeds, kSeeds);
+  EXPECT_LT(vis_nodes, 0.25 * prm_nodes);
+}
+
+TEST(RoadmapGraphTest, VisibilityPrmGuardsDoNotSeeEachOther) {
+  const Problem p = MakeProblem(1.2);
+  RoadmapGraph g(*p.space);
+  SeededStateSampler sampler(*p.space, 4);
+  VisPrmParams vis;
+  vis.max_failures = 50;
+  vis.cycle_neighbours = 0;  // pure algorithm 2
+  const GrowStats st = GrowVisibilityPrm(g, *p.validity, sampler, vis, {});
+  EXPECT_FALSE(st.stopped);
+  ASSERT_GE(g.num_guards(), 2);
+  for (int a = 0; a < g.num_nodes(); ++a) {
+    for (int b = a + 1; b < g.num_nodes(); ++b) {
+      if (g.is_guard(a) && g.is_guard(b)) {
+        EXPECT_FALSE(p.validity->CheckMotion(g.state(a), g.state(b)));
+      }
+    }
+  }
+  // Connectors join guards of different components: every edge has exactly one guard end.
+  for (int e = 0; e < g.num_edges(); ++e) EXPECT_NE(g.is_guard(g.edge(e).a), g.is_guard(g.edge(e).b));
+  EXPECT_EQ(g.num_edges(), g.num_nodes() - g.num_components());  // a forest
+}
+
+TEST(RoadmapGraphTest, TruncateRestoresComponents) {
+  const Problem p = MakeProblem(1.2);
+  RoadmapGraph g(*p.space);
+  ompl::base::ScopedState<> s(p.space->space());
+  p.space->ToState(p.start, s.get());
+  for (int i = 0; i < 4; ++i) g.AddNode(s.get());
+  g.AddEdge(0, 1);
+  g.AddEdge(2, 3);
+  EXPECT_EQ(g.num_components(), 2);
+  g.AddEdge(1, 2);
+  EXPECT_EQ(g.num_components(), 1);
+  g.Truncate(4, 2);
+  EXPECT_EQ(g.num_components(), 2);
+  EXPECT_EQ(g.FindEdge(1, 2), -1);
+  EXPECT_EQ(g.FindEdge(3, 2), 1);
+  EXPECT_TRUE(FindGraphPath(g, 0, 3).empty());
+}
+
+TEST(RoadmapGraphTest, RejectsBadParameters) {
+  const Problem p = MakeProblem(1.2);
+  RoadmapGraph g(*p.space);
+  SeededStateSampler sampler(*p.space, 1);
+  PrmParams prm;
+  prm.k_neighbours = 0;
+  EXPECT_THAT([&] { GrowPrm(g, *p.validity, sampler, prm, {}); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("k_neighbours must be >= 1, got 0")));
+  VisPrmParams vis;
+  vis.max_failures = 0;
+  EXPECT_THAT([&] { GrowVisibilityPrm(g, *p.validity, sampler, vis, {}); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("max_failures must be >= 1, got 0")));
+}
+
+}  // namespace
+}  // namespace imap::planning

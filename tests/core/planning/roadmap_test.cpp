@@ -1,0 +1,238 @@
+#include "core/planning/roadmap.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "core/planning/roadmap_cache.h"
+#include "planning_test_util.h"
+
+namespace imap::planning {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::DefaultScene;
+using testing::FirstInvalidSegment;
+using testing::WithBase;
+
+RoadmapOptions DefaultOptions() {
+  RoadmapOptions o;
+  o.kind = RoadmapKind::kVisibilityPrm;
+  o.vis_prm.max_failures = 60;
+  o.seed = 3;
+  return o;
+}
+
+PathRequest Transit(std::shared_ptr<Roadmap> roadmap) {
+  PathRequest r;
+  r.scene = DefaultScene();
+  r.robot = r.scene->GetRobot("jido");
+  r.start = r.scene->robots()[static_cast<std::size_t>(r.robot)].q_start;
+  r.goal = WithBase(*r.scene, r.robot, 6.0, 1.0, 0.0);
+  r.planner = PlannerType::kRoadmap;
+  r.roadmap = std::move(roadmap);
+  r.seed = 5;
+  return r;
+}
+
+/// A fresh copy of one Visibility-PRM roadmap of the default scene, built once per test binary
+/// and loaded from a cache (tests change roadmaps by feeding queries back).
+std::shared_ptr<Roadmap> FreshDefaultRoadmap() {
+  static const std::filesystem::path dir = [] {
+    const auto d = std::filesystem::temp_directory_path() / "imap-planning-tests-shared";
+    std::filesystem::remove_all(d);
+    Roadmap built(DefaultScene(), 0, DefaultOptions());
+    EXPECT_EQ(LoadOrBuildRoadmap(built, d).status, CacheStatus::kBuilt);
+    return d;
+  }();
+  auto roadmap = std::make_shared<Roadmap>(DefaultScene(), 0, DefaultOptions());
+  EXPECT_EQ(LoadRoadmap(*roadmap, dir).status, CacheStatus::kLoaded);
+  return roadmap;
+}
+
+std::filesystem::path FreshDir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("imap-planning-tests-" + name);
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+TEST(RoadmapTest, WarmQueryIsSoundAndRepeatingItRechecksNothing) {
+  auto roadmap = std::make_shared<Roadmap>(DefaultScene(), 0, DefaultOptions());  // built here: progress
+  int progress_calls = 0;
+  const GrowStats st = roadmap->Build({}, [&](double f, const RoadmapGraph&) {
+    EXPECT_GE(f, 0.0);
+    EXPECT_LE(f, 1.0);
+    ++progress_calls;
+  });
+  EXPECT_FALSE(st.stopped);
+  EXPECT_GT(progress_calls, 0);
+  const RoadmapStats built = roadmap->stats();
+  EXPECT_GT(built.nodes, 2);
+  EXPECT_GT(built.guards, 1);
+  const PathRequest r = Transit(roadmap);
+  const PathResult first = PlanPath(r);
+  ASSERT_TRUE(first.ok()) << first.reason;
+  EXPECT_EQ(first.waypoints.front(), r.start);
+  EXPECT_EQ(first.waypoints.back(), r.goal);
+  EXPECT_EQ(FirstInvalidSegment(r.scene, scene::SceneState(*r.scene), r.robot, first.waypoints, r.resolution / 10), -1);
+  const PathResult second = PlanPath(r);
+  ASSERT_TRUE(second.ok()) << second.reason;
+  EXPECT_EQ(second.solved_by, PlannerType::kRoadmap);
+  EXPECT_EQ(second.revalidated_edges, 0);  // every edge verdict memoised for this world
+  const PathResult third = PlanPath(r);   // ... and the shortcuts of the second query too
+  ASSERT_TRUE(third.ok()) << third.reason;
+  EXPECT_EQ(third.waypoints, second.waypoints);
+  EXPECT_LE(third.collision_checks, 2);  // start and goal validity only
+  EXPECT_EQ(FirstInvalidSegment(r.scene, scene::SceneState(*r.scene), r.robot, second.waypoints, r.resolution / 10), -1);
+  EXPECT_GE(roadmap->stats().nodes, built.nodes + 2);  // start and goal kept
+}
+
+TEST(RoadmapTest, MovedObjectIsAvoidedByLazyRevalidationWithoutRebuild) {
+  auto roadmap = FreshDefaultRoadmap();
+  PathRequest r = Transit(roadmap);
+  const PathResult before = PlanPath(r);
+  ASSERT_TRUE(before.ok()) << before.reason;
+  ASSERT_GE(before.waypoints.size(), 3u);
+  // Put the box (a cracker box) on the path in the living room, away from the start and the
+  // door (which it would close for the 0.6 m wide base).
+  Eigen::Vector2d mid(-1, -1);
+  for (std::size_t i = 0; i + 1 < before.waypoints.size() && mid.x() < 0; ++i) {
+    for (double t = 0.1; t < 1.0; t += 0.1) {
+      const Eigen::Vector2d p = ((1 - t) * before.waypoints[i] + t * before.waypoints[i + 1]).head<2>();
+      if (p.x() < 4.2 && (p - r.start.head<2>()).norm() > 0.9) {
+        mid = p;
+        break;
+      }
+    }
+  }
+  ASSERT_GE(mid.x(), 0.0) << "no path point in the living room";
+  auto moved = std::make_shared<scene::SceneState>(*r.scene);
+  const int box = r.scene->GetObject("box");
+  moved->X_WO[static_cast<std::size_t>(box)] = Eigen::Translation3d(mid.x(), mid.y(), 0.2) * Eigen::Isometry3d::Identity();
+  ASSERT_NE(FirstInvalidSegment(r.scene, *moved, r.robot, before.waypoints, r.resolution), -1)
+      << "the moved box must block the old path";
+  const RoadmapStats stats_before = roadmap->stats();
+  r.state = moved;
+  const PathResult after = PlanPath(r);
+  ASSERT_TRUE(after.ok()) << after.reason;
+  EXPECT_GT(after.revalidated_edges, 0);
+  EXPECT_GT(roadmap->stats().invalidated_edges, stats_before.invalidated_edges);
+  EXPECT_GE(roadmap->stats().nodes, stats_before.nodes);  // grown by feedback, never rebuilt
+  EXPECT_EQ(FirstInvalidSegment(r.scene, *moved, r.robot, after.waypoints, r.resolution / 10), -1);
+}
+
+TEST(RoadmapTest, PersistedRoadmapReloadsAndAnswersWithTheSamePath) {
+  const auto dir = FreshDir("persist");
+  auto built = std::make_shared<Roadmap>(DefaultScene(), 0, DefaultOptions());
+  const CacheResult first = LoadOrBuildRoadmap(*built, dir);
+  EXPECT_EQ(first.status, CacheStatus::kBuilt) << first.reason;
+  ASSERT_TRUE(std::filesystem::exists(RoadmapCacheFile(*built, dir)));
+  auto loaded = std::make_shared<Roadmap>(DefaultScene(), 0, DefaultOptions());
+  const CacheResult second = LoadOrBuildRoadmap(*loaded, dir);
+  ASSERT_EQ(second.status, CacheStatus::kLoaded) << second.reason;
+  EXPECT_EQ(loaded->stats().nodes, built->stats().nodes);
+  EXPECT_EQ(loaded->stats().edges, built->stats().edges);
+  EXPECT_EQ(loaded->stats().guards, built->stats().guards);
+  const PathResult a = PlanPath(Transit(built));
+  const PathResult b = PlanPath(Transit(loaded));
+  ASSERT_TRUE(a.ok() && b.ok()) << a.reason << " / " << b.reason;
+  EXPECT_EQ(a.waypoints, b.waypoints);
+  EXPECT_EQ(a.solved_by, b.solved_by);
+  // Other construction options: another key, another file.
+  RoadmapOptions other = DefaultOptions();
+  other.seed = 4;
+  Roadmap different(DefaultScene(), 0, other);
+  EXPECT_NE(different.key(), built->key());
+  const CacheResult mismatch = LoadRoadmapFile(different, RoadmapCacheFile(*built, dir));
+  EXPECT_EQ(mismatch.status, CacheStatus::kRejected);
+  EXPECT_THAT(mismatch.reason, HasSubstr("does not match"));
+  EXPECT_EQ(different.stats().nodes, 0);
+}
+
+TEST(RoadmapTest, TruncatedOrCorruptCacheIsRejectedAndRebuilt) {
+  const auto dir = FreshDir("corrupt");
+  Roadmap roadmap(DefaultScene(), 0, DefaultOptions());
+  roadmap.Build();
+  ASSERT_EQ(SaveRoadmap(roadmap, dir).status, CacheStatus::kSaved);
+  const auto file = RoadmapCacheFile(roadmap, dir);
+  const auto size = std::filesystem::file_size(file);
+  std::vector<char> bytes(size);
+  std::ifstream(file, std::ios::binary).read(bytes.data(), static_cast<std::streamsize>(size));
+  auto write = [&](const std::vector<char>& b) {
+    std::ofstream(file, std::ios::binary | std::ios::trunc).write(b.data(), static_cast<std::streamsize>(b.size()));
+  };
+  Roadmap fresh(DefaultScene(), 0, DefaultOptions());
+  write(std::vector<char>(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(size / 2)));
+  CacheResult res = LoadRoadmap(fresh, dir);
+  EXPECT_EQ(res.status, CacheStatus::kRejected);
+  EXPECT_THAT(res.reason, HasSubstr("truncated"));
+  EXPECT_THAT(res.warning, HasSubstr("ignored roadmap cache"));
+  EXPECT_EQ(fresh.stats().nodes, 0);
+  std::vector<char> flipped = bytes;
+  flipped[size / 2] ^= 0x10;
+  write(flipped);
+  res = LoadRoadmap(fresh, dir);
+  EXPECT_EQ(res.status, CacheStatus::kRejected);
+  EXPECT_THAT(res.reason, HasSubstr("checksum"));
+  write({'n', 'o', 'p', 'e'});
+  EXPECT_EQ(LoadRoadmap(fresh, dir).status, CacheStatus::kRejected);
+  // LoadOrBuild ignores the bad file with a warning, rebuilds and replaces it.
+  res = LoadOrBuildRoadmap(fresh, dir);
+  EXPECT_EQ(res.status, CacheStatus::kBuilt);
+  EXPECT_THAT(res.warning, HasSubstr("ignored roadmap cache"));
+  EXPECT_EQ(fresh.stats().nodes, roadmap.stats().nodes);  // same seed, same roadmap
+  Roadmap reloaded(DefaultScene(), 0, DefaultOptions());
+  EXPECT_EQ(LoadRoadmap(reloaded, dir).status, CacheStatus::kLoaded);
+}
+
+TEST(RoadmapTest, BuildStopsWhenCancelled) {
+  Roadmap roadmap(DefaultScene(), 0, DefaultOptions());
+  StopSource source;
+  int calls = 0;
+  const GrowStats st = roadmap.Build(source.token(), [&](double, const RoadmapGraph&) {
+    if (++calls == 3) source.RequestStop(StopReason::kCancelled);
+  });
+  EXPECT_TRUE(st.stopped);
+  EXPECT_EQ(calls, 3);
+}
+
+TEST(RoadmapTest, ConcurrentQueriesAreSound) {
+  auto roadmap = FreshDefaultRoadmap();
+  std::vector<PathResult> results(4);
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 4; ++k) {
+    threads.emplace_back([&, k] {
+      PathRequest r = Transit(roadmap);
+      const double goals[4][3] = {{5.8, 1.0, 0.0}, {5.9, 0.7, 0.3}, {5.7, 1.2, -0.3}, {5.6, 0.6, 0.0}};
+      const auto& g = goals[k];
+      r.goal = WithBase(*r.scene, r.robot, g[0], g[1], g[2]);
+      results[static_cast<std::size_t>(k)] = PlanPath(r);
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (int k = 0; k < 4; ++k) {
+    const PathResult& res = results[static_cast<std::size_t>(k)];
+    ASSERT_TRUE(res.ok()) << res.reason;
+    EXPECT_EQ(FirstInvalidSegment(DefaultScene(), scene::SceneState(*DefaultScene()), 0, res.waypoints, 0.002), -1);
+  }
+}
+
+TEST(RoadmapTest, PrmRoadmapAlsoAnswers) {
+  RoadmapOptions o = DefaultOptions();
+  o.kind = RoadmapKind::kPrm;
+  o.prm.max_nodes = 150;
+  auto roadmap = std::make_shared<Roadmap>(DefaultScene(), 0, o);
+  roadmap->Build();
+  EXPECT_EQ(roadmap->stats().nodes, 150);
+  EXPECT_EQ(roadmap->stats().guards, 0);
+  const PathRequest r = Transit(roadmap);
+  const PathResult res = PlanPath(r);
+  ASSERT_TRUE(res.ok()) << res.reason;
+  EXPECT_EQ(FirstInvalidSegment(r.scene, scene::SceneState(*r.scene), r.robot, res.waypoints, r.resolution / 10), -1);
+}
+
+}  // namespace
+}  // namespace imap::planning

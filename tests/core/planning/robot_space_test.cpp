@@ -1,0 +1,107 @@
+#include "core/planning/robot_space.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <ompl/base/ScopedState.h>
+
+#include "core/common/check.h"
+#include "planning_test_util.h"
+
+namespace imap::planning {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::DefaultScene;
+
+const scene::RobotInstance& Jido() { return DefaultScene()->robots()[0]; }
+
+TEST(RobotSpaceTest, WholeRobotSpaceIsBasePlusArmAndRoundTrips) {
+  RobotSpace space(Jido().collision->robot, Jido().q_start);
+  const robot::RobotModel& m = space.robot();
+  ASSERT_EQ(space.dimension(), 9);  // SE(2) + 6 arm joints; the gripper is not planned
+  EXPECT_EQ(space.planned(), (std::vector<int>{0, 1, 2, m.FindQ("arm_joint1").value(), m.FindQ("arm_joint2").value(),
+                                               m.FindQ("arm_joint3").value(), m.FindQ("arm_joint4").value(),
+                                               m.FindQ("arm_joint5").value(), m.FindQ("arm_joint6").value()}));
+  Eigen::VectorXd q = Jido().q_start;
+  q << 1.25, -3.5, 2.5, 0.1, -0.2, 0.3, -0.4, 0.5, -0.6, q.tail(q.size() - 9);
+  ompl::base::ScopedState<> s(space.space());
+  space.ToState(q, s.get());
+  Eigen::VectorXd back = space.q_template();
+  space.FromState(s.get(), back);
+  EXPECT_EQ(back.head(9), q.head(9));
+  EXPECT_EQ(back.tail(back.size() - 9), Jido().q_start.tail(back.size() - 9));  // template entries
+  double reals[9];
+  space.ToReals(s.get(), reals);
+  EXPECT_DOUBLE_EQ(reals[2], 2.5);
+  EXPECT_DOUBLE_EQ(reals[8], -0.6);
+}
+
+TEST(RobotSpaceTest, ArmOnlyAndBaseOnlySubspaces) {
+  SpaceOptions arm;
+  arm.plan_base = false;
+  EXPECT_EQ(RobotSpace(Jido().collision->robot, Jido().q_start, arm).dimension(), 6);
+  SpaceOptions base;
+  base.plan_arm = false;
+  RobotSpace b(Jido().collision->robot, Jido().q_start, base);
+  EXPECT_EQ(b.dimension(), 3);
+  Eigen::VectorXd q = Jido().q_start;
+  q[0] += 1.0;
+  EXPECT_TRUE(b.MatchesTemplate(q));
+  q[b.robot().FindQ("arm_joint3").value()] += 0.1;
+  EXPECT_FALSE(b.MatchesTemplate(q));
+  EXPECT_EQ(b.FirstTemplateMismatch(q), b.robot().FindQ("arm_joint3").value());
+  SpaceOptions hand;
+  hand.plan_hand = true;
+  EXPECT_EQ(RobotSpace(Jido().collision->robot, Jido().q_start, hand).dimension(), 10);
+}
+
+TEST(RobotSpaceTest, BaseRegionIsIntersectedWithModelBounds) {
+  SpaceOptions o;
+  o.base_region = Eigen::AlignedBox2d(Eigen::Vector2d(-1, 0.5), Eigen::Vector2d(9, 3.5));
+  RobotSpace space(Jido().collision->robot, Jido().q_start, o);
+  SeededStateSampler sampler(space, 5);
+  ompl::base::ScopedState<> s(space.space());
+  for (int i = 0; i < 200; ++i) {
+    sampler.sampleUniform(s.get());
+    double r[9];
+    space.ToReals(s.get(), r);
+    ASSERT_GE(r[0], -1.0);
+    ASSERT_LE(r[0], 9.0);
+    ASSERT_GE(r[1], 0.5);
+    ASSERT_LE(r[1], 3.5);
+    ASSERT_TRUE(space.space()->satisfiesBounds(s.get()));
+  }
+}
+
+TEST(RobotSpaceTest, SeededSamplerIsDeterministicAndSeedDependent) {
+  RobotSpace space(Jido().collision->robot, Jido().q_start);
+  SeededStateSampler a(space, 11), b(space, 11), c(space, 12);
+  ompl::base::ScopedState<> sa(space.space()), sb(space.space()), sc(space.space());
+  bool differs = false;
+  for (int i = 0; i < 20; ++i) {
+    a.sampleUniform(sa.get());
+    b.sampleUniform(sb.get());
+    c.sampleUniform(sc.get());
+    ASSERT_EQ(sa, sb);
+    differs = differs || !(sa == sc);
+  }
+  EXPECT_TRUE(differs);
+}
+
+TEST(RobotSpaceTest, RejectsBadTemplate) {
+  EXPECT_THAT([] { RobotSpace(Jido().collision->robot, Eigen::VectorXd::Zero(3)); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("RobotSpace q_template")));
+  Eigen::VectorXd q = Jido().q_start;
+  q[Jido().model().FindQ("arm_joint2").value()] = 3.0;  // limit 1.64
+  EXPECT_THAT([&] { RobotSpace(Jido().collision->robot, q); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("outside the joint limits")));
+  SpaceOptions none;
+  none.plan_base = false;
+  none.plan_arm = false;
+  EXPECT_THAT([&] { RobotSpace(Jido().collision->robot, Jido().q_start, none); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("nothing to plan")));
+}
+
+}  // namespace
+}  // namespace imap::planning

@@ -1,0 +1,125 @@
+#include "core/planning/validity.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <ompl/base/ScopedState.h>
+
+#include "core/common/check.h"
+#include "core/robot/kinematics.h"
+#include "planning_test_util.h"
+
+namespace imap::planning {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::DefaultScene;
+using testing::SceneFromText;
+
+/// Points on every link's collision shapes in the link frame (box corners, cylinder rims).
+std::vector<std::pair<int, Eigen::Vector3d>> SurfacePoints(const robot::RobotModel& m) {
+  std::vector<std::pair<int, Eigen::Vector3d>> pts;
+  for (int l = 0; l < m.num_links(); ++l) {
+    for (const robot::CollisionShape& s : m.links()[static_cast<std::size_t>(l)].collisions) {
+      if (s.type == robot::ShapeType::kBox) {
+        for (int c = 0; c < 8; ++c) {
+          const Eigen::Vector3d p(c & 1 ? 0.5 : -0.5, c & 2 ? 0.5 : -0.5, c & 4 ? 0.5 : -0.5);
+          pts.emplace_back(l, s.X_LG * p.cwiseProduct(s.size));
+        }
+      } else if (s.type == robot::ShapeType::kCylinder) {
+        for (int c = 0; c < 16; ++c) {
+          const double a = c * M_PI / 4;
+          pts.emplace_back(l, s.X_LG * Eigen::Vector3d(s.size[0] * std::cos(a), s.size[0] * std::sin(a),
+                                                      (c < 8 ? 0.5 : -0.5) * s.size[1]));
+        }
+      }
+    }
+  }
+  return pts;
+}
+
+TEST(ValidityTest, DisplacementBoundHoldsForMeasuredPointMotion) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  RobotSpace space(ri.collision->robot, ri.q_start);
+  RobotValidity v(scene, scene::SceneState(*scene), 0, space, StaticFilter(), 0.02);
+  const robot::RobotModel& m = space.robot();
+  const auto pts = SurfacePoints(m);
+  ASSERT_GT(pts.size(), 20u);
+  SeededStateSampler sampler(space, 3);
+  ompl::base::ScopedState<> a(space.space()), b(space.space()), c(space.space());
+  robot::RobotData d0(m), d1(m);
+  Eigen::VectorXd q0 = space.q_template(), q1 = q0;
+  double tightest = 0.0;
+  for (int trial = 0; trial < 50; ++trial) {
+    sampler.sampleUniform(a.get());
+    sampler.sampleUniformNear(b.get(), a.get(), 0.5);
+    const double bound = v.CalcDisplacementBound(a.get(), b.get());
+    // Arc length of every point along the interpolated motion, sampled finely (a lower bound
+    // on the true arc length, which the bound must exceed).
+    double worst = 0.0;
+    std::vector<double> arc(pts.size(), 0.0);
+    space.FromState(a.get(), q0);
+    robot::CalcForwardKinematics(m, q0, d0, ri.X_WM);
+    for (int k = 1; k <= 200; ++k) {
+      space.space()->interpolate(a.get(), b.get(), k / 200.0, c.get());
+      space.FromState(c.get(), q1);
+      robot::CalcForwardKinematics(m, q1, d1, ri.X_WM);
+      for (std::size_t p = 0; p < pts.size(); ++p) {
+        const auto& [l, p_L] = pts[p];
+        arc[p] += (d1.X_WL[static_cast<std::size_t>(l)] * p_L - d0.X_WL[static_cast<std::size_t>(l)] * p_L).norm();
+      }
+      std::swap(d0, d1);
+    }
+    for (double x : arc) worst = std::max(worst, x);
+    EXPECT_LE(worst, bound * (1 + 1e-9)) << "trial " << trial;
+    tightest = std::max(tightest, worst / bound);
+  }
+  EXPECT_GT(tightest, 0.2);  // the bound is conservative but not absurdly so
+}
+
+TEST(ValidityTest, MotionThroughThinWallIsRejected) {
+  // A 1 cm wall between two free base poses: a check at the endpoints only would pass.
+  const auto scene = SceneFromText(R"({
+    "name": "thin",
+    "environment": [{"name": "wall", "pose": {"xyz": [3.0, 2.0, 0.5]}, "box": [0.01, 4.0, 1.0]}],
+    "robots": [{"name": "jido", "model": "robots/jido.json", "base": [2.0, 2.0, 0.0],
+      "configuration": {"arm_joint2": -0.3, "arm_joint3": 2.2, "arm_joint5": 1.2}}]})");
+  const auto& ri = scene->robots()[0];
+  SpaceOptions o;
+  o.plan_arm = false;
+  RobotSpace space(ri.collision->robot, ri.q_start, o);
+  RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
+  ompl::base::ScopedState<> a(space.space()), b(space.space());
+  Eigen::VectorXd q = ri.q_start;
+  space.ToState(q, a.get());
+  q[0] = 4.2;
+  space.ToState(q, b.get());
+  EXPECT_TRUE(v.IsValid(a.get()));
+  EXPECT_TRUE(v.IsValid(b.get()));
+  EXPECT_FALSE(v.CheckMotion(a.get(), b.get()));
+  EXPECT_FALSE(v.CheckMotion(b.get(), a.get()));
+  double t = -1;
+  EXPECT_FALSE(v.CheckMotionFrom(a.get(), b.get(), &t));
+  EXPECT_GT(t, 0.0);
+  EXPECT_LT(t, 1.0);
+  EXPECT_EQ(v.CalcSteps(a.get(), b.get(), 0.02), static_cast<int>(std::ceil(2.2 / 0.02 - 1e-9)));
+  // Static filter ignores nothing here (the wall is environment); a filter without the
+  // environment lets the motion through.
+  EXPECT_TRUE(v.CheckMotionWith(a.get(), b.get(), DynamicFilter()));
+}
+
+TEST(ValidityTest, RejectsBadArguments) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  RobotSpace space(ri.collision->robot, ri.q_start);
+  EXPECT_THAT([&] { RobotValidity(scene, scene::SceneState(*scene), 7, space, {}, 0.02); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("robot index 7 out of range")));
+  EXPECT_THAT([&] { RobotValidity(scene, scene::SceneState(*scene), 1, space, {}, 0.02); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("not for scene robot 'jido2'")));
+  EXPECT_THAT([&] { RobotValidity(scene, scene::SceneState(*scene), 0, space, {}, 0.0); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("resolution must be > 0 m, got 0")));
+}
+
+}  // namespace
+}  // namespace imap::planning
