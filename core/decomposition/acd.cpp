@@ -51,15 +51,26 @@ struct Cut {
   int notch = -1;
   std::vector<Mesh> pieces;
   std::vector<double> volumes;
+  std::vector<ConcavityAnalysis> analyses;  ///< of each piece, reused as its Item's
 };
 
+/// Concavity options for a part: the hull tolerance stays `hull_tol_abs` metres for
+/// every part (AnalyzeConcavity takes it relative to the part's own bbox diagonal).
+ConcavityOptions PartConcavityOptions(const Mesh& part, double hull_tol_abs, double notch_min_angle) {
+  ConcavityOptions o;
+  o.hull_tolerance = hull_tol_abs / std::max(part.CalcBoundingBox().diagonal(), 1e-300);
+  o.notch_min_angle = notch_min_angle;
+  return o;
+}
+
 /// Thesis alg. 13 body + alg. 14: cut `item` at its deepest notches, smallest section first.
+/// Each accepted piece is analysed here (the analysis also checks that it is a
+/// 2-manifold, which the next stage needs), so it is not analysed twice.
 CutOutcome TryCut(const Item& item, const AcdOptions& options, double lambda, double min_volume,
-                  DecompositionStats& stats, geometry::PlaneSplitResult& split, Cut& cut) {
+                  double hull_tol_abs, DecompositionStats& stats, geometry::PlaneSplitResult& split, Cut& cut) {
   const ConcavityAnalysis& a = item.analysis;
   bool too_small = false;
   std::vector<Mesh> below_pieces, above_pieces;
-  std::vector<int> twin;
   const int tries = std::min<int>(kMaxNotchTries, static_cast<int>(a.order.size()));
   for (int t = 0; t < tries; ++t) {
     const Notch& notch = a.notches[a.order[t]];
@@ -90,10 +101,15 @@ CutOutcome TryCut(const Item& item, const AcdOptions& options, double lambda, do
             too_small = true;
             ok = false;
           }
-          if (!TryBuildTwins(piece, twin)) ok = false;  // the next stage needs a 2-manifold
           cut.volumes.push_back(v);
           cut.pieces.push_back(std::move(piece));
         }
+      }
+      if (cut.analyses.size() < cut.pieces.size()) cut.analyses.resize(cut.pieces.size());
+      for (std::size_t i = 0; ok && i < cut.pieces.size(); ++i) {
+        const ConcavityOptions o = PartConcavityOptions(cut.pieces[i], hull_tol_abs, options.notch_min_angle);
+        ok = TryAnalyzeConcavity(cut.pieces[i], o, cut.analyses[i]);
+        if (ok) ++stats.hulls;
       }
       if (!ok) {
         ++stats.rejected_cuts;
@@ -111,9 +127,14 @@ CutOutcome TryCut(const Item& item, const AcdOptions& options, double lambda, do
 }  // namespace
 
 DecompositionResult DecomposeApproximateConvex(const Mesh& solid, const AcdOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
   CheckOptions(options);
   internal::CheckSolid(solid, "DecomposeApproximateConvex");
+  return internal::DecomposeApproximateConvexOfSolid(solid, options);
+}
+
+DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& solid, const AcdOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  CheckOptions(options);
   DecompositionResult result;
   result.method = Method::kApproximateConvex;
   const double volume = geometry::CalcSignedVolume(solid);
@@ -122,22 +143,22 @@ DecompositionResult DecomposeApproximateConvex(const Mesh& solid, const AcdOptio
   const double min_volume = options.relative_min_volume ? options.min_part_volume * volume : options.min_part_volume;
   result.stats.input_volume = volume;
   result.stats.lambda = lambda;
-  ConcavityOptions concavity_options;
-  // The hull tolerance is relative to each part's own diagonal in AnalyzeConcavity;
-  // scale so that it stays the same length for every part.
   const double hull_tol_abs = options.hull_tolerance * diag;
-  concavity_options.notch_min_angle = options.notch_min_angle;
 
   const int root = internal::AddNode(result, -1, 0, volume, 0.0, solid.num_triangles());
   std::vector<Item> pending;
-  auto push = [&](Mesh mesh, int parent, double v) {
+  // `analysis`: the piece's, when TryCut made it; else it is analysed here.
+  auto push = [&](Mesh mesh, int parent, double v, ConcavityAnalysis* analysis) {
     Item item;
     item.mesh = std::move(mesh);
     item.volume = v;
-    const double part_diag = item.mesh.CalcBoundingBox().diagonal();
-    concavity_options.hull_tolerance = hull_tol_abs / std::max(part_diag, 1e-300);
-    AnalyzeConcavity(item.mesh, concavity_options, item.analysis);
-    ++result.stats.hulls;
+    if (analysis != nullptr) {
+      item.analysis = std::move(*analysis);
+    } else {
+      AnalyzeConcavity(item.mesh, PartConcavityOptions(item.mesh, hull_tol_abs, options.notch_min_angle),
+                       item.analysis);
+      ++result.stats.hulls;
+    }
     item.node = parent < 0 ? root : internal::AddNode(result, parent, 0, v, item.analysis.concavity,
                                                       item.mesh.num_triangles());
     if (parent < 0) result.tree[root].concavity = item.analysis.concavity;
@@ -146,11 +167,11 @@ DecompositionResult DecomposeApproximateConvex(const Mesh& solid, const AcdOptio
   {
     std::vector<Mesh> components;
     if (internal::SplitComponents(solid, components) == 1) {
-      push(std::move(components[0]), -1, volume);
+      push(std::move(components[0]), -1, volume, nullptr);
     } else {
       for (Mesh& c : components) {
         const double v = geometry::CalcSignedVolume(c);
-        push(std::move(c), root, v);
+        push(std::move(c), root, v, nullptr);
       }
     }
   }
@@ -180,7 +201,7 @@ DecompositionResult DecomposeApproximateConvex(const Mesh& solid, const AcdOptio
     }
     Item item = std::move(pending[worst]);
     pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(worst));
-    const CutOutcome outcome = TryCut(item, options, lambda, min_volume, result.stats, split, cut);
+    const CutOutcome outcome = TryCut(item, options, lambda, min_volume, hull_tol_abs, result.stats, split, cut);
     if (outcome != CutOutcome::kCut) {
       if (reason == StopReason::kConverged) {
         reason = outcome == CutOutcome::kTooSmall ? StopReason::kMinPartVolume : StopReason::kNoValidCut;
@@ -196,7 +217,9 @@ DecompositionResult DecomposeApproximateConvex(const Mesh& solid, const AcdOptio
     const Notch& notch = item.analysis.notches[cut.notch];
     node.notch = std::make_pair(item.mesh.vertices[notch.v0], item.mesh.vertices[notch.v1]);
     node.notch_concavity = notch.concavity;
-    for (std::size_t i = 0; i < cut.pieces.size(); ++i) push(std::move(cut.pieces[i]), item.node, cut.volumes[i]);
+    for (std::size_t i = 0; i < cut.pieces.size(); ++i) {
+      push(std::move(cut.pieces[i]), item.node, cut.volumes[i], &cut.analyses[i]);
+    }
   }
   for (Item& item : pending) make_leaf(item);
   // Leaves in tree order, so the part order does not depend on the cutting order.

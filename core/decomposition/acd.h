@@ -34,4 +34,10 @@ namespace imap::decomposition {
 /// notch_min_angle outside [0, pi), hull_tolerance <= 0).
 DecompositionResult DecomposeApproximateConvex(const geometry::Mesh& solid, const AcdOptions& options = {});
 
+namespace internal {
+/// DecomposeApproximateConvex without the solid check, for Decompose, which has
+/// validated (or repaired) the mesh already; `solid` must pass that check.
+DecompositionResult DecomposeApproximateConvexOfSolid(const geometry::Mesh& solid, const AcdOptions& options);
+}  // namespace internal
+
 }  // namespace imap::decomposition

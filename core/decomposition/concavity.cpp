@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/common/check.h"
+#include "core/decomposition/box_tree.h"
 #include "core/geometry/raycast.h"
 
 namespace imap::decomposition {
@@ -20,7 +21,8 @@ using geometry::Mesh;
 /// of similar size do not allocate.
 struct Scratch {
   std::vector<int> twin;
-  std::vector<int> vf_start, vf;  // vertex -> faces (CSR)
+  std::vector<int> vf_start, vf;  // vertex -> outgoing half-edges (CSR)
+  std::vector<int> vt;            // per vf entry: the half-edge's end vertex
   std::vector<int> hull_to_mesh;  // hull vertex -> mesh vertex
   std::vector<double> facet_area, covered_area;
   std::vector<char> is_bridge;
@@ -28,7 +30,10 @@ struct Scratch {
   std::vector<std::pair<int, int>> pocket_facet, rim;
   std::vector<int> pb_start, pb;  // pocket -> bridge facets (CSR)
   std::vector<int> stack;
-  std::vector<std::pair<double, int>> candidates;
+  std::vector<geometry::Aabb> facet_box;  // bridge facet -> box of its polygon
+  internal::BoxTree tree;                 // per-pocket trees over bridge facets
+  std::vector<int> pocket_root;
+  std::vector<Eigen::Vector3d> normal;    // unit face normals
 };
 
 Scratch& ThreadScratch() {
@@ -76,28 +81,41 @@ bool TryBuildTwins(const Mesh& mesh, std::vector<int>& twin, std::string* error)
   }
   std::partial_sum(s.vf_start.begin(), s.vf_start.end(), s.vf_start.begin());
   s.vf.resize(3 * static_cast<std::size_t>(nf));
+  s.vt.resize(3 * static_cast<std::size_t>(nf));
   s.stack.assign(s.vf_start.begin(), s.vf_start.end() - 1);  // fill cursor
   for (int f = 0; f < nf; ++f) {
-    for (int k = 0; k < 3; ++k) s.vf[s.stack[mesh.triangles[f][k]]++] = 3 * f + k;  // half-edge from corner k
+    const auto& t = mesh.triangles[f];
+    for (int k = 0; k < 3; ++k) {
+      const int i = s.stack[t[k]]++;
+      s.vf[i] = 3 * f + k;        // half-edge from corner k ...
+      s.vt[i] = t[(k + 1) % 3];   // ... to this vertex
+    }
   }
+  // Each pair is found from its first half-edge in face order and set both ways; a
+  // half-edge whose twin is already taken means a doubled edge (not a 2-manifold).
   twin.assign(3 * static_cast<std::size_t>(nf), -1);
   for (int f = 0; f < nf; ++f) {
     for (int k = 0; k < 3; ++k) {
+      if (twin[3 * f + k] >= 0) continue;
       const int a = mesh.triangles[f][k], b = mesh.triangles[f][(k + 1) % 3];
       int found = -1, count = 0;
       for (int i = s.vf_start[b]; i < s.vf_start[b + 1]; ++i) {
-        const int h = s.vf[i];
-        if (mesh.triangles[h / 3][(h % 3 + 1) % 3] == a) found = h, ++count;
+        if (s.vt[i] == a) found = s.vf[i], ++count;
+      }
+      int bad_a = a, bad_b = b, bad_face = f;
+      if (count == 1 && twin[found] >= 0) {  // b -> a already pairs another a -> b: it has two
+        bad_a = b, bad_b = a, bad_face = found / 3, count = 2;
       }
       if (count != 1) {
         if (error) {
           *error = fmt::format("mesh is not a closed oriented 2-manifold: edge ({}, {}) of triangle {} has {} "
                                "opposite half-edges (expected 1)",
-                               a, b, f, count);
+                               bad_a, bad_b, bad_face, count);
         }
         return false;
       }
       twin[3 * f + k] = found;
+      twin[found] = 3 * f + k;
     }
   }
   return true;
@@ -108,13 +126,14 @@ void BuildTwins(const Mesh& mesh, std::vector<int>& twin) {
   IMAP_CHECK_ARG(TryBuildTwins(mesh, twin, &error), error);
 }
 
-void AnalyzeConcavity(const Mesh& mesh, const ConcavityOptions& options, ConcavityAnalysis& out) {
+bool TryAnalyzeConcavity(const Mesh& mesh, const ConcavityOptions& options, ConcavityAnalysis& out,
+                         std::string* error) {
   IMAP_CHECK_ARG(!mesh.empty(), "AnalyzeConcavity: mesh has no triangles");
   IMAP_CHECK_ARG(options.hull_tolerance > 0.0 && std::isfinite(options.hull_tolerance),
                  fmt::format("hull_tolerance must be > 0, got {}", options.hull_tolerance));
   Scratch& s = ThreadScratch();
   const int nv = mesh.num_vertices(), nf = mesh.num_triangles();
-  BuildTwins(mesh, s.twin);  // also leaves vertex -> outgoing half-edges in s.vf
+  if (!TryBuildTwins(mesh, s.twin, error)) return false;  // also leaves vertex -> outgoing half-edges in s.vf
   const double diag = mesh.CalcBoundingBox().diagonal();
   out.hull = geometry::CalcConvexHull(mesh, options.hull_tolerance * diag);
   const geometry::ConvexHull& hull = out.hull;
@@ -223,20 +242,24 @@ void AnalyzeConcavity(const Mesh& mesh, const ConcavityOptions& options, Concavi
   // Notches: reflex edges. Edge a -> b of face f0 with neighbour f1 is reflex when
   // (n0 x n1) . (b - a) < 0 (for a convex edge the cross product runs along it).
   out.notches.clear();
+  s.normal.resize(nf);
+  for (int f = 0; f < nf; ++f) s.normal[f] = mesh.FaceNormal(f);
   for (int f = 0; f < nf; ++f) {
     for (int k = 0; k < 3; ++k) {
       const int h = s.twin[3 * f + k];
       const int g = h / 3;
       if (g < f || (g == f && h < 3 * f + k)) continue;  // each edge once
       const int a = mesh.triangles[f][k], b = mesh.triangles[f][(k + 1) % 3];
-      const Eigen::Vector3d n0 = mesh.FaceNormal(f), n1 = mesh.FaceNormal(g);
+      const Eigen::Vector3d& n0 = s.normal[f];
+      const Eigen::Vector3d& n1 = s.normal[g];
       const Eigen::Vector3d e = mesh.vertices[b] - mesh.vertices[a];
       const Eigen::Vector3d x = n0.cross(n1);
       const double elen = e.norm();
       if (elen <= 0.0 || n0.isZero() || n1.isZero()) continue;
       const double along = x.dot(e) / elen;  // = -sin(bend) for a reflex edge
+      if (along >= 0.0) continue;
       const double bend = std::atan2(x.norm(), n0.dot(n1));
-      if (along >= 0.0 || bend <= options.notch_min_angle) continue;
+      if (bend <= options.notch_min_angle) continue;
       Notch notch;
       notch.v0 = a, notch.v1 = b, notch.face0 = f, notch.face1 = g, notch.bend = bend;
       notch.pocket = out.pocket_of_face[f] >= 0 ? out.pocket_of_face[f] : out.pocket_of_face[g];
@@ -244,42 +267,61 @@ void AnalyzeConcavity(const Mesh& mesh, const ConcavityOptions& options, Concavi
     }
   }
 
-  // Concavity of each notch: distance from its midpoint to its pocket's bridges.
+  // Concavity of each notch: distance from its midpoint to its pocket's bridges, the
+  // nearest bridge found through a box tree over the pocket's bridge facets (built when
+  // a notch of the pocket first needs it). The result is the minimum over all of the
+  // pocket's bridges; the margin only keeps rounding in box distances from pruning.
+  s.facet_box.assign(num_facets, geometry::Aabb{});
+  for (const int p : out.bridges) {
+    for (int k = s.ft_start[p]; k < s.ft_start[p + 1]; ++k) {
+      for (int c = 0; c < 3; ++c) s.facet_box[p].Extend(hull.mesh.corner(s.ft[k], c));
+    }
+  }
+  constexpr int kUnbuilt = -2;
+  s.tree.Clear();
+  s.pocket_root.assign(out.num_pockets, kUnbuilt);
+  int all_bridges_root = kUnbuilt;
+  const double margin = 1e-9 * diag;
   for (Notch& notch : out.notches) {
     const Eigen::Vector3d m = 0.5 * (mesh.vertices[notch.v0] + mesh.vertices[notch.v1]);
-    const int* begin = nullptr;
-    const int* end = nullptr;
+    int root = kUnbuilt;
     if (notch.pocket >= 0 && s.pb_start[notch.pocket + 1] > s.pb_start[notch.pocket]) {
-      begin = s.pb.data() + s.pb_start[notch.pocket];
-      end = s.pb.data() + s.pb_start[notch.pocket + 1];
+      int& r = s.pocket_root[notch.pocket];
+      if (r == kUnbuilt) {
+        r = s.tree.Build(s.facet_box, s.pb.data() + s.pb_start[notch.pocket],
+                         s.pb_start[notch.pocket + 1] - s.pb_start[notch.pocket]);
+      }
+      root = r;
     } else if (!out.bridges.empty()) {
-      begin = out.bridges.data();
-      end = out.bridges.data() + out.bridges.size();
-    }
-    if (begin == nullptr) {  // no bridge at all: distance to the hull boundary
+      if (all_bridges_root == kUnbuilt) {
+        all_bridges_root = s.tree.Build(s.facet_box, out.bridges.data(), static_cast<int>(out.bridges.size()));
+      }
+      root = all_bridges_root;
+    } else {  // no bridge at all: distance to the hull boundary
       double d = std::numeric_limits<double>::infinity();
       for (const auto& pl : hull.planes) d = std::min(d, pl[3] - pl.head<3>().dot(m));
       notch.concavity = std::max(d, 0.0);
       continue;
     }
-    s.candidates.clear();
-    for (const int* it = begin; it != end; ++it) {
-      const auto& pl = hull.planes[*it];
-      s.candidates.emplace_back(std::abs(pl[3] - pl.head<3>().dot(m)), *it);
-    }
-    std::sort(s.candidates.begin(), s.candidates.end());
-    double best = std::numeric_limits<double>::infinity();
-    for (const auto& [plane_distance, p] : s.candidates) {
-      if (plane_distance >= best) break;  // the plane distance bounds the facet distance from below
-      best = DistanceToFacet(hull, s, p, m, best);
-    }
-    notch.concavity = best;
+    notch.concavity = s.tree.Nearest(root, m, std::numeric_limits<double>::infinity(), margin,
+                                     [&](int p, double best) {
+                                       // The plane distance bounds the facet distance from below.
+                                       const auto& pl = hull.planes[p];
+                                       if (std::abs(pl[3] - pl.head<3>().dot(m)) >= best) return best;
+                                       return DistanceToFacet(hull, s, p, m, best);
+                                     });
   }
   out.order.resize(out.notches.size());
   std::iota(out.order.begin(), out.order.end(), 0);
   std::stable_sort(out.order.begin(), out.order.end(),
                    [&](int i, int j) { return out.notches[i].concavity > out.notches[j].concavity; });
   out.concavity = out.order.empty() ? 0.0 : out.notches[out.order[0]].concavity;
+  return true;
+}
+
+void AnalyzeConcavity(const Mesh& mesh, const ConcavityOptions& options, ConcavityAnalysis& out) {
+  std::string error;
+  IMAP_CHECK_ARG(TryAnalyzeConcavity(mesh, options, out, &error), error);
 }
 
 ConcavityAnalysis AnalyzeConcavity(const Mesh& mesh, const ConcavityOptions& options) {

@@ -24,8 +24,9 @@
 ///    notch concavity; a part without notches has concavity 0.
 ///
 /// Cost: the hull (O(n log n) plus hull.h's face map), O(V + F) for adjacency,
-/// notches and pockets, and O(N * T) for N notches and T bridge triangles near them
-/// (pruned by plane distance).
+/// notches and pockets, and for the N notches a nearest-bridge search in a box tree
+/// over each pocket's bridge facets (box_tree.h): O(B log B) to build for B bridges,
+/// about O(log B) per notch, instead of O(N * B).
 
 #include <string>
 #include <vector>
@@ -75,6 +76,12 @@ struct ConcavityOptions {
 /// 3-D hull. Reuses `out`'s buffers.
 void AnalyzeConcavity(const geometry::Mesh& mesh, const ConcavityOptions& options,
                       ConcavityAnalysis& out);
+
+/// As AnalyzeConcavity, but returns false (the reason in *error when given) instead of
+/// throwing when `mesh` is not a closed oriented 2-manifold; still throws for an empty
+/// mesh, a bad hull_tolerance or a mesh without a 3-D hull.
+bool TryAnalyzeConcavity(const geometry::Mesh& mesh, const ConcavityOptions& options, ConcavityAnalysis& out,
+                         std::string* error = nullptr);
 
 /// Convenience form of AnalyzeConcavity.
 ConcavityAnalysis AnalyzeConcavity(const geometry::Mesh& mesh, const ConcavityOptions& options = {});

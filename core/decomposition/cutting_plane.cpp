@@ -50,7 +50,13 @@ double CalcSectionArea(const geometry::Mesh& mesh, const geometry::Plane& plane)
   const Eigen::Vector3d n = plane.normal.normalized();
   const double offset = plane.offset / plane.normal.norm();
   const Eigen::Vector3d o = offset * n;  // a fixed point on the plane
-  for (int i = 0; i < nv; ++i) dist[i] = n.dot(mesh.vertices[i]) - offset;
+  bool on_plane = false;
+  for (int i = 0; i < nv; ++i) {
+    dist[i] = n.dot(mesh.vertices[i]) - offset;
+    on_plane = on_plane || dist[i] == 0.0;
+  }
+  // Without a vertex exactly on the plane both perturbations are the same sum.
+  if (!on_plane) return 0.5 * TwiceSectionArea<true>(mesh, dist, n, o);
   // Faces lying in the plane make the two perturbations differ (the section of the
   // solid just below vs just above); the cut polygon is where the solid lies on both
   // sides, so the smaller one is taken.

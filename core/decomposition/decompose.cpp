@@ -64,7 +64,7 @@ DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOpt
   DecompositionResult result;
   switch (options.method) {
     case Method::kInertialAxis: result = DecomposeInertialAxes(*solid, options.iad); break;
-    case Method::kApproximateConvex: result = DecomposeApproximateConvex(*solid, options.acd); break;
+    case Method::kApproximateConvex: result = internal::DecomposeApproximateConvexOfSolid(*solid, options.acd); break;
     case Method::kExact: result = DecomposeExact(*solid, options.exact); break;
   }
   result.repair = std::move(repair);

@@ -1,5 +1,11 @@
 // The only translation unit of the decomposition that includes CGAL (CGAL 5.5 user
 // manual, "3D Boolean Operations on Nef Polyhedra", section "Convex Decomposition").
+//
+// GCC 12 at -O2 with the sanitizers (IMAP_SANITIZE) reports a false
+// -Wmaybe-uninitialized inside CGAL's Epic_converter (std::make_pair(Direction_3(),
+// false)); the code is CGAL's, so the warning is silenced for this file only. It must
+// precede every include: the diagnostic is attributed to <bits/stl_pair.h>.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Nef_polyhedron_3.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>

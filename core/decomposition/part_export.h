@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Writing the parts of a decomposition to files, one file per part, through
-/// geometry::SaveMesh (OBJ, STL, PLY or GLB).
+/// geometry::SaveMesh (OBJ, STL, PLY or GLB). All parts in one GLB file: parts_glb.h.
 
 #include <filesystem>
 #include <string>

@@ -8,9 +8,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <string>
-#include <unordered_map>
 #include <utility>
 
 // Qhull through its reentrant C API on an orgQhull::QhullQh instance. Debian 12's
@@ -168,49 +168,66 @@ RawHull RunQhull(const std::vector<Eigen::Vector3d>& points, double tol) {
 uint64_t EdgeKey(int a, int b) { return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b); }
 
 // Whether every directed edge of `triangles` appears once and its reverse once.
+// Sorted keys rather than a hash map: no allocation per edge.
 bool IsClosedManifold(const std::vector<Mesh::Triangle>& triangles) {
-  std::unordered_map<uint64_t, int> count;
-  count.reserve(3 * triangles.size());
+  std::vector<uint64_t> keys;
+  keys.reserve(3 * triangles.size());
   for (const Mesh::Triangle& t : triangles) {
-    for (int k = 0; k < 3; ++k) {
-      if (++count[EdgeKey(t[k], t[(k + 1) % 3])] > 1) return false;
-    }
+    for (int k = 0; k < 3; ++k) keys.push_back(EdgeKey(t[k], t[(k + 1) % 3]));
   }
-  for (const auto& [key, c] : count) {
-    if (!count.contains((key << 32) | (key >> 32))) return false;
-  }
-  return true;
+  std::sort(keys.begin(), keys.end());
+  if (std::adjacent_find(keys.begin(), keys.end()) != keys.end()) return false;
+  return std::all_of(keys.begin(), keys.end(), [&](uint64_t key) {
+    return std::binary_search(keys.begin(), keys.end(), (key << 32) | (key >> 32));
+  });
 }
 
-// Per planar facet its outline (counter-clockwise about n), or empty when the
-// facet's boundary is not one simple loop (then the raw triangulation is kept).
+// Per planar facet its outline (counter-clockwise about n, starting at its smallest
+// vertex id), or empty when the facet's boundary is not one simple loop (then the raw
+// triangulation is kept). Sorted vectors per facet rather than maps: facets are small.
 std::vector<std::vector<int>> FacetOutlines(const RawHull& raw) {
   const int num_groups = static_cast<int>(raw.planes.size());
-  std::vector<std::vector<std::array<int, 3>>> tris(num_groups);
-  for (size_t t = 0; t < raw.triangles.size(); ++t) tris[raw.group_of_triangle[t]].push_back(raw.triangles[t]);
+  std::vector<int> group_start(num_groups + 1, 0), group_tris(raw.triangles.size());
+  for (const int g : raw.group_of_triangle) ++group_start[g + 1];
+  for (int g = 0; g < num_groups; ++g) group_start[g + 1] += group_start[g];
+  {
+    std::vector<int> cursor(group_start.begin(), group_start.end() - 1);
+    for (size_t t = 0; t < raw.triangles.size(); ++t) group_tris[cursor[raw.group_of_triangle[t]]++] = static_cast<int>(t);
+  }
   std::vector<std::vector<int>> outlines(num_groups);
+  std::vector<uint64_t> edges;
+  std::vector<std::pair<int, int>> next;  // boundary edges (start, end), sorted by start
   for (int g = 0; g < num_groups; ++g) {
-    std::unordered_map<uint64_t, int> edges;
-    for (const auto& t : tris[g]) {
-      for (int k = 0; k < 3; ++k) edges[EdgeKey(t[k], t[(k + 1) % 3])] = 1;
+    edges.clear();
+    for (int i = group_start[g]; i < group_start[g + 1]; ++i) {
+      const auto& t = raw.triangles[group_tris[i]];
+      for (int k = 0; k < 3; ++k) edges.push_back(EdgeKey(t[k], t[(k + 1) % 3]));
     }
-    std::map<int, int> next;  // boundary edges: start -> end (ordered for determinism)
-    bool simple = true;
-    for (const auto& t : tris[g]) {
+    std::sort(edges.begin(), edges.end());
+    next.clear();
+    for (int i = group_start[g]; i < group_start[g + 1]; ++i) {
+      const auto& t = raw.triangles[group_tris[i]];
       for (int k = 0; k < 3; ++k) {
         const int a = t[k], b = t[(k + 1) % 3];
-        if (edges.contains(EdgeKey(b, a))) continue;
-        simple = simple && next.emplace(a, b).second;
+        if (!std::binary_search(edges.begin(), edges.end(), EdgeKey(b, a))) next.emplace_back(a, b);
       }
     }
+    std::sort(next.begin(), next.end());
+    const bool simple = std::adjacent_find(next.begin(), next.end(), [](const auto& x, const auto& y) {
+                          return x.first == y.first;
+                        }) == next.end();  // one boundary edge leaves each vertex
     if (!simple || next.size() < 3) continue;
-    std::vector<int> loop = {next.begin()->first};
+    auto successor = [&](int v) {  // end of the boundary edge leaving v, or -1
+      const auto it = std::lower_bound(next.begin(), next.end(), std::pair(v, std::numeric_limits<int>::min()));
+      return it != next.end() && it->first == v ? it->second : -1;
+    };
+    std::vector<int> loop = {next.front().first};
     while (loop.size() <= next.size()) {
-      const auto it = next.find(loop.back());
-      if (it == next.end() || it->second == loop.front()) break;
-      loop.push_back(it->second);
+      const int w = successor(loop.back());
+      if (w < 0 || w == loop.front()) break;
+      loop.push_back(w);
     }
-    if (loop.size() == next.size() && next.at(loop.back()) == loop.front()) outlines[g] = std::move(loop);
+    if (loop.size() == next.size() && successor(loop.back()) == loop.front()) outlines[g] = std::move(loop);
   }
   return outlines;
 }
@@ -303,6 +320,103 @@ ConvexHull HullOfPoints(const std::vector<Eigen::Vector3d>& points, double tol,
   return hull;
 }
 
+// A kd-tree over points (median splits, leaves of <= 16 points) with node boxes, for
+// the face map: each facet visits only the nodes its slab n·x - d >= -tol reaches.
+// The points are copied into the tree (leaf ranges contiguous), so neither the build
+// nor the leaf tests chase indices.
+struct PointTree {
+  struct Point {
+    std::array<double, 3> x;  // coordinates
+    int id;
+  };
+  struct Node {
+    Eigen::Vector3d lo, hi;
+    int left = -1, right = -1, first = 0, count = 0;
+  };
+  static constexpr int kLeafSize = 16;
+  std::vector<Node> nodes;
+  std::vector<Point> points;
+
+  explicit PointTree(const std::vector<Eigen::Vector3d>& input) : points(input.size()) {
+    for (size_t i = 0; i < input.size(); ++i) points[i] = {{input[i].x(), input[i].y(), input[i].z()}, static_cast<int>(i)};
+    nodes.reserve(4 * input.size() / kLeafSize + 1);
+    Build(0, static_cast<int>(points.size()));
+  }
+
+  int Build(int begin, int end) {
+    const int id = static_cast<int>(nodes.size());
+    nodes.emplace_back();
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    for (int i = begin; i < end; ++i) {
+      const Eigen::Vector3d p(points[i].x[0], points[i].x[1], points[i].x[2]);
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    nodes[id].lo = lo;
+    nodes[id].hi = hi;
+    if (end - begin <= kLeafSize) {
+      nodes[id].first = begin;
+      nodes[id].count = end - begin;
+      return id;
+    }
+    int axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    const int mid = begin + (end - begin) / 2;
+    std::nth_element(points.begin() + begin, points.begin() + mid, points.begin() + end,
+                     [axis](const Point& a, const Point& b) {
+                       return a.x[axis] < b.x[axis] || (a.x[axis] == b.x[axis] && a.id < b.id);
+                     });
+    const int left = Build(begin, mid);
+    const int right = Build(mid, end);
+    nodes[id].left = left;
+    nodes[id].right = right;
+    return id;
+  }
+};
+
+// For every point, the planes (n, d) with n·x - d >= -tol, as CSR (start, ids) with
+// ascending plane ids per point. Equivalent to testing every point against every plane
+// (the same expression decides at the leaves; boxes are pruned only when even their
+// farthest corner is below the slab by more than a rounding margin), but a facet
+// visits only the tree nodes near its plane: O(F log V + pairs) instead of O(V * F).
+void FindFacetsOfPoints(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector4d>& planes,
+                        double tol, std::vector<int>& start, std::vector<int>& ids) {
+  const PointTree tree(points);
+  const int num_points = static_cast<int>(points.size());
+  const Eigen::Vector3d extent = tree.nodes[0].hi - tree.nodes[0].lo;
+  const double margin = 1e-9 * (extent.norm() + tree.nodes[0].lo.cwiseAbs().maxCoeff() +
+                                tree.nodes[0].hi.cwiseAbs().maxCoeff());
+  std::vector<std::pair<int, int>> pairs;  // (point, plane), planes ascending
+  std::vector<int> stack;
+  for (int p = 0; p < static_cast<int>(planes.size()); ++p) {
+    const double nx = planes[p][0], ny = planes[p][1], nz = planes[p][2], d = planes[p][3];
+    const Eigen::Vector3d n(nx, ny, nz);
+    stack.assign(1, 0);
+    while (!stack.empty()) {
+      const PointTree::Node& node = tree.nodes[stack.back()];
+      stack.pop_back();
+      const Eigen::Vector3d centre = 0.5 * (node.lo + node.hi), half = 0.5 * (node.hi - node.lo);
+      if (n.dot(centre) + n.cwiseAbs().dot(half) - d < -tol - margin) continue;
+      if (node.left >= 0) {
+        stack.push_back(node.right);
+        stack.push_back(node.left);
+        continue;
+      }
+      for (int k = node.first; k < node.first + node.count; ++k) {
+        const PointTree::Point& q = tree.points[k];
+        if (nx * q.x[0] + ny * q.x[1] + nz * q.x[2] - d >= -tol) pairs.emplace_back(q.id, p);
+      }
+    }
+  }
+  // Counting sort by point, stable: each point's planes stay ascending.
+  start.assign(num_points + 1, 0);
+  for (const auto& [i, p] : pairs) ++start[i + 1];
+  for (int i = 0; i < num_points; ++i) start[i + 1] += start[i];
+  ids.resize(pairs.size());
+  std::vector<int> cursor(start.begin(), start.end() - 1);
+  for (const auto& [i, p] : pairs) ids[cursor[i]++] = p;
+}
+
 double DefaultTolerance(const std::vector<Eigen::Vector3d>& points) {
   Aabb box;
   for (const auto& p : points) box.Extend(p);
@@ -336,33 +450,30 @@ ConvexHull CalcConvexHull(const Mesh& mesh, double coplanar_tolerance) {
   std::vector<std::vector<int>> outlines;
   ConvexHull hull = HullOfPoints(points, tol, outlines);
 
-  // Facets each point lies on (within tol): CSR over points, O(points * facets).
+  // Facets each point lies on (within tol), CSR over points with ascending facet ids.
   const int num_facets = static_cast<int>(hull.planes.size());
-  std::vector<double> nx(num_facets), ny(num_facets), nz(num_facets), d(num_facets);
-  for (int p = 0; p < num_facets; ++p) {
-    nx[p] = hull.planes[p][0], ny[p] = hull.planes[p][1], nz[p] = hull.planes[p][2], d[p] = hull.planes[p][3];
-  }
-  std::vector<int> start(points.size() + 1, 0), facets_of_point;
-  std::vector<double> distance(num_facets);  // scratch: a branch-free, vectorisable pass per point
-  for (size_t i = 0; i < points.size(); ++i) {
-    const double x = points[i].x(), y = points[i].y(), z = points[i].z();
-    for (int p = 0; p < num_facets; ++p) distance[p] = nx[p] * x + ny[p] * y + nz[p] * z - d[p];
-    for (int p = 0; p < num_facets; ++p) {
-      if (distance[p] >= -tol) facets_of_point.push_back(p);
-    }
-    start[i + 1] = static_cast<int>(facets_of_point.size());
-  }
+  std::vector<int> start, facets_of_point;
+  FindFacetsOfPoints(points, hull.planes, tol, start, facets_of_point);
   auto lies_on = [&](int point, int facet) {
     return std::binary_search(facets_of_point.begin() + start[point], facets_of_point.begin() + start[point + 1],
                               facet);
   };
-  auto inside_outline = [&](int facet, const Eigen::Vector3d& c) {
-    const std::vector<int>& loop = outlines[facet];
-    const Eigen::Vector3d n = hull.planes[facet].head<3>();
+  // Per facet, its outline edges' start points and inward unit normals (in the plane),
+  // computed once rather than per face tested.
+  std::vector<int> edge_start(num_facets + 1, 0);
+  for (int p = 0; p < num_facets; ++p) edge_start[p + 1] = edge_start[p] + static_cast<int>(outlines[p].size());
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> edges(edge_start[num_facets]);
+  for (int p = 0; p < num_facets; ++p) {
+    const std::vector<int>& loop = outlines[p];
+    const Eigen::Vector3d n = hull.planes[p].head<3>();
     for (size_t k = 0; k < loop.size(); ++k) {
       const Eigen::Vector3d& u = points[loop[k]];
-      const Eigen::Vector3d inward = n.cross(points[loop[(k + 1) % loop.size()]] - u).normalized();
-      if (inward.dot(c - u) < -tol) return false;
+      edges[edge_start[p] + k] = {u, n.cross(points[loop[(k + 1) % loop.size()]] - u).normalized()};
+    }
+  }
+  auto inside_outline = [&](int facet, const Eigen::Vector3d& c) {
+    for (int k = edge_start[facet]; k < edge_start[facet + 1]; ++k) {
+      if (edges[k].second.dot(c - edges[k].first) < -tol) return false;
     }
     return true;  // also when the outline is unknown (fallback triangulation)
   };
@@ -370,12 +481,13 @@ ConvexHull CalcConvexHull(const Mesh& mesh, double coplanar_tolerance) {
     const Mesh::Triangle& t = mesh.triangles[f];
     const int a = point_of_vertex[t[0]], b = point_of_vertex[t[1]], c = point_of_vertex[t[2]];
     const Eigen::Vector3d normal = mesh.FaceNormal(f);
+    const Eigen::Vector3d centroid = mesh.FaceCentroid(f);
     int best = -1;
     double best_dot = 0.0;
     for (int k = start[a]; k < start[a + 1]; ++k) {
       const int p = facets_of_point[k];
       const double dot = normal.dot(hull.planes[p].head<3>());
-      if (dot > best_dot && lies_on(b, p) && lies_on(c, p) && inside_outline(p, mesh.FaceCentroid(f))) {
+      if (dot > best_dot && lies_on(b, p) && lies_on(c, p) && inside_outline(p, centroid)) {
         best = p, best_dot = dot;
       }
     }

@@ -40,8 +40,10 @@ struct ConvexHull {
 /// from planar hull facets to the mesh faces lying on them. Hull facets closer
 /// to coplanar than `coplanar_tolerance` [m] are merged into one planar facet
 /// (Qhull pre-merge "C-tol"); a negative value selects 1e-9 * bbox diagonal.
-/// Cost: Qhull's O(n log n) plus O(V * P) for the face map (V mesh vertices,
-/// P planar facets). Throws InvalidArgument for an empty mesh, an index out of
+/// Cost: Qhull's O(n log n) plus the face map: a kd-tree over the V mesh vertices
+/// (O(V log V)), in which each planar facet visits only the nodes its tolerance slab
+/// reaches (far fewer than V), then O(F) for the F mesh faces. Throws
+/// InvalidArgument for an empty mesh, an index out of
 /// range, non-finite coordinates, or fewer than 4 non-coplanar points.
 ConvexHull CalcConvexHull(const Mesh& mesh, double coplanar_tolerance = -1.0);
 

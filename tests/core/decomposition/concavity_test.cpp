@@ -2,9 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <string>
+
 #include <cmath>
 
 #include "core/common/check.h"
+#include "core/geometry/raycast.h"
 #include "core/geometry/shapes.h"
 
 namespace imap::decomposition {
@@ -93,6 +97,55 @@ TEST(ConcavityTest, TwinsPairEveryHalfEdgeWithItsReverse) {
     const auto& u = m.triangles[g / 3];
     EXPECT_EQ(t[h % 3], u[(g % 3 + 1) % 3]);
     EXPECT_EQ(t[(h % 3 + 1) % 3], u[g % 3]);
+  }
+}
+
+TEST(ConcavityTest, DoubledEdgeIsRefusedAndTryFormsReturnFalse) {
+  // Two copies of one tetrahedron: every edge has two half-edges each way.
+  geometry::Mesh m = geometry::MakeTetrahedron(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0),
+                                               Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 0, 1));
+  const std::size_t n = m.triangles.size();
+  for (std::size_t f = 0; f < n; ++f) m.triangles.push_back(m.triangles[f]);
+  std::vector<int> twin;
+  std::string error;
+  EXPECT_FALSE(TryBuildTwins(m, twin, &error));
+  EXPECT_NE(error.find("has 2 opposite half-edges"), std::string::npos) << error;
+  ConcavityAnalysis a;
+  error.clear();
+  EXPECT_FALSE(TryAnalyzeConcavity(m, {}, a, &error));
+  EXPECT_NE(error.find("is not a closed oriented 2-manifold"), std::string::npos) << error;
+  // One duplicated face only: its edges have one half-edge one way and two the other.
+  m.triangles.resize(n + 1);
+  EXPECT_FALSE(TryBuildTwins(m, twin, &error));
+  EXPECT_THROW(AnalyzeConcavity(m), InvalidArgument);
+  m.triangles.resize(n);
+  EXPECT_TRUE(TryAnalyzeConcavity(m, {}, a, &error));
+  EXPECT_EQ(a.concavity, 0.0);
+}
+
+TEST(ConcavityTest, NotchConcavityIsTheNearestOfThePocketsBridgesByBruteForce) {
+  // The tree search must give the minimum over all of the pocket's bridge facets:
+  // recompute it over every bridge triangle with ClosestPointOnTriangle.
+  for (const geometry::Mesh& m : {geometry::MakeMug(), geometry::MakeBowl(), geometry::MakeBanana()}) {
+    const ConcavityAnalysis a = AnalyzeConcavity(m);
+    ASSERT_FALSE(a.notches.empty());
+    std::vector<char> is_bridge(a.hull.planes.size(), 0);
+    for (const int p : a.bridges) is_bridge[p] = 1;
+    int checked = 0;
+    for (const Notch& notch : a.notches) {
+      const Eigen::Vector3d mid = 0.5 * (m.vertices[notch.v0] + m.vertices[notch.v1]);
+      double all_bridges = std::numeric_limits<double>::infinity();
+      for (int t = 0; t < a.hull.mesh.num_triangles(); ++t) {
+        if (!is_bridge[a.hull.facet_of_triangle[t]]) continue;
+        const Eigen::Vector3d c = geometry::ClosestPointOnTriangle(mid, a.hull.mesh.corner(t, 0),
+                                                                   a.hull.mesh.corner(t, 1), a.hull.mesh.corner(t, 2));
+        all_bridges = std::min(all_bridges, (c - mid).norm());
+      }
+      // The pocket's bridges are a subset of all bridges: never nearer than the nearest.
+      EXPECT_GE(notch.concavity, all_bridges - 1e-12);
+      ++checked;
+    }
+    EXPECT_GT(checked, 0);
   }
 }
 
