@@ -1,13 +1,14 @@
 // Decompose {"object": <object spec>, "method": "acd"|"iad"|"exact", ...options,
-//            "output": "inline"|"summary", "export": {"format": "obj"|"stl"|"ply"|"glb"}}:
+//            "output": "inline"|"summary", "export": {"format": "obj"|"stl"|"ply"|"glb", "single_file": bool}}:
 // object decomposition of thesis chapter 4 (core/decomposition/decomposition.h). Parts are in
 // the world frame; inline meshes as vertex/triangle arrays, exports as base64 files (one per
-// part) — the server never writes files for a request.
+// part, or one GLB holding every part as its own node) — the server never writes files for a request.
 #include <fmt/format.h>
 
 #include <chrono>
 
 #include "core/decomposition/decomposition.h"
+#include "core/decomposition/parts_glb.h"
 #include "core/geometry/mesh_io.h"
 #include "protocol/base64.h"
 #include "protocol/error_codes.h"
@@ -57,7 +58,16 @@ json HandleDecompose(RequestContext& ctx) {
   if (export_format) {
     json files = json::array();
     const std::string ext = protocol::GetString(params["export"]["format"], "params.export.format");
-    for (std::size_t i = 0; i < r.parts.size(); ++i) {
+    const bool single = protocol::GetBoolOr(params["export"], "params.export", "single_file", false);
+    if (single && ext != "glb") throw protocol::ParamError("params.export.single_file needs format \"glb\"");
+    if (single) {
+      decomposition::DecompositionResult posed = r;  // parts in W, like every other output
+      for (decomposition::Part& p : posed.parts) p.mesh = geometry::Transformed(std::move(p.mesh), object.X_WO);
+      files.push_back({{"name", "parts.glb"},
+                       {"parts", posed.parts.size()},
+                       {"base64", protocol::EncodeBase64(decomposition::ExportPartsGlbToMemory(posed))}});
+    }
+    for (std::size_t i = 0; i < r.parts.size() && !single; ++i) {
       const geometry::Mesh part_W = geometry::Transformed(r.parts[i].mesh, object.X_WO);
       files.push_back({{"name", fmt::format("part_{}.{}", i, ext)},
                        {"part", i},

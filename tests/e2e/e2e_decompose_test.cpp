@@ -90,6 +90,20 @@ TEST_F(DecomposeE2eTest, IadOnABottleGivesSixPartsAndExportsReadBack) {
   }
 }
 
+TEST_F(DecomposeE2eTest, OneGlbHoldsEveryPart) {
+  Client c = Connect();
+  const Json r = c.call("Decompose", Json::parse(R"({"object":{"shape":"mug"},"output":"summary",
+      "export":{"format":"glb","single_file":true}})"));
+  ASSERT_EQ(r["files"].size(), 1u);
+  const auto bytes = pc::DecodeBase64(r["files"][0]["base64"].get<std::string>());
+  ASSERT_TRUE(bytes.has_value());
+  const geometry::Mesh all = geometry::LoadMeshFromMemory(bytes->data(), bytes->size(), "glb");
+  int triangles = 0;
+  for (const Json& p : r["parts"]) triangles += p["triangles"].get<int>();
+  EXPECT_EQ(all.num_triangles(), triangles);
+  EXPECT_NEAR(geometry::CalcSignedVolume(all), geometry::CalcSignedVolume(geometry::MakeMug()), 1e-6 * 3e-4);
+}
+
 TEST_F(DecomposeE2eTest, BadRequestsAreRefusedClearly) {
   Client c = Connect();
   std::string msg;
