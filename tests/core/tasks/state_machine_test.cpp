@@ -1,0 +1,135 @@
+#include "core/tasks/state_machine.h"
+
+#include <gtest/gtest.h>
+
+namespace imap::tasks {
+namespace {
+
+enum class S { kGrasp, kCompat, kRegrasp, kDone, kFail };
+
+struct Ctx {
+  int compat_calls = 0;
+  bool compatible_after_regrasp = true;
+  std::vector<std::string> visited;
+};
+
+StateMachine<S, Ctx> MakeMachine() {
+  StateMachine<S, Ctx> m(S::kDone, "done", S::kFail, "failed");
+  m.AddState(
+      S::kGrasp, "grasp", OperatorKind::kGraspSet,
+      [](Ctx& c) {
+        c.visited.push_back("grasp");
+        return OperatorStatus{};
+      },
+      {{Flag::kSuccess, S::kCompat}}, S::kFail);
+  m.AddState(
+      S::kCompat, "compatibility", OperatorKind::kCompatibility,
+      [](Ctx& c) {
+        c.visited.push_back("compat");
+        ++c.compat_calls;
+        if (c.compat_calls == 1) return OperatorStatus{Flag::kUnreachable, "place pose out of reach"};
+        return c.compatible_after_regrasp ? OperatorStatus{} : OperatorStatus{Flag::kNoSolution, "none"};
+      },
+      {{Flag::kSuccess, S::kDone}, {Flag::kUnreachable, S::kRegrasp}}, S::kFail);
+  m.AddState(
+      S::kRegrasp, "regrasp", OperatorKind::kRegrasp,
+      [](Ctx& c) {
+        c.visited.push_back("regrasp");
+        return OperatorStatus{};
+      },
+      {{Flag::kSuccess, S::kCompat}}, S::kFail);
+  return m;
+}
+
+TEST(StateMachineTest, FollowsFlagsAndRecordsEveryStep) {
+  const auto m = MakeMachine();
+  Ctx ctx;
+  Trace trace;
+  const MachineResult r = m.Run(S::kGrasp, ctx, trace);
+  EXPECT_TRUE(r.succeeded);
+  EXPECT_EQ(r.steps, 4);
+  EXPECT_EQ(r.final_state, "done");
+  EXPECT_EQ(ctx.visited, (std::vector<std::string>{"grasp", "compat", "regrasp", "compat"}));
+  ASSERT_EQ(trace.entries().size(), 4u);
+  EXPECT_EQ(trace.entries()[1].state, "compatibility");
+  EXPECT_EQ(trace.entries()[1].op, OperatorKind::kCompatibility);
+  EXPECT_EQ(trace.entries()[1].flag, Flag::kUnreachable);
+  EXPECT_EQ(trace.entries()[1].reason, "place pose out of reach");
+  EXPECT_EQ(trace.entries()[3].flag, Flag::kSuccess);
+  EXPECT_TRUE(trace.entries()[3].reason.empty());
+  for (const TraceEntry& e : trace.entries()) EXPECT_GE(e.duration_ms, 0.0);
+  ASSERT_NE(trace.LastFailure(), nullptr);
+  EXPECT_EQ(trace.LastFailure()->state, "compatibility");
+  EXPECT_NE(trace.ToText().find("compatibility/compatibility: unreachable"), std::string::npos);
+}
+
+TEST(StateMachineTest, UnlistedFlagGoesToTheFallbackState) {
+  const auto m = MakeMachine();
+  Ctx ctx;
+  ctx.compatible_after_regrasp = false;
+  Trace trace;
+  const MachineResult r = m.Run(S::kGrasp, ctx, trace);
+  EXPECT_FALSE(r.succeeded);
+  EXPECT_EQ(r.final_state, "failed");
+  ASSERT_NE(trace.LastFailure(), nullptr);
+  EXPECT_EQ(trace.LastFailure()->flag, Flag::kNoSolution);
+  EXPECT_EQ(trace.LastFailure()->op, OperatorKind::kCompatibility);
+}
+
+TEST(StateMachineTest, StopsOnRequestAndRecordsIt) {
+  const auto m = MakeMachine();
+  Ctx ctx;
+  Trace trace;
+  StopSource source;
+  source.RequestStop(StopReason::kCancelled);
+  const MachineResult r = m.Run(S::kGrasp, ctx, trace, source.token());
+  EXPECT_FALSE(r.succeeded);
+  EXPECT_EQ(r.steps, 0);
+  ASSERT_EQ(trace.entries().size(), 1u);
+  EXPECT_EQ(trace.entries()[0].flag, Flag::kStopped);
+  EXPECT_EQ(trace.entries()[0].reason, "cancelled");
+}
+
+TEST(StateMachineTest, StepLimitEndsALoop) {
+  StateMachine<S, Ctx> m(S::kDone, "done", S::kFail, "failed");
+  m.AddState(
+      S::kGrasp, "loop", OperatorKind::kGrasp, [](Ctx&) { return OperatorStatus{}; }, {{Flag::kSuccess, S::kGrasp}},
+      S::kFail);
+  Ctx ctx;
+  Trace trace;
+  const MachineResult r = m.Run(S::kGrasp, ctx, trace, {}, 5);
+  EXPECT_FALSE(r.succeeded);
+  EXPECT_EQ(r.steps, 5);
+  EXPECT_EQ(trace.entries().back().flag, Flag::kStopped);
+  EXPECT_EQ(trace.entries().back().reason, "step limit 5 reached");
+}
+
+TEST(StateMachineTest, RejectsBadStates) {
+  StateMachine<S, Ctx> m(S::kDone, "done", S::kFail, "failed");
+  auto noop = [](Ctx&) { return OperatorStatus{}; };
+  EXPECT_THROW(
+      {
+        try {
+          m.AddState(S::kDone, "done", OperatorKind::kGrasp, noop, {}, S::kFail);
+        } catch (const InvalidArgument& e) {
+          EXPECT_STREQ(e.what(), "StateMachine::AddState: 'done' is a terminal state");
+          throw;
+        }
+      },
+      InvalidArgument);
+  m.AddState(S::kGrasp, "grasp", OperatorKind::kGrasp, noop, {{Flag::kSuccess, S::kCompat}}, S::kFail);
+  EXPECT_THROW(m.AddState(S::kGrasp, "grasp", OperatorKind::kGrasp, noop, {}, S::kFail), InvalidArgument);
+  Ctx ctx;
+  Trace trace;
+  EXPECT_THROW(m.Run(S::kGrasp, ctx, trace), InvalidArgument);  // kCompat never added
+}
+
+TEST(OperatorTest, NamesOfFlagsAndOperators) {
+  EXPECT_EQ(ToString(Flag::kInCollision), "in_collision");
+  EXPECT_EQ(ToString(Flag::kSuccess), "success");
+  EXPECT_EQ(ToString(OperatorKind::kStablePlacements), "stable_placements");
+  EXPECT_EQ(ToString(OperatorKind::kLoopGenerator), "loop_generator");
+}
+
+}  // namespace
+}  // namespace imap::tasks
