@@ -244,6 +244,28 @@ TEST(HullTest, ConvexMeshFacesMapOneToOne) {
   EXPECT_EQ(std::count(count.begin(), count.end(), 1), sphere.num_triangles());
 }
 
+// The face map against brute force: a mesh face lies on a planar facet exactly when its three
+// vertices are within the tolerance of the facet's plane and its normal points the same way
+// (on a supporting plane the hull's section is the facet itself, so no outline test is needed).
+TEST(HullTest, FaceMapMatchesBruteForceOnNonConvexShapes) {
+  for (const Mesh& mesh : {MakeMug(), MakeLShape(), MakeTorus(0.05, 0.02, 12, 8), MakeBottle(), MakeBox(0.1, 0.2, 0.3),
+                           MakeBowl()}) {
+    const ConvexHull hull = CalcConvexHull(mesh);
+    ASSERT_EQ(hull.mesh_faces_on_facet.size(), hull.planes.size());
+    for (std::size_t f = 0; f < hull.planes.size(); ++f) {
+      const Eigen::Vector3d n = hull.planes[f].head<3>();
+      const double d = hull.planes[f].w();
+      std::vector<int> expected;
+      for (int t = 0; t < mesh.num_triangles(); ++t) {
+        bool on = n.dot(mesh.FaceNormal(t)) > 0.0;
+        for (int k = 0; k < 3 && on; ++k) on = std::abs(n.dot(mesh.corner(t, k)) - d) <= hull.tolerance;
+        if (on) expected.push_back(t);
+      }
+      EXPECT_EQ(hull.mesh_faces_on_facet[f], expected) << "facet " << f << " of " << mesh.num_triangles() << " faces";
+    }
+  }
+}
+
 TEST(HullTest, HullContainsNonConvexShapes) {
   for (const Mesh& mesh : {MakeMug(), MakeBanana(), MakeBottle(), MakeDrinkingGlass(), MakeBowl()}) {
     const ConvexHull hull = CalcConvexHull(mesh);
