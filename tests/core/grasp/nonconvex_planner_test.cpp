@@ -197,6 +197,22 @@ TEST(DoubleGraspTest, GlassGetsTwoCollisionFreeGraspsOnDifferentComponents) {
   CheckDoubleGrasp(geometry::MakeDrinkingGlass(0.035, 0.15, 24), 0.05);
 }
 
+// Robot-human (thesis 4.6): the second hand is the human hand model of 3.7.1.
+TEST(DoubleGraspTest, GripperAndHumanHandShareABottle) {
+  const auto whole = MakeGraspObject(geometry::MakeBottle(0.035, 0.25, 24), true);
+  const auto dec = Acd(whole->mesh, 0.01);
+  HandModel human;
+  human.type = EndEffectorType::kHumanHand;
+  human.multi = MakeHumanHand({0.045, 0.025, 0.02}, {0.05, 0.03, 0.022}, {0.04, 0.032, 0.025}, 1.0);
+  const DoubleGraspResult r = PlanDoubleGrasps(*whole, dec, SmallGripper(0.09), human, {}, nullptr);
+  ASSERT_EQ(r.status, GraspPlanStatus::kOk) << r.reason;
+  EXPECT_EQ(r.grasp->second.contacts.size(), 3u);  // thumb, index, middle
+  EXPECT_NE(r.grasp->first_node, r.grasp->second_node);
+  RecheckOnWhole(*whole, r.grasp->first, {});
+  RecheckOnWhole(*whole, r.grasp->second, {});
+  ExpectHandsApart(r.grasp->first, r.grasp->second);
+}
+
 TEST(DoubleGraspTest, AConvexObjectHasNoSecondComponent) {
   const auto whole = MakeGraspObject(geometry::MakeBox(0.05, 0.06, 0.2), true);
   const auto dec = Acd(whole->mesh, 0.05);
