@@ -9,6 +9,6 @@ imap_add_core_area(decomposition DEPS imap::geometry)
 # CGAL stays inside core/decomposition/exact_cgal.cpp.
 target_link_libraries(imap_decomposition PRIVATE CGAL::CGAL)
 imap_add_core_area(grasp DEPS imap::geometry imap::scene imap::decomposition fcl Qhull::qhullcpp Qhull::qhull_r)
-imap_add_core_area(tasks DEPS imap::grasp imap::scene imap::robot imap::geometry)
 imap_add_core_area(planning DEPS imap::scene imap::robot ${OMPL_LIBRARIES})
 target_include_directories(imap_planning SYSTEM PUBLIC ${OMPL_INCLUDE_DIR})
+imap_add_core_area(tasks DEPS imap::grasp imap::planning imap::decomposition imap::scene imap::robot imap::geometry)

@@ -6,7 +6,7 @@ file(GLOB _server_sources CONFIGURE_DEPENDS
 list(REMOVE_ITEM _server_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(imap_server ${_server_sources})
 target_link_libraries(imap_server PUBLIC
-  imap::protocol imap::common imap::geometry imap::scene imap::grasp imap::decomposition imap::planning
+  imap::protocol imap::common imap::geometry imap::scene imap::grasp imap::decomposition imap::planning imap::tasks
   Boost::system Threads::Threads spdlog::spdlog fmt::fmt CLI11::CLI11)
 target_include_directories(imap_server PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_compile_definitions(imap_server PRIVATE

@@ -137,13 +137,23 @@ bool RobotSpace::MatchesTemplate(const Eigen::VectorXd& q) const {
   return q.size() == q_template_.size() && FirstTemplateMismatch(q) < 0;
 }
 
+namespace {
+/// The angle in [-pi, pi), OMPL's SO(2) bounds: std::remainder leaves +pi at +pi (a scene's
+/// yaw of exactly pi would be an out-of-bounds start).
+double WrapAngle(double a) {
+  double r = std::remainder(a, 2.0 * M_PI);
+  if (r >= M_PI) r -= 2.0 * M_PI;
+  return r;
+}
+}  // namespace
+
 void RobotSpace::ToState(const Eigen::VectorXd& q, ob::State* state) const {
   auto* c = state->as<ob::CompoundState>();
   int k = 0;
   if (base_component_ >= 0) {
     auto* s = c->as<ob::SE2StateSpace::StateType>(static_cast<unsigned>(base_component_));
     s->setXY(q[0], q[1]);
-    s->setYaw(std::remainder(q[2], 2.0 * M_PI));
+    s->setYaw(WrapAngle(q[2]));
     k = 3;
   }
   if (bounded_component_ >= 0) {
@@ -153,7 +163,7 @@ void RobotSpace::ToState(const Eigen::VectorXd& q, ob::State* state) const {
   }
   for (int j = 0; j < num_continuous_; ++j) {
     c->as<ob::SO2StateSpace::StateType>(static_cast<unsigned>(first_continuous_component_ + j))->value =
-        std::remainder(q[planned_[static_cast<std::size_t>(k + j)]], 2.0 * M_PI);
+        WrapAngle(q[planned_[static_cast<std::size_t>(k + j)]]);
   }
 }
 

@@ -20,6 +20,8 @@ HeldGrasp MakeHeldGrasp(const robot::RobotModel& model, const Isometry3d& X_WO, 
   HeldGrasp held;
   held.X_OT = X_WO.inverse() * grasp.X_WT;
   held.id = id;
+  // +Z_G of the grasp frame (the approach axis) expressed in T.
+  held.approach_T = (held.X_OT.linear().transpose() * grasp.grasp.X_OG.linear().col(2)).normalized();
   const int tool = model.GetLink(model.description().tool.link, "tool_frame.link");
   const std::vector<int> arm = model.QIndicesMoving(tool);
   std::vector<int> hand;

@@ -31,11 +31,14 @@ struct HeldGrasp {
   /// e.g. the fingers closed onto the object.
   std::vector<std::pair<int, double>> hand_q;
   int id = -1;  ///< caller's label (e.g. index in a grasp list)
+  /// Direction in T along which the hand moves onto the object (+Z_G of the grasp frame,
+  /// thesis 3.3.1), for the straight approach and retreat motions; unit length.
+  Eigen::Vector3d approach_T = Eigen::Vector3d::UnitZ();
 };
 
 /// The HeldGrasp of a planned robot grasp: X_OT = X_WO^-1 * X_WT and the values of every
 /// configuration entry that moves an end-effector link but not the tool link (the fingers).
-/// `X_WO` is the object pose the grasp was planned at.
+/// `X_WO` is the object pose the grasp was planned at; approach_T is +Z_G in T.
 HeldGrasp MakeHeldGrasp(const robot::RobotModel& model, const Eigen::Isometry3d& X_WO, const grasp::RobotGrasp& grasp,
                         int id = -1);
 

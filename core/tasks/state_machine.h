@@ -32,6 +32,8 @@ class StateMachine {
  public:
   /// The work of a state: runs its operator on the context and returns its status.
   using Action = std::function<OperatorStatus(Context&)>;
+  /// A transition that also reads the context (e.g. "more steps left?" after a release).
+  using Chooser = std::function<State(Flag, const Context&)>;
 
   /// Declares the machine's two terminal states.
   StateMachine(State success, std::string success_name, State failure, std::string failure_name)
@@ -50,7 +52,15 @@ class StateMachine {
     IMAP_CHECK_ARG(states_.find(state) == states_.end(),
                    fmt::format("StateMachine::AddState: state '{}' added twice", name));
     names_[state] = name;
-    states_.emplace(state, Node{op, std::move(action), std::move(transitions), otherwise});
+    states_.emplace(state, Node{op, std::move(action), std::move(transitions), otherwise, {}});
+  }
+
+  /// Adds a state whose next state is chooser(flag, context) after the action.
+  /// Throws imap::InvalidArgument as the other overload, or for an empty chooser.
+  void AddState(State state, std::string name, OperatorKind op, Action action, Chooser chooser) {
+    IMAP_CHECK_ARG(static_cast<bool>(chooser), fmt::format("StateMachine::AddState: '{}' has no chooser", name));
+    AddState(state, std::move(name), op, std::move(action), {}, failure_);
+    states_.at(state).chooser = std::move(chooser);
   }
 
   /// Runs from `start` until a terminal state, `max_steps` operator calls or a stop request
@@ -75,8 +85,12 @@ class StateMachine {
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       ++result.steps;
       trace.Add({names_.at(s), node.op, status.flag, ms, status.ok() ? std::string() : std::move(status.reason)});
-      const auto next = node.transitions.find(status.flag);
-      s = next != node.transitions.end() ? next->second : node.otherwise;
+      if (node.chooser) {
+        s = node.chooser(status.flag, context);
+      } else {
+        const auto next = node.transitions.find(status.flag);
+        s = next != node.transitions.end() ? next->second : node.otherwise;
+      }
     }
     result.succeeded = s == success_;
     result.final_state = names_.at(s);
@@ -89,6 +103,7 @@ class StateMachine {
     Action action;
     std::map<Flag, State> transitions;
     State otherwise;
+    Chooser chooser;  ///< when set, decides instead of transitions/otherwise
   };
   State success_;
   State failure_;

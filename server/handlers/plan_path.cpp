@@ -15,6 +15,7 @@
 #include "protocol/params.h"
 #include "protocol/wire_types.h"
 #include "server/handlers/object_resolver.h"
+#include "server/handlers/task_json.h"
 #include "server/request_context.h"
 #include "server/roadmaps.h"
 #include "server/rpc_error.h"
@@ -39,16 +40,6 @@ Eigen::VectorXd ParseConfiguration(const json& j, const std::string& field, cons
   } catch (const InvalidArgument& e) {
     throw protocol::ParamError(fmt::format("{}: {}", field, e.what()));
   }
-}
-
-planning::PlannerType ParsePlanner(const std::string& s) {
-  if (s == "roadmap") return planning::PlannerType::kRoadmap;
-  if (s == "rrt_connect") return planning::PlannerType::kRrtConnect;
-  if (s == "rrt") return planning::PlannerType::kRrt;
-  if (s == "prm") return planning::PlannerType::kPrm;
-  if (s == "visibility_prm") return planning::PlannerType::kVisibilityPrm;
-  throw protocol::ParamError(fmt::format(
-      "params.planner must be \"roadmap\", \"rrt_connect\", \"rrt\", \"prm\" or \"visibility_prm\", got \"{}\"", s));
 }
 
 int FailureCode(planning::PlanStatus s) {
@@ -77,16 +68,7 @@ json HandlePlanPath(RequestContext& ctx) {
   const robot::RobotModel& rm = model->robots()[static_cast<std::size_t>(*robot)].model();
 
   // The world: the scene's start state, objects moved as asked.
-  auto state = std::make_shared<scene::SceneState>(*model);
-  if (const json* poses = protocol::FindMember(params, "object_poses")) {
-    const json& o = protocol::RequireObject(*poses, "params.object_poses");
-    for (auto it = o.begin(); it != o.end(); ++it) {
-      const auto obj = model->FindObject(it.key());
-      if (!obj) throw RpcError(protocol::kNotFound, fmt::format("params.object_poses: no object '{}'", it.key()));
-      state->X_WO[static_cast<std::size_t>(*obj)] =
-          ToIsometry(protocol::ParsePose(it.value(), protocol::JoinField("params.object_poses", it.key())));
-    }
-  }
+  auto state = std::make_shared<scene::SceneState>(ParseWorld(*model, params));
   const Eigen::VectorXd current = state->q[static_cast<std::size_t>(*robot)];
   planning::PathRequest req;
   req.scene = model;

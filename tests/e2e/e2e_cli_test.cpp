@@ -64,10 +64,10 @@ TEST_F(CliTest, CallPrintsRawResultOrTheErrorWithNonZeroExit) {
   r = RunCommand("echo '{}' | " + Imap("call Status -"));
   ASSERT_EQ(r.exit_code, 0);
   EXPECT_EQ(Json::parse(r.out)["protocol"], "imap/1");
-  r = RunCommand(Imap("call PickPlace '{}' 2>&1"));
+  r = RunCommand(Imap("call PickAndPlace '{}' 2>&1"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.out.find("-32601"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("method not found: PickPlace"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("method not found: PickAndPlace"), std::string::npos) << r.out;
   r = RunCommand(CliPath() + " --port 1 --connect-timeout-ms 500 status 2>&1");
   EXPECT_EQ(r.exit_code, 3) << r.out;
 }

@@ -91,12 +91,13 @@ TEST_F(MethodsTest, StatusReportsVersionProtocolAndEmptyScene) {
   EXPECT_TRUE(s.robots.empty());
   EXPECT_TRUE(s.raw["roadmaps"].is_array());
   EXPECT_EQ(s.raw["queue"]["limit"], 1024);
-  EXPECT_EQ(s.methods, (std::vector<std::string>{"Cancel", "Decompose", "GraspPlan", "Inspect", "LoadScene", "PlanPath", "Scenes", "Status"}));
+  EXPECT_EQ(s.methods, (std::vector<std::string>{"Cancel", "Decompose", "GraspPlan", "HandOver", "Inspect", "LoadScene", "PickPlace",
+                                                  "PlanPath", "Scenes", "Status"}));
 }
 
 TEST_F(MethodsTest, MethodsWithoutACapabilityAreNotFound) {
   Client c = Connect();
-  for (const char* m : {"PickPlace", "HandOver", "status"}) {
+  for (const char* m : {"status", "Pick", "pickplace"}) {
     EXPECT_EQ(ErrorCode(c, m, Json::object()), pc::kMethodNotFound) << m;
     EXPECT_NE(last_message_.find(m), std::string::npos);
   }

@@ -81,10 +81,11 @@ TEST_F(DispatcherTest, DuplicateRegistrationAndUnknownMethod) {
 TEST(RegisteredMethodsTest, OnlyImplementedMethodsAreOffered) {
   Dispatcher d;
   RegisterMethods(d);
-  for (const char* m : {"Status", "Cancel", "Inspect", "Scenes", "LoadScene", "GraspPlan", "Decompose", "PlanPath"}) {
+  for (const char* m : {"Status", "Cancel", "Inspect", "Scenes", "LoadScene", "GraspPlan", "Decompose", "PlanPath",
+                        "PickPlace", "HandOver"}) {
     EXPECT_NE(d.Find(m), nullptr) << m;
   }
-  for (const char* m : {"PickPlace", "HandOver"}) EXPECT_EQ(d.Find(m), nullptr) << m;
+  for (const char* m : {"status", "Pickplace", "Plan"}) EXPECT_EQ(d.Find(m), nullptr) << m;
 }
 
 }  // namespace

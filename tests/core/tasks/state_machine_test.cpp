@@ -131,5 +131,30 @@ TEST(OperatorTest, NamesOfFlagsAndOperators) {
   EXPECT_EQ(ToString(OperatorKind::kLoopGenerator), "loop_generator");
 }
 
+TEST(StateMachineTest, AChooserReadsTheContext) {
+  // A loop: "step" runs until the context says three steps are done.
+  struct Loop {
+    int done = 0;
+  };
+  enum class L { kStep, kEnd, kFail };
+  StateMachine<L, Loop> m(L::kEnd, "end", L::kFail, "failed");
+  m.AddState(
+      L::kStep, "step", OperatorKind::kPathPlanner,
+      [](Loop& c) {
+        ++c.done;
+        return OperatorStatus{};
+      },
+      [](Flag f, const Loop& c) { return f == Flag::kSuccess && c.done < 3 ? L::kStep : L::kEnd; });
+  Loop ctx;
+  Trace trace;
+  const MachineResult r = m.Run(L::kStep, ctx, trace);
+  EXPECT_TRUE(r.succeeded);
+  EXPECT_EQ(ctx.done, 3);
+  EXPECT_EQ(trace.entries().size(), 3u);
+  EXPECT_THROW(m.AddState(L::kFail, "x", OperatorKind::kGrasp, [](Loop&) { return OperatorStatus{}; },
+                          [](Flag, const Loop&) { return L::kEnd; }),
+               InvalidArgument);
+}
+
 }  // namespace
 }  // namespace imap::tasks

@@ -1,0 +1,107 @@
+// HandOver: the hand-over task planner of thesis 2.4 (core/tasks/hand_over.h): double grasp
+// through decomposition, exchange configurations of the closed chain, the giver's transit and
+// transfer, the receiver's transit, the giver's release; or, when the object is too small for
+// two hands, a pick-and-place next to the receiver (fallback: true). The trace is in every
+// answer, failures included (error.data.trace).
+#include <fmt/format.h>
+
+#include <chrono>
+
+#include "core/common/check.h"
+#include "core/tasks/hand_over.h"
+#include "protocol/error_codes.h"
+#include "protocol/params.h"
+#include "server/handlers/task_json.h"
+#include "server/request_context.h"
+#include "server/rpc_error.h"
+#include "server/server_state.h"
+
+namespace imap::server::handlers {
+
+namespace {
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+json Configuration(const robot::RobotModel& model, const Eigen::VectorXd& q) {
+  json out = json::object();
+  for (int i = 0; i < model.num_q(); ++i) out[model.q_name(i)] = q[i];
+  return out;
+}
+}  // namespace
+
+json HandleHandOver(RequestContext& ctx) {
+  const auto t0 = Clock::now();
+  const json& params = protocol::RequireObject(ctx.params, "params");
+  const auto loaded = ctx.server.scene();
+  if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
+  const std::shared_ptr<const scene::SceneModel>& model = loaded->model;
+  const int giver = GetRobotIndex(*model, params, "giver");
+  const int receiver = GetRobotIndex(*model, params, "receiver");
+  if (giver == receiver) throw protocol::ParamError("params.giver and params.receiver must be different robots");
+  const int object = GetObjectIndex(*model, params, "object");
+  const scene::SceneState world = ParseWorld(*model, params);
+
+  tasks::HandOverOptions o;
+  std::string giver_roadmap, receiver_roadmap;
+  o.giver_motion = ParseMotionOptions(*loaded, giver, params, &giver_roadmap);
+  o.receiver_motion = ParseMotionOptions(*loaded, receiver, params, &receiver_roadmap);
+  o.time_limit = protocol::GetPositiveNumberOr(params, "params", "time_limit", o.time_limit);
+  if (o.time_limit > 600.0) throw protocol::ParamError("params.time_limit must be <= 600 s");
+  o.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(params, "params", "seed", 0, (1LL << 53), 1));
+  o.allow_fallback = protocol::GetBoolOr(params, "params", "allow_fallback", o.allow_fallback);
+  if (const json* region = protocol::FindMember(params, "exchange_region")) {
+    const json& r = protocol::RequireObject(*region, "params.exchange_region");
+    auto xy = [&](const char* key) {
+      const json& v = protocol::RequireMember(r, "params.exchange_region", key);
+      const std::string f = protocol::JoinField("params.exchange_region", key);
+      if (!v.is_array() || v.size() != 2) throw protocol::ParamError(f + " must be [x, y]");
+      return Eigen::Vector2d(protocol::GetNumber(v[0], f + "[0]"), protocol::GetNumber(v[1], f + "[1]"));
+    };
+    const Eigen::Vector2d lo = xy("min"), hi = xy("max");
+    if (!(lo.array() < hi.array()).all())
+      throw protocol::ParamError("params.exchange_region.min must be below params.exchange_region.max");
+    o.exchange_region = Eigen::AlignedBox2d(lo, hi);
+  }
+
+  tasks::HandOverPlan plan;
+  try {
+    plan = tasks::PlanHandOver(model, world, giver, receiver, object, o, ctx.stop);
+  } catch (const InvalidArgument& e) {
+    throw protocol::ParamError(e.what());
+  }
+  const json stats = {{"planning_time_ms", 1e3 * plan.planning_time},
+                      {"roadmaps", {{"giver", giver_roadmap}, {"receiver", receiver_roadmap}}},
+                      {"elapsed_ms", std::chrono::duration<double, std::milli>(Clock::now() - t0).count()}};
+  if (!plan.ok()) ThrowTaskFailure(plan.status, plan.trace, ctx.stop, {{"stats", stats}});
+  const robot::RobotModel& gm = model->robots()[static_cast<std::size_t>(giver)].model();
+  const robot::RobotModel& rm = model->robots()[static_cast<std::size_t>(receiver)].model();
+  json exchange = nullptr;
+  if (plan.exchange) {
+    exchange = {{"object_pose", PoseJson(plan.exchange->X_WO)},
+                {"giver_configuration", Configuration(gm, plan.exchange->q_a)},
+                {"receiver_configuration", Configuration(rm, plan.exchange->q_b)}};
+  }
+  json out = {{"giver", model->robots()[static_cast<std::size_t>(giver)].name},
+              {"receiver", model->robots()[static_cast<std::size_t>(receiver)].name},
+              {"object", model->objects()[static_cast<std::size_t>(object)].name},
+              {"joint_names", {{model->robots()[static_cast<std::size_t>(giver)].name, gm.q_names()},
+                               {model->robots()[static_cast<std::size_t>(receiver)].name, rm.q_names()}}},
+              {"fallback", plan.fallback},
+              {"motions", MotionsJson(*model, plan.motions)},
+              {"giver_grasp", HeldGraspJson(*model, giver, plan.giver_grasp)},
+              {"receiver_grasp", HeldGraspJson(*model, receiver, plan.receiver_grasp)},
+              {"exchange", std::move(exchange)},
+              {"final_object_pose", PoseJson(plan.X_WO_final)},
+              {"trace", TraceJson(plan.trace)},
+              {"stats", stats}};
+  if (plan.fallback) {
+    out["fallback_reason"] = plan.fallback_reason;
+    out["receiver_configuration"] = Configuration(rm, plan.q_receiver);
+    out["final_support"] = plan.final_support >= 0
+                               ? json(model->supports()[static_cast<std::size_t>(plan.final_support)].name)
+                               : json(nullptr);
+  }
+  return out;
+}
+
+}  // namespace imap::server::handlers

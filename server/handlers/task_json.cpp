@@ -1,0 +1,146 @@
+#include "server/handlers/task_json.h"
+
+#include <fmt/format.h>
+
+#include "core/common/check.h"
+#include "protocol/error_codes.h"
+#include "protocol/params.h"
+#include "protocol/wire_types.h"
+#include "server/handlers/object_resolver.h"
+#include "server/roadmaps.h"
+#include "server/rpc_error.h"
+#include "server/server_state.h"
+
+namespace imap::server::handlers {
+
+using nlohmann::json;
+
+planning::PlannerType ParsePlanner(const std::string& s) {
+  if (s == "roadmap") return planning::PlannerType::kRoadmap;
+  if (s == "rrt_connect") return planning::PlannerType::kRrtConnect;
+  if (s == "rrt") return planning::PlannerType::kRrt;
+  if (s == "prm") return planning::PlannerType::kPrm;
+  if (s == "visibility_prm") return planning::PlannerType::kVisibilityPrm;
+  throw protocol::ParamError(fmt::format(
+      "params.planner must be \"roadmap\", \"rrt_connect\", \"rrt\", \"prm\" or \"visibility_prm\", got \"{}\"", s));
+}
+
+scene::SceneState ParseWorld(const scene::SceneModel& scene, const json& params) {
+  scene::SceneState state(scene);
+  if (const json* poses = protocol::FindMember(params, "object_poses")) {
+    const json& o = protocol::RequireObject(*poses, "params.object_poses");
+    for (auto it = o.begin(); it != o.end(); ++it) {
+      const auto obj = scene.FindObject(it.key());
+      if (!obj) throw RpcError(protocol::kNotFound, fmt::format("params.object_poses: no object '{}'", it.key()));
+      state.X_WO[static_cast<std::size_t>(*obj)] =
+          ToIsometry(protocol::ParsePose(it.value(), protocol::JoinField("params.object_poses", it.key())));
+    }
+  }
+  return state;
+}
+
+int GetRobotIndex(const scene::SceneModel& scene, const json& params, const std::string& key) {
+  const std::string field = "params." + key;
+  const std::string name = protocol::GetString(protocol::RequireMember(params, "params", key), field);
+  const auto r = scene.FindRobot(name);
+  if (!r) throw RpcError(protocol::kNotFound, fmt::format("{}: no robot '{}' in scene '{}'", field, name, scene.name()));
+  return *r;
+}
+
+int GetObjectIndex(const scene::SceneModel& scene, const json& params, const std::string& key) {
+  const std::string field = "params." + key;
+  const std::string name = protocol::GetString(protocol::RequireMember(params, "params", key), field);
+  const auto o = scene.FindObject(name);
+  if (!o) throw RpcError(protocol::kNotFound, fmt::format("{}: no object '{}' in scene '{}'", field, name, scene.name()));
+  return *o;
+}
+
+tasks::MotionOptions ParseMotionOptions(const LoadedScene& loaded, int robot, const json& params,
+                                        std::string* roadmap_state) {
+  tasks::MotionOptions o;
+  o.planner = ParsePlanner(protocol::GetStringOpt(params, "params", "planner").value_or("roadmap"));
+  *roadmap_state = "none";
+  if (o.planner == planning::PlannerType::kRoadmap) {
+    o.roadmap = loaded.roadmaps ? loaded.roadmaps->Ready(robot) : nullptr;
+    if (!o.roadmap) {
+      o.planner = planning::PlannerType::kRrtConnect;
+      *roadmap_state = "not_ready";
+    } else {
+      *roadmap_state = "ready";
+    }
+  }
+  o.resolution = protocol::GetPositiveNumberOr(params, "params", "resolution", o.resolution);
+  o.approach_distance = protocol::GetNumberOr(params, "params", "approach_distance", o.approach_distance);
+  if (!(o.approach_distance >= 0.0 && o.approach_distance <= 1.0))
+    throw protocol::ParamError("params.approach_distance must be in [0, 1] m");
+  o.lift_height = protocol::GetPositiveNumberOr(params, "params", "lift_height", o.lift_height);
+  if (o.lift_height > 0.5) throw protocol::ParamError("params.lift_height must be <= 0.5 m");
+  if (o.resolution > 0.5) throw protocol::ParamError("params.resolution must be <= 0.5 m");
+  return o;
+}
+
+json PoseJson(const Eigen::Isometry3d& X) {
+  const Eigen::Quaterniond q(X.linear());
+  const Eigen::Vector3d& p = X.translation();
+  return {{"position", {p.x(), p.y(), p.z()}}, {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
+}
+
+json MotionsJson(const scene::SceneModel& scene, const std::vector<tasks::Motion>& motions) {
+  json out = json::array();
+  for (const tasks::Motion& m : motions) {
+    json waypoints = json::array();
+    for (const Eigen::VectorXd& q : m.waypoints) waypoints.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+    json j = {{"type", std::string(tasks::ToString(m.kind))},
+              {"robot", scene.robots()[static_cast<std::size_t>(m.robot)].name},
+              {"object", m.object >= 0 ? json(scene.objects()[static_cast<std::size_t>(m.object)].name) : json(nullptr)},
+              {"grasp", m.grasp},
+              {"length", m.length},
+              {"waypoints", std::move(waypoints)}};
+    if (m.kind == tasks::MotionKind::kTransit || m.kind == tasks::MotionKind::kTransfer)
+      j["solved_by"] = planning::PlannerTypeName(m.solved_by);
+    if (m.support >= 0) j["support"] = scene.supports()[static_cast<std::size_t>(m.support)].name;
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+json HeldGraspJson(const scene::SceneModel& scene, int robot, const tasks::HeldGrasp& grasp) {
+  const robot::RobotModel& model = scene.robots()[static_cast<std::size_t>(robot)].model();
+  json hand = json::object();
+  for (const auto& [i, v] : grasp.hand_q) hand[model.q_name(i)] = v;
+  const Eigen::Vector3d& a = grasp.approach_T;
+  return {{"id", grasp.id},
+          {"robot", scene.robots()[static_cast<std::size_t>(robot)].name},
+          {"tool_in_object", PoseJson(grasp.X_OT)},
+          {"approach", {a.x(), a.y(), a.z()}},
+          {"hand", std::move(hand)}};
+}
+
+json TraceJson(const tasks::Trace& trace) {
+  json out = json::array();
+  for (const tasks::TraceEntry& e : trace.entries()) {
+    out.push_back({{"state", e.state},
+                   {"operator", std::string(tasks::ToString(e.op))},
+                   {"flag", std::string(tasks::ToString(e.flag))},
+                   {"duration_ms", e.duration_ms},
+                   {"reason", e.reason}});
+  }
+  return out;
+}
+
+void ThrowTaskFailure(const tasks::OperatorStatus& status, const tasks::Trace& trace, const StopToken& stop,
+                      json data) {
+  if (stop.stop_requested() && stop.reason() != StopReason::kDeadline) throw StoppedError(stop.reason());
+  data["flag"] = std::string(tasks::ToString(status.flag));
+  if (const tasks::TraceEntry* f = trace.LastFailure()) {
+    data["failed_state"] = f->state;
+    data["failed_operator"] = std::string(tasks::ToString(f->op));
+  }
+  data["trace"] = TraceJson(trace);
+  int code = protocol::kPlanningFailed;
+  if (status.flag == tasks::Flag::kStopped) code = protocol::kTimedOut;
+  if (status.flag == tasks::Flag::kInvalidInput) code = protocol::kInvalidParams;
+  throw RpcError(code, status.reason, std::move(data));
+}
+
+}  // namespace imap::server::handlers

@@ -1,0 +1,61 @@
+#pragma once
+/// @file
+/// Wire helpers shared by the planning methods (PlanPath, PickPlace, HandOver): the world of a
+/// request (scene start state with objects moved), the planner choice with the scene's warm
+/// roadmaps, and the JSON of task plans (motions, grasps, trace).
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/planning/motion_planner.h"
+#include "core/scene/collision_checker.h"
+#include "core/scene/scene_model.h"
+#include "core/tasks/holding.h"
+#include "core/tasks/operator.h"
+#include "core/tasks/task_motions.h"
+
+namespace imap::server {
+struct LoadedScene;
+}
+
+namespace imap::server::handlers {
+
+/// "roadmap", "rrt_connect", "rrt", "prm", "visibility_prm" -> planner; ParamError otherwise.
+planning::PlannerType ParsePlanner(const std::string& s);
+
+/// The scene's start state with params.object_poses ({name: pose}) applied. RpcError kNotFound
+/// for an unknown object, ParamError for a bad pose.
+scene::SceneState ParseWorld(const scene::SceneModel& scene, const nlohmann::json& params);
+
+/// A robot or object index by name at `field`; RpcError kNotFound naming the scene otherwise.
+int GetRobotIndex(const scene::SceneModel& scene, const nlohmann::json& params, const std::string& key);
+int GetObjectIndex(const scene::SceneModel& scene, const nlohmann::json& params, const std::string& key);
+
+/// The motion options of params (planner, resolution, approach_distance, lift_height) for
+/// `robot`, its warm roadmap when planner == "roadmap" and it is ready (else RRT-Connect and
+/// *roadmap_state = "not_ready"; "ready" or "none" otherwise).
+tasks::MotionOptions ParseMotionOptions(const LoadedScene& loaded, int robot, const nlohmann::json& params,
+                                        std::string* roadmap_state);
+
+/// {"position": [x, y, z], "orientation": {x, y, z, w}}.
+nlohmann::json PoseJson(const Eigen::Isometry3d& X);
+
+/// The motions: [{type, robot, object, grasp, support, solved_by, length, waypoints}].
+nlohmann::json MotionsJson(const scene::SceneModel& scene, const std::vector<tasks::Motion>& motions);
+
+/// A grasp of `robot`: {id, tool_in_object (pose of T in O), approach (in T), hand {joint: value}}.
+nlohmann::json HeldGraspJson(const scene::SceneModel& scene, int robot, const tasks::HeldGrasp& grasp);
+
+/// [{state, operator, flag, duration_ms, reason}].
+nlohmann::json TraceJson(const tasks::Trace& trace);
+
+/// Throws the RpcError of a failed task: kCancelled (StoppedError) when the request was
+/// cancelled, kTimedOut when the time limit stopped it, kInvalidParams for invalid input,
+/// kPlanningFailed otherwise; data carries the flag, the failed state and the trace.
+[[noreturn]] void ThrowTaskFailure(const tasks::OperatorStatus& status, const tasks::Trace& trace,
+                                   const StopToken& stop, nlohmann::json data);
+
+}  // namespace imap::server::handlers

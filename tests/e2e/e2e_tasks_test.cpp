@@ -1,0 +1,134 @@
+// PickPlace and HandOver end to end on the default scene: the plan on the wire, the trace, the
+// errors (unknown names, bad place, a failed task with its trace in error.data).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <string>
+
+#include "clients/client.h"
+#include "protocol/error_codes.h"
+#include "tests/e2e/imapd_process.h"
+
+namespace imap {
+namespace {
+
+namespace pc = imap::protocol;
+using Json = nlohmann::json;
+
+class TasksE2eTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { server_ = new e2e::ImapdProcess({"--workers", "2"}); }
+  static void TearDownTestSuite() {
+    EXPECT_EQ(server_->Stop(), 0);
+    delete server_;
+  }
+  static Client Connect() {
+    ClientOptions o;
+    o.port = server_->port();
+    o.reply_timeout = std::chrono::seconds(300);
+    return Client(o);
+  }
+  /// The error code of a call (0 on success); its message and data.
+  static int Error(Client& c, const std::string& method, const Json& params, std::string* message = nullptr,
+                   Json* data = nullptr) {
+    try {
+      c.call(method, params);
+    } catch (const RpcError& e) {
+      if (message) *message = e.what();
+      if (data) *data = e.data();
+      return e.code();
+    }
+    return 0;
+  }
+  static inline e2e::ImapdProcess* server_ = nullptr;
+};
+
+TEST_F(TasksE2eTest, PickPlaceTheGlassOntoTheKitchenTable) {
+  Client c = Connect();
+  const Json r = c.call("PickPlace", Json::parse(R"({"robot":"jido","object":"glass",
+      "place":{"support":"kitchen_table"},"planner":"rrt_connect","seed":2,"time_limit":120})"));
+  EXPECT_EQ(r["robot"], "jido");
+  EXPECT_EQ(r["final_support"], "kitchen_table");
+  EXPECT_GT(r["final_object_pose"]["position"][0].get<double>(), 5.0);
+  const std::vector<std::string> kinds = {"transit", "approach", "lift", "transfer", "lower", "release", "retreat"};
+  ASSERT_EQ(r["motions"].size(), 7u) << r["trace"];
+  const std::size_t n = r["joint_names"].size();
+  for (std::size_t i = 0; i < kinds.size(); ++i) {
+    const Json& m = r["motions"][i];
+    EXPECT_EQ(m["type"], kinds[i]);
+    EXPECT_EQ(m["robot"], "jido");
+    ASSERT_GE(m["waypoints"].size(), 2u);
+    for (const Json& q : m["waypoints"]) EXPECT_EQ(q.size(), n);
+    // Each motion starts where the previous one ended.
+    if (i > 0) EXPECT_EQ(m["waypoints"].front(), r["motions"][i - 1]["waypoints"].back());
+  }
+  EXPECT_EQ(r["motions"][3]["object"], "glass");
+  ASSERT_EQ(r["placements"].size(), 2u);
+  EXPECT_EQ(r["placements"][0]["role"], "pick");
+  EXPECT_EQ(r["placements"][1]["role"], "place");
+  ASSERT_GE(r["grasps"].size(), 1u);
+  EXPECT_TRUE(r["grasps"][0]["hand"].contains("gripper_joint"));
+  // The trace names the controller's states, figure 2.3.
+  ASSERT_GE(r["trace"].size(), 6u);
+  EXPECT_EQ(r["trace"][0]["state"], "grasp_set");
+  EXPECT_EQ(r["trace"][0]["operator"], "grasp_set");
+  EXPECT_EQ(r["trace"][0]["flag"], "success");
+  EXPECT_EQ(r["trace"].back()["state"], "release");
+}
+
+TEST_F(TasksE2eTest, PickPlaceErrorsNameTheField) {
+  Client c = Connect();
+  std::string msg;
+  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"r2d2","object":"glass","place":{"support":"counter"}})"), &msg),
+            pc::kNotFound);
+  EXPECT_NE(msg.find("params.robot: no robot 'r2d2'"), std::string::npos) << msg;
+  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"roof"}})"), &msg),
+            pc::kNotFound);
+  EXPECT_NE(msg.find("params.place.support: no support 'roof'"), std::string::npos) << msg;
+  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{}})"), &msg),
+            pc::kInvalidParams);
+  EXPECT_NE(msg.find("params.place must have exactly one of"), std::string::npos) << msg;
+  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"counter"},
+      "planner":"astar"})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"counter"},
+      "time_limit":-1})"), &msg), pc::kInvalidParams);
+  // A pose in the air is refused by the placement operator: the trace comes with the error.
+  Json data;
+  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass",
+      "place":{"pose":{"position":[4,2,1.5]}}})"), &msg, &data), pc::kInvalidParams);
+  EXPECT_NE(msg.find("does not rest on any support"), std::string::npos) << msg;
+  EXPECT_EQ(data["failed_state"], "placements") << data;
+  EXPECT_EQ(data["flag"], "invalid_input");
+  EXPECT_EQ(data["trace"].size(), 2u) << data;
+  // A tiny time limit: timed out, with the state that was stopped.
+  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"counter"},
+      "time_limit":0.0001})"), &msg, &data), pc::kTimedOut);
+  EXPECT_EQ(data["flag"], "stopped");
+  // The server keeps serving.
+  EXPECT_EQ(c.call("Status", Json::object())["protocol"], "imap/1");
+}
+
+TEST_F(TasksE2eTest, HandOverTheGlassFromJidoToJido2) {
+  Client c = Connect();
+  const Json r = c.call("HandOver", Json::parse(R"({"giver":"jido","receiver":"jido2","object":"glass",
+      "planner":"rrt_connect","seed":1,"time_limit":200})"));
+  EXPECT_EQ(r["fallback"], false);
+  ASSERT_TRUE(r["exchange"].is_object());
+  EXPECT_TRUE(r["exchange"]["giver_configuration"].contains("base_x"));
+  EXPECT_TRUE(r["exchange"]["receiver_configuration"].contains("base_x"));
+  ASSERT_EQ(r["motions"].size(), 8u) << r["trace"];
+  EXPECT_EQ(r["motions"][3]["type"], "transfer");
+  EXPECT_EQ(r["motions"][3]["robot"], "jido");
+  EXPECT_EQ(r["motions"][5]["type"], "approach");
+  EXPECT_EQ(r["motions"][5]["robot"], "jido2");
+  EXPECT_EQ(r["final_object_pose"], r["exchange"]["object_pose"]);
+  EXPECT_EQ(r["trace"][0]["state"], "decomposition");
+  EXPECT_EQ(r["trace"][1]["state"], "double_grasp");
+  std::string msg;
+  EXPECT_EQ(Error(c, "HandOver", Json::parse(R"({"giver":"jido","receiver":"jido","object":"glass"})"), &msg),
+            pc::kInvalidParams);
+  EXPECT_NE(msg.find("different robots"), std::string::npos) << msg;
+}
+
+}  // namespace
+}  // namespace imap
