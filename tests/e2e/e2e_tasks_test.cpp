@@ -60,7 +60,9 @@ TEST_F(TasksE2eTest, PickPlaceTheGlassOntoTheKitchenTable) {
     ASSERT_GE(m["waypoints"].size(), 2u);
     for (const Json& q : m["waypoints"]) EXPECT_EQ(q.size(), n);
     // Each motion starts where the previous one ended.
-    if (i > 0) EXPECT_EQ(m["waypoints"].front(), r["motions"][i - 1]["waypoints"].back());
+    if (i > 0) {
+      EXPECT_EQ(m["waypoints"].front(), r["motions"][i - 1]["waypoints"].back());
+    }
   }
   EXPECT_EQ(r["motions"][3]["object"], "glass");
   ASSERT_EQ(r["placements"].size(), 2u);

@@ -2,6 +2,7 @@
 // re-validated by replaying its motions (plan_check.h).
 #include "core/tasks/pick_place.h"
 
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -9,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/common/check.h"
+#include "core/planning/roadmap.h"
 #include "core/scene/scene_file.h"
 #include "holding_test_util.h"
 #include "plan_check.h"
@@ -75,6 +77,17 @@ TEST(PickPlaceTest, GlassFromTheLivingRoomTableToTheKitchenTable) {
   EXPECT_LT((plan.X_WO_final.linear().col(2) - Vector3d::UnitZ()).norm(), 1e-9);
   // The transfer moved the base across the flat (living room x < 5, kitchen x > 5).
   EXPECT_GT(plan.X_WO_final.translation().x(), 5.0);
+  // The re-check can fail: a transfer waypoint moved into the south wall (y = -0.1 .. 0).
+  std::vector<Motion> wrong = plan.motions;
+  ASSERT_GE(wrong[3].waypoints.size(), 3u);
+  wrong[3].waypoints[1][1] = -0.05;
+  EXPECT_NONFATAL_FAILURE(testing::ExpectMotionsValid(
+                              scene, state, o, wrong,
+                              [&](const Motion& m) -> const HeldGrasp& {
+                                return plan.grasps[static_cast<std::size_t>(m.grasp)];
+                              },
+                              Options().motion.resolution),
+                          "colliding states");
 }
 
 TEST(PickPlaceTest, BottleFromTheUpperShelfBoardToTheLowerOne) {
@@ -89,6 +102,29 @@ TEST(PickPlaceTest, BottleFromTheUpperShelfBoardToTheLowerOne) {
   EXPECT_EQ(plan.final_support, t.support);
   EXPECT_NEAR(plan.X_WO_final.translation().z() - state.X_WO[static_cast<std::size_t>(o)].translation().z(), -0.4,
               1e-6);
+}
+
+TEST(PickPlaceTest, OnTheWarmRoadmapTheGlassPlanIsValidToo) {
+  // The robot's roadmap against the static scene; the glass (moving, then attached) is handled
+  // by the queries' lazy re-validation.
+  const auto scene = testing::DefaultScene();
+  const scene::SceneState state(*scene);
+  const int r = scene->GetRobot("jido"), o = scene->GetObject("glass");
+  planning::RoadmapOptions ro;
+  ro.vis_prm.max_failures = 50;
+  auto roadmap = std::make_shared<planning::Roadmap>(scene, r, ro);
+  roadmap->Build();
+  PickPlaceOptions opt = Options(5);
+  opt.motion.planner = planning::PlannerType::kRoadmap;
+  opt.motion.roadmap = roadmap;
+  PlaceTarget t;
+  t.kind = PlaceTarget::Kind::kSupport;
+  t.support = *scene->FindSupport("kitchen_table");
+  const PickPlacePlan plan = PlanPickPlace(scene, state, r, o, t, opt);
+  ExpectPlanValid(scene, state, r, o, plan, opt);
+  int on_roadmap = 0;
+  for (const Motion& m : plan.motions) on_roadmap += m.solved_by == planning::PlannerType::kRoadmap;
+  EXPECT_GE(on_roadmap, 1) << "neither the transit nor the transfer was answered by the roadmap";
 }
 
 TEST(PickPlaceTest, SameSeedSamePlan) {

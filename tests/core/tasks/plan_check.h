@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <string>
 #include <ompl/base/ScopedState.h>
 
 #include "core/planning/robot_space.h"
@@ -62,6 +63,7 @@ inline scene::SceneState ExpectMotionsValid(std::shared_ptr<const scene::SceneMo
     ob::ScopedState<> a(space.space()), b(space.space()), t(space.space());
     Eigen::VectorXd q = m.waypoints.front();
     robot::RobotData data(ri.model());
+    std::string first_pair;
     auto check = [&](const Eigen::VectorXd& qq) {
       if (held && m.kind != MotionKind::kTransfer) {
         // Lift / lower: everything but the object against its support's body.
@@ -76,7 +78,7 @@ inline scene::SceneState ExpectMotionsValid(std::shared_ptr<const scene::SceneMo
         return p1.empty() && p2.empty() && clear;
       }
       const auto pairs = scene::FindCollisions(*scene, w, m.robot, qq, cd, {}, 1);
-      if (!pairs.empty()) ADD_FAILURE() << pairs[0].a << " - " << pairs[0].b;
+      if (!pairs.empty() && first_pair.empty()) first_pair = pairs[0].a + " - " + pairs[0].b;
       return pairs.empty();
     };
     int bad = 0;
@@ -92,7 +94,7 @@ inline scene::SceneState ExpectMotionsValid(std::shared_ptr<const scene::SceneMo
         if (!check(q)) ++bad;
       }
     }
-    EXPECT_EQ(bad, 0) << "colliding states";
+    EXPECT_EQ(bad, 0) << "colliding states, first: " << first_pair;
     world.q[static_cast<std::size_t>(m.robot)] = m.waypoints.back();
     if (held) world.X_WO[static_cast<std::size_t>(object)] = HeldPose(*scene, m, grasp_of(m), m.waypoints.back());
   }
