@@ -141,6 +141,20 @@ OperatorStatus RunExchange(Context& c) {
   const LoopResult r = SampleExchangeConfigurations(*c.scene, c.start, p, da, db, lo, c.stop);
   c.exchanges = r.configurations;
   c.exchange = 0;
+  // Shortest drive first: the exchange whose bases are nearest to where the robots stand.
+  const Vector2d giver_xy = BaseXy(*c.scene, c.start, c.giver), receiver_xy = BaseXy(*c.scene, c.start, c.receiver);
+  auto travel = [&](const ExchangeConfiguration& x) {
+    scene::SceneState s = c.start;
+    s.q[static_cast<std::size_t>(c.giver)] = x.q_a;
+    s.q[static_cast<std::size_t>(c.receiver)] = x.q_b;
+    return (BaseXy(*c.scene, s, c.giver) - giver_xy).norm() + (BaseXy(*c.scene, s, c.receiver) - receiver_xy).norm();
+  };
+  std::vector<std::pair<double, std::size_t>> order;
+  for (std::size_t i = 0; i < c.exchanges.size(); ++i) order.emplace_back(travel(c.exchanges[i]), i);
+  std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<ExchangeConfiguration> sorted;
+  for (const auto& [d, i] : order) sorted.push_back(c.exchanges[i]);
+  c.exchanges = std::move(sorted);
   if (c.exchanges.empty()) {
     return {r.status.ok() ? Flag::kNoSolution : r.status.flag,
             fmt::format("no exchange configuration: {} ({} object poses: {} empty closure, {} colliding, {} without "

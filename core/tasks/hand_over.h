@@ -35,7 +35,9 @@ namespace imap::tasks {
 struct HandOverOptions {
   decomposition::DecompositionOptions decomposition;  ///< for the double grasp (ACD, lambda 1 cm)
   grasp::DoubleGraspOptions double_grasp;
-  LoopOptions loop;            ///< exchange configurations (count = candidates tried in turn)
+  /// Exchange configurations: `count` are sampled, then tried in order of the robots' base
+  /// travel from where they stand (shortest first).
+  LoopOptions loop;
   /// Bounds of the exchange (x, y) in W; empty: the bases' bounding box grown by 1 m, within
   /// the environment's bounding box.
   Eigen::AlignedBox2d exchange_region;
