@@ -172,6 +172,16 @@ struct RobotGraspStage::Impl {
   std::optional<int> spread_q;
   std::vector<int> ee_link_ids;
   scene::CollisionFilter finger_filter;
+  /// Links moved by no arm entry (the mobile base, a torso): tested alone before the arm IK.
+  std::vector<int> base_link_ids;
+  scene::CollisionFilter base_filter;
+  robot::ReachOptions reach_options;
+  /// End-effector links rigidly placed by the tool pose and the hand joints (their pose does
+  /// not depend on the base or the arm solution), tested alone against the world.
+  std::vector<int> hand_link_ids;
+  scene::CollisionFilter hand_filter;
+  bool hand_blocked = false;  ///< this grasp's hand collides whatever the configuration
+  Eigen::VectorXd q_scratch;
   int attempts = 0;
   std::vector<RobotGrasp> grasps;
   RobotGraspStats stats;
@@ -199,8 +209,12 @@ struct RobotGraspStage::Impl {
         }
       }
     } else {
+      // An end-effector link may hang on an arm joint (the human's r_hand on the wrist): joints
+      // that move the tool link are the arm's, never fingers.
+      const std::vector<int> tool_q = model.QIndicesMoving(model.GetLink(model.description().tool.link, "tool_frame.link"));
       for (const robot::Joint& j : model.joints()) {
         if (j.q_index < 0 || j.num_q != 1 || j.mimic_q_index >= 0) continue;
+        if (std::find(tool_q.begin(), tool_q.end(), j.q_index) != tool_q.end()) continue;
         const std::string& child = model.links()[static_cast<std::size_t>(j.child_link)].name;
         if (std::find(ee.links.begin(), ee.links.end(), child) == ee.links.end()) continue;
         if (j.name.find("spread") != std::string::npos) {
@@ -214,6 +228,43 @@ struct RobotGraspStage::Impl {
     // While the fingers close only the end-effector's links move: only they are tested.
     for (const std::string& name : ee.links) ee_link_ids.push_back(model.GetLink(name, "end_effector.links"));
     finger_filter.links = ee_link_ids;
+    // Numeric arms: the reach shells once per plan (2000 FK), not per grasp. Mobile bases: a
+    // placement whose own links collide is dropped before the IK (a numeric solve costs ~100
+    // forward kinematics, an analytic one up to 8 whole-robot collision tests; the base test
+    // is one query on a few links, and rejects only what the whole-robot test would).
+    if (inst.collision->ik == nullptr) {
+      Rng reach_rng(Rng::Derive(0x5eed, static_cast<std::uint64_t>(robot)));
+      reach_options.arm_reach = robot::CalcArmReach(model, reach_rng);
+    }
+    if (model.num_base_q() > 0) {
+      const robot::IkChain chain = robot::MakeArmChain(model);
+      for (int l = 0; l < model.num_links(); ++l) {
+        const std::vector<int> moving = model.QIndicesMoving(l);
+        const bool arm_moves = std::any_of(moving.begin(), moving.end(), [&](int i) {
+          return std::find(chain.q_indices.begin(), chain.q_indices.end(), i) != chain.q_indices.end();
+        });
+        if (!arm_moves && !model.links()[static_cast<std::size_t>(l)].collisions.empty()) base_link_ids.push_back(l);
+      }
+      base_filter.self = false;
+      base_filter.attached = false;
+      base_filter.links = base_link_ids;
+      if (!base_link_ids.empty()) {
+        reach_options.base_filter = [this](const Eigen::VectorXd& q) {
+          return !hand_blocked && !scene::IsInCollision(scene, without_target, robot, q, cdata, base_filter);
+        };
+      }
+    }
+    {
+      const std::vector<int> tool_q =
+          model.QIndicesMoving(model.GetLink(model.description().tool.link, "tool_frame.link"));
+      for (int l : ee_link_ids) {
+        const std::vector<int> link_q = model.QIndicesMoving(l);
+        if (std::includes(link_q.begin(), link_q.end(), tool_q.begin(), tool_q.end())) hand_link_ids.push_back(l);
+      }
+      hand_filter.self = false;
+      hand_filter.links = hand_link_ids;
+    }
+    q_scratch = state.q[static_cast<std::size_t>(robot)];
     attempts = options.robot_attempts > 0 ? options.robot_attempts : std::max(4 * options.max_grasps, 16);
   }
 
@@ -245,14 +296,26 @@ struct RobotGraspStage::Impl {
     if (spread_q) {
       q_hand_open[*spread_q] = std::clamp(spread, model.q_lower()[*spread_q], model.q_upper()[*spread_q]);
     }
+    // The hand's pose is fixed by the grasp (tool at X_WT, fingers open): when the first
+    // configuration that collides has the hand itself colliding, every configuration will,
+    // and the rest of the base placements are refused at once.
+    hand_blocked = false;
+    bool hand_checked = false;
     auto free_of_collision = [&](const Eigen::VectorXd& q) {
-      Eigen::VectorXd qq = q;
-      OpenHand(qq);
-      if (spread_q) qq[*spread_q] = q_hand_open[*spread_q];
-      return !scene::IsInCollision(scene, without_target, robot, qq, cdata);
+      if (hand_blocked) return false;
+      q_scratch = q;
+      OpenHand(q_scratch);
+      if (spread_q) q_scratch[*spread_q] = q_hand_open[*spread_q];
+      if (!scene::IsInCollision(scene, without_target, robot, q_scratch, cdata)) return true;
+      if (!hand_checked && !hand_link_ids.empty()) {
+        hand_checked = true;
+        hand_blocked = scene::IsInCollision(scene, without_target, robot, q_scratch, cdata, hand_filter);
+        if (hand_blocked) ++stats.hand_blocked;
+      }
+      return false;
     };
     const robot::ReachResult reach = robot::FindReachingConfiguration(
-        model, ik, X_WT, X_WO.translation(), q_hand_open, rdata, rng, robot::ReachOptions{},
+        model, ik, X_WT, X_WO.translation(), q_hand_open, rdata, rng, reach_options,
         free_of_collision, inst.X_WM);
     if (!reach.found) {
       ++stats.unreachable;
@@ -355,9 +418,10 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
     result.reason = result.robot_stats.hand_grasps == 0
                         ? hand_result.reason
                         : fmt::format("{} hand grasps tried, none reachable by robot '{}' without collision ({} "
-                                      "unreachable, {} finger collisions)",
+                                      "unreachable, {} of them with the robot's open hand colliding; {} finger "
+                                      "collisions)",
                                       result.robot_stats.hand_grasps, inst.name, result.robot_stats.unreachable,
-                                      result.robot_stats.finger_collision);
+                                      result.robot_stats.hand_blocked, result.robot_stats.finger_collision);
   }
   return result;
 }

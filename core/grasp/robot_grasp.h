@@ -39,6 +39,7 @@ struct RobotGraspStats {
   int hand_grasps = 0;       ///< free-flying grasps tried on the robot
   int unreachable = 0;       ///< no base placement + IK solution without collision
   int finger_collision = 0;  ///< the fingers could not be placed without collision
+  int hand_blocked = 0;      ///< of the unreachable: the open hand itself collides at the grasp (no base can help)
   double ms_hand = 0, ms_robot = 0;
 };
 

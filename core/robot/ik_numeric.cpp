@@ -64,8 +64,10 @@ NumericIkResult SolveIkNumeric(const RobotModel& model, const IkChain& chain, co
                                Eigen::VectorXd& q, RobotData& data, Rng& rng, const NumericIkOptions& options,
                                const Eigen::Isometry3d& X_WM) {
   model.CheckConfiguration(q, "SolveIkNumeric seed");
-  IMAP_CHECK_ARG(options.max_iterations > 0 && options.max_restarts >= 0 && options.damping >= 0.0,
-                 "SolveIkNumeric: options need max_iterations > 0, max_restarts >= 0, damping >= 0");
+  IMAP_CHECK_ARG(options.max_iterations > 0 && options.max_restarts >= 0 && options.damping >= 0.0 &&
+                     options.stall_iterations >= 0 && options.stall_ratio > 0.0 && options.stall_ratio <= 1.0,
+                 "SolveIkNumeric: options need max_iterations > 0, max_restarts >= 0, damping >= 0, "
+                 "stall_iterations >= 0, stall_ratio in (0, 1]");
   const int n = static_cast<int>(chain.q_indices.size());
   const Eigen::VectorXd& lo = model.q_lower();
   const Eigen::VectorXd& hi = model.q_upper();
@@ -89,6 +91,8 @@ NumericIkResult SolveIkNumeric(const RobotModel& model, const IkChain& chain, co
     }
     double lambda = options.damping;
     double prev = std::numeric_limits<double>::infinity();
+    double start_best = std::numeric_limits<double>::infinity();
+    int stalled = 0;
     for (int it = 0; it < options.max_iterations; ++it) {
       ++result.iterations;
       CalcForwardKinematics(model, q, data, X_WM);
@@ -104,6 +108,12 @@ NumericIkResult SolveIkNumeric(const RobotModel& model, const IkChain& chain, co
       }
       if (ep <= options.position_tolerance && er <= options.orientation_tolerance) {
         result.solved = true;
+        break;
+      }
+      if (cost < options.stall_ratio * start_best) {
+        start_best = cost;
+        stalled = 0;
+      } else if (options.stall_iterations > 0 && ++stalled >= options.stall_iterations) {
         break;
       }
       // Adapt the damping: shrink on progress, grow on stagnation (Levenberg-Marquardt style).

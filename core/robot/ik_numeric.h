@@ -42,6 +42,11 @@ struct NumericIkOptions {
   double orientation_tolerance = 1e-9;  ///< [rad]
   double damping = 1e-3;             ///< lambda of DLS [m]
   double max_step = 0.4;             ///< largest joint step per iteration (inf-norm) [rad or m]
+  /// Abandon a start when its error (position [m] + orientation [rad]) has not dropped below
+  /// stall_ratio times its best value for this many iterations in a row (a local minimum or a
+  /// joint limit: more iterations would not help); 0 = never.
+  int stall_iterations = 0;
+  double stall_ratio = 0.99;  ///< in (0, 1]
 };
 
 /// Outcome of SolveIkNumeric.

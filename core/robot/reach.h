@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "core/common/rng.h"
@@ -23,11 +24,25 @@ struct ArmReach {
   double max = 0.0;
   /// C in the arm base frame B: the shoulder point (analytic arm) or the first arm joint's origin.
   Eigen::Vector3d p_BC = Eigen::Vector3d::Zero();
+  /// Numeric arms whose last joints' axes all meet in one point W (a wrist centre, >= 2
+  /// revolute joints): W is then fixed in the tool frame, so the tool pose alone places it,
+  /// and only the joints before the wrist move it relative to C. Base placements are drawn
+  /// in W's shell, and a tool pose whose W lies outside it is rejected without IK.
+  bool has_wrist = false;
+  Eigen::Vector3d p_TW = Eigen::Vector3d::Zero();  ///< W in the tool frame T [m]
+  double wrist_min = 0.0;  ///< smallest |C W| over the arm's joint ranges [m]
+  double wrist_max = 0.0;  ///< largest |C W| [m]
 };
 
 /// Arm reach: exact wrist-centre shell plus the wrist-to-tool length for an analytic arm;
-/// otherwise the extremes over `samples` random arm configurations drawn from `rng`.
+/// otherwise the extremes over `samples` random arm configurations drawn from `rng`, widened
+/// by kReachMargin (sampling never hits the extremes exactly and the shells only prefilter),
+/// and the wrist point W when the arm has one (ArmReach::has_wrist). Cost: `samples` forward
+/// kinematics; compute it once per robot and pass it in ReachOptions::arm_reach.
 ArmReach CalcArmReach(const RobotModel& model, Rng& rng, int samples = 2000);
+
+/// Relative widening of sampled reach extremes: max * (1 + m), min * (1 - m).
+inline constexpr double kReachMargin = 0.01;
 
 /// Exact arm reach of an analytic arm from its solver (no sampling, no allocation).
 ArmReach CalcArmReach(const SphericalWristIk& ik);
@@ -36,7 +51,21 @@ ArmReach CalcArmReach(const SphericalWristIk& ik);
 struct ReachOptions {
   int max_base_samples = 300;   ///< base placements tried
   bool allow_side_on = true;    ///< also try the base at +-90 deg to the object direction
-  NumericIkOptions numeric;     ///< for arms without an analytic solver
+  /// Numeric arms: base placements given to the IK at most (each solve costs about
+  /// numeric.max_iterations * (max_restarts + 1) forward kinematics, so a pose that cannot
+  /// be reached must fail after few of them; the placements themselves vary the start).
+  int max_numeric_base_samples = 24;
+  /// For arms without an analytic solver: one start from the seed and one random restart,
+  /// few iterations (DLS converges in tens of iterations when it converges at all), a start
+  /// abandoned once it stalls.
+  NumericIkOptions numeric{.max_iterations = 60, .max_restarts = 1, .stall_iterations = 8};
+  /// A test of each base placement before the IK (q with the base entries set, the arm at its
+  /// seed), e.g. the base's own links free of collision: it must reject only placements that
+  /// `filter` would reject for every arm configuration.
+  std::function<bool(const Eigen::VectorXd& q)> base_filter;
+  /// The arm's reach (CalcArmReach) when the caller caches it; computed per call otherwise
+  /// (numeric arms: 2000 forward kinematics).
+  std::optional<ArmReach> arm_reach;
 };
 
 /// Returns true when a full configuration is acceptable (e.g. collision-free).
@@ -53,7 +82,10 @@ struct ReachResult {
 
 /// Finds a full configuration whose tool frame is at X_WT. For a mobile base, samples base
 /// poses with the arm base at horizontal distance r from p_WO (object centre, W) with r in
-/// the GRZ annulus, within the base bounds; for a fixed base, solves the arm IK only.
+/// the GRZ annulus, within the base bounds; for a numeric arm with a wrist point the annulus
+/// is W's (tool pose known, so W is), the base yaw faces W within +-90 deg (allow_side_on),
+/// and a W outside its shell fails at once, before any IK. options.base_filter runs before
+/// each IK. For a fixed base, solves the arm IK only.
 /// Entries outside the base and arm keep their values from `q_start`. Among the arm
 /// solutions the one closest to q_start that passes `filter` is taken. `ik` may be null
 /// (numeric IK is used then). Expected failure is a status (found == false, reason).

@@ -35,6 +35,13 @@ struct Chain {
   Vector3d p_RC = Vector3d::Zero();  ///< reach centre in the root frame at zero base entries
   VectorXd q_start;                  ///< state configuration with the grasp's hand entries
   scene::SceneState held;            ///< object attached to this robot, both holders parked
+  /// The point whose shell the base is drawn in, in T: the wrist point when the arm has one
+  /// (robot::ArmReach::has_wrist; numeric arms), else the tool origin; and its shell radii.
+  Vector3d p_TP = Vector3d::Zero();
+  double shell_min = 0.0, shell_max = 0.0;
+  /// Links no arm entry moves (base, torso), with geometry: tested before a numeric IK.
+  std::vector<int> base_links;
+  scene::CollisionFilter base_only;
 };
 
 Chain MakeChain(const scene::SceneModel& scene, const scene::SceneState& state, int r, const HeldGrasp& grasp,
@@ -60,7 +67,12 @@ Chain MakeChain(const scene::SceneModel& scene, const scene::SceneState& state, 
           .reach = {},
           .p_RC = Vector3d::Zero(),
           .q_start = state.q[static_cast<std::size_t>(r)],
-          .held = state};
+          .held = state,
+          .p_TP = Vector3d::Zero(),
+          .shell_min = 0.0,
+          .shell_max = 0.0,
+          .base_links = {},
+          .base_only = {}};
   // Exact shell for an analytic arm; sampled extremes (fixed seed) otherwise.
   Rng reach_rng(Rng::Derive(0x5eed, static_cast<std::uint64_t>(r)));
   c.reach = robot::CalcArmReach(inst.model(), reach_rng);
@@ -69,6 +81,25 @@ Chain MakeChain(const scene::SceneModel& scene, const scene::SceneState& state, 
   q0.head<3>().setZero();
   robot::CalcForwardKinematics(inst.model(), q0, data.kinematics);
   c.p_RC = data.kinematics.X_WL[static_cast<std::size_t>(c.ik_chain.base_link)] * c.reach.p_BC;
+  if (c.reach.has_wrist) {
+    c.p_TP = c.reach.p_TW;
+    c.shell_min = c.reach.wrist_min;
+    c.shell_max = c.reach.wrist_max;
+  } else {
+    c.shell_min = c.reach.min;
+    c.shell_max = c.reach.max;
+  }
+  if (!data.ik) {
+    for (int l = 0; l < inst.model().num_links(); ++l) {
+      const std::vector<int> moving = inst.model().QIndicesMoving(l);
+      const bool arm_moves = std::any_of(moving.begin(), moving.end(), [&](int i) {
+        return std::find(c.ik_chain.q_indices.begin(), c.ik_chain.q_indices.end(), i) != c.ik_chain.q_indices.end();
+      });
+      if (!arm_moves && !inst.model().links()[static_cast<std::size_t>(l)].collisions.empty()) c.base_links.push_back(l);
+    }
+  }
+  c.base_only.self = false;
+  c.base_only.attached = false;
   return c;
 }
 
@@ -83,11 +114,12 @@ VectorXd Parked(const VectorXd& q) {
 void SolveChain(const scene::SceneModel& scene, Chain& c, const Isometry3d& X_WO, const LoopOptions& options, Rng& rng,
                 std::vector<VectorXd>& out) {
   const Isometry3d X_WT = X_WO * c.grasp->X_OT;
-  const Vector3d p_MT = c.X_WM.inverse() * X_WT.translation();
-  const double dz = p_MT.z() - c.p_RC.z();
-  if (std::abs(dz) >= c.reach.max) return;
-  const double r_max = std::sqrt(c.reach.max * c.reach.max - dz * dz);
-  const double r_min = std::sqrt(std::max(0.0, c.reach.min * c.reach.min - dz * dz));
+  // The shell's point (wrist or tool) in the mount frame; the shoulder must lie in its shell.
+  const Vector3d p_MP = c.X_WM.inverse() * (X_WT * c.p_TP);
+  const double dz = p_MP.z() - c.p_RC.z();
+  if (std::abs(dz) >= c.shell_max) return;
+  const double r_max = std::sqrt(c.shell_max * c.shell_max - dz * dz);
+  const double r_min = std::sqrt(std::max(0.0, c.shell_min * c.shell_min - dz * dz));
   const robot::BaseDescription& b = c.model->description().base;
   robot::RobotData& kin = c.data->kinematics;
   VectorXd q = c.q_start;   // scratch, sized once
@@ -96,7 +128,7 @@ void SolveChain(const scene::SceneModel& scene, Chain& c, const Isometry3d& X_WO
     const double phi = rng.Uniform(0.0, 2.0 * M_PI);
     const double r = std::sqrt(rng.Uniform(r_min * r_min, r_max * r_max));
     const double yaw = std::remainder(phi + M_PI + rng.Uniform(-options.yaw_spread, options.yaw_spread), 2.0 * M_PI);
-    const Vector2d centre(p_MT.x() + r * std::cos(phi), p_MT.y() + r * std::sin(phi));
+    const Vector2d centre(p_MP.x() + r * std::cos(phi), p_MP.y() + r * std::sin(phi));
     const Vector2d root = centre - Eigen::Rotation2Dd(yaw) * c.p_RC.head<2>();
     if (root.x() < b.x_bounds[0] || root.x() > b.x_bounds[1] || root.y() < b.y_bounds[0] || root.y() > b.y_bounds[1] ||
         yaw < b.yaw_bounds[0] || yaw > b.yaw_bounds[1]) {
@@ -123,6 +155,11 @@ void SolveChain(const scene::SceneModel& scene, Chain& c, const Isometry3d& X_WO
         keep(q);
       }
     } else {
+      // The base's own links first: one collision query instead of numeric solves.
+      if (!c.base_links.empty()) {
+        c.base_only.links = c.base_links;
+        if (scene::IsInCollision(scene, c.held, c.robot, q, c.data->collision, c.base_only)) continue;
+      }
       for (int t = 0; t < options.numeric_restarts; ++t) {
         qn = q;
         if (t > 0) {
@@ -204,9 +241,9 @@ LoopResult SampleExchangeConfigurations(const scene::SceneModel& scene, const sc
     const double y = rng.Uniform(problem.xy_lower.y(), problem.xy_upper.y());
     double lo = problem.z_bounds[0], hi = problem.z_bounds[1];
     for (const auto& [c, z_C] : {std::pair<const Chain*, double>{&a, z_Ca}, {&b, z_Cb}}) {
-      const double off = (X_WO.linear() * c->grasp->X_OT.translation()).z();
-      lo = std::max(lo, z_C - c->reach.max - off);
-      hi = std::min(hi, z_C + c->reach.max - off);
+      const double off = (X_WO.linear() * (c->grasp->X_OT * c->p_TP)).z();
+      lo = std::max(lo, z_C - c->shell_max - off);
+      hi = std::min(hi, z_C + c->shell_max - off);
     }
     if (lo >= hi) {
       ++result.closure_empty;

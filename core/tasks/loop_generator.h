@@ -7,8 +7,9 @@
 /// the closure interval -- the heights at which both tool frames lie inside the sphere shells
 /// of their arms' reach around the shoulders of bases standing on the floor. The arms are the
 /// passive chains: for each robot, base placements are drawn in the annulus where the shell
-/// meets the tool's height and the arm IK gives all its solutions (analytic arms; a numeric
-/// arm gives one per restart). Pairs of solutions free of collision are exchange
+/// meets the tool's height (numeric arms with a wrist point: the wrist point's shell, tighter,
+/// and the base's own links tested before any IK) and the arm IK gives all its solutions
+/// (analytic arms; a numeric arm gives one per restart). Pairs of solutions free of collision are exchange
 /// configurations (a hand-over can take place there; figure 2.8's roadmap nodes).
 
 #include <Eigen/Core>
@@ -47,8 +48,9 @@ struct LoopOptions {
   int numeric_restarts = 2;      ///< numeric IK solves per base placement (distinct solutions)
   double yaw_spread = M_PI / 4;  ///< base yaw within +- this of facing the tool [rad]
   std::uint64_t seed = 1;        ///< object sample s draws from stream Derive(seed, s)
-  /// Numeric arms: few restarts, the base samples already vary the start.
-  robot::NumericIkOptions numeric{.max_iterations = 60, .max_restarts = 2};
+  /// Numeric arms: few restarts, the base samples already vary the start; a stalled start
+  /// is abandoned (robot::NumericIkOptions::stall_iterations).
+  robot::NumericIkOptions numeric{.max_iterations = 60, .max_restarts = 2, .stall_iterations = 8};
 };
 
 /// One closed-chain configuration.

@@ -65,13 +65,14 @@ BENCHMARK(BM_PlanGraspsFreeHand)
 namespace imap::grasp {
 namespace {
 
-// Table 5.1 for the whole robot: jido (gripper3) and jido2 (Barrett) grasping
-// the default scene's objects, base placement + IK + whole-robot collision included.
+// Table 5.1 for the whole robot: jido (gripper3), jido2 (Barrett) and the human model
+// (human_hand, numeric 7-DOF arm) grasping the default scene's objects, base placement + IK +
+// whole-robot collision included.
 void BM_PlanGraspsWholeRobot(benchmark::State& state) {
   static const auto scene = scene::LoadScene(std::string(IMAP_SOURCE_DIR) + "/deploy/scenes/default.json",
                                              std::string(IMAP_SOURCE_DIR) + "/deploy/models");
   static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
-  static const char* kRobots[] = {"jido", "jido2"};
+  static const char* kRobots[] = {"jido", "jido2", "human"};
   const int o = scene->GetObject(kObjects[state.range(0)]);
   const int r = scene->GetRobot(kRobots[state.range(1)]);
   const scene::SceneState st(*scene);
@@ -95,7 +96,7 @@ void BM_PlanGraspsWholeRobot(benchmark::State& state) {
   state.SetLabel(std::string(kObjects[state.range(0)]) + "/" + kRobots[state.range(1)]);
 }
 BENCHMARK(BM_PlanGraspsWholeRobot)
-    ->ArgsProduct({{0, 1, 2, 3, 4, 5}, {0, 1}})
+    ->ArgsProduct({{0, 1, 2, 3, 4, 5}, {0, 1, 2}})
     ->ArgNames({"object", "robot"})
     ->Unit(benchmark::kMillisecond);
 

@@ -62,5 +62,47 @@ TEST(RobotGraspTest, JidoBarrettGraspsTheMug) {
   for (const RobotGrasp& g : res.grasps) ExpectValidRobotGrasp(*scene, state, r, o, g);
 }
 
+// The human model (numeric 7-DOF arm, human_hand) reaches over the living-room table: its base
+// is drawn where the shoulder lies in the wrist point's shell, and the wrist joints are the
+// arm's, not fingers (they must not move when the fingers close).
+TEST(RobotGraspTest, HumanGraspsTheGlassAndTheMugOnTheLivingTable) {
+  const auto scene = DefaultScene();
+  const scene::SceneState state(*scene);
+  const int r = scene->GetRobot("human");
+  const robot::RobotModel& model = scene->robots()[r].model();
+  for (const char* name : {"glass", "mug"}) {
+    SCOPED_TRACE(name);
+    const int o = scene->GetObject(name);
+    GraspPlannerOptions opt;
+    opt.max_grasps = 1;
+    const RobotGraspResult res = PlanRobotGrasps(*scene, state, r, o, opt);
+    ASSERT_EQ(res.status, GraspPlanStatus::kOk) << res.reason;
+    ASSERT_EQ(res.grasps.size(), 1u);
+    const RobotGrasp& g = res.grasps[0];
+    ExpectValidRobotGrasp(*scene, state, r, o, g);
+    // The fingers closed from open onto the glass: every finger flexion moved off its open value.
+    for (const char* f : {"r_thumb_flex1", "r_index_flex1", "r_middle_flex1"}) {
+      EXPECT_GT(g.q[*model.FindQ(f)], model.q_lower()[*model.FindQ(f)] + 1e-3) << f;
+    }
+    // Standing clear of the table: the base (pelvis) outside the table top's footprint.
+    const double x = g.q[0], y = g.q[1];
+    EXPECT_FALSE(x > 0.9 && x < 2.1 && y > 1.6 && y < 2.4) << x << " " << y;
+  }
+}
+
+TEST(RobotGraspTest, HumanGraspsAreDeterministic) {
+  const auto scene = DefaultScene();
+  const scene::SceneState state(*scene);
+  const int r = scene->GetRobot("human");
+  const int o = scene->GetObject("mug");
+  GraspPlannerOptions opt;
+  opt.max_grasps = 1;
+  const RobotGraspResult a = PlanRobotGrasps(*scene, state, r, o, opt);
+  const RobotGraspResult b = PlanRobotGrasps(*scene, state, r, o, opt);
+  ASSERT_EQ(a.status, GraspPlanStatus::kOk) << a.reason;
+  ASSERT_EQ(b.grasps.size(), a.grasps.size());
+  EXPECT_EQ(a.grasps[0].q, b.grasps[0].q);
+}
+
 }  // namespace
 }  // namespace imap::grasp

@@ -182,6 +182,31 @@ TEST(NumericIkTest, UnreachablePoseReportsNotSolved) {
   EXPECT_EQ(r.starts, 4);
 }
 
+TEST(NumericIkTest, AStalledStartIsAbandoned) {
+  const auto human = LoadBundled("human");
+  const IkChain chain = MakeArmChain(*human);
+  RobotData data(*human);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(2.0, 0.0, 1.0);  // 2 m away: the arm stretches and stops improving
+  NumericIkOptions opt;
+  opt.max_restarts = 3;
+  Eigen::VectorXd q = human->NeutralConfiguration();
+  Rng rng(1);
+  const NumericIkResult full = SolveIkNumeric(*human, chain, X, q, data, rng, opt);
+  opt.stall_iterations = 5;
+  q = human->NeutralConfiguration();
+  Rng rng2(1);
+  const NumericIkResult stalled = SolveIkNumeric(*human, chain, X, q, data, rng2, opt);
+  EXPECT_FALSE(stalled.solved);
+  EXPECT_EQ(stalled.starts, 4);
+  EXPECT_EQ(full.iterations, 4 * opt.max_iterations);
+  EXPECT_LT(stalled.iterations, full.iterations / 2);
+  EXPECT_NEAR(stalled.position_error, full.position_error, 0.05);  // as close as the arm gets
+  opt.stall_ratio = 0.0;
+  EXPECT_THAT([&] { SolveIkNumeric(*human, chain, X, q, data, rng2, opt); },
+              ::testing::ThrowsMessage<InvalidArgument>(::testing::HasSubstr("stall_ratio in (0, 1]")));
+}
+
 TEST(ReachTest, JidoPlacesItsBaseInTheAnnulusAndReachesTheGrasp) {
   const auto jido = LoadBundled("jido");
   const SphericalWristIk ik(*jido);
@@ -223,6 +248,61 @@ TEST(ReachTest, HumanUsesNumericIk) {
   ASSERT_TRUE(r.found) << r.reason;
   CalcForwardKinematics(*human, r.q, data);
   EXPECT_LT(PoseError(CalcToolPose(*human, data), X_WT), 1e-8);
+}
+
+TEST(ReachTest, HumanArmHasAWristPointWithItsShell) {
+  const auto human = LoadBundled("human");
+  Rng rng(3);
+  const ArmReach reach = CalcArmReach(*human, rng);
+  ASSERT_TRUE(reach.has_wrist);
+  // Forearm rotation, wrist flexion and deviation meet at the wrist, 0.1 m behind the palm
+  // frame (the tool frame T; its Z points along the fingers).
+  EXPECT_TRUE(reach.p_TW.isApprox(Eigen::Vector3d(0, 0, -0.1), 1e-9)) << reach.p_TW.transpose();
+  // Shoulder to wrist: upper arm 0.30 m, forearm 0.26 m, elbow in [-150 deg, 0]: the shell is
+  // [|0.30 - 0.26 e^{i 30 deg}|, 0.56] = [0.150, 0.56] m, widened by kReachMargin.
+  EXPECT_NEAR(reach.wrist_max, 0.56 * (1 + kReachMargin), 2e-3);
+  EXPECT_NEAR(reach.wrist_min, 0.150 * (1 - kReachMargin), 5e-3);
+  EXPECT_LE(reach.wrist_max, 0.56 * (1 + kReachMargin) + 1e-12);  // never wider than the exact shell
+  // The shoulder (first arm joint) is the reach centre.
+  EXPECT_TRUE(reach.p_BC.isApprox(Eigen::Vector3d(0, -0.245, 1.4), 1e-12));
+  // An analytic arm reports no wrist point here (its solver has its own).
+  Rng rng2(3);
+  EXPECT_FALSE(CalcArmReach(*LoadBundled("jido"), rng2).has_wrist);
+}
+
+TEST(ReachTest, HumanFailsCheaplyOutOfReach) {
+  const auto human = LoadBundled("human");
+  RobotData data(*human);
+  Rng rng(4);
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+  // 2.5 m above the floor: the wrist point is beyond every shoulder position, no IK at all.
+  X_WT.translation() = Eigen::Vector3d(1.0, 0.0, 2.5);
+  const ReachResult high = FindReachingConfiguration(*human, nullptr, X_WT, X_WT.translation(),
+                                                     human->NeutralConfiguration(), data, rng);
+  EXPECT_FALSE(high.found);
+  EXPECT_EQ(high.base_samples, 0);
+  EXPECT_THAT(high.reason, ::testing::HasSubstr("wrist point is"));
+  // Reachable position, impossible orientation for a filter that rejects everything: the IK
+  // runs on at most max_numeric_base_samples placements, then a status says so.
+  X_WT.translation() = Eigen::Vector3d(1.0, 0.0, 1.1);
+  X_WT.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  ReachOptions opt;
+  opt.max_numeric_base_samples = 5;
+  int calls = 0;
+  const ReachResult none = FindReachingConfiguration(*human, nullptr, X_WT, X_WT.translation(),
+                                                     human->NeutralConfiguration(), data, rng, opt,
+                                                     [&](const Eigen::VectorXd&) { ++calls; return false; });
+  EXPECT_FALSE(none.found);
+  EXPECT_LE(calls, 5);
+  EXPECT_EQ(calls, none.ik_solutions);
+  EXPECT_THAT(none.reason, ::testing::HasSubstr("5 IK solves"));
+  // A base filter rejecting every placement means no IK at all.
+  opt.base_filter = [](const Eigen::VectorXd&) { return false; };
+  const ReachResult blocked = FindReachingConfiguration(*human, nullptr, X_WT, X_WT.translation(),
+                                                        human->NeutralConfiguration(), data, rng, opt);
+  EXPECT_FALSE(blocked.found);
+  EXPECT_EQ(blocked.ik_solutions, 0);
+  EXPECT_THAT(blocked.reason, ::testing::HasSubstr("rejected before IK, 0 IK solves"));
 }
 
 }  // namespace

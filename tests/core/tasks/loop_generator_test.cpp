@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include "core/common/check.h"
 #include "core/grasp/robot_grasp.h"
 #include "holding_test_util.h"
@@ -39,29 +41,6 @@ std::pair<HeldGrasp, HeldGrasp> FarthestPair(const std::vector<HeldGrasp>& a, co
     }
   }
   return pair;
-}
-
-/// A grasp of the human model (its grasp planner finds none reachable in this scene): the
-/// glass held low (3.5 cm above its base) in the hand's grasp centre (the tool point), upright
-/// while the arm presents it forward (shoulder flexed 0.6 rad, elbow 1.2 rad). `p_O_wrist` is
-/// set to the wrist (palm link origin) in the glass frame.
-HeldGrasp HumanPresentingGrasp(const scene::SceneModel& scene, int human, Vector3d& p_O_wrist) {
-  const scene::RobotInstance& inst = scene.robots()[static_cast<std::size_t>(human)];
-  const robot::RobotModel& m = inst.model();
-  Eigen::VectorXd q = inst.q_start;
-  q[*m.FindQ("r_shoulder_flexion")] = -0.6;
-  q[*m.FindQ("r_elbow")] = -1.2;
-  robot::RobotData data(m);
-  robot::CalcForwardKinematics(m, q, data, inst.X_WM);
-  const Isometry3d X_WT = robot::CalcToolPose(m, data);
-  const Vector3d p_OC = Vector3d(0, 0, 0.035);  // on the glass's axis
-  Isometry3d X_WO = Isometry3d::Identity();
-  X_WO.translation() = X_WT.translation() - p_OC;
-  HeldGrasp g;
-  g.X_OT = X_WO.inverse() * X_WT;
-  g.id = 100;
-  p_O_wrist = X_WO.inverse() * data.X_WL[static_cast<std::size_t>(*m.FindLink("r_palm"))].translation();
-  return g;
 }
 
 std::string First(const std::vector<scene::CollisionPair>& p) { return p.empty() ? "" : p[0].a + " - " + p[0].b; }
@@ -136,27 +115,56 @@ TEST_F(LoopGeneratorTest, JidoHandsTheBoxToJido2) {
   EXPECT_EQ(again.configurations[2].X_WO.matrix(), r.configurations[2].X_WO.matrix());
 }
 
-// DISABLED: passed against the grasp planner of 06:00; fails since core/grasp changed its output (see report).
-TEST_F(LoopGeneratorTest, DISABLED_JidoHandsTheGlassToTheHuman) {
+/// Planned whole-robot grasps of both robots on the object in its state pose, paired so that
+/// the two hands do not touch: robot a's end-effector links at its grasp configuration
+/// against robot b at its own (both hold the object at the same pose). Of those pairs, the
+/// one with the tool origins farthest apart.
+std::optional<std::pair<HeldGrasp, HeldGrasp>> HandsApartPair(const scene::SceneModel& scene,
+                                                              const scene::SceneState& state, int a, int b, int o) {
+  grasp::GraspPlannerOptions opt;
+  opt.max_grasps = 12;
+  const grasp::RobotGraspResult ra = grasp::PlanRobotGrasps(scene, state, a, o, opt);
+  opt.max_grasps = 6;
+  const grasp::RobotGraspResult rb = grasp::PlanRobotGrasps(scene, state, b, o, opt);
+  const robot::RobotModel& ma = scene.robots()[static_cast<std::size_t>(a)].model();
+  const robot::RobotModel& mb = scene.robots()[static_cast<std::size_t>(b)].model();
+  std::vector<int> hand_a;
+  for (const std::string& l : ma.description().end_effector.links) hand_a.push_back(ma.GetLink(l, "test"));
+  scene::CollisionFilter hands;
+  hands.self = hands.environment = hands.objects = hands.attached = false;
+  hands.links = hand_a;
+  scene::CollisionData cd(scene);
+  scene::SceneState both = state;
+  const Eigen::Isometry3d& X_WO = state.X_WO[static_cast<std::size_t>(o)];
+  std::optional<std::pair<HeldGrasp, HeldGrasp>> best;
+  double best_d = -1;
+  for (std::size_t i = 0; i < ra.grasps.size(); ++i) {
+    for (std::size_t j = 0; j < rb.grasps.size(); ++j) {
+      both.q[static_cast<std::size_t>(b)] = rb.grasps[j].q;
+      if (scene::IsInCollision(scene, both, a, ra.grasps[i].q, cd, hands)) continue;
+      const double d = (ra.grasps[i].X_WT.translation() - rb.grasps[j].X_WT.translation()).norm();
+      if (d <= best_d) continue;
+      best_d = d;
+      best = std::pair{MakeHeldGrasp(ma, X_WO, ra.grasps[i], static_cast<int>(i)),
+                       MakeHeldGrasp(mb, X_WO, rb.grasps[j], static_cast<int>(j))};
+    }
+  }
+  return best;
+}
+
+// Robot -> human hand-over (thesis 2.4): the human's grasp comes from its own whole-robot grasp
+// planner (human_hand, numeric arm), as the robot's does.
+TEST_F(LoopGeneratorTest, JidoHandsTheGlassToTheHuman) {
   const scene::SceneState state(*scene_);
   const int o = scene_->GetObject("glass");
   LoopProblem p;
   p.object = o;
   p.robot_a = scene_->GetRobot("jido");
   p.robot_b = scene_->GetRobot("human");
-  Vector3d p_O_wrist;
-  p.grasp_b = HumanPresentingGrasp(*scene_, p.robot_b, p_O_wrist);
-  // The robot's planned grasp whose approach points most towards the human's wrist, i.e. the
-  // gripper comes from the opposite side.
-  const Vector3d d = Vector3d(p_O_wrist.x(), p_O_wrist.y(), 0).normalized();
-  double best = -2;
-  for (const HeldGrasp& g : PlannedGrasps(*scene_, state, p.robot_a, o)) {
-    if (g.X_OT.linear().col(2).dot(d) > best) {
-      best = g.X_OT.linear().col(2).dot(d);
-      p.grasp_a = g;
-    }
-  }
-  ASSERT_GT(best, -2) << "no planned grasp";
+  const auto pair = HandsApartPair(*scene_, state, p.robot_a, p.robot_b, o);
+  ASSERT_TRUE(pair.has_value()) << "no pair of planned grasps with the hands apart";
+  std::tie(p.grasp_a, p.grasp_b) = *pair;
+  ASSERT_FALSE(p.grasp_b.hand_q.empty());  // the human's fingers closed onto the glass
   p.xy_lower = {2.0, 1.2};
   p.xy_upper = {4.5, 2.8};
   p.R_upright = state.X_WO[static_cast<std::size_t>(o)].linear();
@@ -166,7 +174,10 @@ TEST_F(LoopGeneratorTest, DISABLED_JidoHandsTheGlassToTheHuman) {
   const LoopResult r = SampleExchangeConfigurations(*scene_, state, p, da, db, opt);
   ASSERT_TRUE(r.status.ok()) << r.status.reason;
   ASSERT_EQ(r.configurations.size(), 2u);
-  for (const ExchangeConfiguration& x : r.configurations) ExpectExchangeValid(*scene_, state, p, x);
+  for (const ExchangeConfiguration& x : r.configurations) {
+    ExpectExchangeValid(*scene_, state, p, x);
+    EXPECT_TRUE(x.X_WO.linear().col(2).isApprox(p.R_upright.col(2), 1e-12));  // the glass stays upright
+  }
 }
 
 TEST_F(LoopGeneratorTest, EmptyClosureIntervalWhenTheObjectMustBeTooHigh) {
