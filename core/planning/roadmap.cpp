@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <queue>
 
@@ -29,6 +30,9 @@ Eigen::AlignedBox2d CalcEnvironmentRegion(const scene::SceneModel& scene) {
 }
 
 namespace {
+
+/// Search cost factor of a query's unchecked candidate motions (connections, the direct motion).
+constexpr double kUncheckedCostFactor = 1.5;
 
 std::uint64_t HashStaticScene(const scene::SceneModel& scene, int robot) {
   Fnv1a h;
@@ -66,6 +70,11 @@ std::uint64_t HashOptions(const RoadmapOptions& o) {
     h.I64(o.vis_prm.max_failures);
     h.I64(o.vis_prm.max_nodes);
     h.I64(o.vis_prm.cycle_neighbours);
+  }
+  h.I64(o.densify.nodes);
+  if (o.densify.nodes > 0) {
+    h.I64(o.densify.k_neighbours);
+    h.Dbl(o.densify.template_fraction);
   }
   h.Dbl(o.resolution);
   h.U64(o.seed);
@@ -115,7 +124,10 @@ Roadmap::Roadmap(std::shared_ptr<const scene::SceneModel> scene, int robot, cons
   static_validity_ = std::make_unique<RobotValidity>(scene_, scene::SceneState(*scene_), robot, *space_,
                                                      StaticFilter(), options_.resolution);
   graph_ = std::make_unique<RoadmapGraph>(*space_);
-  for (const scene::RobotInstance& other : scene_->robots()) robot_radius_.push_back(CalcRobotRadius(other.model()));
+  for (const scene::RobotInstance& other : scene_->robots()) {
+    robot_radius_.push_back(CalcRobotRadius(other.model()));
+    shape_radii_.push_back(CalcShapeRadii(other.model()));
+  }
   for (const scene::Body& body : scene_->objects())
     object_radius_.push_back(body.mesh ? CalcMeshRadius(body.mesh.get()) : std::numeric_limits<double>::infinity());
   Fnv1a h;
@@ -135,8 +147,24 @@ GrowStats Roadmap::Build(const StopToken& stop, const ProgressCallback& progress
   added_nodes_ = 0;
   SeededStateSampler sampler(*space_, options_.seed);
   const StopTest test = [&stop] { return stop.stop_requested(); };
-  if (options_.kind == RoadmapKind::kPrm) return GrowPrm(*graph_, *static_validity_, sampler, options_.prm, test, progress);
-  return GrowVisibilityPrm(*graph_, *static_validity_, sampler, options_.vis_prm, test, progress);
+  // Progress: the construction in [0, share], the densification in [share, 1].
+  const double share = options_.densify.nodes > 0 ? 0.5 : 1.0;
+  ProgressCallback grow_progress, densify_progress;
+  if (progress) {
+    grow_progress = [&](double f, const RoadmapGraph& g) { progress(share * f, g); };
+    densify_progress = [&](double f, const RoadmapGraph& g) { progress(share + (1.0 - share) * f, g); };
+  }
+  GrowStats stats = options_.kind == RoadmapKind::kPrm
+                        ? GrowPrm(*graph_, *static_validity_, sampler, options_.prm, test, grow_progress)
+                        : GrowVisibilityPrm(*graph_, *static_validity_, sampler, options_.vis_prm, test, grow_progress);
+  if (stats.stopped || options_.densify.nodes == 0) return stats;
+  const GrowStats dense = DensifyRoadmap(*graph_, *static_validity_, sampler, options_.densify, test, densify_progress);
+  stats.samples += dense.samples;
+  stats.invalid_samples += dense.invalid_samples;
+  stats.motion_checks += dense.motion_checks;
+  stats.stopped = dense.stopped;
+  stats.seconds += dense.seconds;
+  return stats;
 }
 
 void Roadmap::ReplaceGraph(std::unique_ptr<RoadmapGraph> graph) {
@@ -165,15 +193,11 @@ void Roadmap::AddPath(const og::PathGeometric& path, const RobotValidity* world)
     return ra == rb ? near[0] : -1;
   };
   const std::size_t n = path.getStateCount();
-  int prev = -1;
-  bool joined_first = false, joined_last = false;
+  int prev = -1, first = -1;
   for (std::size_t i = 0; i < n; ++i) {
     int v = (i == 0 || i + 1 == n) && n0 > 0 ? existing(path.getState(i)) : -1;
-    if (v >= 0) {
-      (i == 0 ? joined_first : joined_last) = true;
-    } else {
-      v = g.AddNode(path.getState(i));
-    }
+    if (v < 0) v = g.AddNode(path.getState(i));
+    if (i == 0) first = v;
     if (prev >= 0 && prev != v && g.FindEdge(prev, v) < 0) {
       g.AddEdge(prev, v);
       if (memo) memo_[(static_cast<std::uint64_t>(std::min(prev, v)) << 32) | static_cast<std::uint32_t>(std::max(prev, v))] = 1;
@@ -181,12 +205,13 @@ void Roadmap::AddPath(const og::PathGeometric& path, const RobotValidity* world)
     prev = v;
   }
   added_nodes_ += g.num_nodes() - n0;
-  // Ends that are new nodes: join them to their nearest statically visible older node.
-  for (const auto& [end, joined] : {std::pair{n0, joined_first}, std::pair{g.num_nodes() - 1, joined_last}}) {
-    if (joined || end < n0 || end >= g.num_nodes()) continue;
+  // Ends that are new nodes, or kept query nodes the lazy query never connected (their
+  // candidate edges were unchecked): join them to their nearest statically visible older node.
+  for (const int end : {first, prev}) {
+    if (end < n0 && g.neighbours(end).size() > (n > 1 ? 1u : 0u)) continue;
     g.FindNearest(g.state(end), options_.connect_k + (g.num_nodes() - n0), near, scratch);
     for (int m : near) {
-      if (m >= n0) continue;
+      if (m >= n0 || m == end || g.FindEdge(end, m) >= 0) continue;
       if (static_validity_->CheckMotion(g.state(end), g.state(m))) {
         g.AddEdge(end, m);
         break;
@@ -233,47 +258,74 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   }
   const int mark_nodes = g.num_nodes(), mark_edges = g.num_edges();
 
-  // Spheres bounding what the static roadmap did not see: movable objects that are not
-  // attached, and the other robots over all their configurations. A roadmap edge whose swept
-  // robot (within robot_radius_ of the root origin, which moves on the segment between the
-  // endpoints' base positions) stays clear of all of them needs no check.
-  struct Sphere {
-    Eigen::Vector3d c;
+  // Vertical cylinders bounding what the static roadmap did not see: movable objects that
+  // are not attached (with attachments the robot is not the roadmap's and every check is
+  // full), and the other robots at their configurations in this world. A roadmap edge whose
+  // swept robot stays clear of all of them in the xy plane needs no check: the root origin
+  // moves on the segment between the endpoints' base positions, the base turns about the
+  // vertical, and every robot point stays within
+  //   min(R_all, rho(q_a) + sum over non-base entries of r_k |dq_k|)
+  // of the vertical through the root origin (R_all: CalcRobotRadius over all configurations;
+  // rho(q_a): CalcRobotExtent's horizontal radius at the edge's first node; r_k: validity.h).
+  struct Cylinder {
+    Eigen::Vector2d c;
     double r;
   };
-  std::vector<Sphere> dynamic;
+  std::vector<Cylinder> dynamic;
   const scene::SceneState& world = validity.state();
   for (std::size_t o = 0; o < scene_->objects().size(); ++o) {
     const bool attached = std::any_of(world.attachments.begin(), world.attachments.end(),
                                       [o](const scene::Attachment& at) { return at.object == static_cast<int>(o); });
-    if (!attached) dynamic.push_back({world.X_WO[o].translation(), object_radius_[o]});
+    if (!attached) dynamic.push_back({world.X_WO[o].translation().head<2>(), object_radius_[o]});
   }
   for (std::size_t k = 0; k < scene_->robots().size(); ++k) {
     if (static_cast<int>(k) == robot_) continue;
     const scene::RobotInstance& other = scene_->robots()[k];
-    Eigen::Isometry3d X_WR = other.X_WM;
-    if (other.model().num_base_q() == 3)
-      X_WR = X_WR * robot::PlanarPose(world.q[k][0], world.q[k][1], world.q[k][2]);
-    dynamic.push_back({X_WR.translation(), robot_radius_[k]});
+    robot::RobotData other_data(other.model());
+    const RobotExtent extent =
+        CalcRobotExtent(other.model(), shape_radii_[k], world.q[k], other.X_WM, other_data);
+    const Eigen::Vector2d c = other_data.X_WL.empty() ? Eigen::Vector2d(other.X_WM.translation().head<2>())
+                                                      : Eigen::Vector2d(other_data.X_WL[0].translation().head<2>());
+    dynamic.push_back({c, std::min(robot_radius_[k], extent.horizontal_radius)});
   }
   const scene::RobotInstance& self = scene_->robots()[static_cast<std::size_t>(robot_)];
   const bool base_planned = !space_->kinds().empty() && space_->kinds()[0] == EntryKind::kBaseX;
-  auto root_origin = [&](const ob::State* st) {
+  const int first_joint = base_planned ? 3 : 0;
+  std::vector<double> reals_a(static_cast<std::size_t>(space_->dimension())), reals_b(reals_a.size());
+  Eigen::VectorXd q_a = space_->q_template();
+  robot::RobotData self_data(self.model());
+  auto root_origin = [&](const double* reals) {
     Eigen::Isometry3d X_WR = self.X_WM;
     if (self.model().num_base_q() == 3) {
-      Eigen::VectorXd q = space_->q_template();
-      space_->FromState(st, q);
-      X_WR = X_WR * robot::PlanarPose(q[0], q[1], q[2]);
+      const Eigen::VectorXd& tq = space_->q_template();
+      X_WR = X_WR * (base_planned ? robot::PlanarPose(reals[0], reals[1], reals[2])
+                                  : robot::PlanarPose(tq[0], tq[1], tq[2]));
     }
-    return Eigen::Vector3d(X_WR.translation());
+    return Eigen::Vector2d(X_WR.translation().head<2>());
   };
   auto far_from_dynamic = [&](int a, int b) {
-    const Eigen::Vector3d p = root_origin(g.state(a));
-    const Eigen::Vector3d d = base_planned ? Eigen::Vector3d(root_origin(g.state(b)) - p) : Eigen::Vector3d::Zero();
+    if (dynamic.empty()) return true;
+    space_->ToReals(g.state(a), reals_a.data());
+    space_->ToReals(g.state(b), reals_b.data());
+    const Eigen::Vector2d p = root_origin(reals_a.data());
+    const Eigen::Vector2d d = base_planned ? Eigen::Vector2d(root_origin(reals_b.data()) - p) : Eigen::Vector2d::Zero();
+    double swept = 0.0;
+    for (int k = first_joint; k < space_->dimension(); ++k) {
+      const double delta = reals_b[static_cast<std::size_t>(k)] - reals_a[static_cast<std::size_t>(k)];
+      swept += validity.radii()[static_cast<std::size_t>(k)] *
+               std::abs(space_->kinds()[static_cast<std::size_t>(k)] == EntryKind::kContinuous
+                            ? std::remainder(delta, 2.0 * M_PI)
+                            : delta);
+    }
+    space_->FromState(g.state(a), q_a);
+    const double radius =
+        std::min(robot_radius_[static_cast<std::size_t>(robot_)],
+                 CalcRobotExtent(self.model(), shape_radii_[static_cast<std::size_t>(robot_)], q_a, self.X_WM,
+                                 self_data).horizontal_radius + swept);
     const double len2 = d.squaredNorm();
-    for (const Sphere& sph : dynamic) {
-      const double t = len2 > 0.0 ? std::clamp((sph.c - p).dot(d) / len2, 0.0, 1.0) : 0.0;
-      if ((p + t * d - sph.c).norm() <= robot_radius_[static_cast<std::size_t>(robot_)] + sph.r + 0.01) return false;
+    for (const Cylinder& cyl : dynamic) {
+      const double t = len2 > 0.0 ? std::clamp((cyl.c - p).dot(d) / len2, 0.0, 1.0) : 0.0;
+      if ((p + t * d - cyl.c).norm() <= radius + cyl.r + 0.01) return false;
     }
     return true;
   };
@@ -282,36 +334,52 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     if (a > b) std::swap(a, b);
     return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
   };
+  auto verdict = [&](int a, int b) {
+    const auto it = memo_.find(key(a, b));
+    return it == memo_.end() ? 0 : it->second;
+  };
+  // Edges older than this query are roadmap edges: valid against self and environment at the
+  // resolution (built, or fed back from a query in some world with the full filter).
+  auto static_edge = [&](int a, int b) {
+    const int e = g.FindEdge(a, b);
+    return e >= 0 && e < mark_edges && same_robot;
+  };
+  // Verdict of node a in this world (memo key(a, a)): roadmap nodes are statically valid, so
+  // only what the roadmap did not see is checked, and not even that when it is out of reach.
+  const scene::CollisionFilter dyn = DynamicFilter();
+  auto node_ok = [&](int a) {
+    if (const int v = verdict(a, a); v != 0) return v == 1;
+    const bool ok = a < mark_nodes && same_robot ? far_from_dynamic(a, a) || validity.IsValidWith(g.state(a), dyn)
+                                                 : validity.IsValid(g.state(a));
+    memo_[key(a, a)] = ok ? 1 : 2;
+    return ok;
+  };
   // Verdict of the local path a -> b in this world (memoised). Node states are checked too,
   // so a verdict does not depend on the direction it was first asked in.
   auto motion_ok = [&](int a, int b, bool* checked) {
-    const auto it = memo_.find(key(a, b));
-    if (it != memo_.end()) return it->second == 1;
+    if (const int v = verdict(a, b); v != 0) return v == 1;
     if (checked) *checked = true;
-    const int e = g.FindEdge(a, b);
-    bool ok;
-    if (e >= 0 && same_robot && far_from_dynamic(a, b)) {
-      ok = true;  // statically valid and nothing dynamic within reach
-    } else if (e >= 0 && same_robot) {
-      const scene::CollisionFilter dyn = DynamicFilter();
-      ok = validity.IsValidWith(g.state(a), dyn) && validity.IsValidWith(g.state(b), dyn) &&
-           validity.CheckMotionWith(g.state(a), g.state(b), dyn);
-    } else {
-      ok = validity.IsValid(g.state(a)) && validity.CheckMotion(g.state(a), g.state(b));
+    bool ok = node_ok(a) && node_ok(b);
+    if (ok && static_edge(a, b)) {
+      // Statically valid: nothing dynamic within reach, or a check against it alone.
+      ok = far_from_dynamic(a, b) || validity.CheckMotionWith(g.state(a), g.state(b), dyn);
+    } else if (ok) {
+      ok = validity.CheckMotion(g.state(a), g.state(b));
     }
     memo_[key(a, b)] = ok ? 1 : 2;
     return ok;
   };
 
-  // Start and goal as nodes: an existing node when bit-identical, else a new node joined to
-  // up to connect_k nearest nodes (at most two per component).
-  std::vector<int> near;
+  // Start and goal as nodes: an existing node when bit-identical, else a new node with
+  // unchecked candidate edges to its connect_k nearest nodes (Lazy PRM: only the candidates a
+  // searched path uses are ever checked). near_components: their components before the query.
+  std::vector<int> near, s_near, t_near;
   std::vector<std::pair<double, int>> scratch;
   std::vector<double> ra(static_cast<std::size_t>(space_->dimension())), rb(ra.size());
   ob::State* tmp = space->allocState();
-  auto insert = [&](const Eigen::VectorXd& q, bool* connected) {
+  auto insert = [&](const Eigen::VectorXd& q, std::vector<int>& candidates, bool* connected) {
     query_space.ToState(q, tmp);
-    g.FindNearest(tmp, 1, near, scratch);
+    g.FindNearest(tmp, options_.connect_k, near, scratch);
     if (!near.empty() && scratch.front().first == 0.0) {
       space_->ToReals(tmp, ra.data());
       space_->ToReals(g.state(near[0]), rb.data());
@@ -320,44 +388,77 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
         return near[0];
       }
     }
-    g.FindNearest(tmp, options_.connect_k, near, scratch);
-    const int v = g.AddNode(tmp);
-    std::vector<int> components;
-    for (int n : near) {
-      if (stop.stop_requested()) break;
-      const int c = g.Component(n);
-      if (std::count(components.begin(), components.end(), c) >= 2) continue;
-      if (motion_ok(v, n, nullptr)) {
-        g.AddEdge(v, n);
-        components.push_back(c);
-        *connected = true;
-      }
-    }
-    return v;
+    candidates = near;
+    return g.AddNode(tmp);
   };
-  const int s = insert(q_start, &out.start_connected);
-  const int t = insert(q_goal, &out.goal_connected);
+  const int s = insert(q_start, s_near, &out.start_connected);
+  const int t = insert(q_goal, t_near, &out.goal_connected);
   space->freeState(tmp);
+  std::vector<int> s_components, t_components;
+  for (int n : s_near) s_components.push_back(n == t ? -1 : g.Component(n));
+  for (int n : t_near) t_components.push_back(n == s ? -1 : g.Component(n));
+  if (s_near.empty()) s_components.push_back(g.Component(s));
+  if (t_near.empty()) t_components.push_back(g.Component(t));
+  for (int n : s_near)
+    if (n != s && g.FindEdge(s, n) < 0) g.AddEdge(s, n);
+  for (int n : t_near)
+    if (n != t && g.FindEdge(t, n) < 0) g.AddEdge(t, n);
+  if (s != t && g.FindEdge(s, t) < 0) g.AddEdge(s, t);  // the direct motion, the shortest candidate
 
   std::vector<int> nodes;
-  if (s == t) {
-    nodes = {s, s};
-  } else if (motion_ok(s, t, nullptr)) {
-    if (g.FindEdge(s, t) < 0) g.AddEdge(s, t);
-    nodes = {s, t};
-  }
+  if (s == t) nodes = {s, s};
   // Lazy search: the shortest path over edges not known to be blocked; check its unknown
-  // edges in order; block the first bad one and search again.
+  // edges cheapest first (free far-from-dynamic roadmap edges, then by the number of states
+  // to check, a dynamic-only check counting half); block the first bad one and search again.
   std::vector<char> blocked(static_cast<std::size_t>(g.num_edges()), 0);
-  for (int e = 0; e < g.num_edges(); ++e) {
-    const auto it = memo_.find(key(g.edge(e).a, g.edge(e).b));
-    if (it != memo_.end() && it->second == 2) blocked[static_cast<std::size_t>(e)] = 1;
+  auto block_node = [&](int a) {
+    for (const auto& [n, e] : g.neighbours(a)) blocked[static_cast<std::size_t>(e)] = 1;
+  };
+  for (const auto& [k, v] : memo_) {
+    if (v != 2) continue;
+    const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
+    if (a == b) {
+      block_node(a);
+    } else if (const int e = g.FindEdge(a, b); e >= 0) {
+      blocked[static_cast<std::size_t>(e)] = 1;
+    }
   }
+  // Unchecked candidate motions cost more than roadmap edges in the search (their check is a
+  // full one at the resolution, D / resolution states): a slightly longer path over known
+  // edges, and candidates whose displacement bound D (validity.h) is small, are preferred.
+  std::vector<double> factor(static_cast<std::size_t>(g.num_edges()), 1.0);
+  for (int e = mark_edges; e < g.num_edges(); ++e) {
+    const RoadmapGraph::Edge& edge = g.edge(e);
+    if (verdict(edge.a, edge.b) == 1) continue;
+    const double bound = validity.CalcDisplacementBound(g.state(edge.a), g.state(edge.b));
+    factor[static_cast<std::size_t>(e)] = kUncheckedCostFactor * std::max(1.0, edge.length > 0.0 ? bound / edge.length : 1.0);
+  }
+  std::vector<std::pair<double, std::size_t>> order;
   while (nodes.empty() && !stop.stop_requested()) {
-    std::vector<int> candidate = FindGraphPath(g, s, t, &blocked);
+    std::vector<int> candidate = FindGraphPath(g, s, t, &blocked, &factor);
     if (candidate.empty()) break;
-    bool all_valid = true;
+    // The path's nodes first (one check each at most): a node in collision blocks all its edges.
+    bool nodes_valid = true;
+    for (int v : candidate) {
+      if (!node_ok(v)) {
+        block_node(v);
+        nodes_valid = false;
+      }
+    }
+    if (!nodes_valid) continue;
+    order.clear();
     for (std::size_t i = 0; i + 1 < candidate.size(); ++i) {
+      const int a = candidate[i], b = candidate[i + 1];
+      if (verdict(a, b) != 0) continue;
+      const bool roadmap_edge = static_edge(a, b);
+      const double cost = roadmap_edge && far_from_dynamic(a, b)
+                              ? 0.0
+                              : (roadmap_edge ? 0.5 : 1.0) * validity.CalcSteps(g.state(a), g.state(b), validity.resolution());
+      order.emplace_back(cost, i);
+    }
+    std::sort(order.begin(), order.end());
+    bool all_valid = true;
+    for (const auto& [cost, i] : order) {
       bool checked = false;
       const bool ok = motion_ok(candidate[i], candidate[i + 1], &checked);
       out.revalidated_edges += checked ? 1 : 0;
@@ -370,6 +471,9 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     }
     if (all_valid) nodes = std::move(candidate);
   }
+  for (int n : s_near) out.start_connected = out.start_connected || verdict(s, n) == 1;
+  for (int n : t_near) out.goal_connected = out.goal_connected || verdict(t, n) == 1;
+  if (s != t && verdict(s, t) == 1) out.start_connected = out.goal_connected = true;
 
   if (!nodes.empty()) {
     // Shortcuts between path nodes (Geraerts & Overmars 2007), verdicts memoised; kept as edges.
@@ -390,13 +494,18 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     query_space.ToState(q_start, out.path->getState(0));
     query_space.ToState(q_goal, out.path->getState(out.path->getStateCount() - 1));
   } else {
-    out.reason = stop.stop_requested()   ? "stopped while searching the roadmap"
-                 : !out.start_connected  ? "the start could not be connected to the roadmap"
-                 : !out.goal_connected   ? "the goal could not be connected to the roadmap"
-                 : g.Component(s) == g.Component(t)
-                     ? "every roadmap path between start and goal is blocked (movable objects, other robots, "
-                       "attached objects)"
-                     : "start and goal are not connected in the roadmap";
+    auto all_blocked = [&](int v, const std::vector<int>& candidates) {
+      return !candidates.empty() &&
+             std::all_of(candidates.begin(), candidates.end(), [&](int n) { return verdict(v, n) == 2; });
+    };
+    bool shared = false;
+    for (int c : s_components) shared = shared || (c >= 0 && std::count(t_components.begin(), t_components.end(), c) > 0);
+    out.reason = stop.stop_requested()      ? "stopped while searching the roadmap"
+                 : all_blocked(s, s_near) ? "the start could not be connected to the roadmap"
+                 : all_blocked(t, t_near) ? "the goal could not be connected to the roadmap"
+                 : shared ? "every roadmap path between start and goal is blocked (movable objects, other robots, "
+                            "attached objects)"
+                          : "start and goal are not connected in the roadmap";
   }
   if (!keep) {
     // Not valid against the static roadmap world: forget the query's nodes and their verdicts.
@@ -406,6 +515,12 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
       it = hi >= mark_nodes ? memo_.erase(it) : std::next(it);
     }
   } else {
+    // Keep the start, the goal and the query's edges verified valid; drop the other candidates.
+    std::vector<std::pair<int, int>> valid;
+    for (int e = mark_edges; e < g.num_edges(); ++e)
+      if (verdict(g.edge(e).a, g.edge(e).b) == 1) valid.emplace_back(g.edge(e).a, g.edge(e).b);
+    g.Truncate(g.num_nodes(), mark_edges);
+    for (const auto& [a, b] : valid) g.AddEdge(a, b);
     added_nodes_ += g.num_nodes() - mark_nodes;
   }
   revalidated_ += out.revalidated_edges;

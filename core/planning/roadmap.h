@@ -2,24 +2,33 @@
 /// @file
 /// Warm roadmaps (thesis 2.1.6: "with the same graph we can plan several robot paths").
 /// A Roadmap is built once per scene robot against the *static* environment (self and
-/// environment collisions only; StaticFilter), by PRM (alg. 1) or Visibility-PRM (alg. 2).
-/// A query connects start and goal to nearby nodes (full check in the query's SceneState),
-/// searches the graph (A*) and lazily re-validates only the edges the candidate path uses
-/// against what the roadmap did not see — movable objects, other robots, attached objects —
-/// blocking invalid edges and searching again (Bohlin & Kavraki 2000, Lazy PRM). Moving an
-/// object therefore never forces a rebuild. The path is then shortcut on the roadmap's nodes.
+/// environment collisions only; StaticFilter), by PRM (alg. 1) or Visibility-PRM (alg. 2),
+/// then densified (RoadmapOptions::densify, DensifyRoadmap: extra nodes, half of them on the
+/// travel-pose slice, joined to their nearest visible nodes) so that query states are close
+/// to nodes and the graph has cycles. The build is paid once, in the background, and cached.
 ///
-/// Every local path a query checks — connections, re-validated edges, shortcuts — is checked
+/// A query is Lazy PRM (Bohlin & Kavraki 2000): start and goal become nodes with *unchecked*
+/// candidate edges to their connect_k nearest nodes (and to each other); A* searches the graph
+/// (an unchecked candidate costs 1.5 max(1, D / length) times its length, D the displacement
+/// bound of validity.h, so known edges and cheap checks are preferred); only the nodes and
+/// edges of the path found are checked — nodes first, then edges cheapest first (roadmap
+/// edges whose swept robot stays out of the vertical cylinders bounding the movable objects
+/// and the other robots are free, other roadmap edges are checked against what the roadmap
+/// did not see — movable objects, other robots, attached objects — and candidates fully); a
+/// node in collision blocks all its edges, a bad edge is blocked, and the search runs again. Moving an object therefore never forces a rebuild. The path is
+/// then shortcut on the roadmap's nodes.
+///
+/// Every local path a query uses — connections, re-validated edges, shortcuts — is checked
 /// at the roadmap's resolution in the query's world and its verdict memoised for that world
 /// (a hash of object poses, other robots, attachments and the robot's fixed entries); when the
 /// robot is the roadmap's (same fixed entries, nothing attached) the start, the goal and the
-/// valid connections and shortcuts are also kept as roadmap nodes and edges (they are valid
-/// against the static environment too). Repeated queries in an unchanged world so re-check
-/// nothing, and the path of a query is made of motions verified in its world.
+/// connections and shortcuts verified valid are also kept as roadmap nodes and edges (they are
+/// valid against the static environment too; unchecked candidates are dropped). Repeated
+/// queries in an unchanged world so re-check nothing, and the path of a query is made of
+/// motions verified in its world.
 ///
 /// Thread safety: all members may be called from several threads; queries on one roadmap are
-/// serialised (they update the graph and the memo; a warm query takes about a millisecond),
-/// stats() and SaveRoadmap take a shared lock.
+/// serialised (they update the graph and the memo), stats() and SaveRoadmap take a shared lock.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -49,10 +58,14 @@ struct RoadmapOptions {
   RoadmapKind kind = RoadmapKind::kVisibilityPrm;
   PrmParams prm;
   VisPrmParams vis_prm;
+  /// Densification after the construction (either kind): short query connections and cycles.
+  /// The build cost is paid once, in the background, and cached; PRM / Visibility-PRM node
+  /// counts of the construction itself are compared by GrowPrm / GrowVisibilityPrm alone.
+  DensifyParams densify = {.nodes = 600, .k_neighbours = 10, .template_fraction = 0.5};
   SpaceOptions space;        ///< base region defaults to the environment's bounding box
   double resolution = 0.02;  ///< motion check resolution [m] (validity.h)
   std::uint64_t seed = 1;
-  int connect_k = 12;        ///< nearest nodes tried when connecting a query state
+  int connect_k = 12;        ///< nearest nodes a query state gets (lazy) candidate edges to
 };
 
 /// Size of a roadmap and what queries did to it.
@@ -80,8 +93,8 @@ struct RoadmapQuery {
   std::unique_ptr<ompl::geometric::PathGeometric> path;
   int revalidated_edges = 0;  ///< this query
   int invalidated_edges = 0;  ///< this query
-  bool start_connected = false;
-  bool goal_connected = false;
+  bool start_connected = false;  ///< a start edge was verified valid (or the start is a node)
+  bool goal_connected = false;   ///< likewise for the goal
 };
 
 class Roadmap {
@@ -93,12 +106,13 @@ class Roadmap {
   Roadmap(const Roadmap&) = delete;
   Roadmap& operator=(const Roadmap&) = delete;
 
-  /// (Re)builds the graph; deterministic for options.seed unless `stop` fires. Progress is
-  /// reported per sample.
+  /// (Re)builds the graph (construction, then densification); deterministic for options.seed
+  /// unless `stop` fires. Progress is reported per sample: the construction in [0, 0.5], the
+  /// densification in [0.5, 1] (the construction in [0, 1] without densification).
   GrowStats Build(const StopToken& stop = {}, const ProgressCallback& progress = {});
 
-  /// Connects start and goal (full configurations of the robot, valid in `state`) and searches
-  /// with lazy re-validation in `state`. `query_space`/`validity` are the query's (PlanPath
+  /// Connects start and goal (full configurations of the robot, valid in `state`) lazily and
+  /// searches with lazy validation in `state` (file comment). `query_space`/`validity` are the query's (PlanPath
   /// builds them, `si` from MakeSpaceInformation(validity)): same planned entries as the
   /// roadmap, full collision filter. The returned path lives in `si`.
   RoadmapQuery Query(const ompl::base::SpaceInformationPtr& si, const RobotSpace& query_space,
@@ -106,8 +120,9 @@ class Roadmap {
                      const RoadmapQueryOptions& options = {}, const StopToken& stop = {});
 
   /// Feeds a valid path (states of a query space with the same planned entries) back: its
-  /// states become nodes chained by edges, each end joined to its nearest statically visible
-  /// older node (the query's start / goal node when they were kept). Only call with paths
+  /// states become nodes chained by edges; an end bit-identical to a kept query start / goal
+  /// node is that node, and an end that is new or such a node without other edges is joined
+  /// to its nearest statically visible older node. Only call with paths
   /// valid against the static environment for the roadmap's fixed entries. When `world` is
   /// given (the validity the path was verified with), its segments are also recorded as valid
   /// in that world's memo.
@@ -144,8 +159,9 @@ class Roadmap {
   long revalidated_ = 0;
   long invalidated_ = 0;
   int added_nodes_ = 0;
-  // Bounding radii for the far-from-everything test of a re-validated edge [m].
+  // Bounds for the far-from-everything test of a re-validated edge [m].
   std::vector<double> robot_radius_;   // per scene robot, about its root origin
+  std::vector<std::vector<double>> shape_radii_;  // per scene robot, CalcShapeRadii
   std::vector<double> object_radius_;  // per movable object, about its frame origin (inf: unknown)
 };
 

@@ -30,21 +30,36 @@ void RoadmapGraph::Clear() {
 
 void RoadmapGraph::Truncate(int num_nodes, int num_edges) {
   IMAP_DEMAND(num_nodes >= 0 && num_nodes <= this->num_nodes() && num_edges >= 0 && num_edges <= this->num_edges());
+  // Edges are appended to both endpoints' lists in index order: the removed ones are the tails.
+  for (std::size_t e = edges_.size(); e-- > static_cast<std::size_t>(num_edges);) {
+    const Edge& edge = edges_[e];
+    for (const int v : {edge.a, edge.b}) {
+      auto& list = adjacency_[static_cast<std::size_t>(v)];
+      IMAP_DEMAND(!list.empty() && list.back().second == static_cast<int>(e));
+      list.pop_back();
+    }
+  }
+  edges_.resize(static_cast<std::size_t>(num_edges));
   for (std::size_t i = static_cast<std::size_t>(num_nodes); i < states_.size(); ++i) space_.space()->freeState(states_[i]);
   states_.resize(static_cast<std::size_t>(num_nodes));
   guard_.resize(static_cast<std::size_t>(num_nodes));
-  edges_.resize(static_cast<std::size_t>(num_edges));
-  adjacency_.assign(static_cast<std::size_t>(num_nodes), {});
+  adjacency_.resize(static_cast<std::size_t>(num_nodes));
+  for (const Edge& e : edges_) IMAP_DEMAND(e.a < num_nodes && e.b < num_nodes);
+  // Components from scratch (union-find over the kept edges; no allocation).
   parent_.resize(static_cast<std::size_t>(num_nodes));
   size_.assign(static_cast<std::size_t>(num_nodes), 1);
   for (int i = 0; i < num_nodes; ++i) parent_[static_cast<std::size_t>(i)] = i;
   num_components_ = num_nodes;
-  std::vector<Edge> edges;
-  edges.swap(edges_);
-  for (const Edge& e : edges) {
-    IMAP_DEMAND(e.a < num_nodes && e.b < num_nodes);
-    AddEdge(e.a, e.b);
-  }
+  for (const Edge& e : edges_) Union(e.a, e.b);
+}
+
+void RoadmapGraph::Union(int a, int b) {
+  int ra = Component(a), rb = Component(b);
+  if (ra == rb) return;
+  if (size_[static_cast<std::size_t>(ra)] < size_[static_cast<std::size_t>(rb)]) std::swap(ra, rb);
+  parent_[static_cast<std::size_t>(rb)] = ra;
+  size_[static_cast<std::size_t>(ra)] += size_[static_cast<std::size_t>(rb)];
+  --num_components_;
 }
 
 int RoadmapGraph::FindEdge(int a, int b) const {
@@ -71,13 +86,7 @@ int RoadmapGraph::AddEdge(int a, int b) {
   edges_.push_back({a, b, space_.space()->distance(state(a), state(b))});
   adjacency_[static_cast<std::size_t>(a)].emplace_back(b, e);
   adjacency_[static_cast<std::size_t>(b)].emplace_back(a, e);
-  int ra = Component(a), rb = Component(b);
-  if (ra != rb) {
-    if (size_[static_cast<std::size_t>(ra)] < size_[static_cast<std::size_t>(rb)]) std::swap(ra, rb);
-    parent_[static_cast<std::size_t>(rb)] = ra;
-    size_[static_cast<std::size_t>(ra)] += size_[static_cast<std::size_t>(rb)];
-    --num_components_;
-  }
+  Union(a, b);
   return e;
 }
 
@@ -210,7 +219,62 @@ GrowStats GrowVisibilityPrm(RoadmapGraph& graph, const RobotValidity& validity, 
   return stats;
 }
 
-std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked) {
+GrowStats DensifyRoadmap(RoadmapGraph& graph, const RobotValidity& validity, ob::StateSampler& sampler,
+                         const DensifyParams& params, const StopTest& stop, const ProgressCallback& progress) {
+  IMAP_CHECK_ARG(params.nodes >= 0, fmt::format("DensifyParams.nodes must be >= 0, got {}", params.nodes));
+  IMAP_CHECK_ARG(params.k_neighbours >= 1,
+                 fmt::format("DensifyParams.k_neighbours must be >= 1, got {}", params.k_neighbours));
+  IMAP_CHECK_ARG(params.template_fraction >= 0.0 && params.template_fraction <= 1.0,
+                 fmt::format("DensifyParams.template_fraction must be in [0, 1], got {}", params.template_fraction));
+  const auto t0 = Clock::now();
+  GrowStats stats;
+  const RobotSpace& rs = graph.space();
+  const ob::StateSpacePtr& space = rs.space();
+  ob::State* q = space->allocState();
+  ob::State* slice = space->allocState();
+  // The template slice: the planned non-base entries at the template's values.
+  const bool has_slice = rs.dimension() > 3 && rs.kinds()[0] == EntryKind::kBaseX;
+  std::vector<double> reals(static_cast<std::size_t>(rs.dimension())), fixed(reals.size());
+  rs.ToState(rs.q_template(), slice);
+  rs.ToReals(slice, fixed.data());
+  std::vector<int> near;
+  std::vector<std::pair<double, int>> scratch;
+  double owed = 0.0;  // template samples owed (deterministic interleaving)
+  for (int added = 0; added < params.nodes;) {
+    if (stop && stop()) {
+      stats.stopped = true;
+      break;
+    }
+    sampler.sampleUniform(q);
+    ++stats.samples;
+    owed += params.template_fraction;
+    if (has_slice && owed >= 1.0) {
+      owed -= 1.0;
+      rs.ToReals(q, reals.data());
+      std::copy(fixed.begin() + 3, fixed.end(), reals.begin() + 3);
+      rs.FromReals(reals.data(), q);
+    }
+    if (!validity.IsValid(q)) {
+      ++stats.invalid_samples;
+      continue;
+    }
+    graph.FindNearest(q, params.k_neighbours, near, scratch);
+    const int n = graph.AddNode(q);
+    for (int m : near) {
+      ++stats.motion_checks;
+      if (validity.CheckMotion(graph.state(m), graph.state(n))) graph.AddEdge(m, n);
+    }
+    ++added;
+    if (progress) progress(static_cast<double>(added) / params.nodes, graph);
+  }
+  space->freeState(slice);
+  space->freeState(q);
+  stats.seconds = Seconds(t0);
+  return stats;
+}
+
+std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked,
+                               const std::vector<double>* cost_factor) {
   const int n = graph.num_nodes();
   IMAP_DEMAND(from >= 0 && from < n && to >= 0 && to < n);
   if (graph.Component(from) != graph.Component(to)) return {};
@@ -231,7 +295,8 @@ std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, cons
     for (const auto& [v, e] : graph.neighbours(u)) {
       if (closed[static_cast<std::size_t>(v)]) continue;
       if (blocked != nullptr && (*blocked)[static_cast<std::size_t>(e)]) continue;
-      const double gv = g[static_cast<std::size_t>(u)] + graph.edge(e).length;
+      const double factor = cost_factor != nullptr ? (*cost_factor)[static_cast<std::size_t>(e)] : 1.0;
+      const double gv = g[static_cast<std::size_t>(u)] + factor * graph.edge(e).length;
       if (gv < g[static_cast<std::size_t>(v)]) {
         g[static_cast<std::size_t>(v)] = gv;
         prev[static_cast<std::size_t>(v)] = u;

@@ -7,7 +7,10 @@
 ///     (samples seeing no guard) and connectors (samples seeing guards of two or more
 ///     components) are kept; stops after M consecutive samples added no guard, so the
 ///     visibility regions of the guards cover probably more than 1 - 1/M of CS_free.
-/// Both are deterministic for a sampler seed (single-threaded, no time-based switching).
+///   - DensifyRoadmap, for warm roadmaps (roadmap.h): extra nodes joined to their nearest
+///     visible nodes whatever their component, so that query states connect by short local
+///     paths and the graph has cycles (shorter paths; alternatives when an edge is blocked).
+/// All are deterministic for a sampler seed (single-threaded, no time-based switching).
 
 #include <functional>
 #include <ompl/base/State.h>
@@ -43,7 +46,8 @@ class RoadmapGraph {
   /// Removes every node and edge.
   void Clear();
   /// Removes the nodes >= num_nodes and edges >= num_edges added last (edges must not join a
-  /// kept node to a removed one unless removed too); components are recomputed. O(V + E).
+  /// kept node to a removed one unless removed too); components are recomputed. O(V + E), no
+  /// allocation.
   void Truncate(int num_nodes, int num_edges);
   /// Index of the edge joining a and b, or -1 (scans a's neighbours).
   int FindEdge(int a, int b) const;
@@ -64,6 +68,8 @@ class RoadmapGraph {
                    std::vector<std::pair<double, int>>& scratch) const;
 
  private:
+  void Union(int a, int b);
+
   const RobotSpace& space_;
   std::vector<ompl::base::State*> states_;
   std::vector<char> guard_;
@@ -92,6 +98,17 @@ struct VisPrmParams {
   int cycle_neighbours = 6;
 };
 
+/// Densification of a roadmap (DensifyRoadmap).
+struct DensifyParams {
+  int nodes = 0;         ///< extra valid samples added as nodes (0: none)
+  int k_neighbours = 8;  ///< nearest nodes each new node tries a direct edge to (any component)
+  /// Fraction of the samples drawn on the template slice: base pose uniform, the other planned
+  /// entries at the space's template values (the robot's travel pose). Queries between travel
+  /// poses then connect by pure base motions. Only used when the base and other entries are
+  /// planned (otherwise every sample is uniform).
+  double template_fraction = 0.5;
+};
+
 /// Polled once per sample; true stops a construction.
 using StopTest = std::function<bool()>;
 
@@ -117,9 +134,19 @@ GrowStats GrowVisibilityPrm(RoadmapGraph& graph, const RobotValidity& validity, 
                             const VisPrmParams& params, const StopTest& stop,
                             const ProgressCallback& progress = {});
 
+/// Adds params.nodes valid samples to `graph`, each joined to its params.k_neighbours nearest
+/// nodes it sees (at the validity's resolution), or stops when `stop` fires. Samples alternate
+/// deterministically between the template slice and uniform draws (template_fraction).
+/// Throws imap::InvalidArgument for nodes < 0, k_neighbours < 1 or a fraction outside [0, 1].
+GrowStats DensifyRoadmap(RoadmapGraph& graph, const RobotValidity& validity, ompl::base::StateSampler& sampler,
+                         const DensifyParams& params, const StopTest& stop, const ProgressCallback& progress = {});
+
 /// A* over `graph` from node `from` to node `to` (edge costs = lengths, heuristic = distance
-/// to `to`, admissible for a metric). Edges with (*blocked)[e] != 0 are skipped. Returns the
-/// node sequence from..to, or empty when not connected. Cost O((V + E) log V).
-std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked = nullptr);
+/// to `to`, admissible for a metric). Edges with (*blocked)[e] != 0 are skipped; an edge's cost
+/// is its length times (*cost_factor)[e] when given (factors >= 1 keep the heuristic
+/// admissible; Lazy PRM uses them to prefer edges known to be valid). Returns the node
+/// sequence from..to, or empty when not connected. Cost O((V + E) log V).
+std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked = nullptr,
+                               const std::vector<double>* cost_factor = nullptr);
 
 }  // namespace imap::planning

@@ -36,6 +36,26 @@ double ShapeRadius(const robot::CollisionShape& s) {
   return t;
 }
 
+/// Radius of a shape about its own frame G's origin [m].
+double ShapeOwnRadius(const robot::CollisionShape& s) {
+  switch (s.type) {
+    case robot::ShapeType::kBox:
+      return 0.5 * s.size.norm();
+    case robot::ShapeType::kCylinder:
+      return std::hypot(s.size[0], 0.5 * s.size[1]);
+    case robot::ShapeType::kSphere:
+      return s.size[0];
+    case robot::ShapeType::kMesh: {
+      double r = 0.0;
+      if (s.mesh) {
+        for (const Eigen::Vector3d& v : s.mesh->vertices) r = std::max(r, v.norm());
+      }
+      return r;
+    }
+  }
+  return 0.0;
+}
+
 double MeshRadius(const geometry::Mesh* mesh, const Eigen::Isometry3d& X_LO) {
   if (mesh == nullptr) return X_LO.translation().norm();
   double r = 0.0;
@@ -80,6 +100,35 @@ double CalcRobotRadius(const robot::RobotModel& model) {
   std::vector<double> R = LinkShapeRadii(model);
   SweepSubtreeRadii(model, R);
   return R.empty() ? 0.0 : R[0];
+}
+
+std::vector<double> CalcShapeRadii(const robot::RobotModel& model) {
+  std::vector<double> out;
+  for (const robot::Link& link : model.links())
+    for (const robot::CollisionShape& shape : link.collisions) out.push_back(ShapeOwnRadius(shape));
+  return out;
+}
+
+RobotExtent CalcRobotExtent(const robot::RobotModel& model, const std::vector<double>& shape_radii,
+                            const Eigen::VectorXd& q, const Eigen::Isometry3d& X_WM, robot::RobotData& data) {
+  robot::CalcForwardKinematics(model, q, data, X_WM);
+  RobotExtent out;
+  if (data.X_WL.empty()) return out;
+  const Eigen::Vector3d p_WR = data.X_WL[0].translation();
+  const bool upright = std::abs(data.X_WL[0].linear()(2, 2) - 1.0) < 1e-12;
+  std::size_t k = 0;
+  for (int l = 0; l < model.num_links(); ++l) {
+    for (const robot::CollisionShape& shape : model.links()[static_cast<std::size_t>(l)].collisions) {
+      // Each shape's centre G (its frame origin) plus its own radius: tighter than the link's.
+      IMAP_DEMAND(k < shape_radii.size());
+      const Eigen::Vector3d p_RG_W = data.X_WL[static_cast<std::size_t>(l)] * shape.X_LG.translation() - p_WR;
+      const double r = shape_radii[k++];
+      out.radius = std::max(out.radius, p_RG_W.norm() + r);
+      out.horizontal_radius = std::max(out.horizontal_radius, p_RG_W.head<2>().norm() + r);
+    }
+  }
+  if (!upright) out.horizontal_radius = out.radius;
+  return out;
 }
 
 double CalcMeshRadius(const geometry::Mesh* mesh) { return MeshRadius(mesh, Eigen::Isometry3d::Identity()); }

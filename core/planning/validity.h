@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "core/planning/robot_space.h"
+#include "core/robot/kinematics.h"
 #include "core/scene/collision_checker.h"
 #include "core/scene/scene_model.h"
 
@@ -42,6 +43,22 @@ scene::CollisionFilter DynamicFilter();
 /// Upper bound on the distance of any point of the robot from its root link's origin, over all
 /// configurations within limits [m] (the subtree radius of validity.h's bound).
 double CalcRobotRadius(const robot::RobotModel& model);
+/// Extent of a robot at one configuration about its root link's origin R.
+struct RobotExtent {
+  double radius = 0.0;             ///< bound on |p - p_R| over the collision shapes' points [m]
+  /// Bound on the distance of those points from the vertical line through p_R in W (their xy
+  /// distance to p_R) [m]; equal to radius when the root's z axis is not vertical in W.
+  double horizontal_radius = 0.0;
+};
+/// Radius of every collision shape of the model about its own frame origin, links in order and
+/// each link's shapes in order [m] (the `shape_radii` of CalcRobotExtent).
+std::vector<double> CalcShapeRadii(const robot::RobotModel& model);
+/// The extent at configuration q (size num_q) with mount pose X_WM, from each shape's centre
+/// and radius (`shape_radii`, CalcShapeRadii(model)). With an upright mount the base entries
+/// (a translation and a rotation about the vertical) do not change it. `data` is FK scratch
+/// for the model (overwritten). No allocation.
+RobotExtent CalcRobotExtent(const robot::RobotModel& model, const std::vector<double>& shape_radii,
+                            const Eigen::VectorXd& q, const Eigen::Isometry3d& X_WM, robot::RobotData& data);
 /// Largest distance of a vertex of `mesh` from its frame's origin [m] (0 for null).
 double CalcMeshRadius(const geometry::Mesh* mesh);
 

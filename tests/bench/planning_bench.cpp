@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <string>
 #include <ompl/util/Console.h>
 #include <vector>
 
@@ -120,29 +121,44 @@ BENCHMARK(BM_ColdRrtConnect)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Ite
 
 /// Each problem asked once on a fresh copy of the warm roadmap: connecting start and goal and
 /// re-validating edges against the movable objects and other robots is all paid.
+/// arg 0 as WarmOptions; arg 1: 1 = the default 40 shortcut attempts, 0 = no shortcutting
+/// (the roadmap path as found by the lazy search).
 void BM_WarmRoadmapFirstQuery(benchmark::State& state) {
   const auto& problems = Problems();
   const int which = static_cast<int>(state.range(0));
+  const bool simplify = state.range(1) != 0;
   std::size_t k = 0;
   int fallbacks = 0, failures = 0;
+  double checks = 0, length = 0;
   std::vector<double> times;
   for (auto _ : state) {
     state.PauseTiming();
     PathRequest r = Request(problems[k % problems.size()], PlannerType::kRoadmap, k, which);
     r.roadmap = LoadWarm(which);
+    r.simplify = simplify;
     state.ResumeTiming();
     const PathResult res = PlanPath(r);
     failures += !res.ok();
     fallbacks += res.solved_by != PlannerType::kRoadmap;
+    checks += static_cast<double>(res.collision_checks);
+    length += res.length;
     times.push_back(res.planning_time);
     ++k;
   }
   state.counters["fallbacks"] = fallbacks;
   state.counters["failures"] = failures;
+  state.counters["checks_per_query"] = checks / static_cast<double>(k);
+  state.counters["mean_length"] = length / static_cast<double>(k);
   state.counters["median_ms"] = MedianMs(times);
-  state.SetLabel(which == 0 ? "base+arm" : "base only");
+  state.SetLabel(std::string(which == 0 ? "base+arm" : "base only") + (simplify ? "" : ", no shortcuts"));
 }
-BENCHMARK(BM_WarmRoadmapFirstQuery)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(30);
+BENCHMARK(BM_WarmRoadmapFirstQuery)
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(30);
 
 /// The same problems again on one warm roadmap that has answered them before (the daemon's
 /// steady state in an unchanged world): verdicts memoised, start and goal kept as nodes.

@@ -126,6 +126,29 @@ TEST(RoadmapGraphTest, TruncateRestoresComponents) {
   EXPECT_TRUE(FindGraphPath(g, 0, 3).empty());
 }
 
+TEST(RoadmapGraphTest, DensifyAddsNodesWithValidEdgesAndCycles) {
+  const Problem p = MakeProblem(1.2);
+  RoadmapGraph g(*p.space);
+  SeededStateSampler sampler(*p.space, 2);
+  VisPrmParams vis;
+  vis.max_failures = 30;
+  vis.cycle_neighbours = 0;
+  GrowVisibilityPrm(g, *p.validity, sampler, vis, {});
+  const int nodes = g.num_nodes(), edges = g.num_edges();
+  DensifyParams dense;
+  dense.nodes = 60;
+  dense.k_neighbours = 6;
+  const GrowStats st = DensifyRoadmap(g, *p.validity, sampler, dense, {});
+  EXPECT_FALSE(st.stopped);
+  EXPECT_EQ(g.num_nodes(), nodes + 60);
+  EXPECT_GT(g.num_edges() - edges, 60);  // several edges per new node: cycles
+  EXPECT_GT(g.num_edges(), g.num_nodes() - g.num_components());
+  for (int e = edges; e < g.num_edges(); ++e) {
+    EXPECT_TRUE(p.validity->IsValid(g.state(g.edge(e).a)));
+    EXPECT_TRUE(p.validity->CheckMotion(g.state(g.edge(e).a), g.state(g.edge(e).b), 0.002)) << "edge " << e;
+  }
+}
+
 TEST(RoadmapGraphTest, RejectsBadParameters) {
   const Problem p = MakeProblem(1.2);
   RoadmapGraph g(*p.space);
@@ -138,6 +161,18 @@ TEST(RoadmapGraphTest, RejectsBadParameters) {
   vis.max_failures = 0;
   EXPECT_THAT([&] { GrowVisibilityPrm(g, *p.validity, sampler, vis, {}); },
               ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("max_failures must be >= 1, got 0")));
+  DensifyParams dense;
+  dense.k_neighbours = 0;
+  EXPECT_THAT([&] { DensifyRoadmap(g, *p.validity, sampler, dense, {}); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("DensifyParams.k_neighbours must be >= 1, got 0")));
+  dense = {};
+  dense.template_fraction = 1.5;
+  EXPECT_THAT([&] { DensifyRoadmap(g, *p.validity, sampler, dense, {}); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("template_fraction must be in [0, 1], got 1.5")));
+  dense = {};
+  dense.nodes = -1;
+  EXPECT_THAT([&] { DensifyRoadmap(g, *p.validity, sampler, dense, {}); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("DensifyParams.nodes must be >= 0, got -1")));
 }
 
 }  // namespace

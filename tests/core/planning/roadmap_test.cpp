@@ -22,6 +22,7 @@ RoadmapOptions DefaultOptions() {
   RoadmapOptions o;
   o.kind = RoadmapKind::kVisibilityPrm;
   o.vis_prm.max_failures = 60;
+  o.densify.nodes = 150;  // fewer than the default 600: the tests build several roadmaps
   o.seed = 3;
   return o;
 }
@@ -224,6 +225,7 @@ TEST(RoadmapTest, PrmRoadmapAlsoAnswers) {
   RoadmapOptions o = DefaultOptions();
   o.kind = RoadmapKind::kPrm;
   o.prm.max_nodes = 150;
+  o.densify.nodes = 0;  // the PRM construction alone
   auto roadmap = std::make_shared<Roadmap>(DefaultScene(), 0, o);
   roadmap->Build();
   EXPECT_EQ(roadmap->stats().nodes, 150);

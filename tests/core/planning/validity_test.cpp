@@ -6,6 +6,7 @@
 #include <ompl/base/ScopedState.h>
 
 #include "core/common/check.h"
+#include "core/common/rng.h"
 #include "core/robot/kinematics.h"
 #include "planning_test_util.h"
 
@@ -107,6 +108,36 @@ TEST(ValidityTest, MotionThroughThinWallIsRejected) {
   // Static filter ignores nothing here (the wall is environment); a filter without the
   // environment lets the motion through.
   EXPECT_TRUE(v.CheckMotionWith(a.get(), b.get(), DynamicFilter()));
+}
+
+TEST(ValidityTest, RobotExtentBoundsEveryShapePointAndIsTighterThanOverAllConfigurations) {
+  const auto scene = DefaultScene();
+  Rng rng(11);
+  for (const scene::RobotInstance& ri : scene->robots()) {
+    const robot::RobotModel& m = ri.model();
+    const std::vector<double> shape_radii = CalcShapeRadii(m);
+    robot::RobotData data(m);
+    const auto pts = SurfacePoints(m);
+    ASSERT_FALSE(pts.empty()) << ri.name;
+    for (int trial = 0; trial < 20; ++trial) {
+      Eigen::VectorXd q = ri.q_start;
+      if (trial > 0) {
+        for (int i = 0; i < m.num_q(); ++i)
+          if (std::isfinite(m.q_lower()[i]) && std::isfinite(m.q_upper()[i])) q[i] = rng.Uniform(m.q_lower()[i], m.q_upper()[i]);
+      }
+      const RobotExtent e = CalcRobotExtent(m, shape_radii, q, ri.X_WM, data);
+      EXPECT_LE(e.horizontal_radius, e.radius + 1e-12);
+      EXPECT_LE(e.radius, CalcRobotRadius(m) + 1e-9) << ri.name;
+      const Eigen::Vector3d p_WR = data.X_WL[0].translation();
+      for (const auto& [l, p_L] : pts) {
+        const Eigen::Vector3d p_RP_W = data.X_WL[static_cast<std::size_t>(l)] * p_L - p_WR;
+        EXPECT_LE(p_RP_W.norm(), e.radius + 1e-9) << ri.name << " link " << l;
+        EXPECT_LE(p_RP_W.head<2>().norm(), e.horizontal_radius + 1e-9) << ri.name << " link " << l;
+      }
+    }
+    // At the travel pose the robot is far smaller than over all its configurations.
+    EXPECT_LT(CalcRobotExtent(m, shape_radii, ri.q_start, ri.X_WM, data).horizontal_radius, CalcRobotRadius(m)) << ri.name;
+  }
 }
 
 TEST(ValidityTest, RejectsBadArguments) {
