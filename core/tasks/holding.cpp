@@ -57,6 +57,12 @@ HoldingData::HoldingData(const scene::SceneModel& scene, int r)
     : robot(r), kinematics(scene.robots().at(static_cast<std::size_t>(r)).model()), collision(scene), scratch(scene) {
   const robot::RobotModel& model = scene.robots()[static_cast<std::size_t>(r)].model();
   if (model.description().arm.ik == robot::IkKind::kAnalyticSphericalWrist) ik.emplace(model);
+  if (ik) {
+    reach = robot::CalcArmReach(*ik);
+  } else {
+    Rng rng(1);
+    reach = robot::CalcArmReach(model, rng);
+  }
 }
 
 void AttachHeld(const scene::SceneModel& scene, scene::SceneState& state, int robot, int object,
@@ -175,9 +181,11 @@ HoldingResult FindHoldingConfiguration(const scene::SceneModel& scene, const sce
   ApplyHand(grasp, q_start);
   auto filter = [&](const VectorXd& q) { return !IsHoldingInCollision(scene, data.scratch, r, q, data.collision); };
   const Isometry3d X_WT = X_WO * grasp.X_OT;
+  robot::ReachOptions reach_options = options.reach;
+  if (!reach_options.arm_reach) reach_options.arm_reach = data.reach;
   const robot::ReachResult reach =
       robot::FindReachingConfiguration(inst.model(), data.ik ? &*data.ik : nullptr, X_WT, X_WO.translation(), q_start,
-                                       data.kinematics, rng, options.reach, filter, inst.X_WM);
+                                       data.kinematics, rng, reach_options, filter, inst.X_WM);
   result.base_samples = reach.base_samples;
   result.ik_solutions = reach.ik_solutions;
   if (reach.found) {

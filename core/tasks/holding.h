@@ -57,6 +57,9 @@ struct HoldingData {
   scene::CollisionData collision;
   std::optional<robot::SphericalWristIk> ik;  ///< when the arm is analytic
   scene::SceneState scratch;                  ///< the state with the object attached
+  /// The arm's reach, computed once (robot::CalcArmReach; numeric arms: 2000 FK samples
+  /// from a fixed seed) and given to every FindHoldingConfiguration.
+  robot::ArmReach reach;
 };
 
 /// Attaches `object` to the tool link of `robot` in `state` with the grasp's X_LO = X_LT X_OT^-1.
