@@ -198,19 +198,21 @@ OperatorStatus MotionPlanner::Reach(const scene::SceneState& world, const Vector
                                     const HeldGrasp& grasp, int object, std::vector<Motion>& out) {
   // The straight approach at the configured distance; when the arm cannot follow the line or
   // the pre-grasp is blocked, twice as far (long open fingers, e.g. the human hand's, may still
-  // touch the object there), then half and a quarter (at least 1 cm).
+  // touch the object there), then half and a quarter (at least 1 cm); last, none: the transit
+  // goes to the grasp configuration with the hand open (free of collision: the grasp planner
+  // checked it) and the approach is the closing alone.
   planning::PathResult r;
   planning::ApproachRequest a;
-  for (const double factor : {1.0, 2.0, 0.5, 0.25}) {
+  for (const double factor : {1.0, 2.0, 0.5, 0.25, 0.0}) {
     const double distance = options_.approach_distance * factor;
-    if (factor != 1.0 && distance < 0.01) continue;
+    if (factor != 1.0 && factor != 0.0 && distance < 0.01) continue;
     a.path = MakeRequest(world);
     ++calls_;
     a.path.start = q_from;
     a.path.goal = q_grasp;
     a.approach_T = grasp.approach_T;
     a.distance = distance;
-    a.steps = options_.approach_steps;
+    a.steps = distance > 0.0 ? options_.approach_steps : 1;
     a.object = object;
     r = planning::PlanApproach(a);
     const bool stopped = r.status == planning::PlanStatus::kTimeout || r.status == planning::PlanStatus::kCancelled;

@@ -37,7 +37,9 @@ namespace imap::tasks {
 /// What a motion does.
 enum class MotionKind {
   kTransit,   ///< the robot alone between grasps (hand open)
-  kApproach,  ///< the open hand straight along the approach axis onto the grasp, then closing
+  /// The open hand straight along the approach axis onto the grasp, then closing (only the
+  /// closing when no straight approach is free: the transit then ends at the open grasp).
+  kApproach,
   kLift,      ///< the object held, straight up off its support
   kTransfer,  ///< the object held (attached), from one holding configuration to another
   kLower,     ///< the object held, straight down onto its support

@@ -81,6 +81,9 @@ TEST(HandOverTest, JidoHandsTheGlassToJido2) {
   const auto scene = testing::DefaultScene();
   const scene::SceneState state(*scene);
   const int g = scene->GetRobot("jido"), r = scene->GetRobot("jido2"), o = scene->GetObject("glass");
+  // Seed 2: no straight approach is free for the giver; it reaches the open grasp directly.
+  const HandOverPlan other = PlanHandOver(scene, state, g, r, o, Options(2));
+  ExpectHandOverValid(scene, state, g, r, o, other, Options(2));
   const HandOverPlan plan = PlanHandOver(scene, state, g, r, o, Options());
   ExpectHandOverValid(scene, state, g, r, o, plan, Options());
   // The trace follows figure 2.6.
