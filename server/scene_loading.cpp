@@ -6,6 +6,7 @@
 
 #include "core/scene/scene_file.h"
 #include "core/scene/scene_model.h"
+#include "core/tasks/exchange_cache.h"
 #include "server/roadmaps.h"
 
 namespace imap::server {
@@ -35,6 +36,7 @@ std::shared_ptr<const LoadedScene> Summarize(std::shared_ptr<const scene::SceneM
   for (const auto& o : model->objects()) out->objects.push_back(o.name);
   for (const auto& s : model->supports()) out->supports.push_back(s.name);
   out->roadmaps = std::make_shared<SceneRoadmaps>(model, Roadmaps(config));
+  out->exchanges = std::make_shared<tasks::ExchangeCache>();
   out->model = std::move(model);
   return out;
 }

@@ -16,6 +16,10 @@ namespace imap::scene {
 class SceneModel;
 }
 
+namespace imap::tasks {
+class ExchangeCache;
+}
+
 namespace imap::server {
 
 class SceneRoadmaps;
@@ -32,6 +36,8 @@ struct LoadedScene {
   std::vector<std::string> supports;
   /// Warm roadmaps of its robots, built in the background (server/roadmaps.h); thread-safe.
   std::shared_ptr<SceneRoadmaps> roadmaps;
+  /// Exchange configurations learnt by HandOver requests (core/tasks/exchange_cache.h).
+  std::shared_ptr<tasks::ExchangeCache> exchanges;
 };
 
 /// Shared, thread-safe server services.

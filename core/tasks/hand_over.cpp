@@ -136,10 +136,26 @@ OperatorStatus RunExchange(Context& c) {
   p.keep_upright = true;
   p.R_upright = c.target->X_WO.linear();
   HoldingData da(*c.scene, c.giver), db(*c.scene, c.receiver);
-  LoopOptions lo = c.options.loop;
-  lo.seed = Rng::Derive(c.options.seed, 2);
-  const LoopResult r = SampleExchangeConfigurations(*c.scene, c.start, p, da, db, lo, c.stop);
-  c.exchanges = r.configurations;
+  const std::shared_ptr<ExchangeCache>& cache = c.options.exchange_cache;
+  const std::uint64_t key = ExchangeCache::Key(p);
+  c.exchanges.clear();
+  if (cache) {
+    if (const auto learnt = cache->Find(key)) {
+      for (const ExchangeConfiguration& x : *learnt)
+        if (IsExchangeValid(*c.scene, c.start, p, x, da, db)) c.exchanges.push_back(x);
+      c.plan.exchange_source = "cache";
+    }
+  }
+  LoopResult r;
+  if (c.exchanges.empty()) {
+    LoopOptions lo = c.options.loop;
+    lo.seed = Rng::Derive(c.options.seed, 2);
+    if (cache) lo.count = std::max(lo.count, c.options.learn_count);
+    r = SampleExchangeConfigurations(*c.scene, c.start, p, da, db, lo, c.stop);
+    c.exchanges = r.configurations;
+    c.plan.exchange_source = cache ? "learnt" : "sampled";
+    if (cache && !c.exchanges.empty()) cache->Store(key, c.exchanges);
+  }
   c.exchange = 0;
   // Shortest drive first: the exchange whose bases are nearest to where the robots stand.
   const Vector2d giver_xy = BaseXy(*c.scene, c.start, c.giver), receiver_xy = BaseXy(*c.scene, c.start, c.receiver);
@@ -314,6 +330,7 @@ HandOverPlan PlanHandOver(std::shared_ptr<const scene::SceneModel> scene, const 
   IMAP_CHECK_ARG(options.time_limit > 0.0 && std::isfinite(options.time_limit),
                  fmt::format("HandOverOptions.time_limit must be > 0 s, got {}", options.time_limit));
   IMAP_CHECK_ARG(options.fallback_candidates >= 1, "HandOverOptions.fallback_candidates must be >= 1");
+  IMAP_CHECK_ARG(options.learn_count >= 1, "HandOverOptions.learn_count must be >= 1");
   for (const scene::Attachment& a : state.attachments) {
     IMAP_CHECK_ARG(a.object != object, fmt::format("PlanHandOver: object '{}' is attached to a robot",
                                                    scene->objects()[static_cast<std::size_t>(object)].name));

@@ -25,6 +25,7 @@
 #include "core/decomposition/decomposition.h"
 #include "core/grasp/nonconvex_planner.h"
 #include "core/scene/scene_model.h"
+#include "core/tasks/exchange_cache.h"
 #include "core/tasks/loop_generator.h"
 #include "core/tasks/pick_place.h"
 #include "core/tasks/task_motions.h"
@@ -38,6 +39,11 @@ struct HandOverOptions {
   /// Exchange configurations: `count` are sampled, then tried in order of the robots' base
   /// travel from where they stand (shortest first).
   LoopOptions loop;
+  /// Learnt exchange configurations (exchange_cache.h; the server keeps one per scene): when
+  /// set, those learnt for the same robots, object, grasps and bounds that are still valid in
+  /// the request's world are used; otherwise `learn_count` are sampled and kept.
+  std::shared_ptr<ExchangeCache> exchange_cache;
+  int learn_count = 12;
   /// Bounds of the exchange (x, y) in W; empty: the bases' bounding box grown by 1 m, within
   /// the environment's bounding box.
   Eigen::AlignedBox2d exchange_region;
@@ -64,6 +70,9 @@ struct HandOverPlan {
   HeldGrasp giver_grasp;
   HeldGrasp receiver_grasp;
   std::optional<ExchangeConfiguration> exchange;
+  /// Where the exchange configurations came from: "sampled", "learnt" (sampled and kept in
+  /// the cache) or "cache" (learnt by an earlier request, re-checked in this world).
+  std::string exchange_source;
   /// No double grasp: the object was placed near the receiver instead (motions are the
   /// giver's pick-and-place, X_WO_final the placement, receiver_grasp a grasp the receiver can
   /// take it with there and q_receiver its configuration).

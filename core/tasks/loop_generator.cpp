@@ -292,4 +292,25 @@ LoopResult SampleExchangeConfigurations(const scene::SceneModel& scene, const sc
   return result;
 }
 
+bool IsExchangeValid(const scene::SceneModel& scene, const scene::SceneState& state, const LoopProblem& problem,
+                     const ExchangeConfiguration& x, HoldingData& data_a, HoldingData& data_b) {
+  const int a = problem.robot_a, b = problem.robot_b, o = problem.object;
+  scene::SceneState parked = state;
+  parked.q[static_cast<std::size_t>(a)] = Parked(state.q[static_cast<std::size_t>(a)]);
+  parked.q[static_cast<std::size_t>(b)] = Parked(state.q[static_cast<std::size_t>(b)]);
+  if (scene::IsObjectInCollision(scene, parked, o, x.X_WO, data_a.collision, -1)) return false;
+  scene::SceneState held_a = parked;
+  held_a.X_WO[static_cast<std::size_t>(o)] = x.X_WO;
+  AttachHeld(scene, held_a, a, o, problem.grasp_a);
+  if (IsHoldingInCollision(scene, held_a, a, x.q_a, data_a.collision)) return false;
+  scene::SceneState held_b = parked;
+  held_b.X_WO[static_cast<std::size_t>(o)] = x.X_WO;
+  AttachHeld(scene, held_b, b, o, problem.grasp_b);
+  if (IsHoldingInCollision(scene, held_b, b, x.q_b, data_b.collision)) return false;
+  scene::CollisionFilter between;
+  between.self = between.environment = between.objects = between.attached = false;
+  held_a.q[static_cast<std::size_t>(b)] = x.q_b;
+  return !scene::IsInCollision(scene, held_a, a, x.q_a, data_a.collision, between);
+}
+
 }  // namespace imap::tasks

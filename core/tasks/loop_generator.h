@@ -83,4 +83,11 @@ LoopResult SampleExchangeConfigurations(const scene::SceneModel& scene, const sc
                                         const LoopProblem& problem, HoldingData& data_a, HoldingData& data_b,
                                         const LoopOptions& options = {}, const StopToken& stop = {});
 
+/// True when `x` is still an exchange configuration of `problem` in `state` under the collision
+/// rules of SampleExchangeConfigurations (x.q_a and x.q_b are taken as they are: the caller
+/// keeps them with the problem's grasps, e.g. ExchangeCache). For re-checking learnt
+/// configurations in a world where objects or robots have moved.
+bool IsExchangeValid(const scene::SceneModel& scene, const scene::SceneState& state, const LoopProblem& problem,
+                     const ExchangeConfiguration& x, HoldingData& data_a, HoldingData& data_b);
+
 }  // namespace imap::tasks

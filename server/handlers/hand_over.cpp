@@ -49,6 +49,7 @@ json HandleHandOver(RequestContext& ctx) {
   if (o.time_limit > 600.0) throw protocol::ParamError("params.time_limit must be <= 600 s");
   o.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(params, "params", "seed", 0, (1LL << 53), 1));
   o.allow_fallback = protocol::GetBoolOr(params, "params", "allow_fallback", o.allow_fallback);
+  o.exchange_cache = loaded->exchanges;
   if (const json* region = protocol::FindMember(params, "exchange_region")) {
     const json& r = protocol::RequireObject(*region, "params.exchange_region");
     auto xy = [&](const char* key) {
@@ -91,6 +92,7 @@ json HandleHandOver(RequestContext& ctx) {
               {"giver_grasp", HeldGraspJson(*model, giver, plan.giver_grasp)},
               {"receiver_grasp", HeldGraspJson(*model, receiver, plan.receiver_grasp)},
               {"exchange", std::move(exchange)},
+              {"exchange_source", plan.exchange_source.empty() ? json(nullptr) : json(plan.exchange_source)},
               {"final_object_pose", PoseJson(plan.X_WO_final)},
               {"trace", TraceJson(plan.trace)},
               {"stats", stats}};

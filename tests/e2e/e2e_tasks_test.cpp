@@ -126,6 +126,12 @@ TEST_F(TasksE2eTest, HandOverTheGlassFromJidoToJido2) {
   EXPECT_EQ(r["final_object_pose"], r["exchange"]["object_pose"]);
   EXPECT_EQ(r["trace"][0]["state"], "decomposition");
   EXPECT_EQ(r["trace"][1]["state"], "double_grasp");
+  EXPECT_EQ(r["exchange_source"], "learnt");
+  // The same hand-over again: the exchange configurations learnt by the first are reused.
+  const Json again = c.call("HandOver", Json::parse(R"({"giver":"jido","receiver":"jido2","object":"glass",
+      "planner":"rrt_connect","seed":1,"time_limit":200})"));
+  EXPECT_EQ(again["exchange_source"], "cache");
+  EXPECT_EQ(again["exchange"]["object_pose"], r["exchange"]["object_pose"]);
   std::string msg;
   EXPECT_EQ(Error(c, "HandOver", Json::parse(R"({"giver":"jido","receiver":"jido","object":"glass"})"), &msg),
             pc::kInvalidParams);

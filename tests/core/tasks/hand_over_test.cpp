@@ -97,6 +97,29 @@ TEST(HandOverTest, JidoHandsTheGlassToJido2) {
   EXPECT_EQ(states[3], "compatibility");
 }
 
+TEST(HandOverTest, LearntExchangeConfigurationsServeTheNextHandOver) {
+  const auto scene = testing::DefaultScene();
+  const scene::SceneState state(*scene);
+  const int g = scene->GetRobot("jido"), r = scene->GetRobot("jido2"), o = scene->GetObject("glass");
+  HandOverOptions opt = Options(3);
+  opt.exchange_cache = std::make_shared<ExchangeCache>();
+  opt.learn_count = 4;
+  const HandOverPlan first = PlanHandOver(scene, state, g, r, o, opt);
+  ExpectHandOverValid(scene, state, g, r, o, first, opt);
+  EXPECT_EQ(first.exchange_source, "learnt");
+  EXPECT_EQ(opt.exchange_cache->size(), 1u);
+  const HandOverPlan second = PlanHandOver(scene, state, g, r, o, opt);
+  ExpectHandOverValid(scene, state, g, r, o, second, opt);
+  EXPECT_EQ(second.exchange_source, "cache");
+  EXPECT_EQ(second.exchange->X_WO.matrix(), first.exchange->X_WO.matrix());
+  // With the mug moved onto the learnt exchange pose, that configuration is re-checked away.
+  scene::SceneState moved = state;
+  moved.X_WO[static_cast<std::size_t>(scene->GetObject("mug"))] = first.exchange->X_WO;
+  const HandOverPlan third = PlanHandOver(scene, moved, g, r, o, opt);
+  ExpectHandOverValid(scene, moved, g, r, o, third, opt);
+  EXPECT_NE(third.exchange->X_WO.matrix(), first.exchange->X_WO.matrix());
+}
+
 TEST(HandOverTest, JidoHandsTheGlassToTheHuman) {
   const auto scene = testing::DefaultScene();
   const scene::SceneState state(*scene);
