@@ -191,6 +191,7 @@ struct RayCasterData {
   /// 1 / (smallest altitude) of each face [1/m]: turns a float position error
   /// into a barycentric one (inf for degenerate faces).
   std::vector<float> inv_altitude;
+  Aabb box;                            ///< bounding box of the vertices, mesh frame [m]
   Vector3d center = Vector3d::Zero();  ///< BVH frame origin, in the mesh frame [m]
   double half_diagonal = 0.0;          ///< half the bbox diagonal [m]
   RTCDevice device = nullptr;
@@ -378,6 +379,51 @@ bool ClosestCallback(RTCPointQueryFunctionArguments* args) {
   return false;
 }
 
+/// Context of IsWithinDistance's point-query callback.
+struct WithinContext {
+  const internal::RayCasterData* model;
+  Vector3d p;     ///< query point, mesh frame [m]
+  double radius;  ///< [m]
+  bool found;
+};
+
+/// Exact point–triangle distance in double, as ClosestCallback; on the first face
+/// within the radius, records it and shrinks the query to a point so that the
+/// traversal ends.
+bool WithinCallback(RTCPointQueryFunctionArguments* args) {
+  auto* ctx = static_cast<WithinContext*>(args->userPtr);
+  if (ctx->found) return false;
+  const Mesh& mesh = ctx->model->mesh;
+  const int f = static_cast<int>(args->primID);
+  const Vector3d q = ClosestPointOnTriangle(ctx->p, mesh.corner(f, 0), mesh.corner(f, 1),
+                                            mesh.corner(f, 2));
+  if (std::sqrt((q - ctx->p).squaredNorm()) <= ctx->radius) {
+    ctx->found = true;
+    args->query->radius = 0.0f;
+    return true;
+  }
+  return false;
+}
+
+/// Context of CollectFacesNear's point-query callback.
+struct NearContext {
+  const internal::RayCasterData* model;
+  Vector3d p;     ///< query point, mesh frame [m]
+  double radius;  ///< [m]
+  std::vector<int>* faces;
+};
+
+/// Keeps every face within the radius (exact distance in double, as ClosestCallback).
+bool NearCallback(RTCPointQueryFunctionArguments* args) {
+  auto* ctx = static_cast<NearContext*>(args->userPtr);
+  const Mesh& mesh = ctx->model->mesh;
+  const int f = static_cast<int>(args->primID);
+  const Vector3d q = ClosestPointOnTriangle(ctx->p, mesh.corner(f, 0), mesh.corner(f, 1),
+                                            mesh.corner(f, 2));
+  if (std::sqrt((q - ctx->p).squaredNorm()) <= ctx->radius) ctx->faces->push_back(f);
+  return false;
+}
+
 // Three fixed, generic unit directions for Contains (not aligned with axes,
 // diagonals or each other), so that a point rarely sees an edge on all three.
 const Vector3d kContainsDirections[3] = {
@@ -411,6 +457,7 @@ RayCaster::RayCaster(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
   const Aabb box = mesh.CalcBoundingBox();
   m.center = box.center();
   m.half_diagonal = 0.5 * box.diagonal();
+  m.box = box;
   m.planes.resize(mesh.triangles.size());
   m.inv_altitude.resize(mesh.triangles.size());
   for (int f = 0; f < mesh.num_triangles(); ++f) {
@@ -475,6 +522,11 @@ RayCaster& RayCaster::operator=(RayCaster&& other) noexcept = default;
 const Mesh& RayCaster::mesh() const {
   IMAP_DEMAND(impl_ != nullptr);
   return impl_->mesh;
+}
+
+const Aabb& RayCaster::bounding_box() const {
+  IMAP_DEMAND(impl_ != nullptr);
+  return impl_->box;
 }
 
 const std::vector<Vector3d>& RayCaster::face_normals() const {
@@ -579,6 +631,97 @@ ClosestPointResult RayCaster::ClosestPoint(const Vector3d& p) const {
     }
   }
   return {context.best_point, context.best_face, std::sqrt(context.best_d2)};
+}
+
+bool RayCaster::IsWithinDistance(const Vector3d& p, double radius) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  const Impl& m = *impl_;
+  const Vector3d p_C = p - m.center;  // in the BVH frame
+  IMAP_CHECK_ARG((p_C.array().abs() < kMaxFloatCoordinate).all(),
+                 fmt::format("IsWithinDistance: p must be finite and within {} m of the mesh, got {}",
+                             kMaxFloatCoordinate, Format(p)));
+  IMAP_CHECK_ARG(radius >= 0.0 && radius < kMaxFloatCoordinate,
+                 fmt::format("IsWithinDistance: radius must be finite and >= 0, got {}", radius));
+  // The float sphere surely contains every face within `radius` despite the
+  // BVH's float rounding (the margin of ClosestPoint's search radius).
+  ClosestContext bounds{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()), 0.0, -1, Vector3d::Zero()};
+  WithinContext context{&m, p, radius, false};
+  RTCPointQueryContext query_context;
+  rtcInitPointQueryContext(&query_context);
+  RTCPointQuery query;
+  query.x = static_cast<float>(p_C.x());
+  query.y = static_cast<float>(p_C.y());
+  query.z = static_cast<float>(p_C.z());
+  query.time = 0.0f;
+  query.radius = SearchRadius(bounds, radius * radius);
+  rtcPointQuery(m.scene, &query, &query_context, &WithinCallback, &context);
+  return context.found;
+}
+
+void RayCaster::CollectFacesNear(const Vector3d& p, double radius, std::vector<int>& faces) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  const Impl& m = *impl_;
+  const Vector3d p_C = p - m.center;  // in the BVH frame
+  IMAP_CHECK_ARG((p_C.array().abs() < kMaxFloatCoordinate).all(),
+                 fmt::format("CollectFacesNear: p must be finite and within {} m of the mesh, got {}",
+                             kMaxFloatCoordinate, Format(p)));
+  IMAP_CHECK_ARG(radius >= 0.0 && radius < kMaxFloatCoordinate,
+                 fmt::format("CollectFacesNear: radius must be finite and >= 0, got {}", radius));
+  faces.clear();
+  ClosestContext bounds{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()), 0.0, -1, Vector3d::Zero()};
+  NearContext context{&m, p, radius, &faces};
+  RTCPointQueryContext query_context;
+  rtcInitPointQueryContext(&query_context);
+  RTCPointQuery query;
+  query.x = static_cast<float>(p_C.x());
+  query.y = static_cast<float>(p_C.y());
+  query.z = static_cast<float>(p_C.z());
+  query.time = 0.0f;
+  query.radius = SearchRadius(bounds, radius * radius);
+  rtcPointQuery(m.scene, &query, &query_context, &NearCallback, &context);
+}
+
+bool RayCaster::IsWithinDistance(const Vector3d& p, double radius, std::span<const int> faces) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  const Mesh& mesh = impl_->mesh;
+  const int num_faces = mesh.num_triangles();
+  for (const int f : faces) {
+    IMAP_CHECK_ARG(f >= 0 && f < num_faces,
+                   fmt::format("IsWithinDistance: face {} out of range [0, {})", f, num_faces));
+    const Vector3d q = ClosestPointOnTriangle(p, mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2));
+    if (std::sqrt((q - p).squaredNorm()) <= radius) return true;
+  }
+  return false;
+}
+
+bool RayCaster::IsWithinDistancePruning(const Vector3d& p, double radius, double keep_radius,
+                                        std::vector<int>& faces) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  const Mesh& mesh = impl_->mesh;
+  const int num_faces = mesh.num_triangles();
+  const std::size_t n = faces.size();
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int f = faces[i];
+    IMAP_CHECK_ARG(f >= 0 && f < num_faces,
+                   fmt::format("IsWithinDistancePruning: face {} out of range [0, {})", f, num_faces));
+    const Vector3d q = ClosestPointOnTriangle(p, mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2));
+    const double d = std::sqrt((q - p).squaredNorm());
+    if (d <= radius) {
+      // Keep the unexamined tail, and this face first: the next query point is
+      // near, so it is the likeliest to answer again at once.
+      const std::size_t tail = n - i - 1;
+      std::copy(faces.begin() + static_cast<std::ptrdiff_t>(i) + 1, faces.end(),
+                faces.begin() + static_cast<std::ptrdiff_t>(kept));
+      faces.resize(kept + tail);
+      faces.push_back(f);
+      std::swap(faces.front(), faces.back());
+      return true;
+    }
+    if (d <= keep_radius) faces[kept++] = f;
+  }
+  faces.resize(kept);
+  return false;
 }
 
 bool RayCaster::Contains(const Vector3d& p, std::vector<RayHit>& scratch) const {

@@ -22,6 +22,7 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -110,6 +111,8 @@ class RayCaster {
   const Mesh& mesh() const;
   /// Unit outward normal of every face (zero for degenerate faces).
   const std::vector<Eigen::Vector3d>& face_normals() const;
+  /// Axis-aligned bounding box of the mesh's vertices [m].
+  const Aabb& bounding_box() const;
 
   /// First hit of the ray origin + s·d̂, s in [t_min, t_max], d̂ = direction/|direction|
   /// (direction need not be unit). Returns nullopt on a miss.
@@ -154,6 +157,40 @@ class RayCaster {
   /// Closest point of the surface to p, exact in double. Throws
   /// InvalidArgument for a non-finite p. Cost: O(log F) near the surface.
   ClosestPointResult ClosestPoint(const Eigen::Vector3d& p) const;
+
+  /// True when some point of the surface lies within `radius` of p: the same
+  /// decision as `ClosestPoint(p).distance <= radius`, bit for bit (each face's
+  /// distance is computed exactly as ClosestPoint does, and sqrt is monotone),
+  /// but cheaper: one BVH traversal of a sphere of that radius that stops at the
+  /// first face found inside it. The sphere-overlap test of a fingertip. Throws
+  /// InvalidArgument for a non-finite p or a negative or non-finite radius [m].
+  /// Cost: O(log F) plus the faces near the sphere; no allocation.
+  bool IsWithinDistance(const Eigen::Vector3d& p, double radius) const;
+
+  /// Every face whose distance to p is <= radius (computed exactly as
+  /// ClosestPoint does), in BVH order; `faces` is cleared and refilled and does
+  /// not allocate once it has enough capacity. With IsWithinDistance(q, r, faces)
+  /// below, it answers many overlap queries of nearby points with one traversal.
+  /// Same input checks as IsWithinDistance. Cost: O(log F) plus the faces near
+  /// the sphere.
+  void CollectFacesNear(const Eigen::Vector3d& p, double radius, std::vector<int>& faces) const;
+
+  /// IsWithinDistance(p, radius) restricted to `faces`: true when one of them
+  /// lies within `radius` of p (the same per-face computation, so the answer is
+  /// the same as the whole-mesh query whenever `faces` holds every face within
+  /// `radius` of p, e.g. all faces within radius + |p - c| of some c collected
+  /// by CollectFacesNear). Throws InvalidArgument for a face index out of range.
+  /// Cost: O(faces.size()); no allocation.
+  bool IsWithinDistance(const Eigen::Vector3d& p, double radius, std::span<const int> faces) const;
+
+  /// IsWithinDistance(p, radius, faces), then narrows `faces` for the next
+  /// queries of a search closing in on p: removes every examined face farther
+  /// than keep_radius (>= radius) from p, and moves the face found within
+  /// `radius`, if any, to the front. The answer is the same as without pruning;
+  /// the caller guarantees that later query points lie within
+  /// keep_radius - radius of p. Cost: O(faces.size()); no allocation.
+  bool IsWithinDistancePruning(const Eigen::Vector3d& p, double radius, double keep_radius,
+                               std::vector<int>& faces) const;
 
   /// True when p is inside the closed mesh: crossings are counted along three
   /// fixed, non-axis-aligned rays (coincident crossings of the same sense, as

@@ -29,41 +29,45 @@ void CalcFingerBase(const CoupledFinger& finger, double spread, Vector3d& p_HB, 
   p_HB = finger.p_HS + R * (finger.p_HB - finger.p_HS);
 }
 
-Vector3d CalcFingertip(const CoupledFinger& finger, double theta, double spread) {
-  Vector3d p, d;
-  CalcFingerBase(finger, spread, p, d);
+namespace {
+
+/// Fingertip centre in H from the finger's inner joint p_HB and closing direction
+/// d_H (CalcFingerBase): the chain of eq. 3.9 / 3.19. The one formula every
+/// fingertip position comes from, so that hoisting the base out of the closing
+/// loop changes no bit.
+Vector3d ChainTip(const CoupledFinger& finger, const Vector3d& p_HB, const Vector3d& d_H, double theta) {
+  Vector3d p = p_HB;
   for (int k = 0; k < finger.num_links; ++k) {
     const double phi = finger.offset[k] + finger.gain[k] * theta;
-    p += finger.length[k] * (std::sin(phi) * d + std::cos(phi) * Vector3d::UnitZ());
+    p += finger.length[k] * (std::sin(phi) * d_H + std::cos(phi) * Vector3d::UnitZ());
   }
   return p;
 }
 
-namespace {
-
-/// Signed gap between the fingertip sphere and facet plane (n, a): n.(p - a) - r.
-double PlaneGap(const CoupledFinger& f, const Isometry3d& X_OH, double spread, double theta,
-                const Vector3d& n, const Vector3d& a) {
-  return n.dot(X_OH * CalcFingertip(f, theta, spread) - a) - f.tip_radius;
+/// Signed gap between the fingertip sphere at p_O and facet plane (n, a): n.(p - a) - r.
+double PlaneGap(double tip_radius, const Vector3d& p_O, const Vector3d& n, const Vector3d& a) {
+  return n.dot(p_O - a) - tip_radius;
 }
 
-/// Gap between the fingertip sphere and the mesh (exact, double).
-double MeshGap(const CoupledFinger& f, const ObjectGeometry& object, const Isometry3d& X_OH,
-               double spread, double theta) {
-  return object.caster.ClosestPoint(X_OH * CalcFingertip(f, theta, spread)).distance - f.tip_radius;
-}
-
-/// Bisection for the first theta in [lo, hi] with gap(theta) <= 0, given gap(lo) > 0 >= gap(hi).
-template <typename Gap>
-double Bisect(double lo, double hi, Gap&& gap) {
+/// Bisection for the first theta in [lo, hi] where `touches(theta, half_width)`,
+/// given !touches(lo) and touches(hi); half_width [rad] bounds how far from the
+/// queried theta every later query lies.
+template <typename Touches>
+double Bisect(double lo, double hi, Touches&& touches) {
   for (int it = 0; it < 60 && hi - lo > 1e-13; ++it) {
     const double mid = 0.5 * (lo + hi);
-    if (gap(mid) > 0.0) lo = mid; else hi = mid;
+    if (!touches(mid, 0.5 * (hi - lo))) lo = mid; else hi = mid;
   }
   return hi;
 }
 
 }  // namespace
+
+Vector3d CalcFingertip(const CoupledFinger& finger, double theta, double spread) {
+  Vector3d p, d;
+  CalcFingerBase(finger, spread, p, d);
+  return ChainTip(finger, p, d, theta);
+}
 
 MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, const ObjectGeometry& object,
                                           const Isometry3d& X_OG, double spread,
@@ -73,10 +77,11 @@ MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, cons
                  "hand must have 1..5 fingers");
   const Vector3d o = X_OG.translation();
   const Vector3d z = X_OG.linear().col(2);
+  const geometry::RayCaster& caster = object.caster;
 
   // Palm on the approach axis, just outside the first surface met along +Z.
   Isometry3d X_OH = X_OG;
-  if (const auto hit = object.caster.CastRay(o - object.extent * z, z, 0.0, 2.0 * object.extent)) {
+  if (const auto hit = caster.CastRay(o - object.extent * z, z, 0.0, 2.0 * object.extent)) {
     if (!hit->front_facing) return MultiFingerReject::kBackFacing;
     X_OH.translation() = hit->point - (hand.palm_clearance + standoff) * z;
   } else {
@@ -87,30 +92,68 @@ MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, cons
   out.spread = spread;
   out.X_OH = X_OH;
   const double tol = 1e-10 * object.extent;
+  // Allowance for rounding in the fingertip positions and face distances [m].
+  const double margin = 1e-9 * object.extent;
+  const Vector3d box_center = caster.bounding_box().center();
+  constexpr int kMaxBlock = 32;  // closing steps skipped at most by one test
 
   for (int i = 0; i < out.num_fingers; ++i) {
     const CoupledFinger& f = hand.fingers[i];
     const double r = f.tip_radius;
-    const Vector3d open_tip = X_OH * CalcFingertip(f, f.theta_open, spread);
-    if (MeshGap(f, object, X_OH, spread, f.theta_open) <= 0.0 || object.caster.Contains(open_tip)) {
+    Vector3d p_HB, d_H;
+    CalcFingerBase(f, spread, p_HB, d_H);
+    // Fingertip centre in O at actuated angle theta.
+    auto tip_at = [&](double theta) -> Vector3d { return X_OH * ChainTip(f, p_HB, d_H, theta); };
+    // Bound on the fingertip's speed |d tip / d theta| [m/rad]: each link turns at gain_k.
+    double speed = 0.0;
+    for (int k = 0; k < f.num_links; ++k) speed += f.length[k] * std::abs(f.gain[k]);
+
+    const Vector3d open_tip = tip_at(f.theta_open);
+    if (caster.IsWithinDistance(open_tip, r) || caster.Contains(open_tip, out.hits)) {
       return MultiFingerReject::kPalmInCollision;
     }
 
     const int n = std::max(2, hand.closing_steps);
     const double step = (f.theta_closed - f.theta_open) / n;
-    Vector3d prev = X_OH * CalcFingertip(f, f.theta_open, spread);
+    Vector3d prev = open_tip;
     double theta_contact = std::numeric_limits<double>::quiet_NaN();
+    // Conservative advancement over blocks of closing steps: every point a step
+    // in a block examines (its fingertip sphere, its ray from the previous tip,
+    // len + r <= speed * step + r long) lies within `reach` of the tip at the
+    // block's middle; when no face is that near, no step of the block can hit or
+    // touch anything, so the block is skipped (no ray, no overlap query, no
+    // fingertip) with the same outcome as stepping through it. The block grows
+    // while the finger is far from the object and shrinks near it.
+    int block = 4;
+    int checked_until = 0;  // steps <= this were already covered by a block test
     for (int k = 1; k <= n && std::isnan(theta_contact); ++k) {
+      if (k > checked_until) {
+        const int m = std::min(block, n - k + 1);
+        const double ta = f.theta_open + (k - 1) * step;
+        const double tb = f.theta_open + (k - 1 + m) * step;
+        const Vector3d c = tip_at(0.5 * (ta + tb));
+        // Embree decides ray hits in float: allow for its rounding (relative to
+        // the coordinates in its frame, centred on the box) a hundredfold.
+        const double float_slack = 1e-5 * (object.extent + (c - box_center).norm());
+        const double reach = 2.0 * r + speed * (0.5 * (tb - ta) + step) * (1.0 + 1e-9) + margin + float_slack;
+        checked_until = k - 1 + m;
+        if (!caster.IsWithinDistance(c, reach)) {
+          block = std::min(2 * block, kMaxBlock);
+          k = checked_until;
+          prev = tip_at(f.theta_open + k * step);
+          continue;
+        }
+        block = std::max(1, block / 2);
+      }
       const double t0 = f.theta_open + (k - 1) * step;
       const double t1 = f.theta_open + k * step;
-      const Vector3d cur = X_OH * CalcFingertip(f, t1, spread);
+      const Vector3d cur = tip_at(t1);
       const Vector3d seg = cur - prev;
       const double len = seg.norm();
       prev = cur;
       if (!(len > 0.0)) continue;
-      const auto hit = object.caster.CastRay(cur - seg, seg, 0.0, len + r);
-      const bool near_surface = MeshGap(f, object, X_OH, spread, t1) <= 0.0;
-      if (!hit && !near_surface) continue;
+      const auto hit = caster.CastRay(cur - seg, seg, 0.0, len + r);
+      if (!hit && !caster.IsWithinDistance(cur, r)) continue;
       if (hit && !hit->front_facing) return MultiFingerReject::kBackFacing;
 
       // Eq. 3.11 / 3.19 with the tip radius: the sphere touches the facet plane.
@@ -119,34 +162,53 @@ MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, cons
         const Vector3d nf = hit->normal;
         const Vector3d a = hit->point;
         const double hi = std::min(f.theta_closed, t1 + step);
-        auto gap = [&](double t) { return PlaneGap(f, X_OH, spread, t, nf, a); };
-        if (gap(t0) > 0.0 && gap(hi) <= 0.0) theta_plane = Bisect(t0, hi, gap);
+        auto gap = [&](double t) { return PlaneGap(r, tip_at(t), nf, a); };
+        if (gap(t0) > 0.0 && gap(hi) <= 0.0) {
+          theta_plane = Bisect(t0, hi, [&](double t, double) { return !(gap(t) > 0.0); });
+        }
       }
       // Verify against the whole mesh: the plane may be met outside its facet,
       // or an edge or another facet may be met first. Then solve the exact
-      // sphere-to-mesh first contact by bisection on the distance.
-      auto mesh_gap = [&](double t) { return MeshGap(f, object, X_OH, spread, t); };
+      // sphere-to-mesh first contact by bisection on the overlap test (exactly
+      // "sphere-to-mesh gap <= 0", decided without a closest-point query).
       double theta;
-      if (!std::isnan(theta_plane) && std::abs(mesh_gap(theta_plane)) <= tol) {
+      const double plane_mesh_gap = std::isnan(theta_plane)
+                                        ? std::numeric_limits<double>::quiet_NaN()
+                                        : caster.ClosestPoint(tip_at(theta_plane)).distance - r;
+      if (!std::isnan(theta_plane) && std::abs(plane_mesh_gap) <= tol) {
         theta = theta_plane;
       } else {
-        const double hi = (!std::isnan(theta_plane) && mesh_gap(theta_plane) < 0.0) ? theta_plane : t1;
-        if (mesh_gap(hi) > 0.0) continue;  // not touching yet in this step
-        if (mesh_gap(t0) <= 0.0) return MultiFingerReject::kPalmInCollision;
-        theta = Bisect(t0, hi, mesh_gap);
+        const double hi = (!std::isnan(theta_plane) && plane_mesh_gap < 0.0) ? theta_plane : t1;
+        // Every fingertip this bisection visits lies within speed * (hi - t0) / 2
+        // of the one at the interval's middle, so the faces within that much
+        // more than r of it are all any of them can touch: one traversal, then
+        // each overlap test runs over that short list, with the same answers.
+        const Vector3d mid_tip = tip_at(0.5 * (t0 + hi));
+        const double reach = r + speed * 0.5 * (hi - t0) + margin + 1e-9 * mid_tip.norm();
+        caster.CollectFacesNear(mid_tip, reach, out.faces);
+        // Each test also drops the faces too far from it for any later fingertip
+        // (within speed * half_width of this one) to touch.
+        auto touches_near = [&](double t, double half_width) {
+          const Vector3d p = tip_at(t);
+          const double keep = r + speed * half_width * (1.0 + 1e-9) + margin + 1e-9 * p.norm();
+          return caster.IsWithinDistancePruning(p, r, keep, out.faces);
+        };
+        if (!touches_near(hi, hi - t0)) continue;  // not touching yet in this step
+        if (touches_near(t0, hi - t0)) return MultiFingerReject::kPalmInCollision;
+        theta = Bisect(t0, hi, touches_near);
       }
       theta_contact = theta;
     }
     if (std::isnan(theta_contact)) return MultiFingerReject::kFingerMissed;
 
-    const Vector3d tip = X_OH * CalcFingertip(f, theta_contact, spread);
-    const auto cp = object.caster.ClosestPoint(tip);
+    const Vector3d tip = tip_at(theta_contact);
+    const auto cp = caster.ClosestPoint(tip);
     Contact c;
     c.point = cp.point;
     c.face = cp.face;
     // Inside a facet the contact normal is the facet's; on an edge or vertex it
     // is the direction from the sphere centre to the closest point.
-    const Vector3d nf = object.caster.face_normals()[cp.face];
+    const Vector3d nf = caster.face_normals()[cp.face];
     const double plane_gap = nf.dot(tip - cp.point);
     c.normal = std::abs(plane_gap - cp.distance) <= 1e-9 * std::max(r, cp.distance)
                    ? Vector3d(-nf)

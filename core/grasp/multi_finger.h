@@ -73,6 +73,11 @@ struct MultiFingerContacts {
   std::array<double, kMaxFingers> theta{};        ///< actuated angle at contact [rad]
   double spread = 0.0;                            ///< [rad]
   Eigen::Isometry3d X_OH;                         ///< hand (palm) frame in O
+  /// Scratch ray hits of the open-hand containment test, reused across calls so
+  /// that the generator does not allocate once it has grown (not an output).
+  std::vector<geometry::RayHit> hits;
+  /// Scratch face list of the contact bisection, reused likewise (not an output).
+  std::vector<int> faces;
 };
 
 /// Inner-joint position and closing direction of `finger` at `spread`, in H.
@@ -89,6 +94,11 @@ Eigen::Vector3d CalcFingertip(const CoupledFinger& finger, double theta, double 
 /// 3.19 with the tip radius) is solved for theta by safeguarded Newton, and
 /// the result is verified against the exact sphere-to-mesh distance (falling
 /// back to bisection on that distance for edge and vertex contacts).
+/// Closing steps whose whole neighbourhood is free of faces are skipped by one
+/// sphere-overlap test per block of steps, and the bisection tests only the faces
+/// near its interval; both give exactly the result of testing every step and the
+/// whole mesh (tests/core/grasp/multi_finger_test.cpp checks it bit for bit).
+/// `out`'s scratch vectors grow on the first calls, then nothing allocates.
 /// `standoff` [m] >= 0 moves the palm further back along -Z_G (small objects are
 /// grasped with the fingertips only when the palm stays back, as the thesis'
 /// hand frame half a finger length in front of the palm does).

@@ -532,6 +532,69 @@ TEST(RayCasterTest, ClosestPointMatchesBruteForce) {
   }
 }
 
+// The sphere-overlap queries decide exactly as the closest-point distance does,
+// including at radii equal to that distance, and the face lists are exactly the
+// faces within the radius.
+TEST(RayCasterTest, OverlapQueriesAgreeWithClosestPoint) {
+  const Mesh sphere = MakeTestIcosphere(0.5, 3, Vector3d(3.0, 1.0, -2.0));
+  const RayCaster caster(sphere);
+  Aabb box = sphere.CalcBoundingBox();
+  EXPECT_EQ(caster.bounding_box().min, box.min);
+  EXPECT_EQ(caster.bounding_box().max, box.max);
+  box.min -= 0.5 * box.size();
+  box.max += 0.5 * box.size();
+  Rng rng(7);
+  std::vector<int> faces;
+  int touching = 0;
+  for (int i = 0; i < 5000; ++i) {
+    const Vector3d p = RandomInBox(rng, box);
+    const double d = caster.ClosestPoint(p).distance;
+    for (const double r : {rng.Uniform(0.0, 0.3), d, std::nextafter(d, 0.0), std::nextafter(d, 1.0)}) {
+      const bool expected = d <= r;
+      ASSERT_EQ(caster.IsWithinDistance(p, r), expected) << i << " r " << r;
+      touching += expected;
+    }
+    const double r = rng.Uniform(0.0, 0.3);
+    caster.CollectFacesNear(p, r, faces);
+    std::set<int> got(faces.begin(), faces.end());
+    ASSERT_EQ(got.size(), faces.size()) << i;  // each face once
+    std::set<int> want;
+    for (int f = 0; f < sphere.num_triangles(); ++f) {
+      const Vector3d q = ClosestPointOnTriangle(p, sphere.corner(f, 0), sphere.corner(f, 1), sphere.corner(f, 2));
+      if ((q - p).norm() <= r) want.insert(f);
+    }
+    ASSERT_EQ(got, want) << i;
+    // Queries of nearby points over the list answer as the whole-mesh query,
+    // also while the list is being pruned.
+    for (int j = 0; j < 8; ++j) {
+      const double s = rng.Uniform(0.0, 0.9 * r);
+      const Vector3d q = p + s * RandomUnit(rng);
+      const double rq = r - s;
+      const bool whole = caster.IsWithinDistance(q, rq);
+      ASSERT_EQ(caster.IsWithinDistance(q, rq, faces), whole) << i << " " << j;
+      std::vector<int> pruned = faces;
+      ASSERT_EQ(caster.IsWithinDistancePruning(q, rq, r, pruned), whole) << i << " " << j;
+      if (whole) {
+        const int first = pruned.front();
+        const Vector3d c = ClosestPointOnTriangle(q, sphere.corner(first, 0), sphere.corner(first, 1),
+                                                  sphere.corner(first, 2));
+        EXPECT_LE((c - q).norm(), rq) << i;
+      }
+      for (const int f : pruned) EXPECT_TRUE(want.count(f)) << i;
+    }
+  }
+  EXPECT_GT(touching, 5000);
+  EXPECT_THAT([&] { caster.IsWithinDistance(Vector3d(0, 0, std::nan("")), 0.1); },
+              ThrowsMessage<InvalidArgument>(HasSubstr("IsWithinDistance: p must be finite")));
+  EXPECT_THAT([&] { caster.IsWithinDistance(Vector3d::Zero(), -0.1); },
+              ThrowsMessage<InvalidArgument>(HasSubstr("radius must be finite and >= 0, got -0.1")));
+  EXPECT_THAT([&] { caster.CollectFacesNear(Vector3d::Zero(), -1.0, faces); },
+              ThrowsMessage<InvalidArgument>(HasSubstr("CollectFacesNear: radius must be finite")));
+  const std::vector<int> bad = {sphere.num_triangles()};
+  EXPECT_THAT([&] { caster.IsWithinDistance(Vector3d::Zero(), 0.1, bad); },
+              ThrowsMessage<InvalidArgument>(HasSubstr("out of range")));
+}
+
 TEST(RayCasterTest, ClosestPointOnCubeIsAnalytic) {
   const RayCaster caster(MakeUnitCube());
   const ClosestPointResult above = caster.ClosestPoint({0.25, 0.75, 3.0});

@@ -3,9 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <numbers>
+#include <random>
 
 #include "core/geometry/mass_properties.h"
+#include "core/geometry/raycast.h"
 #include "core/geometry/shapes.h"
 #include "core/grasp/grasp_frames.h"
 
@@ -14,6 +18,147 @@ namespace {
 
 using Eigen::Isometry3d;
 using Eigen::Vector3d;
+
+/// The generator as first written (thesis alg. 10 stepped finely, a whole-mesh
+/// closest-point query at every step and every bisection point), kept as the
+/// reference the accelerated generator must reproduce bit for bit.
+MultiFingerReject ReferenceContacts(const MultiFingerHandModel& hand, const ObjectGeometry& object,
+                                    const Isometry3d& X_OG, double spread, MultiFingerContacts& out,
+                                    double standoff) {
+  const geometry::RayCaster& caster = object.caster;
+  const Vector3d o = X_OG.translation();
+  const Vector3d z = X_OG.linear().col(2);
+  Isometry3d X_OH = X_OG;
+  if (const auto hit = caster.CastRay(o - object.extent * z, z, 0.0, 2.0 * object.extent)) {
+    if (!hit->front_facing) return MultiFingerReject::kBackFacing;
+    X_OH.translation() = hit->point - (hand.palm_clearance + standoff) * z;
+  } else {
+    X_OH.translation() = o - (hand.default_standoff + standoff) * z;
+  }
+  out.num_fingers = static_cast<int>(hand.fingers.size());
+  out.spread = spread;
+  out.X_OH = X_OH;
+  const double tol = 1e-10 * object.extent;
+  auto bisect = [](double lo, double hi, auto&& gap) {
+    for (int it = 0; it < 60 && hi - lo > 1e-13; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      if (gap(mid) > 0.0) lo = mid; else hi = mid;
+    }
+    return hi;
+  };
+  for (int i = 0; i < out.num_fingers; ++i) {
+    const CoupledFinger& f = hand.fingers[i];
+    const double r = f.tip_radius;
+    auto tip_at = [&](double t) -> Vector3d { return X_OH * CalcFingertip(f, t, spread); };
+    auto mesh_gap = [&](double t) { return caster.ClosestPoint(tip_at(t)).distance - r; };
+    if (mesh_gap(f.theta_open) <= 0.0 || caster.Contains(tip_at(f.theta_open))) {
+      return MultiFingerReject::kPalmInCollision;
+    }
+    const int n = std::max(2, hand.closing_steps);
+    const double step = (f.theta_closed - f.theta_open) / n;
+    Vector3d prev = tip_at(f.theta_open);
+    double theta_contact = std::numeric_limits<double>::quiet_NaN();
+    for (int k = 1; k <= n && std::isnan(theta_contact); ++k) {
+      const double t0 = f.theta_open + (k - 1) * step;
+      const double t1 = f.theta_open + k * step;
+      const Vector3d cur = tip_at(t1);
+      const Vector3d seg = cur - prev;
+      const double len = seg.norm();
+      prev = cur;
+      if (!(len > 0.0)) continue;
+      const auto hit = caster.CastRay(cur - seg, seg, 0.0, len + r);
+      const bool near_surface = mesh_gap(t1) <= 0.0;
+      if (!hit && !near_surface) continue;
+      if (hit && !hit->front_facing) return MultiFingerReject::kBackFacing;
+      double theta_plane = std::numeric_limits<double>::quiet_NaN();
+      if (hit) {
+        const Vector3d nf = hit->normal, a = hit->point;
+        const double hi = std::min(f.theta_closed, t1 + step);
+        auto gap = [&](double t) { return nf.dot(tip_at(t) - a) - r; };
+        if (gap(t0) > 0.0 && gap(hi) <= 0.0) theta_plane = bisect(t0, hi, gap);
+      }
+      double theta;
+      if (!std::isnan(theta_plane) && std::abs(mesh_gap(theta_plane)) <= tol) {
+        theta = theta_plane;
+      } else {
+        const double hi = (!std::isnan(theta_plane) && mesh_gap(theta_plane) < 0.0) ? theta_plane : t1;
+        if (mesh_gap(hi) > 0.0) continue;
+        if (mesh_gap(t0) <= 0.0) return MultiFingerReject::kPalmInCollision;
+        theta = bisect(t0, hi, mesh_gap);
+      }
+      theta_contact = theta;
+    }
+    if (std::isnan(theta_contact)) return MultiFingerReject::kFingerMissed;
+    const Vector3d tip = tip_at(theta_contact);
+    const auto cp = caster.ClosestPoint(tip);
+    Contact c;
+    c.point = cp.point;
+    c.face = cp.face;
+    const Vector3d nf = caster.face_normals()[cp.face];
+    const double plane_gap = nf.dot(tip - cp.point);
+    c.normal = std::abs(plane_gap - cp.distance) <= 1e-9 * std::max(r, cp.distance) ? Vector3d(-nf)
+                                                                                    : Vector3d((cp.point - tip).normalized());
+    Vector3d t = z.cross(c.normal);
+    if (t.squaredNorm() < 1e-12) t = c.normal.unitOrthogonal();
+    c.tangent = t.normalized();
+    out.contacts[i] = c;
+    out.tips[i] = tip;
+    out.theta[i] = theta_contact;
+  }
+  return MultiFingerReject::kNone;
+}
+
+bool SameBits(const Vector3d& a, const Vector3d& b) { return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0; }
+
+// Skipping closing steps far from the object, and bisecting over a short list of
+// nearby faces, must change nothing: same outcome, same contacts, same joints.
+TEST(MultiFingerTest, AcceleratedGeneratorMatchesReferenceBitForBit) {
+  const std::vector<geometry::Mesh> meshes = {geometry::MakeCube(0.06), geometry::MakeDrinkingGlass(0.035, 0.15, 20),
+                                              geometry::MakeTorus(0.05, 0.018, 25, 20)};
+  std::vector<MultiFingerHandModel> hands = {
+      MakeBarrettHand(0.07, 0.058, 1.0 / 3.0, 2.44, std::numbers::pi, 0.008),
+      MakeHumanHand({0.045, 0.028, 0.022}, {0.048, 0.03, 0.024}, {0.04, 0.032, 0.028}, 1.0)};
+  hands.push_back(hands[0]);
+  hands.back().closing_steps = 12;
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::array<int, static_cast<int>(MultiFingerReject::kCount)> outcomes{};
+  for (const geometry::Mesh& mesh : meshes) {
+    const geometry::RayCaster caster(mesh);
+    const geometry::Aabb box = mesh.CalcBoundingBox();
+    const ObjectGeometry object{caster, 1.01 * box.diagonal()};
+    for (const MultiFingerHandModel& hand : hands) {
+      MultiFingerContacts want, got;
+      for (int i = 0; i < 700; ++i) {
+        Eigen::Quaterniond q(u(rng), u(rng), u(rng), u(rng));
+        q.normalize();
+        Isometry3d X_OG = Isometry3d::Identity();
+        X_OG.linear() = q.toRotationMatrix();
+        X_OG.translation() = box.center() + 0.5 * box.size().cwiseProduct(Vector3d(u(rng), u(rng), u(rng)));
+        const double spread = hand.spread_max * 0.5 * (1.0 + u(rng));
+        const double standoff = i % 3 == 0 ? 0.0 : 0.03 * (1.0 + u(rng));
+        const MultiFingerReject a = ReferenceContacts(hand, object, X_OG, spread, want, standoff);
+        const MultiFingerReject b = CalcMultiFingerContacts(hand, object, X_OG, spread, got, standoff);
+        ASSERT_EQ(a, b) << i;
+        ++outcomes[static_cast<int>(a)];
+        if (a != MultiFingerReject::kNone) continue;
+        ASSERT_TRUE(want.X_OH.isApprox(got.X_OH, 0.0)) << i;
+        for (int k = 0; k < want.num_fingers; ++k) {
+          EXPECT_EQ(std::memcmp(&want.theta[k], &got.theta[k], sizeof(double)), 0) << i << " finger " << k;
+          EXPECT_TRUE(SameBits(want.tips[k], got.tips[k])) << i;
+          EXPECT_TRUE(SameBits(want.contacts[k].point, got.contacts[k].point)) << i;
+          EXPECT_TRUE(SameBits(want.contacts[k].normal, got.contacts[k].normal)) << i;
+          EXPECT_TRUE(SameBits(want.contacts[k].tangent, got.contacts[k].tangent)) << i;
+          EXPECT_EQ(want.contacts[k].face, got.contacts[k].face) << i;
+        }
+      }
+    }
+  }
+  // The sample exercises contacts, misses and open-hand collisions.
+  EXPECT_GT(outcomes[static_cast<int>(MultiFingerReject::kNone)], 500);
+  EXPECT_GT(outcomes[static_cast<int>(MultiFingerReject::kFingerMissed)], 500);
+  EXPECT_GT(outcomes[static_cast<int>(MultiFingerReject::kPalmInCollision)], 50);
+}
 
 TEST(MultiFingerTest, FingertipFollowsEquation39) {
   const double l1 = 0.07, l2 = 0.058, tau = 1.0 / 3.0;
