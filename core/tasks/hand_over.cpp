@@ -345,15 +345,6 @@ HandOverPlan PlanHandOver(std::shared_ptr<const scene::SceneModel> scene, const 
   rm.resolution = gm.resolution;
   Context c(scene, state, giver, receiver, object, options, stop, deadline, gm, rm, plan);
 
-  auto timed = [](OperatorStatus (*action)(Context&)) {
-    return [action](Context& cx) -> OperatorStatus {
-      if (cx.expired()) {
-        return {Flag::kStopped, cx.stop.stop_requested() ? std::string(ToString(cx.stop.reason()))
-                                                         : std::string("time limit reached")};
-      }
-      return action(cx);
-    };
-  };
   auto or_fallback = [](State next) {
     return [next](Flag f, const Context& cx) {
       if (f == Flag::kSuccess) return next;
@@ -369,25 +360,25 @@ HandOverPlan PlanHandOver(std::shared_ptr<const scene::SceneModel> scene, const 
     };
   };
   StateMachine<State, Context> m(State::kDone, "done", State::kFailed, "failed");
-  m.AddState(State::kDecompose, "decomposition", OperatorKind::kObjectDecomposition, timed(RunDecompose),
+  m.AddState(State::kDecompose, "decomposition", OperatorKind::kObjectDecomposition, TimeLimited(RunDecompose),
              or_fallback(State::kDoubleGrasp));
-  m.AddState(State::kDoubleGrasp, "double_grasp", OperatorKind::kInteractiveGrasp, timed(RunDoubleGrasp),
+  m.AddState(State::kDoubleGrasp, "double_grasp", OperatorKind::kInteractiveGrasp, TimeLimited(RunDoubleGrasp),
              or_fallback(State::kExchange));
-  m.AddState(State::kExchange, "exchange_configurations", OperatorKind::kLoopGenerator, timed(RunExchange),
+  m.AddState(State::kExchange, "exchange_configurations", OperatorKind::kLoopGenerator, TimeLimited(RunExchange),
              {{Flag::kSuccess, State::kCompatibility}}, State::kFailed);
-  m.AddState(State::kCompatibility, "compatibility", OperatorKind::kCompatibility, timed(RunCompatibility),
+  m.AddState(State::kCompatibility, "compatibility", OperatorKind::kCompatibility, TimeLimited(RunCompatibility),
              {{Flag::kSuccess, State::kGiverReach}}, State::kFailed);
-  m.AddState(State::kGiverReach, "giver_transit", OperatorKind::kPathPlanner, timed(RunGiverReach),
+  m.AddState(State::kGiverReach, "giver_transit", OperatorKind::kPathPlanner, TimeLimited(RunGiverReach),
              {{Flag::kSuccess, State::kGiverTransfer}}, State::kFailed);
-  m.AddState(State::kGiverTransfer, "giver_transfer", OperatorKind::kPathPlanner, timed(RunGiverTransfer),
+  m.AddState(State::kGiverTransfer, "giver_transfer", OperatorKind::kPathPlanner, TimeLimited(RunGiverTransfer),
              after_motion(State::kReceiverReach));
-  m.AddState(State::kReceiverReach, "receiver_transit", OperatorKind::kPathPlanner, timed(RunReceiverReach),
+  m.AddState(State::kReceiverReach, "receiver_transit", OperatorKind::kPathPlanner, TimeLimited(RunReceiverReach),
              after_motion(State::kGiverRelease));
-  m.AddState(State::kGiverRelease, "giver_release", OperatorKind::kRelease, timed(RunGiverRelease),
+  m.AddState(State::kGiverRelease, "giver_release", OperatorKind::kRelease, TimeLimited(RunGiverRelease),
              after_motion(State::kDone));
-  m.AddState(State::kFallbackPlace, "fallback_placement", OperatorKind::kStablePlacements, timed(RunFallbackPlace),
+  m.AddState(State::kFallbackPlace, "fallback_placement", OperatorKind::kStablePlacements, TimeLimited(RunFallbackPlace),
              {{Flag::kSuccess, State::kFallbackPickPlace}}, State::kFailed);
-  m.AddState(State::kFallbackPickPlace, "fallback_pick_place", OperatorKind::kPathPlanner, timed(RunFallbackPickPlace),
+  m.AddState(State::kFallbackPickPlace, "fallback_pick_place", OperatorKind::kPathPlanner, TimeLimited(RunFallbackPickPlace),
              {{Flag::kSuccess, State::kDone}}, State::kFailed);
   const MachineResult run = m.Run(State::kDecompose, c, plan.trace, stop, 64);
   if (run.succeeded) {
@@ -400,9 +391,7 @@ HandOverPlan PlanHandOver(std::shared_ptr<const scene::SceneModel> scene, const 
       plan.final_support = -1;
     }
   } else {
-    const TraceEntry* f = plan.trace.LastFailure();
-    plan.status = f ? OperatorStatus{f->flag, fmt::format("{}: {}", f->state, f->reason)}
-                    : OperatorStatus{Flag::kNoSolution, "hand-over failed"};
+    plan.status = plan.trace.FailureStatus("hand-over failed");
     plan.motions.clear();
   }
   plan.planning_time = std::chrono::duration<double>(Clock::now() - t0).count();

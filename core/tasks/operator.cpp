@@ -55,6 +55,12 @@ const TraceEntry* Trace::LastFailure() const {
   return nullptr;
 }
 
+OperatorStatus Trace::FailureStatus(std::string_view otherwise) const {
+  const TraceEntry* f = LastFailure();
+  if (!f) return {Flag::kNoSolution, std::string(otherwise)};
+  return {f->flag, fmt::format("{}: {}", f->state, f->reason)};
+}
+
 std::string Trace::ToText() const {
   std::string out;
   for (const TraceEntry& e : entries_) {

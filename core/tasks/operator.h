@@ -66,6 +66,9 @@ class Trace {
   bool empty() const { return entries_.empty(); }
   /// The last entry whose flag is not kSuccess, or null.
   const TraceEntry* LastFailure() const;
+  /// The status of a failed run: the last failure's flag with "state: reason", or kNoSolution
+  /// with `otherwise` when no entry failed.
+  OperatorStatus FailureStatus(std::string_view otherwise) const;
   /// One line per entry: "state/operator: flag (12.3 ms) reason".
   std::string ToText() const;
 

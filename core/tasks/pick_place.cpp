@@ -330,29 +330,19 @@ PickPlacePlan PlanPickPlace(std::shared_ptr<const scene::SceneModel> scene, cons
   c.pick.X_WO = state.X_WO[static_cast<std::size_t>(object)];
   c.pick.support = FindRestingSupport(*scene, object, c.pick.X_WO);
 
-  // Every operator first checks the task's time limit.
-  auto timed = [](OperatorStatus (*action)(Context&)) {
-    return [action](Context& cx) -> OperatorStatus {
-      if (cx.expired()) {
-        return {Flag::kStopped, cx.stop.stop_requested() ? std::string(ToString(cx.stop.reason()))
-                                                         : std::string("time limit reached")};
-      }
-      return action(cx);
-    };
-  };
   StateMachine<State, Context> m(State::kDone, "done", State::kFailed, "failed");
-  m.AddState(State::kGraspSet, "grasp_set", OperatorKind::kGraspSet, timed(RunGraspSet), {{Flag::kSuccess, State::kPlacements}},
+  m.AddState(State::kGraspSet, "grasp_set", OperatorKind::kGraspSet, TimeLimited(RunGraspSet), {{Flag::kSuccess, State::kPlacements}},
              State::kFailed);
-  m.AddState(State::kPlacements, "placements", OperatorKind::kStablePlacements, timed(RunPlacements),
+  m.AddState(State::kPlacements, "placements", OperatorKind::kStablePlacements, TimeLimited(RunPlacements),
              {{Flag::kSuccess, State::kCompatibility}}, State::kFailed);
-  m.AddState(State::kCompatibility, "compatibility", OperatorKind::kCompatibility, timed(RunCompatibility),
+  m.AddState(State::kCompatibility, "compatibility", OperatorKind::kCompatibility, TimeLimited(RunCompatibility),
              [](Flag f, const Context& cx) {
                if (f == Flag::kSuccess) return State::kReach;
                if ((f == Flag::kUnreachable || f == Flag::kInCollision) && cx.options.allow_regrasp)
                  return State::kRegrasp;
                return State::kFailed;
              });
-  m.AddState(State::kRegrasp, "regrasp", OperatorKind::kRegrasp, timed(RunRegrasp), {{Flag::kSuccess, State::kReach}},
+  m.AddState(State::kRegrasp, "regrasp", OperatorKind::kRegrasp, TimeLimited(RunRegrasp), {{Flag::kSuccess, State::kReach}},
              State::kFailed);
   auto after_motion = [](State next) {
     return [next](Flag f, const Context& cx) {
@@ -361,9 +351,9 @@ PickPlacePlan PlanPickPlace(std::shared_ptr<const scene::SceneModel> scene, cons
       return RetryOrFail(const_cast<Context&>(cx));
     };
   };
-  m.AddState(State::kReach, "transit_to_grasp", OperatorKind::kPathPlanner, timed(RunReach), after_motion(State::kCarry));
-  m.AddState(State::kCarry, "transfer", OperatorKind::kPathPlanner, timed(RunCarry), after_motion(State::kRelease));
-  m.AddState(State::kRelease, "release", OperatorKind::kRelease, timed(RunRelease), [](Flag f, const Context& cx) {
+  m.AddState(State::kReach, "transit_to_grasp", OperatorKind::kPathPlanner, TimeLimited(RunReach), after_motion(State::kCarry));
+  m.AddState(State::kCarry, "transfer", OperatorKind::kPathPlanner, TimeLimited(RunCarry), after_motion(State::kRelease));
+  m.AddState(State::kRelease, "release", OperatorKind::kRelease, TimeLimited(RunRelease), [](Flag f, const Context& cx) {
     if (f == Flag::kStopped) return State::kFailed;
     if (f != Flag::kSuccess) return RetryOrFail(const_cast<Context&>(cx));
     if (cx.step + 1 < cx.plan.steps.size()) {
@@ -390,9 +380,7 @@ PickPlacePlan PlanPickPlace(std::shared_ptr<const scene::SceneModel> scene, cons
     for (const RegraspStep& s : plan.steps) transfers += s.move == RegraspMove::kTransfer;
     plan.intermediate_placements = transfers - 1;
   } else {
-    const TraceEntry* f = plan.trace.LastFailure();
-    plan.status = f ? OperatorStatus{f->flag, fmt::format("{}: {}", f->state, f->reason)}
-                    : OperatorStatus{Flag::kNoSolution, "pick-and-place failed"};
+    plan.status = plan.trace.FailureStatus("pick-and-place failed");
     plan.motions.clear();
   }
   plan.planning_time = std::chrono::duration<double>(Clock::now() - t0).count();

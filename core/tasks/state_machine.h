@@ -19,6 +19,20 @@
 
 namespace imap::tasks {
 
+/// A state action that first checks the task's time limit: `Context` has `bool expired()` (the
+/// caller's stop token or the task's deadline) and `StopToken stop`. Returns kStopped naming
+/// the stop reason ("cancelled", ...) or "time limit reached" instead of running `action`.
+template <typename Context>
+std::function<OperatorStatus(Context&)> TimeLimited(OperatorStatus (*action)(Context&)) {
+  return [action](Context& c) -> OperatorStatus {
+    if (c.expired()) {
+      return {Flag::kStopped,
+              c.stop.stop_requested() ? std::string(ToString(c.stop.reason())) : std::string("time limit reached")};
+    }
+    return action(c);
+  };
+}
+
 /// How a run ended.
 struct MachineResult {
   bool succeeded = false;   ///< reached the success state
