@@ -357,14 +357,18 @@ float SearchRadius(const ClosestContext& ctx, double d2) {
                         std::numeric_limits<float>::infinity());
 }
 
+/// Closest point to p on face f of mesh (exact, in double).
+Vector3d ClosestOnFace(const Mesh& mesh, int f, const Vector3d& p) {
+  return ClosestPointOnTriangle(p, mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2));
+}
+
 /// Exact point–triangle distance in double; shrinks the query sphere to the
 /// best distance plus a float-rounding margin, so pruning never loses the answer.
 bool ClosestCallback(RTCPointQueryFunctionArguments* args) {
   auto* ctx = static_cast<ClosestContext*>(args->userPtr);
   const Mesh& mesh = ctx->model->mesh;
   const int f = static_cast<int>(args->primID);
-  const Vector3d q = ClosestPointOnTriangle(ctx->p, mesh.corner(f, 0), mesh.corner(f, 1),
-                                            mesh.corner(f, 2));
+  const Vector3d q = ClosestOnFace(mesh, f, ctx->p);
   const double d2 = (q - ctx->p).squaredNorm();
   if (d2 < ctx->best_d2 || (d2 == ctx->best_d2 && f < ctx->best_face)) {
     ctx->best_d2 = d2;
@@ -395,8 +399,7 @@ bool WithinCallback(RTCPointQueryFunctionArguments* args) {
   if (ctx->found) return false;
   const Mesh& mesh = ctx->model->mesh;
   const int f = static_cast<int>(args->primID);
-  const Vector3d q = ClosestPointOnTriangle(ctx->p, mesh.corner(f, 0), mesh.corner(f, 1),
-                                            mesh.corner(f, 2));
+  const Vector3d q = ClosestOnFace(mesh, f, ctx->p);
   if (std::sqrt((q - ctx->p).squaredNorm()) <= ctx->radius) {
     ctx->found = true;
     args->query->radius = 0.0f;
@@ -418,8 +421,7 @@ bool NearCallback(RTCPointQueryFunctionArguments* args) {
   auto* ctx = static_cast<NearContext*>(args->userPtr);
   const Mesh& mesh = ctx->model->mesh;
   const int f = static_cast<int>(args->primID);
-  const Vector3d q = ClosestPointOnTriangle(ctx->p, mesh.corner(f, 0), mesh.corner(f, 1),
-                                            mesh.corner(f, 2));
+  const Vector3d q = ClosestOnFace(mesh, f, ctx->p);
   if (std::sqrt((q - ctx->p).squaredNorm()) <= ctx->radius) ctx->faces->push_back(f);
   return false;
 }
@@ -688,7 +690,7 @@ bool RayCaster::IsWithinDistance(const Vector3d& p, double radius, std::span<con
   for (const int f : faces) {
     IMAP_CHECK_ARG(f >= 0 && f < num_faces,
                    fmt::format("IsWithinDistance: face {} out of range [0, {})", f, num_faces));
-    const Vector3d q = ClosestPointOnTriangle(p, mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2));
+    const Vector3d q = ClosestOnFace(mesh, f, p);
     if (std::sqrt((q - p).squaredNorm()) <= radius) return true;
   }
   return false;
@@ -705,7 +707,7 @@ bool RayCaster::IsWithinDistancePruning(const Vector3d& p, double radius, double
     const int f = faces[i];
     IMAP_CHECK_ARG(f >= 0 && f < num_faces,
                    fmt::format("IsWithinDistancePruning: face {} out of range [0, {})", f, num_faces));
-    const Vector3d q = ClosestPointOnTriangle(p, mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2));
+    const Vector3d q = ClosestOnFace(mesh, f, p);
     const double d = std::sqrt((q - p).squaredNorm());
     if (d <= radius) {
       // Keep the unexamined tail, and this face first: the next query point is

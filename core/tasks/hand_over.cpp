@@ -253,11 +253,7 @@ OperatorStatus RunFallbackPlace(Context& c) {
   const Vector2d base = BaseXy(*c.scene, c.start, c.receiver);
   const geometry::Mesh& mesh = *c.scene->objects()[static_cast<std::size_t>(c.object)].mesh;
   const std::vector<RestingPose> poses = CalcRestingPoses(mesh);
-  const Isometry3d& X_WO = c.start.X_WO[static_cast<std::size_t>(c.object)];
-  const Eigen::Vector3d down_O = X_WO.linear().transpose() * -Eigen::Vector3d::UnitZ();
-  int current = -1;
-  for (std::size_t i = 0; i < poses.size(); ++i)
-    if ((poses[i].n_O - down_O).norm() < 1e-3) current = static_cast<int>(i);
+  const int current = FindRestingPose(poses, c.start.X_WO[static_cast<std::size_t>(c.object)]);
   scene::CollisionData cd(*c.scene);
   std::vector<Placement> candidates;
   for (std::size_t s = 0; s < c.scene->supports().size() && !poses.empty(); ++s) {

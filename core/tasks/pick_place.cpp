@@ -116,14 +116,6 @@ OperatorStatus RunGraspSet(Context& c) {
   return {};
 }
 
-/// Index of the resting pose `X_WO` shows (its down face), -1 when none matches.
-int CurrentResting(const std::vector<RestingPose>& poses, const Isometry3d& X_WO) {
-  const Eigen::Vector3d down_O = X_WO.linear().transpose() * -Eigen::Vector3d::UnitZ();
-  for (std::size_t i = 0; i < poses.size(); ++i)
-    if ((poses[i].n_O - down_O).norm() < 1e-3) return static_cast<int>(i);
-  return -1;
-}
-
 OperatorStatus RunPlacements(Context& c) {
   const PlaceTarget& t = c.target;
   if (t.kind == PlaceTarget::Kind::kPose) {
@@ -143,7 +135,7 @@ OperatorStatus RunPlacements(Context& c) {
   po.seed = Rng::Derive(c.options.seed, 2);
   po.region_W = t.region_W;
   // The way the object rests now first (a glass stays upright), then any stable way.
-  const int current = CurrentResting(poses, c.pick.X_WO);
+  const int current = FindRestingPose(poses, c.pick.X_WO);
   PlacementResult r;
   if (current >= 0) {
     po.resting = {current};
@@ -259,15 +251,16 @@ OperatorStatus RunCarry(Context& c) {
   const RegraspStep& from = c.plan.steps[c.step];
   const RegraspStep& to = c.plan.steps[c.step + 1];
   const HeldGrasp& g = c.grasp_of(c.step);
-  VectorXd q_lift, q_above;
+  VectorXd q_lift;
   OperatorStatus st = c.motions.Lift(c.world, c.q, g, c.object, from.support, c.plan.motions, &q_lift);
   if (!st.ok()) return st;
-  if (!c.motions.CalcAbove(to.q, q_above))
+  std::vector<VectorXd> lowering;
+  if (!c.motions.CalcLowering(to.q, lowering))
     return {Flag::kUnreachable, "lower: no arm IK solution above the destination"};
-  st = c.motions.Transfer(c.world, q_lift, q_above, g, c.object, c.plan.motions);
+  st = c.motions.Transfer(c.world, q_lift, lowering.front(), g, c.object, c.plan.motions);
   if (!st.ok()) return st;
   c.world.X_WO[static_cast<std::size_t>(c.object)] = to.X_WO;
-  st = c.motions.Lower(c.world, q_above, to.q, g, c.object, to.support, c.plan.motions);
+  st = c.motions.Lower(c.world, std::move(lowering), g, c.object, to.support, c.plan.motions);
   if (!st.ok()) return st;
   c.q = to.q;
   ++c.step;

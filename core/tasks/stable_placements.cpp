@@ -134,6 +134,13 @@ std::vector<RestingPose> CalcRestingPoses(const geometry::Mesh& mesh_O, const Re
   return CalcRestingPoses(mesh_O, mp.center_of_mass, options);
 }
 
+int FindRestingPose(const std::vector<RestingPose>& poses, const Eigen::Isometry3d& X_WO) {
+  const Eigen::Vector3d down_O = X_WO.linear().transpose() * -Eigen::Vector3d::UnitZ();
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    if ((poses[i].n_O - down_O).norm() < 1e-3) return static_cast<int>(i);
+  return -1;
+}
+
 Isometry3d CalcPlacementPose(const RestingPose& pose, const scene::Support& support, double x, double y, double yaw) {
   Isometry3d X_WO = Isometry3d::Identity();
   X_WO.linear() = Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix() * pose.R_SO;

@@ -51,6 +51,10 @@ std::vector<RestingPose> CalcRestingPoses(const geometry::Mesh& mesh_O, const Ei
 /// As above with the COM of the uniform-density solid (geometry::CalcMassProperties).
 std::vector<RestingPose> CalcRestingPoses(const geometry::Mesh& mesh_O, const RestingPoseOptions& options = {});
 
+/// Index of the resting pose that `X_WO` shows (the one whose face points down), -1 when none
+/// does (within 1e-3 in the face normal).
+int FindRestingPose(const std::vector<RestingPose>& poses, const Eigen::Isometry3d& X_WO);
+
 /// Pose of O in W for `pose` on `support` with O's origin above (x, y) [m] and yaw [rad] about +z.
 Eigen::Isometry3d CalcPlacementPose(const RestingPose& pose, const scene::Support& support, double x, double y,
                                     double yaw);

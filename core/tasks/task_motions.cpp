@@ -57,14 +57,25 @@ scene::SceneState WithoutObject(const scene::SceneModel& scene, const scene::Sce
   return s;
 }
 
+/// The model of scene robot `robot`; throws imap::InvalidArgument for a null scene or a bad index.
+const robot::RobotModel& CheckedModel(const std::shared_ptr<const scene::SceneModel>& scene, int robot) {
+  IMAP_CHECK_ARG(scene != nullptr, "MotionPlanner: scene is null");
+  IMAP_CHECK_ARG(robot >= 0 && robot < static_cast<int>(scene->robots().size()),
+                 fmt::format("MotionPlanner: robot index {} out of range [0, {})", robot, scene->robots().size()));
+  return scene->robots()[static_cast<std::size_t>(robot)].model();
+}
+
 }  // namespace
 
 MotionPlanner::MotionPlanner(std::shared_ptr<const scene::SceneModel> scene, int robot, const MotionOptions& options,
                              std::chrono::steady_clock::time_point deadline, StopToken stop)
-    : scene_(std::move(scene)), robot_(robot), options_(options), deadline_(deadline), stop_(std::move(stop)) {
-  IMAP_CHECK_ARG(scene_ != nullptr, "MotionPlanner: scene is null");
-  IMAP_CHECK_ARG(robot_ >= 0 && robot_ < static_cast<int>(scene_->robots().size()),
-                 fmt::format("MotionPlanner: robot index {} out of range [0, {})", robot_, scene_->robots().size()));
+    : scene_(std::move(scene)),
+      robot_(robot),
+      options_(options),
+      deadline_(deadline),
+      stop_(std::move(stop)),
+      chain_(robot::MakeArmChain(CheckedModel(scene_, robot_))),
+      kinematics_(CheckedModel(scene_, robot_)) {
   IMAP_CHECK_ARG(options_.resolution > 0.0, "MotionOptions.resolution must be > 0 m");
   IMAP_CHECK_ARG(options_.approach_distance >= 0.0, "MotionOptions.approach_distance must be >= 0 m");
   IMAP_CHECK_ARG(options_.lift_height > 0.0, "MotionOptions.lift_height must be > 0 m");
@@ -95,8 +106,7 @@ planning::PathRequest MotionPlanner::MakeRequest(const scene::SceneState& world)
 bool MotionPlanner::ToolLine(const VectorXd& q0, const Vector3d& offset_W, int steps, std::vector<VectorXd>& line) {
   const scene::RobotInstance& ri = scene_->robots()[static_cast<std::size_t>(robot_)];
   const robot::RobotModel& model = ri.model();
-  const robot::IkChain chain = robot::MakeArmChain(model);
-  robot::RobotData data(model);
+  robot::RobotData& data = kinematics_;
   robot::CalcForwardKinematics(model, q0, data, ri.X_WM);
   const Isometry3d X_WT0 = robot::CalcToolPose(model, data);
   line.assign(1, q0);
@@ -107,7 +117,7 @@ bool MotionPlanner::ToolLine(const VectorXd& q0, const Vector3d& offset_W, int s
     Isometry3d X = X_WT0;
     X.translation() += offset_W * (static_cast<double>(k) / steps);
     VectorXd q = line.back();
-    const robot::NumericIkResult res = robot::SolveIkNumeric(model, chain, X, q, data, rng, ik, ri.X_WM);
+    const robot::NumericIkResult res = robot::SolveIkNumeric(model, chain_, X, q, data, rng, ik, ri.X_WM);
     if (!res.solved || !model.WithinLimits(q, 1e-9)) return false;
     line.push_back(std::move(q));
   }
@@ -246,6 +256,19 @@ OperatorStatus MotionPlanner::Reach(const scene::SceneState& world, const Vector
   return {};
 }
 
+void MotionPlanner::AddHeldMotion(MotionKind kind, std::vector<VectorXd> line, const HeldGrasp& grasp, int object,
+                                  int support, std::vector<Motion>& out) const {
+  Motion m;
+  m.kind = kind;
+  m.robot = robot_;
+  m.object = object;
+  m.grasp = grasp.id;
+  m.support = support;
+  m.length = Length(line, false);
+  m.waypoints = std::move(line);
+  out.push_back(std::move(m));
+}
+
 OperatorStatus MotionPlanner::Lift(const scene::SceneState& world, const VectorXd& q_grasp, const HeldGrasp& grasp,
                                    int object, int support, std::vector<Motion>& out, VectorXd* q_lifted) {
   std::vector<VectorXd> line;
@@ -253,44 +276,22 @@ OperatorStatus MotionPlanner::Lift(const scene::SceneState& world, const VectorX
     return {Flag::kUnreachable, fmt::format("lift: no arm IK solution {} m above the grasp", options_.lift_height)};
   const std::string why = CheckHeldLine(world, line, grasp, object, support);
   if (!why.empty()) return {Flag::kInCollision, "lift: " + why};
-  Motion m;
-  m.kind = MotionKind::kLift;
-  m.robot = robot_;
-  m.object = object;
-  m.grasp = grasp.id;
-  m.support = support;
-  m.length = Length(line, false);
-  m.waypoints = std::move(line);
-  *q_lifted = m.waypoints.back();
-  out.push_back(std::move(m));
+  *q_lifted = line.back();
+  AddHeldMotion(MotionKind::kLift, std::move(line), grasp, object, support, out);
   return {};
 }
 
-bool MotionPlanner::CalcAbove(const VectorXd& q_place, VectorXd& q_above) {
-  std::vector<VectorXd> line;
-  if (!ToolLine(q_place, Vector3d(0, 0, options_.lift_height), options_.lift_steps, line)) return false;
-  q_above = line.back();
+bool MotionPlanner::CalcLowering(const VectorXd& q_place, std::vector<VectorXd>& lowering) {
+  if (!ToolLine(q_place, Vector3d(0, 0, options_.lift_height), options_.lift_steps, lowering)) return false;
+  std::reverse(lowering.begin(), lowering.end());
   return true;
 }
 
-OperatorStatus MotionPlanner::Lower(const scene::SceneState& world, const VectorXd& q_above, const VectorXd& q_place,
+OperatorStatus MotionPlanner::Lower(const scene::SceneState& world, std::vector<VectorXd> lowering,
                                     const HeldGrasp& grasp, int object, int support, std::vector<Motion>& out) {
-  std::vector<VectorXd> line;
-  if (!ToolLine(q_place, Vector3d(0, 0, options_.lift_height), options_.lift_steps, line))
-    return {Flag::kUnreachable, fmt::format("lower: no arm IK solution {} m above the place", options_.lift_height)};
-  if (line.back() != q_above) return {Flag::kInvalidInput, "lower: q_above is not the configuration above the place"};
-  std::reverse(line.begin(), line.end());
-  const std::string why = CheckHeldLine(world, line, grasp, object, support);
+  const std::string why = CheckHeldLine(world, lowering, grasp, object, support);
   if (!why.empty()) return {Flag::kInCollision, "lower: " + why};
-  Motion m;
-  m.kind = MotionKind::kLower;
-  m.robot = robot_;
-  m.object = object;
-  m.grasp = grasp.id;
-  m.support = support;
-  m.length = Length(line, false);
-  m.waypoints = std::move(line);
-  out.push_back(std::move(m));
+  AddHeldMotion(MotionKind::kLower, std::move(lowering), grasp, object, support, out);
   return {};
 }
 

@@ -28,6 +28,8 @@
 
 #include "core/common/stop_token.h"
 #include "core/planning/motion_planner.h"
+#include "core/robot/ik_numeric.h"
+#include "core/robot/kinematics.h"
 #include "core/scene/scene_model.h"
 #include "core/tasks/holding.h"
 #include "core/tasks/operator.h"
@@ -95,13 +97,14 @@ class MotionPlanner {
   OperatorStatus Lift(const scene::SceneState& world, const Eigen::VectorXd& q_grasp, const HeldGrasp& grasp,
                       int object, int support, std::vector<Motion>& out, Eigen::VectorXd* q_lifted);
 
-  /// The configuration lift_height above q_place (the object held, base fixed), for the
-  /// transfer's goal; the kLower motion is then Lower(). False when IK fails.
-  bool CalcAbove(const Eigen::VectorXd& q_place, Eigen::VectorXd& q_above);
+  /// The straight vertical line from lift_height above q_place (the object held, base fixed)
+  /// down to q_place: `lowering.front()` is the transfer's goal, then Lower() checks and adds
+  /// it. False when IK fails.
+  bool CalcLowering(const Eigen::VectorXd& q_place, std::vector<Eigen::VectorXd>& lowering);
 
-  /// Straight down from q_above (CalcAbove) to q_place, the object reaching `support`.
-  OperatorStatus Lower(const scene::SceneState& world, const Eigen::VectorXd& q_above, const Eigen::VectorXd& q_place,
-                       const HeldGrasp& grasp, int object, int support, std::vector<Motion>& out);
+  /// The kLower motion along `lowering` (CalcLowering), the object reaching `support`.
+  OperatorStatus Lower(const scene::SceneState& world, std::vector<Eigen::VectorXd> lowering, const HeldGrasp& grasp,
+                       int object, int support, std::vector<Motion>& out);
 
   /// Transfer from q_a to q_b holding `object` with `grasp` (not attached in `world`; attached
   /// here): a kTransfer motion.
@@ -130,6 +133,9 @@ class MotionPlanner {
   std::string CheckFreeLine(const scene::SceneState& world, const std::vector<Eigen::VectorXd>& line, int object,
                             bool plan_hand);
   planning::PathRequest MakeRequest(const scene::SceneState& world) const;
+  /// Appends a held motion (kLift, kLower) along `line`.
+  void AddHeldMotion(MotionKind kind, std::vector<Eigen::VectorXd> line, const HeldGrasp& grasp, int object,
+                     int support, std::vector<Motion>& out) const;
   double Length(const std::vector<Eigen::VectorXd>& line, bool plan_hand) const;
 
   std::shared_ptr<const scene::SceneModel> scene_;
@@ -138,6 +144,8 @@ class MotionPlanner {
   std::chrono::steady_clock::time_point deadline_;
   StopToken stop_;
   std::uint64_t calls_ = 0;  ///< derives each call's seed
+  robot::IkChain chain_;     ///< the arm's chain for the straight tool lines
+  robot::RobotData kinematics_;  ///< FK scratch of the tool lines
 };
 
 }  // namespace imap::tasks
