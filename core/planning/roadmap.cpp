@@ -110,6 +110,37 @@ std::uint64_t HashQueryWorld(const RobotValidity& v, int robot) {
   return h.value();
 }
 
+/// A sphere bounding collision shape `s` in its link's frame: centre and radius [m].
+std::pair<Eigen::Vector3d, double> ShapeSphere(const robot::CollisionShape& s) {
+  switch (s.type) {
+    case robot::ShapeType::kBox: return {s.X_LG.translation(), 0.5 * s.size.norm()};
+    case robot::ShapeType::kCylinder: return {s.X_LG.translation(), std::hypot(s.size[0], 0.5 * s.size[1])};
+    case robot::ShapeType::kSphere: return {s.X_LG.translation(), s.size[0]};
+    case robot::ShapeType::kMesh: break;
+  }
+  if (!s.mesh || s.mesh->vertices.empty()) return {s.X_LG.translation(), 0.0};
+  Eigen::AlignedBox3d box;
+  for (const Eigen::Vector3d& v : s.mesh->vertices) box.extend(v);
+  const Eigen::Vector3d c = box.center();
+  double r = 0.0;
+  for (const Eigen::Vector3d& v : s.mesh->vertices) r = std::max(r, (v - c).norm());
+  return {s.X_LG * c, r};
+}
+
+/// The world box of every link with collision shapes of a robot at its FK `X_WL` (spheres).
+void ExtendLinkBoxes(const robot::RobotModel& model, const std::vector<Eigen::Isometry3d>& X_WL,
+                     std::vector<Eigen::AlignedBox3d>& out) {
+  for (int l = 0; l < model.num_links(); ++l) {
+    Eigen::AlignedBox3d box;
+    for (const robot::CollisionShape& shape : model.links()[static_cast<std::size_t>(l)].collisions) {
+      const auto [c, r] = ShapeSphere(shape);
+      const Eigen::Vector3d p = X_WL[static_cast<std::size_t>(l)] * c;
+      box.extend(Eigen::AlignedBox3d(p.array() - r, p.array() + r));
+    }
+    if (!box.isEmpty()) out.push_back(box);
+  }
+}
+
 }  // namespace
 
 Roadmap::Roadmap(std::shared_ptr<const scene::SceneModel> scene, int robot, const RoadmapOptions& options)
@@ -128,6 +159,14 @@ Roadmap::Roadmap(std::shared_ptr<const scene::SceneModel> scene, int robot, cons
     robot_radius_.push_back(CalcRobotRadius(other.model()));
     shape_radii_.push_back(CalcShapeRadii(other.model()));
   }
+  std::vector<int> slot(static_cast<std::size_t>(ri.model().num_links()), -1);
+  for (int l = 0; l < ri.model().num_links(); ++l) {
+    for (const robot::CollisionShape& shape : ri.model().links()[static_cast<std::size_t>(l)].collisions) {
+      if (slot[static_cast<std::size_t>(l)] < 0) slot[static_cast<std::size_t>(l)] = 1 + sweep_links_++;
+      const auto [c, r] = ShapeSphere(shape);
+      sweep_shapes_.push_back({l, slot[static_cast<std::size_t>(l)], c, r});
+    }
+  }
   for (const scene::Body& body : scene_->objects())
     object_radius_.push_back(body.mesh ? CalcMeshRadius(body.mesh.get()) : std::numeric_limits<double>::infinity());
   Fnv1a h;
@@ -142,6 +181,8 @@ Roadmap::~Roadmap() = default;
 GrowStats Roadmap::Build(const StopToken& stop, const ProgressCallback& progress) {
   std::unique_lock lock(mutex_);
   graph_->Clear();
+  edge_sweeps_.clear();
+  node_sweeps_.clear();
   memo_.clear();
   memo_signature_ = 0;
   added_nodes_ = 0;
@@ -171,6 +212,8 @@ void Roadmap::ReplaceGraph(std::unique_ptr<RoadmapGraph> graph) {
   IMAP_DEMAND(graph && &graph->space() == space_.get());
   std::unique_lock lock(mutex_);
   graph_ = std::move(graph);
+  edge_sweeps_.clear();
+  node_sweeps_.clear();
   memo_.clear();
   memo_signature_ = 0;
 }
@@ -218,6 +261,58 @@ void Roadmap::AddPath(const og::PathGeometric& path, const RobotValidity* world)
       }
     }
   }
+}
+
+void Roadmap::ComputeSweep(const ob::State* a, const ob::State* b, Sweep& out) const {
+  const scene::RobotInstance& ri = scene_->robots()[static_cast<std::size_t>(robot_)];
+  const int n = a == b ? 0 : static_validity_->CalcSteps(a, b, options_.resolution);
+  const int chunks = std::max(1, (n + kSweepChunk - 1) / kSweepChunk);
+  const std::size_t per_chunk = static_cast<std::size_t>(1 + sweep_links_);
+  out.boxes.assign(static_cast<std::size_t>(chunks) * per_chunk, Eigen::AlignedBox3d());
+  out.t.resize(static_cast<std::size_t>(chunks) + 1);
+  for (int c = 0; c <= chunks; ++c) out.t[static_cast<std::size_t>(c)] = n == 0 ? 0.0 : std::min(1.0, static_cast<double>(c * kSweepChunk) / n);
+  out.t.back() = n == 0 ? 0.0 : 1.0;
+  ob::State* s = space_->space()->allocState();
+  Eigen::VectorXd q = space_->q_template();
+  robot::RobotData data(ri.model());
+  for (int i = 0; i <= n; ++i) {
+    const double t = n == 0 ? 0.0 : static_cast<double>(i) / n;
+    space_->space()->interpolate(a, b, t, s);
+    space_->FromState(s, q);
+    robot::CalcForwardKinematics(ri.model(), q, data, ri.X_WM);
+    // State i belongs to chunk i / K and, on a boundary, to the chunk before too.
+    const int c1 = std::min(i / kSweepChunk, chunks - 1);
+    const int c0 = i % kSweepChunk == 0 && i > 0 ? c1 - 1 : c1;
+    for (const SweepShape& sh : sweep_shapes_) {
+      const Eigen::Vector3d p = data.X_WL[static_cast<std::size_t>(sh.link)] * sh.c_L;
+      const Eigen::AlignedBox3d box(p.array() - sh.r, p.array() + sh.r);
+      for (int c = c0; c <= c1; ++c) {
+        out.boxes[static_cast<std::size_t>(c) * per_chunk].extend(box);
+        out.boxes[static_cast<std::size_t>(c) * per_chunk + static_cast<std::size_t>(sh.slot)].extend(box);
+      }
+    }
+  }
+  space_->space()->freeState(s);
+  // Between two checked states no robot point moves more than the resolution (validity.h).
+  for (Eigen::AlignedBox3d& box : out.boxes) {
+    if (box.isEmpty()) continue;
+    box.min().array() -= options_.resolution;
+    box.max().array() += options_.resolution;
+  }
+}
+
+const Roadmap::Sweep& Roadmap::EdgeSweep(int e) {
+  if (edge_sweeps_.size() < static_cast<std::size_t>(graph_->num_edges())) edge_sweeps_.resize(static_cast<std::size_t>(graph_->num_edges()));
+  Sweep& sw = edge_sweeps_[static_cast<std::size_t>(e)];
+  if (sw.boxes.empty()) ComputeSweep(graph_->state(graph_->edge(e).a), graph_->state(graph_->edge(e).b), sw);
+  return sw;
+}
+
+const Roadmap::Sweep& Roadmap::NodeSweep(int v) {
+  if (node_sweeps_.size() < static_cast<std::size_t>(graph_->num_nodes())) node_sweeps_.resize(static_cast<std::size_t>(graph_->num_nodes()));
+  Sweep& sw = node_sweeps_[static_cast<std::size_t>(v)];
+  if (sw.boxes.empty()) ComputeSweep(graph_->state(v), graph_->state(v), sw);
+  return sw;
 }
 
 RoadmapStats Roadmap::stats() const {
@@ -288,6 +383,46 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
                                                       : Eigen::Vector2d(other_data.X_WL[0].translation().head<2>());
     dynamic.push_back({c, std::min(robot_radius_[k], extent.horizontal_radius)});
   }
+  // The same, as 3-D boxes for the swept link boxes (Sweep): objects' mesh boxes, other robots'
+  // link boxes, with the cylinders' 1 cm margin.
+  std::vector<Eigen::AlignedBox3d> dynamic_boxes;
+  for (std::size_t o = 0; o < scene_->objects().size(); ++o) {
+    const bool attached = std::any_of(world.attachments.begin(), world.attachments.end(),
+                                      [o](const scene::Attachment& at) { return at.object == static_cast<int>(o); });
+    if (attached) continue;
+    const scene::Body& body = scene_->objects()[o];
+    Eigen::AlignedBox3d box;
+    if (body.mesh) {
+      for (const Eigen::Vector3d& v : body.mesh->vertices) box.extend(world.X_WO[o] * v);
+    } else {
+      box = Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity()),
+                                Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()));
+    }
+    dynamic_boxes.push_back(box);
+  }
+  for (std::size_t k = 0; k < scene_->robots().size(); ++k) {
+    if (static_cast<int>(k) == robot_) continue;
+    const scene::RobotInstance& other = scene_->robots()[k];
+    robot::RobotData other_data(other.model());
+    robot::CalcForwardKinematics(other.model(), world.q[k], other_data, other.X_WM);
+    ExtendLinkBoxes(other.model(), other_data.X_WL, dynamic_boxes);
+  }
+  for (Eigen::AlignedBox3d& box : dynamic_boxes) {
+    box.min().array() -= 0.01;
+    box.max().array() += 0.01;
+  }
+  const std::size_t per_chunk = static_cast<std::size_t>(1 + sweep_links_);
+  // True when chunk c of `sw` is clear of every dynamic box (whole robot first, then per link).
+  auto chunk_clear = [&](const Sweep& sw, std::size_t c) {
+    const Eigen::AlignedBox3d* boxes = sw.boxes.data() + c * per_chunk;
+    for (const Eigen::AlignedBox3d& d : dynamic_boxes) {
+      if (!boxes[0].intersects(d)) continue;
+      for (std::size_t l = 1; l < per_chunk; ++l)
+        if (!boxes[l].isEmpty() && boxes[l].intersects(d)) return false;
+    }
+    return true;
+  };
+
   const scene::RobotInstance& self = scene_->robots()[static_cast<std::size_t>(robot_)];
   const bool base_planned = !space_->kinds().empty() && space_->kinds()[0] == EntryKind::kBaseX;
   const int first_joint = base_planned ? 3 : 0;
@@ -349,10 +484,29 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   const scene::CollisionFilter dyn = DynamicFilter();
   auto node_ok = [&](int a) {
     if (const int v = verdict(a, a); v != 0) return v == 1;
-    const bool ok = a < mark_nodes && same_robot ? far_from_dynamic(a, a) || validity.IsValidWith(g.state(a), dyn)
+    const bool ok = a < mark_nodes && same_robot ? far_from_dynamic(a, a) || chunk_clear(NodeSweep(a), 0) ||
+                                                       validity.IsValidWith(g.state(a), dyn)
                                                  : validity.IsValid(g.state(a));
     memo_[key(a, a)] = ok ? 1 : 2;
     return ok;
+  };
+  // A roadmap edge against what the static roadmap did not see: the chunks of its sweep that
+  // meet a dynamic box are checked (dynamic filter, at the resolution), the others are clear.
+  // A chunk's first state is the edge's first node (checked by node_ok) or the last state of
+  // the chunk before (clear, or checked with it).
+  ob::State* chunk_a = space->allocState();
+  ob::State* chunk_b = space->allocState();
+  auto dynamic_edge_ok = [&](int a, int b) {
+    const int e = g.FindEdge(a, b);
+    const Sweep& sw = EdgeSweep(e);
+    const RoadmapGraph::Edge& edge = g.edge(e);
+    for (std::size_t c = 0; c + 1 < sw.t.size(); ++c) {
+      if (chunk_clear(sw, c)) continue;
+      space->interpolate(g.state(edge.a), g.state(edge.b), sw.t[c], chunk_a);
+      space->interpolate(g.state(edge.a), g.state(edge.b), sw.t[c + 1], chunk_b);
+      if (!validity.CheckMotionWith(chunk_a, chunk_b, dyn)) return false;
+    }
+    return true;
   };
   // Verdict of the local path a -> b in this world (memoised). Node states are checked too,
   // so a verdict does not depend on the direction it was first asked in.
@@ -362,7 +516,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     bool ok = node_ok(a) && node_ok(b);
     if (ok && static_edge(a, b)) {
       // Statically valid: nothing dynamic within reach, or a check against it alone.
-      ok = far_from_dynamic(a, b) || validity.CheckMotionWith(g.state(a), g.state(b), dyn);
+      ok = far_from_dynamic(a, b) || dynamic_edge_ok(a, b);
     } else if (ok) {
       ok = validity.CheckMotion(g.state(a), g.state(b));
     }
@@ -434,8 +588,9 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     factor[static_cast<std::size_t>(e)] = kUncheckedCostFactor * std::max(1.0, edge.length > 0.0 ? bound / edge.length : 1.0);
   }
   std::vector<std::pair<double, std::size_t>> order;
+  std::vector<double> heuristic(static_cast<std::size_t>(g.num_nodes()), -1.0);  // distances to t
   while (nodes.empty() && !stop.stop_requested()) {
-    std::vector<int> candidate = FindGraphPath(g, s, t, &blocked, &factor);
+    std::vector<int> candidate = FindGraphPath(g, s, t, &blocked, &factor, &heuristic);
     if (candidate.empty()) break;
     // The path's nodes first (one check each at most): a node in collision blocks all its edges.
     bool nodes_valid = true;
@@ -523,6 +678,11 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     for (const auto& [a, b] : valid) g.AddEdge(a, b);
     added_nodes_ += g.num_nodes() - mark_nodes;
   }
+  space->freeState(chunk_a);
+  space->freeState(chunk_b);
+  // Sweeps of the edges (and, without keep, nodes) renumbered or removed above.
+  edge_sweeps_.resize(std::min(edge_sweeps_.size(), static_cast<std::size_t>(mark_edges)));
+  node_sweeps_.resize(std::min(node_sweeps_.size(), static_cast<std::size_t>(g.num_nodes())));
   revalidated_ += out.revalidated_edges;
   invalidated_ += out.invalidated_edges;
   return out;

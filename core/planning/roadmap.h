@@ -159,6 +159,31 @@ class Roadmap {
   long revalidated_ = 0;
   long invalidated_ = 0;
   int added_nodes_ = 0;
+  // Swept link boxes for the dynamic pre-test of roadmap nodes and edges (static: they depend
+  // on the graph only, so they outlive worlds; computed lazily, guarded by mutex_). An edge's
+  // local path, discretised as the static check did (CalcSteps at the resolution), is cut
+  // into chunks of kSweepChunk intervals; per chunk: the whole robot's box, then one box per
+  // link with collision shapes, each the union over the chunk's states of the shapes' bounding
+  // spheres (FCL's AABB centre and radius) inflated by the resolution, so that they contain
+  // the robot's continuous motion. A node has the boxes of its single state.
+  static constexpr int kSweepChunk = 8;
+  struct SweepShape {
+    int link = 0;             // link index in the model
+    int slot = 0;             // box index within a chunk (1 + link slot; 0 is the whole robot)
+    Eigen::Vector3d c_L;      // sphere centre in the link frame
+    double r = 0.0;           // sphere radius [m]
+  };
+  struct Sweep {
+    std::vector<Eigen::AlignedBox3d> boxes;  // chunks x (1 + sweep_links_)
+    std::vector<double> t;                   // chunk c spans [t[c], t[c + 1]] of the local path
+  };
+  void ComputeSweep(const ompl::base::State* a, const ompl::base::State* b, Sweep& out) const;
+  const Sweep& EdgeSweep(int e);
+  const Sweep& NodeSweep(int v);
+  std::vector<SweepShape> sweep_shapes_;
+  int sweep_links_ = 0;
+  std::vector<Sweep> edge_sweeps_;  // per edge (empty boxes: not computed yet)
+  std::vector<Sweep> node_sweeps_;  // per node
   // Bounds for the far-from-everything test of a re-validated edge [m].
   std::vector<double> robot_radius_;   // per scene robot, about its root origin
   std::vector<std::vector<double>> shape_radii_;  // per scene robot, CalcShapeRadii

@@ -274,18 +274,25 @@ GrowStats DensifyRoadmap(RoadmapGraph& graph, const RobotValidity& validity, ob:
 }
 
 std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked,
-                               const std::vector<double>* cost_factor) {
+                               const std::vector<double>* cost_factor, std::vector<double>* heuristic) {
   const int n = graph.num_nodes();
   IMAP_DEMAND(from >= 0 && from < n && to >= 0 && to < n);
+  IMAP_DEMAND(heuristic == nullptr || static_cast<int>(heuristic->size()) == n);
   if (graph.Component(from) != graph.Component(to)) return {};
   const ob::StateSpacePtr& space = graph.space().space();
+  auto h = [&](int v) {
+    if (heuristic == nullptr) return space->distance(graph.state(v), graph.state(to));
+    double& x = (*heuristic)[static_cast<std::size_t>(v)];
+    if (x < 0.0) x = space->distance(graph.state(v), graph.state(to));
+    return x;
+  };
   std::vector<double> g(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
   std::vector<int> prev(static_cast<std::size_t>(n), -1);
   std::vector<char> closed(static_cast<std::size_t>(n), 0);
   using Item = std::pair<double, int>;  // (f = g + h, node)
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
   g[static_cast<std::size_t>(from)] = 0.0;
-  open.emplace(space->distance(graph.state(from), graph.state(to)), from);
+  open.emplace(h(from), from);
   while (!open.empty()) {
     const int u = open.top().second;
     open.pop();
@@ -300,7 +307,7 @@ std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, cons
       if (gv < g[static_cast<std::size_t>(v)]) {
         g[static_cast<std::size_t>(v)] = gv;
         prev[static_cast<std::size_t>(v)] = u;
-        open.emplace(gv + space->distance(graph.state(v), graph.state(to)), v);
+        open.emplace(gv + h(v), v);
       }
     }
   }

@@ -144,9 +144,11 @@ GrowStats DensifyRoadmap(RoadmapGraph& graph, const RobotValidity& validity, omp
 /// A* over `graph` from node `from` to node `to` (edge costs = lengths, heuristic = distance
 /// to `to`, admissible for a metric). Edges with (*blocked)[e] != 0 are skipped; an edge's cost
 /// is its length times (*cost_factor)[e] when given (factors >= 1 keep the heuristic
-/// admissible; Lazy PRM uses them to prefer edges known to be valid). Returns the node
-/// sequence from..to, or empty when not connected. Cost O((V + E) log V).
+/// admissible; Lazy PRM uses them to prefer edges known to be valid). `heuristic`, when given,
+/// caches the distances to `to` across searches towards the same node: entries < 0 are
+/// computed and stored (size num_nodes()). Returns the node sequence from..to, or empty when
+/// not connected. Cost O((V + E) log V).
 std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked = nullptr,
-                               const std::vector<double>* cost_factor = nullptr);
+                               const std::vector<double>* cost_factor = nullptr, std::vector<double>* heuristic = nullptr);
 
 }  // namespace imap::planning

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <tuple>
 
 #include "core/common/check.h"
 
@@ -23,6 +24,11 @@ struct CollisionData::Impl {
   std::vector<int> object_owner;                        // per object: attachment index or -1
   std::vector<Eigen::VectorXd> posed_q;                 // per robot: configuration its objects are at
   std::vector<bool> posed;                              // per robot: posed_q valid
+  // The environment's objects (static), by body index, and their world boxes, for a flat scan
+  // per robot part instead of a broad-phase tree query per shape; env_near is scratch.
+  std::vector<const Object*> env;
+  std::vector<fcl::AABBd> env_aabb;
+  std::vector<int> env_near;
 };
 
 namespace {
@@ -48,8 +54,29 @@ std::string Name(const SceneModel& scene, const Part& p) {
   return "?";
 }
 
+/// Write access to fcl::CollisionObject's world AABB (a protected member; pointer to member
+/// formed in a derived class, applied to base objects).
+struct AabbAccess : Object {
+  static constexpr fcl::AABBd Object::*kAabb = &AabbAccess::aabb;
+};
+
+/// fcl::CollisionObject::getAABB without the out-of-line library call.
+inline const fcl::AABBd& Box(const Object& o) { return o.*AabbAccess::kAabb; }
+
+/// fcl::AABB::operator+=, inlined.
+inline void Merge(fcl::AABBd& a, const fcl::AABBd& b) {
+  a.min_ = a.min_.cwiseMin(b.min_);
+  a.max_ = a.max_.cwiseMax(b.max_);
+}
+
+/// fcl::AABB::overlap, inlined (it is an out-of-line library call and runs per shape pair).
+inline bool Overlap(const fcl::AABBd& a, const fcl::AABBd& b) {
+  return !(a.min_[0] > b.max_[0] || a.min_[1] > b.max_[1] || a.min_[2] > b.max_[2] || a.max_[0] < b.min_[0] ||
+           a.max_[1] < b.min_[1] || a.max_[2] < b.min_[2]);
+}
+
 bool Collide(const Object& a, const Object& b) {
-  if (!a.getAABB().overlap(b.getAABB())) return false;
+  if (!Overlap(Box(a), Box(b))) return false;
   static const fcl::CollisionRequestd kRequest;  // one contact, no penetration data (immutable)
   fcl::CollisionResultd result;
   return fcl::collide(&a, &b, kRequest, result) > 0;
@@ -64,17 +91,32 @@ bool CollideSets(const std::vector<Object>& a, const std::vector<Object>& b) {
   return false;
 }
 
+
+/// Places `o` at X_WG with the exact world box of its rotated local AABB: centre R c + p,
+/// half extents |R| e. FCL's computeAABB takes the local box's bounding sphere as soon as the
+/// rotation is not the identity, up to sqrt(3) times wider per axis: more broad-phase overlaps
+/// and narrow-phase calls for every robot link. Either box contains the geometry, so collision
+/// verdicts are the same.
+void PlaceTight(Object& o, const Eigen::Isometry3d& X_WG) {
+  o.setTransform(X_WG);
+  const fcl::AABBd& local = o.collisionGeometry()->aabb_local;
+  const Eigen::Vector3d c = X_WG * (0.5 * (local.min_ + local.max_));
+  const Eigen::Vector3d e = X_WG.linear().cwiseAbs() * (0.5 * (local.max_ - local.min_));
+  fcl::AABBd& box = o.*AabbAccess::kAabb;
+  box.min_ = c - e;
+  box.max_ = c + e;
+}
+
 void PlaceShapes(std::vector<Object>& shapes, const std::vector<PlacedGeometry>& geometry, const Eigen::Isometry3d& X_WB,
            fcl::AABBd& box) {
   bool first = true;
   for (std::size_t k = 0; k < shapes.size(); ++k) {
-    shapes[k].setTransform(X_WB * geometry[k].X_BG);
-    shapes[k].computeAABB();
+    PlaceTight(shapes[k], X_WB * geometry[k].X_BG);
     if (first) {
-      box = shapes[k].getAABB();
+      box = Box(shapes[k]);
       first = false;
     } else {
-      box += shapes[k].getAABB();
+      Merge(box, Box(shapes[k]));
     }
   }
 }
@@ -100,7 +142,7 @@ void PoseRobot(const SceneModel& scene, CollisionData& data, int r, const Eigen:
       total = box;
       first = false;
     } else {
-      total += box;
+      Merge(total, box);
     }
   }
 }
@@ -151,7 +193,9 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
   IMAP_CHECK_ARG(state.q.size() == scene.robots().size() && state.X_WO.size() == scene.objects().size(),
                  "collision query: SceneState does not belong to this scene");
   const RobotInstance& inst = scene.robots()[static_cast<std::size_t>(r)];
-  inst.model().CheckConfiguration(q, fmt::format("collision query for robot '{}'", inst.name));
+  // The message is only formatted for a bad configuration (this runs per collision check).
+  if (q.size() != inst.model().num_q() || !q.allFinite())
+    inst.model().CheckConfiguration(q, fmt::format("collision query for robot '{}'", inst.name));
   CollisionData::Impl& impl = data.impl();
   PoseRobot(scene, data, r, q);
   for (int o = 0; o < static_cast<int>(scene.robots().size()); ++o) {
@@ -178,13 +222,20 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
   auto against_world = [&](const std::vector<Object>& shapes, const fcl::AABBd& box, const Part& self_part,
                            int skip_object) -> bool {
     if (filter.environment) {
+      // The environment objects the part's box meets, then its shapes against those.
+      std::vector<int>& near = impl.env_near;
+      near.clear();
+      for (std::size_t e = 0; e < impl.env_aabb.size(); ++e)
+        if (Overlap(box, impl.env_aabb[e])) near.push_back(static_cast<int>(e));
       for (const Object& s : shapes) {
-        EnvQuery eq;
-        eq.query = &s;
-        eq.stop_at_first = stop_at_first;
         env_hits.clear();
-        eq.bodies = &env_hits;
-        scene.environment_manager().collide(const_cast<Object*>(&s), &eq, EnvCallback);
+        for (const int e : near) {
+          const Object& env = *impl.env[static_cast<std::size_t>(e)];
+          if (!Collide(s, env)) continue;
+          const int b = SceneModel::EnvironmentBodyOf(env);
+          if (std::find(env_hits.begin(), env_hits.end(), b) == env_hits.end()) env_hits.push_back(b);
+          if (stop_at_first) break;
+        }
         for (int b : env_hits) {
           if (sink(self_part, Part{Part::Kind::kEnvironment, b, 0})) return true;
         }
@@ -195,7 +246,7 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
         if (static_cast<int>(o) == skip_object) continue;
         const int owner = impl.object_owner[o];
         if (owner >= 0 && state.attachments[static_cast<std::size_t>(owner)].robot == r) continue;  // ours
-        if (!box.overlap(impl.object_aabb[o])) continue;
+        if (!Overlap(box, impl.object_aabb[o])) continue;
         if (CollideSets(shapes, impl.objects[o]) &&
             sink(self_part, Part{Part::Kind::kObject, static_cast<int>(o), 0})) {
           return true;
@@ -204,7 +255,7 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
     }
     if (filter.other_robots) {
       for (int o = 0; o < static_cast<int>(scene.robots().size()); ++o) {
-        if (o == r || !box.overlap(impl.robot_aabb[static_cast<std::size_t>(o)])) continue;
+        if (o == r || !Overlap(box, impl.robot_aabb[static_cast<std::size_t>(o)])) continue;
         const auto& other = impl.links[static_cast<std::size_t>(o)];
         for (std::size_t l = 0; l < other.size(); ++l) {
           if (CollideSets(shapes, other[l]) && sink(self_part, Part{Part::Kind::kLink, o, static_cast<int>(l)})) {
@@ -217,8 +268,8 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
   };
   for (std::size_t l = 0; l < links.size(); ++l) {
     if (links[l].empty() || !tested(static_cast<int>(l))) continue;
-    fcl::AABBd box = links[l][0].getAABB();
-    for (const Object& s : links[l]) box += s.getAABB();
+    fcl::AABBd box = Box(links[l][0]);
+    for (const Object& s : links[l]) Merge(box, Box(s));
     if (against_world(links[l], box, Part{Part::Kind::kLink, r, static_cast<int>(l)}, -1)) return true;
   }
   if (filter.attached) {
@@ -321,6 +372,19 @@ CollisionData::CollisionData(const SceneModel& scene) : impl_(std::make_unique<I
   impl_->object_owner.assign(scene.objects().size(), -1);
   impl_->posed_q.resize(scene.robots().size());
   impl_->posed.assign(scene.robots().size(), false);
+  std::vector<fcl::CollisionObjectd*> env;
+  scene.environment_manager().getObjects(env);
+  // The manager's order is not deterministic: by body, then box.
+  auto key = [](const Object* o) {
+    const fcl::AABBd& b = o->getAABB();
+    return std::make_tuple(SceneModel::EnvironmentBodyOf(*o), b.min_[0], b.min_[1], b.min_[2], b.max_[0], b.max_[1],
+                           b.max_[2]);
+  };
+  std::sort(env.begin(), env.end(), [&](const Object* a, const Object* b) { return key(a) < key(b); });
+  for (const Object* o : env) {
+    impl_->env.push_back(o);
+    impl_->env_aabb.push_back(o->getAABB());
+  }
 }
 
 CollisionData::~CollisionData() = default;
@@ -476,10 +540,10 @@ bool IsObjectInCollision(const SceneModel& scene, const SceneState& state, int o
     }
   }
   for (std::size_t o = 0; o < scene.objects().size(); ++o) {
-    if (static_cast<int>(o) != object && box.overlap(impl.object_aabb[o]) && CollideSets(shapes, impl.objects[o])) return true;
+    if (static_cast<int>(o) != object && Overlap(box, impl.object_aabb[o]) && CollideSets(shapes, impl.objects[o])) return true;
   }
   for (std::size_t r = 0; r < scene.robots().size(); ++r) {
-    if (!box.overlap(impl.robot_aabb[r])) continue;
+    if (!Overlap(box, impl.robot_aabb[r])) continue;
     for (const auto& link : impl.links[r]) {
       if (CollideSets(shapes, link)) return true;
     }

@@ -192,6 +192,70 @@ void BM_WarmRoadmapRepeatQuery(benchmark::State& state) {
 }
 BENCHMARK(BM_WarmRoadmapRepeatQuery)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->Iterations(150);
 
+/// Random valid configurations of jido in the default scene (base uniform over the flat,
+/// planned arm uniform within limits, or at the travel pose for arg 1), for chained queries.
+std::vector<Eigen::VectorXd> RandomGoals(int which, int count) {
+  const auto s = Default();
+  const auto roadmap = LoadWarm(which);
+  SeededStateSampler sampler(roadmap->space(), 77);
+  scene::CollisionData data(*s);
+  const scene::SceneState st(*s);
+  ompl::base::State* x = roadmap->space().space()->allocState();
+  std::vector<Eigen::VectorXd> out;
+  Eigen::VectorXd q = s->robots()[0].q_start;
+  while (static_cast<int>(out.size()) < count) {
+    sampler.sampleUniform(x);
+    roadmap->space().FromState(x, q);
+    if (!scene::IsInCollision(*s, st, 0, q, data)) out.push_back(q);
+  }
+  roadmap->space().space()->freeState(x);
+  return out;
+}
+
+/// The daemon's steady state in an unchanged world: one warm roadmap answers a chain of
+/// distinct queries (each from the previous goal to a new random valid configuration, asked
+/// once), keeping what earlier queries verified. Every query connects a new goal; the first
+/// ones also pay the re-validation of the roadmap edges near the movable objects and other
+/// robots, later ones mostly reuse those verdicts. arg 0 as WarmOptions; arg 1 as in
+/// BM_WarmRoadmapFirstQuery (shortcuts or not).
+void BM_WarmRoadmapNewQueries(benchmark::State& state) {
+  const int which = static_cast<int>(state.range(0));
+  const bool simplify = state.range(1) != 0;
+  constexpr int kQueries = 200;
+  static std::vector<Eigen::VectorXd> goals[2] = {RandomGoals(0, kQueries + 1), RandomGoals(1, kQueries + 1)};
+  const auto roadmap = LoadWarm(which);
+  std::size_t k = 0;
+  int fallbacks = 0, failures = 0;
+  double checks = 0;
+  std::vector<double> times;
+  for (auto _ : state) {
+    const std::vector<Eigen::VectorXd>& gq = goals[which];
+    PathRequest r = Request({gq[k % kQueries], gq[k % kQueries + 1]}, PlannerType::kRoadmap, k, which);
+    r.roadmap = roadmap;
+    r.simplify = simplify;
+    const PathResult res = PlanPath(r);
+    failures += !res.ok();
+    fallbacks += res.ok() && res.solved_by != PlannerType::kRoadmap;
+    checks += static_cast<double>(res.collision_checks);
+    times.push_back(res.planning_time);
+    ++k;
+  }
+  state.counters["fallbacks"] = fallbacks;
+  state.counters["failures"] = failures;
+  state.counters["checks_per_query"] = checks / static_cast<double>(k);
+  state.counters["median_ms"] = MedianMs(times);
+  std::sort(times.begin(), times.end());
+  state.counters["p90_ms"] = times[times.size() * 9 / 10] * 1e3;
+  state.SetLabel(std::string(which == 0 ? "base+arm" : "base only") + (simplify ? "" : ", no shortcuts"));
+}
+BENCHMARK(BM_WarmRoadmapNewQueries)
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(200);
+
 /// Roadmap construction in the default scene: arg 0 = PRM (300 nodes), 1 = Visibility-PRM (M = 100).
 void BM_BuildRoadmap(benchmark::State& state) {
   RoadmapOptions o = WarmOptions();
