@@ -184,6 +184,7 @@ GrowStats Roadmap::Build(const StopToken& stop, const ProgressCallback& progress
   edge_sweeps_.clear();
   node_sweeps_.clear();
   memo_.clear();
+  memo_blocked_.clear();
   memo_signature_ = 0;
   added_nodes_ = 0;
   SeededStateSampler sampler(*space_, options_.seed);
@@ -215,6 +216,7 @@ void Roadmap::ReplaceGraph(std::unique_ptr<RoadmapGraph> graph) {
   edge_sweeps_.clear();
   node_sweeps_.clear();
   memo_.clear();
+  memo_blocked_.clear();
   memo_signature_ = 0;
 }
 
@@ -349,6 +351,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   const std::uint64_t signature = HashQueryWorld(validity, robot_);
   if (signature != memo_signature_) {
     memo_.clear();
+    memo_blocked_.clear();
     memo_signature_ = signature;
   }
   const int mark_nodes = g.num_nodes(), mark_edges = g.num_edges();
@@ -469,6 +472,10 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     if (a > b) std::swap(a, b);
     return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
   };
+  auto remember = [&](std::uint64_t k, bool ok) {
+    memo_[k] = ok ? 1 : 2;
+    if (!ok) memo_blocked_.push_back(k);
+  };
   auto verdict = [&](int a, int b) {
     const auto it = memo_.find(key(a, b));
     return it == memo_.end() ? 0 : it->second;
@@ -487,7 +494,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     const bool ok = a < mark_nodes && same_robot ? far_from_dynamic(a, a) || chunk_clear(NodeSweep(a), 0) ||
                                                        validity.IsValidWith(g.state(a), dyn)
                                                  : validity.IsValid(g.state(a));
-    memo_[key(a, a)] = ok ? 1 : 2;
+    remember(key(a, a), ok);
     return ok;
   };
   // A roadmap edge against what the static roadmap did not see: the chunks of its sweep that
@@ -520,7 +527,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     } else if (ok) {
       ok = validity.CheckMotion(g.state(a), g.state(b));
     }
-    memo_[key(a, b)] = ok ? 1 : 2;
+    remember(key(a, b), ok);
     return ok;
   };
 
@@ -558,7 +565,6 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   for (int n : t_near)
     if (n != t && g.FindEdge(t, n) < 0) g.AddEdge(t, n);
   if (s != t && g.FindEdge(s, t) < 0) g.AddEdge(s, t);  // the direct motion, the shortest candidate
-
   std::vector<int> nodes;
   if (s == t) nodes = {s, s};
   // Lazy search: the shortest path over edges not known to be blocked; check its unknown
@@ -568,8 +574,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   auto block_node = [&](int a) {
     for (const auto& [n, e] : g.neighbours(a)) blocked[static_cast<std::size_t>(e)] = 1;
   };
-  for (const auto& [k, v] : memo_) {
-    if (v != 2) continue;
+  for (const std::uint64_t k : memo_blocked_) {
     const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
     if (a == b) {
       block_node(a);
@@ -588,9 +593,9 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     factor[static_cast<std::size_t>(e)] = kUncheckedCostFactor * std::max(1.0, edge.length > 0.0 ? bound / edge.length : 1.0);
   }
   std::vector<std::pair<double, std::size_t>> order;
-  std::vector<double> heuristic(static_cast<std::size_t>(g.num_nodes()), -1.0);  // distances to t
+  GraphSearch search(g, t, &factor);
   while (nodes.empty() && !stop.stop_requested()) {
-    std::vector<int> candidate = FindGraphPath(g, s, t, &blocked, &factor, &heuristic);
+    std::vector<int> candidate = search.Find(s, blocked);
     if (candidate.empty()) break;
     // The path's nodes first (one check each at most): a node in collision blocks all its edges.
     bool nodes_valid = true;
@@ -629,7 +634,6 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   for (int n : s_near) out.start_connected = out.start_connected || verdict(s, n) == 1;
   for (int n : t_near) out.goal_connected = out.goal_connected || verdict(t, n) == 1;
   if (s != t && verdict(s, t) == 1) out.start_connected = out.goal_connected = true;
-
   if (!nodes.empty()) {
     // Shortcuts between path nodes (Geraerts & Overmars 2007), verdicts memoised; kept as edges.
     Rng rng(options.seed);
@@ -669,6 +673,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
       const int hi = static_cast<int>(it->first & 0xffffffffu);
       it = hi >= mark_nodes ? memo_.erase(it) : std::next(it);
     }
+    std::erase_if(memo_blocked_, [&](std::uint64_t k) { return static_cast<int>(k & 0xffffffffu) >= mark_nodes; });
   } else {
     // Keep the start, the goal and the query's edges verified valid; drop the other candidates.
     std::vector<std::pair<int, int>> valid;

@@ -156,6 +156,7 @@ class Roadmap {
   // memo_signature_: 1 valid, 2 blocked. Guarded by mutex_ (exclusive).
   std::uint64_t memo_signature_ = 0;
   std::unordered_map<std::uint64_t, char> memo_;
+  std::vector<std::uint64_t> memo_blocked_;  // the keys of memo_ with verdict 2
   long revalidated_ = 0;
   long invalidated_ = 0;
   int added_nodes_ = 0;

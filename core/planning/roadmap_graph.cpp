@@ -274,46 +274,75 @@ GrowStats DensifyRoadmap(RoadmapGraph& graph, const RobotValidity& validity, ob:
 }
 
 std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked,
-                               const std::vector<double>* cost_factor, std::vector<double>* heuristic) {
+                               const std::vector<double>* cost_factor) {
   const int n = graph.num_nodes();
   IMAP_DEMAND(from >= 0 && from < n && to >= 0 && to < n);
-  IMAP_DEMAND(heuristic == nullptr || static_cast<int>(heuristic->size()) == n);
   if (graph.Component(from) != graph.Component(to)) return {};
-  const ob::StateSpacePtr& space = graph.space().space();
+  GraphSearch search(graph, to, cost_factor);
+  if (blocked != nullptr) return search.Find(from, *blocked);
+  return search.Find(from, std::vector<char>(static_cast<std::size_t>(graph.num_edges()), 0));
+}
+
+GraphSearch::GraphSearch(const RoadmapGraph& graph, int to, const std::vector<double>* cost_factor)
+    : graph_(graph), to_(to), num_edges_(graph.num_edges()) {
+  const int n = graph.num_nodes();
+  IMAP_DEMAND(to >= 0 && to < n);
+  IMAP_DEMAND(cost_factor == nullptr || static_cast<int>(cost_factor->size()) == graph.num_edges());
+  offsets_.resize(static_cast<std::size_t>(n) + 1);
+  offsets_[0] = 0;
+  for (int i = 0; i < n; ++i)
+    offsets_[static_cast<std::size_t>(i) + 1] = offsets_[static_cast<std::size_t>(i)] + static_cast<int>(graph.neighbours(i).size());
+  arcs_.reserve(static_cast<std::size_t>(offsets_.back()));
+  for (int i = 0; i < n; ++i) {
+    for (const auto& [v, e] : graph.neighbours(i)) {
+      const double factor = cost_factor != nullptr ? (*cost_factor)[static_cast<std::size_t>(e)] : 1.0;
+      arcs_.push_back({v, e, factor * graph.edge(e).length});
+    }
+  }
+  h_.assign(static_cast<std::size_t>(n), -1.0);
+  g_.resize(static_cast<std::size_t>(n));
+  prev_.resize(static_cast<std::size_t>(n));
+  closed_.resize(static_cast<std::size_t>(n));
+}
+
+std::vector<int> GraphSearch::Find(int from, const std::vector<char>& blocked) {
+  const int n = static_cast<int>(h_.size());
+  IMAP_DEMAND(from >= 0 && from < n && blocked.size() == static_cast<std::size_t>(num_edges_));
+  if (graph_.Component(from) != graph_.Component(to_)) return {};
+  const ob::StateSpacePtr& space = graph_.space().space();
   auto h = [&](int v) {
-    if (heuristic == nullptr) return space->distance(graph.state(v), graph.state(to));
-    double& x = (*heuristic)[static_cast<std::size_t>(v)];
-    if (x < 0.0) x = space->distance(graph.state(v), graph.state(to));
+    double& x = h_[static_cast<std::size_t>(v)];
+    if (x < 0.0) x = space->distance(graph_.state(v), graph_.state(to_));
     return x;
   };
-  std::vector<double> g(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
-  std::vector<int> prev(static_cast<std::size_t>(n), -1);
-  std::vector<char> closed(static_cast<std::size_t>(n), 0);
+  std::fill(g_.begin(), g_.end(), std::numeric_limits<double>::infinity());
+  std::fill(prev_.begin(), prev_.end(), -1);
+  std::fill(closed_.begin(), closed_.end(), 0);
   using Item = std::pair<double, int>;  // (f = g + h, node)
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
-  g[static_cast<std::size_t>(from)] = 0.0;
+  g_[static_cast<std::size_t>(from)] = 0.0;
   open.emplace(h(from), from);
   while (!open.empty()) {
     const int u = open.top().second;
     open.pop();
-    if (closed[static_cast<std::size_t>(u)]) continue;
-    closed[static_cast<std::size_t>(u)] = 1;
-    if (u == to) break;
-    for (const auto& [v, e] : graph.neighbours(u)) {
-      if (closed[static_cast<std::size_t>(v)]) continue;
-      if (blocked != nullptr && (*blocked)[static_cast<std::size_t>(e)]) continue;
-      const double factor = cost_factor != nullptr ? (*cost_factor)[static_cast<std::size_t>(e)] : 1.0;
-      const double gv = g[static_cast<std::size_t>(u)] + factor * graph.edge(e).length;
-      if (gv < g[static_cast<std::size_t>(v)]) {
-        g[static_cast<std::size_t>(v)] = gv;
-        prev[static_cast<std::size_t>(v)] = u;
-        open.emplace(gv + h(v), v);
+    if (closed_[static_cast<std::size_t>(u)]) continue;
+    closed_[static_cast<std::size_t>(u)] = 1;
+    if (u == to_) break;
+    const double gu = g_[static_cast<std::size_t>(u)];
+    const Arc* end = arcs_.data() + offsets_[static_cast<std::size_t>(u) + 1];
+    for (const Arc* a = arcs_.data() + offsets_[static_cast<std::size_t>(u)]; a != end; ++a) {
+      if (closed_[static_cast<std::size_t>(a->v)] || blocked[static_cast<std::size_t>(a->e)]) continue;
+      const double gv = gu + a->cost;
+      if (gv < g_[static_cast<std::size_t>(a->v)]) {
+        g_[static_cast<std::size_t>(a->v)] = gv;
+        prev_[static_cast<std::size_t>(a->v)] = u;
+        open.emplace(gv + h(a->v), a->v);
       }
     }
   }
-  if (!closed[static_cast<std::size_t>(to)]) return {};
+  if (!closed_[static_cast<std::size_t>(to_)]) return {};
   std::vector<int> path;
-  for (int v = to; v != -1; v = prev[static_cast<std::size_t>(v)]) path.push_back(v);
+  for (int v = to_; v != -1; v = prev_[static_cast<std::size_t>(v)]) path.push_back(v);
   std::reverse(path.begin(), path.end());
   return path;
 }

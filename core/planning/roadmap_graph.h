@@ -144,11 +144,39 @@ GrowStats DensifyRoadmap(RoadmapGraph& graph, const RobotValidity& validity, omp
 /// A* over `graph` from node `from` to node `to` (edge costs = lengths, heuristic = distance
 /// to `to`, admissible for a metric). Edges with (*blocked)[e] != 0 are skipped; an edge's cost
 /// is its length times (*cost_factor)[e] when given (factors >= 1 keep the heuristic
-/// admissible; Lazy PRM uses them to prefer edges known to be valid). `heuristic`, when given,
-/// caches the distances to `to` across searches towards the same node: entries < 0 are
-/// computed and stored (size num_nodes()). Returns the node sequence from..to, or empty when
-/// not connected. Cost O((V + E) log V).
+/// admissible; Lazy PRM uses them to prefer edges known to be valid). Returns the node
+/// sequence from..to, or empty when not connected. Cost O((V + E) log V); a GraphSearch.
 std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked = nullptr,
-                               const std::vector<double>* cost_factor = nullptr, std::vector<double>* heuristic = nullptr);
+                               const std::vector<double>* cost_factor = nullptr);
+
+/// Repeated A* searches over one graph whose edges do not change between the searches, only
+/// which are blocked (Lazy PRM's search / check / block loop): the adjacency is laid out once
+/// as flat arrays with each edge's weighted cost, the heuristic (distance to the goal node) is
+/// computed once per node, and the search arrays are reused.
+class GraphSearch {
+ public:
+  /// Snapshot of `graph` for searches towards node `to`; `cost_factor` as FindGraphPath's
+  /// (size num_edges(), or null for 1).
+  GraphSearch(const RoadmapGraph& graph, int to, const std::vector<double>* cost_factor);
+  /// A* from `from` to the snapshot's goal skipping edges with blocked[e] != 0 (size
+  /// num_edges() at construction). Returns from..to or empty when not connected.
+  std::vector<int> Find(int from, const std::vector<char>& blocked);
+
+ private:
+  struct Arc {
+    int v;
+    int e;
+    double cost;
+  };
+  const RoadmapGraph& graph_;
+  int to_;
+  int num_edges_;
+  std::vector<int> offsets_;  // node i's arcs: arcs_[offsets_[i] .. offsets_[i + 1])
+  std::vector<Arc> arcs_;
+  std::vector<double> h_;     // heuristic, < 0 until computed
+  std::vector<double> g_;
+  std::vector<int> prev_;
+  std::vector<char> closed_;
+};
 
 }  // namespace imap::planning

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <mutex>
 
 #include "core/common/check.h"
 
@@ -153,13 +155,77 @@ scene::CollisionFilter DynamicFilter() {
   return f;
 }
 
+namespace {
+
+/// Collision scratch kept across RobotValidity objects of the same scene (a planner builds
+/// several per request): constructing a scene::CollisionData builds an FCL object for every
+/// shape of every robot and object, and FCL recomputes each mesh's local box on the way (a
+/// pass over its vertices), tens of microseconds per validity otherwise. A CollisionData
+/// holds no verdicts: its cached poses of other robots are re-used only for the same
+/// configuration. Entries hold the scene weakly (an unloaded scene's entries are dropped; a
+/// scene allocated at the same address has another control block); at most kPerScene spares.
+class CollisionDataPool {
+ public:
+  static std::unique_ptr<scene::CollisionData> Acquire(const std::shared_ptr<const scene::SceneModel>& scene) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      Purge();
+      for (Entry& e : entries_) {
+        if (Same(e, scene) && !e.spares.empty()) {
+          std::unique_ptr<scene::CollisionData> data = std::move(e.spares.back());
+          e.spares.pop_back();
+          return data;
+        }
+      }
+    }
+    return std::make_unique<scene::CollisionData>(*scene);
+  }
+  static void Release(const std::shared_ptr<const scene::SceneModel>& scene, std::unique_ptr<scene::CollisionData> data) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Purge();
+    for (Entry& e : entries_) {
+      if (!Same(e, scene)) continue;
+      if (e.spares.size() < kPerScene) e.spares.push_back(std::move(data));
+      return;
+    }
+    entries_.push_back({scene, {}});
+    entries_.back().spares.push_back(std::move(data));
+  }
+
+ private:
+  static constexpr std::size_t kPerScene = 16;
+  struct Entry {
+    std::weak_ptr<const scene::SceneModel> scene;
+    std::vector<std::unique_ptr<scene::CollisionData>> spares;
+  };
+  static bool Same(const Entry& e, const std::shared_ptr<const scene::SceneModel>& scene) {
+    return !e.scene.owner_before(scene) && !scene.owner_before(e.scene);
+  }
+  static void Purge() {
+    std::erase_if(entries_, [](const Entry& e) { return e.scene.expired(); });
+  }
+  static inline std::mutex mutex_;
+  static inline std::vector<Entry> entries_;
+};
+
+}  // namespace
+
 struct RobotValidity::Scratch {
   explicit Scratch(const RobotValidity& v)
-      : data(*v.scene_), q(v.space_.q_template()), a(v.space_.space()->allocState()) {}
-  ~Scratch() { space->freeState(a); }
+      : scene(v.scene_),
+        owned(CollisionDataPool::Acquire(v.scene_)),
+        data(*owned),
+        q(v.space_.q_template()),
+        a(v.space_.space()->allocState()) {}
+  ~Scratch() {
+    space->freeState(a);
+    CollisionDataPool::Release(scene, std::move(owned));
+  }
   Scratch(const Scratch&) = delete;
   Scratch& operator=(const Scratch&) = delete;
-  scene::CollisionData data;
+  std::shared_ptr<const scene::SceneModel> scene;
+  std::unique_ptr<scene::CollisionData> owned;
+  scene::CollisionData& data;
   Eigen::VectorXd q;
   ob::State* a;
   const ob::StateSpace* space = nullptr;

@@ -19,6 +19,7 @@ struct CollisionData::Impl {
   std::vector<std::vector<std::vector<Object>>> links;  // [robot][link][shape]
   std::vector<std::vector<Object>> objects;             // [object][shape]
   std::vector<fcl::AABBd> robot_aabb;                   // union of link AABBs, per robot
+  std::vector<std::vector<fcl::AABBd>> link_aabb;       // [robot][link]: union of its shapes' AABBs
   std::vector<fcl::AABBd> object_aabb;
   std::vector<std::vector<int>> ee_links;               // per robot: end-effector link indices
   std::vector<int> object_owner;                        // per object: attachment index or -1
@@ -136,7 +137,7 @@ void PoseRobot(const SceneModel& scene, CollisionData& data, int r, const Eigen:
   fcl::AABBd& total = impl.robot_aabb[static_cast<std::size_t>(r)];
   for (std::size_t l = 0; l < links.size(); ++l) {
     if (links[l].empty()) continue;
-    fcl::AABBd box;
+    fcl::AABBd& box = impl.link_aabb[ri][l];
     PlaceShapes(links[l], inst.collision->link_geometry[l], rd.X_WL[l], box);
     if (first) {
       total = box;
@@ -203,6 +204,7 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
   }
   PoseObjects(scene, state, data);
   const auto& links = impl.links[static_cast<std::size_t>(r)];
+  const auto& link_boxes = impl.link_aabb[static_cast<std::size_t>(r)];
   auto tested = [&](int l) {
     return filter.links.empty() || std::find(filter.links.begin(), filter.links.end(), l) != filter.links.end();
   };
@@ -211,6 +213,7 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
   if (filter.self) {
     for (const auto& [a, b] : inst.collision->self_pairs) {
       if (!tested(a) && !tested(b)) continue;
+      if (!Overlap(link_boxes[static_cast<std::size_t>(a)], link_boxes[static_cast<std::size_t>(b)])) continue;
       if (CollideSets(links[static_cast<std::size_t>(a)], links[static_cast<std::size_t>(b)]) &&
           sink(Part{Part::Kind::kLink, r, a}, Part{Part::Kind::kLink, r, b})) {
         return true;
@@ -257,7 +260,9 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
       for (int o = 0; o < static_cast<int>(scene.robots().size()); ++o) {
         if (o == r || !Overlap(box, impl.robot_aabb[static_cast<std::size_t>(o)])) continue;
         const auto& other = impl.links[static_cast<std::size_t>(o)];
+        const auto& other_boxes = impl.link_aabb[static_cast<std::size_t>(o)];
         for (std::size_t l = 0; l < other.size(); ++l) {
+          if (!Overlap(box, other_boxes[l])) continue;
           if (CollideSets(shapes, other[l]) && sink(self_part, Part{Part::Kind::kLink, o, static_cast<int>(l)})) {
             return true;
           }
@@ -268,9 +273,7 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
   };
   for (std::size_t l = 0; l < links.size(); ++l) {
     if (links[l].empty() || !tested(static_cast<int>(l))) continue;
-    fcl::AABBd box = Box(links[l][0]);
-    for (const Object& s : links[l]) Merge(box, Box(s));
-    if (against_world(links[l], box, Part{Part::Kind::kLink, r, static_cast<int>(l)}, -1)) return true;
+    if (against_world(links[l], link_boxes[l], Part{Part::Kind::kLink, r, static_cast<int>(l)}, -1)) return true;
   }
   if (filter.attached) {
     const std::vector<int>& ee = impl.ee_links[static_cast<std::size_t>(r)];
@@ -364,6 +367,7 @@ CollisionData::CollisionData(const SceneModel& scene) : impl_(std::make_unique<I
     impl_->ee_links.push_back(std::move(ee));
   }
   impl_->robot_aabb.resize(scene.robots().size());
+  for (const auto& links : impl_->links) impl_->link_aabb.emplace_back(links.size());
   for (const Body& b : scene.objects()) {
     auto& shapes = impl_->objects.emplace_back();
     for (const PlacedGeometry& g : b.shapes) shapes.emplace_back(std::const_pointer_cast<fcl::CollisionGeometryd>(g.geometry));
