@@ -65,6 +65,7 @@ struct Scratch {
   HandBody body;
   Gripper3Contacts g3;
   MultiFingerContacts mf;
+  MultiFingerMemo mf_memo;  ///< one hand and one object per plan
   std::array<int, static_cast<int>(Gripper3Reject::kCount)> g3_rejects{};
   std::array<int, static_cast<int>(MultiFingerReject::kCount)> mf_rejects{};
   std::array<int, static_cast<int>(Stage::kCount)> stage_rejects{};
@@ -115,7 +116,7 @@ std::optional<Grasp> Evaluate(const GraspObject& object, const HandModel& hand, 
     g.hand_joints = {{"opening", s.g3.opening}};
   } else {
     const MultiFingerReject r =
-        CalcMultiFingerContacts(hand.multi, geom, frame.X_OG, cand.spread, s.mf, cand.standoff);
+        CalcMultiFingerContacts(hand.multi, geom, frame.X_OG, cand.spread, s.mf, cand.standoff, &s.mf_memo);
     if (r != MultiFingerReject::kNone) {
       ++s.mf_rejects[static_cast<int>(r)];
       s.ms_generate += Ms(t0, Clock::now());

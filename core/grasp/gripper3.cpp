@@ -165,7 +165,13 @@ Gripper3Reject CalcGripper3Contacts(const Gripper3Model& hand, const ObjectGeome
 
   // P3: the single finger closes along +X on the line through the midpoint of
   // P'_1 P'_2, from outside, until its tip touches.
-  if (!caster.CastRay(mid - far * xr, xr, 0.0, 2.0 * far)) return Gripper3Reject::kNoThirdContact;
+  const auto h3 = caster.CastRay(mid - far * xr, xr, 0.0, 2.0 * far);
+  if (!h3) return Gripper3Reject::kNoThirdContact;
+  // The tip touches no later than its centre comes within rf of the surface point the ray hits,
+  // so the opening is at least (mid - hit).xr + rf: too wide already, the trace is not needed.
+  // The slack covers Embree's float hit point (rays start `far` away) and the trace's tolerance.
+  const double slack = 1e-5 * far;
+  if ((mid - h3->point).dot(xr) + rf - slack > hand.max_opening) return Gripper3Reject::kOpeningOutOfRange;
   const Vector3d start3 = mid - far * xr;
   const auto s3 = TraceFirstTouch(
       caster, [&](double s) { return Vector3d(start3 + s * xr); }, [&](double) { return Vector3d(xr); }, 2.0 * far,

@@ -3,6 +3,8 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 #include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/math/bv/OBB.h>
+#include <fcl/math/bv/OBBRSS.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/sphere.h>
@@ -107,10 +109,23 @@ void BuildMultiFingerBody(const MultiFingerHandModel& hand, const MultiFingerCon
 }
 
 struct GraspCollisionWorld::Impl {
-  using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
-  std::shared_ptr<Bvh> object;
-  std::vector<std::shared_ptr<Bvh>> obstacles;
+  // Collision queries use OBB trees: FCL bounds a sphere, capsule or box by an OBB in closed
+  // form, whereas for an OBBRSS tree it fits one to the shape's bounding vertices (an
+  // eigen-decomposition per query). The yes/no answer does not depend on the tree's bounding
+  // volumes (the same shape-triangle leaf tests decide it). Distance queries need RSS-type
+  // volumes: the obstacles keep an OBBRSS tree for ObstacleClearance.
+  using CollisionBvh = fcl::BVHModel<fcl::OBBd>;
+  using DistanceBvh = fcl::BVHModel<fcl::OBBRSSd>;
+  /// A mesh with its trees and its bounding box in O, for a cheap rejection first.
+  struct Body {
+    std::shared_ptr<CollisionBvh> collision;
+    std::shared_ptr<DistanceBvh> distance;
+    Eigen::AlignedBox3d box_O;
+  };
+  Body object;
+  std::vector<Body> obstacles;
 
+  template <typename Bvh>
   static std::shared_ptr<Bvh> MakeBvh(const geometry::Mesh& mesh) {
     auto bvh = std::make_shared<Bvh>();
     std::vector<fcl::Vector3d> v(mesh.vertices.begin(), mesh.vertices.end());
@@ -122,15 +137,27 @@ struct GraspCollisionWorld::Impl {
     bvh->endModel();
     return bvh;
   }
+
+  static Body MakeBody(const geometry::Mesh& mesh, bool with_distance) {
+    Body b;
+    b.collision = MakeBvh<CollisionBvh>(mesh);
+    if (with_distance) b.distance = MakeBvh<DistanceBvh>(mesh);
+    for (const Vector3d& v : mesh.vertices) b.box_O.extend(v);
+    // Pad by a relative 1e-9 so that rounding in the primitive's box can never cull a touch.
+    const double pad = 1e-9 * (1.0 + b.box_O.diagonal().norm() + b.box_O.center().norm());
+    b.box_O.min().array() -= pad;
+    b.box_O.max().array() += pad;
+    return b;
+  }
 };
 
 GraspCollisionWorld::GraspCollisionWorld(const geometry::Mesh& object,
                                          const std::vector<geometry::Mesh>& obstacles)
     : impl_(std::make_unique<Impl>()) {
   IMAP_CHECK_ARG(!object.empty(), "object mesh is empty");
-  impl_->object = Impl::MakeBvh(object);
+  impl_->object = Impl::MakeBody(object, false);
   for (const auto& o : obstacles) {
-    if (!o.empty()) impl_->obstacles.push_back(Impl::MakeBvh(o));
+    if (!o.empty()) impl_->obstacles.push_back(Impl::MakeBody(o, true));
   }
 }
 
@@ -140,17 +167,51 @@ int GraspCollisionWorld::num_obstacles() const { return static_cast<int>(impl_->
 
 namespace {
 
-std::shared_ptr<fcl::CollisionGeometryd> MakeShape(const HandPrimitive& p, double shrink) {
-  switch (p.kind) {
-    case HandPrimitive::Kind::kSphere: return std::make_shared<fcl::Sphered>(std::max(1e-9, p.radius - shrink));
-    case HandPrimitive::Kind::kCapsule:
-      return std::make_shared<fcl::Capsuled>(std::max(1e-9, p.radius - shrink), p.length);
-    case HandPrimitive::Kind::kBox: {
-      const Vector3d s = (p.size.array() - 2 * shrink).max(1e-9);
-      return std::make_shared<fcl::Boxd>(s.x(), s.y(), s.z());
+/// An FCL shape for a hand primitive, shrunk by `shrink` [m], held by value: the collision
+/// filter builds one per primitive and query, so it must not allocate.
+class PrimitiveShape {
+ public:
+  PrimitiveShape(const HandPrimitive& p, double shrink) : kind_(p.kind) {
+    switch (p.kind) {
+      case HandPrimitive::Kind::kSphere: sphere_.radius = std::max(1e-9, p.radius - shrink); break;
+      case HandPrimitive::Kind::kCapsule:
+        capsule_.radius = std::max(1e-9, p.radius - shrink);
+        capsule_.lz = p.length;
+        break;
+      case HandPrimitive::Kind::kBox: box_.side = (p.size.array() - 2 * shrink).max(1e-9).matrix(); break;
     }
   }
-  return nullptr;
+  PrimitiveShape(const PrimitiveShape&) = delete;
+  PrimitiveShape& operator=(const PrimitiveShape&) = delete;
+
+  const fcl::CollisionGeometryd& get() const {
+    switch (kind_) {
+      case HandPrimitive::Kind::kSphere: return sphere_;
+      case HandPrimitive::Kind::kCapsule: return capsule_;
+      case HandPrimitive::Kind::kBox: break;
+    }
+    return box_;
+  }
+
+ private:
+  HandPrimitive::Kind kind_;
+  fcl::Sphered sphere_{1.0};
+  fcl::Capsuled capsule_{1.0, 1.0};
+  fcl::Boxd box_{1.0, 1.0, 1.0};
+};
+
+/// Axis-aligned box in O containing primitive p (unshrunk, so it contains any shrunk copy).
+Eigen::AlignedBox3d PrimitiveBox(const HandPrimitive& p) {
+  const Vector3d c = p.X_OP.translation();
+  Vector3d half = Vector3d::Zero();
+  switch (p.kind) {
+    case HandPrimitive::Kind::kSphere: half.setConstant(p.radius); break;
+    case HandPrimitive::Kind::kCapsule:
+      half = (0.5 * p.length) * p.X_OP.linear().col(2).cwiseAbs() + Vector3d::Constant(p.radius);
+      break;
+    case HandPrimitive::Kind::kBox: half = p.X_OP.linear().cwiseAbs() * (0.5 * p.size); break;
+  }
+  return Eigen::AlignedBox3d(c - half, c + half);
 }
 
 bool Collide(const fcl::CollisionGeometryd& a, const Isometry3d& X_a, const fcl::CollisionGeometryd& b) {
@@ -165,10 +226,12 @@ bool Collide(const fcl::CollisionGeometryd& a, const Isometry3d& X_a, const fcl:
 bool GraspCollisionWorld::HitsObject(const HandBody& body, double tolerance) const {
   for (int i = 0; i < body.count; ++i) {
     const HandPrimitive& p = body.primitives[i];
+    // A primitive whose box misses the object's cannot touch it.
+    if (!PrimitiveBox(p).intersects(impl_->object.box_O)) continue;
     // Fingertips touch the object by design; only a penetration deeper than the
     // tolerance counts. Other parts must stay clear of it.
-    const auto shape = MakeShape(p, p.is_fingertip ? tolerance : 0.0);
-    if (Collide(*shape, p.X_OP, *impl_->object)) return true;
+    const PrimitiveShape shape(p, p.is_fingertip ? tolerance : 0.0);
+    if (Collide(shape.get(), p.X_OP, *impl_->object.collision)) return true;
   }
   return false;
 }
@@ -176,9 +239,10 @@ bool GraspCollisionWorld::HitsObject(const HandBody& body, double tolerance) con
 bool GraspCollisionWorld::HitsObstacles(const HandBody& body) const {
   for (int i = 0; i < body.count; ++i) {
     const HandPrimitive& p = body.primitives[i];
-    const auto shape = MakeShape(p, 0.0);
+    const Eigen::AlignedBox3d box = PrimitiveBox(p);
+    const PrimitiveShape shape(p, 0.0);
     for (const auto& o : impl_->obstacles) {
-      if (Collide(*shape, p.X_OP, *o)) return true;
+      if (box.intersects(o.box_O) && Collide(shape.get(), p.X_OP, *o.collision)) return true;
     }
   }
   return false;
@@ -187,12 +251,12 @@ bool GraspCollisionWorld::HitsObstacles(const HandBody& body) const {
 bool HandBodiesIntersect(std::span<const HandPrimitive> a, std::span<const HandPrimitive> b,
                          const Isometry3d& X_AB) {
   for (const HandPrimitive& pa : a) {
-    const auto sa = MakeShape(pa, 0.0);
+    const PrimitiveShape sa(pa, 0.0);
     for (const HandPrimitive& pb : b) {
-      const auto sb = MakeShape(pb, 0.0);
+      const PrimitiveShape sb(pb, 0.0);
       fcl::CollisionRequestd request;
       fcl::CollisionResultd result;
-      fcl::collide(sa.get(), pa.X_OP, sb.get(), X_AB * pb.X_OP, request, result);
+      fcl::collide(&sa.get(), pa.X_OP, &sb.get(), X_AB * pb.X_OP, request, result);
       if (result.isCollision()) return true;
     }
   }
@@ -203,11 +267,11 @@ double GraspCollisionWorld::ObstacleClearance(const HandBody& body) const {
   double best = std::numeric_limits<double>::infinity();
   for (int i = 0; i < body.count; ++i) {
     const HandPrimitive& p = body.primitives[i];
-    const auto shape = MakeShape(p, 0.0);
+    const PrimitiveShape shape(p, 0.0);
     for (const auto& o : impl_->obstacles) {
       fcl::DistanceRequestd request;
       fcl::DistanceResultd result;
-      fcl::distance(shape.get(), p.X_OP, o.get(), Isometry3d::Identity(), request, result);
+      fcl::distance(&shape.get(), p.X_OP, o.distance.get(), Isometry3d::Identity(), request, result);
       best = std::min(best, std::max(0.0, result.min_distance));
     }
   }

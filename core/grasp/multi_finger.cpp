@@ -71,7 +71,7 @@ Vector3d CalcFingertip(const CoupledFinger& finger, double theta, double spread)
 
 MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, const ObjectGeometry& object,
                                           const Isometry3d& X_OG, double spread,
-                                          MultiFingerContacts& out, double standoff) {
+                                          MultiFingerContacts& out, double standoff, MultiFingerMemo* memo) {
   IMAP_CHECK_ARG(!hand.fingers.empty() &&
                      static_cast<int>(hand.fingers.size()) <= MultiFingerContacts::kMaxFingers,
                  "hand must have 1..5 fingers");
@@ -97,7 +97,12 @@ MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, cons
   const Vector3d box_center = caster.bounding_box().center();
   constexpr int kMaxBlock = 32;  // closing steps skipped at most by one test
 
-  for (int i = 0; i < out.num_fingers; ++i) {
+  // Each finger's contact depends on the palm pose, the spread and the finger alone. A finger
+  // that does not spread gives the same answer for every spread of one palm pose: with a `memo`
+  // it is solved first and its answer kept, so the other spreads of the pose reuse it (and are
+  // rejected at once when it fails). The grasps are those of solving every finger in turn; only
+  // the reason given when several fingers fail may be another finger's.
+  auto solve_finger = [&](int i) -> MultiFingerReject {
     const CoupledFinger& f = hand.fingers[i];
     const double r = f.tip_radius;
     Vector3d p_HB, d_H;
@@ -219,6 +224,37 @@ MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, cons
     out.contacts[i] = c;
     out.tips[i] = tip;
     out.theta[i] = theta_contact;
+    return MultiFingerReject::kNone;
+  };
+
+  // Without a memo the fingers go in their order (so the reason is the first failing finger's).
+  std::array<int, MultiFingerContacts::kMaxFingers> order{};
+  int n_order = 0;
+  for (int i = 0; i < out.num_fingers; ++i)
+    if (memo == nullptr || hand.fingers[i].spread_sign == 0) order[n_order++] = i;
+  for (int i = 0; i < out.num_fingers; ++i)
+    if (memo != nullptr && hand.fingers[i].spread_sign != 0) order[n_order++] = i;
+  for (int k = 0; k < n_order; ++k) {
+    const int i = order[k];
+    MultiFingerMemo::Finger* m =
+        memo != nullptr && hand.fingers[i].spread_sign == 0 ? &memo->fingers[static_cast<std::size_t>(i)] : nullptr;
+    if (m != nullptr && m->valid && m->X_OH.matrix() == X_OH.matrix()) {
+      if (m->reject != MultiFingerReject::kNone) return m->reject;
+      out.contacts[i] = m->contact;
+      out.tips[i] = m->tip;
+      out.theta[i] = m->theta;
+      continue;
+    }
+    const MultiFingerReject r = solve_finger(i);
+    if (m != nullptr) {
+      m->valid = true;
+      m->X_OH = X_OH;
+      m->reject = r;
+      m->contact = out.contacts[i];
+      m->tip = out.tips[i];
+      m->theta = out.theta[i];
+    }
+    if (r != MultiFingerReject::kNone) return r;
   }
   return MultiFingerReject::kNone;
 }

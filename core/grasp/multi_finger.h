@@ -80,6 +80,22 @@ struct MultiFingerContacts {
   std::vector<int> faces;
 };
 
+/// Answers of the fingers that do not spread (spread_sign 0) for the last palm pose, kept by
+/// CalcMultiFingerContacts across the spreads of one palm pose. Valid for one hand and one
+/// object only: a caller owns one per plan (and thread) and never shares it between hands or
+/// objects.
+struct MultiFingerMemo {
+  struct Finger {
+    bool valid = false;
+    Eigen::Isometry3d X_OH = Eigen::Isometry3d::Identity();  ///< palm pose the answer is for
+    MultiFingerReject reject = MultiFingerReject::kNone;
+    Contact contact;
+    Eigen::Vector3d tip = Eigen::Vector3d::Zero();
+    double theta = 0.0;
+  };
+  std::array<Finger, MultiFingerContacts::kMaxFingers> fingers;
+};
+
 /// Inner-joint position and closing direction of `finger` at `spread`, in H.
 void CalcFingerBase(const CoupledFinger& finger, double spread, Eigen::Vector3d& p_HB, Eigen::Vector3d& d_H);
 
@@ -102,9 +118,13 @@ Eigen::Vector3d CalcFingertip(const CoupledFinger& finger, double theta, double 
 /// `standoff` [m] >= 0 moves the palm further back along -Z_G (small objects are
 /// grasped with the fingertips only when the palm stays back, as the thesis'
 /// hand frame half a finger length in front of the palm does).
+/// With a `memo` (same hand and object on every call), the fingers that do not spread are
+/// solved first and reused across calls with the same palm pose (the planner's spreads of one
+/// frame): the same contacts; when several fingers fail, the reason may be another finger's.
 MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, const ObjectGeometry& object,
                                           const Eigen::Isometry3d& X_OG, double spread,
-                                          MultiFingerContacts& out, double standoff = 0.0);
+                                          MultiFingerContacts& out, double standoff = 0.0,
+                                          MultiFingerMemo* memo = nullptr);
 
 /// A Barrett BH8 hand from its link lengths [m], coupling tau, ranges [rad] and the
 /// palm layout (finger 3 fixed opposite fingers 1 and 2, which spread synchronously).

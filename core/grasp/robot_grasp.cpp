@@ -30,6 +30,10 @@ constexpr double kObstacleMargin = 0.4;
 /// Fingertip placement bisects each finger joint to this width [rad or m].
 constexpr double kFingerTolerance = 1e-9;
 
+/// Pre-shapes tried when the open hand collides at a grasp: the fingers at k / kPreshapeLevels
+/// of their way from open to closed, k = 1 .. kPreshapeLevels - 1.
+constexpr int kPreshapeLevels = 8;
+
 }  // namespace
 
 HandModel MakeHandModel(const robot::RobotModel& robot) {
@@ -171,7 +175,13 @@ struct RobotGraspStage::Impl {
   std::vector<HandJoint> fingers;
   std::optional<int> spread_q;
   std::vector<int> ee_link_ids;
-  scene::CollisionFilter finger_filter;
+  /// Per finger (as `fingers`): the end-effector links its joint moves (mimic links included),
+  /// and a filter testing only them. While finger i closes, every other link stays where a
+  /// collision-free check left it, so only these links (against the world and, as self pairs,
+  /// against the rest of the robot) can start to collide: the answers are those of testing
+  /// every end-effector link, at a fraction of the cost.
+  std::vector<std::vector<int>> finger_link_ids;
+  std::vector<scene::CollisionFilter> finger_filters;
   /// Links moved by no arm entry (the mobile base, a torso): tested alone before the arm IK.
   std::vector<int> base_link_ids;
   scene::CollisionFilter base_filter;
@@ -181,6 +191,12 @@ struct RobotGraspStage::Impl {
   std::vector<int> hand_link_ids;
   scene::CollisionFilter hand_filter;
   bool hand_blocked = false;  ///< this grasp's hand collides whatever the configuration
+  /// Per finger (as `fingers`): the value it starts closing from at this grasp. Thesis 3.6
+  /// closes the fingers from open; where the open hand itself collides at the grasp pose (the
+  /// Barrett's straight fingers reach 0.13 m past the palm: into the bowl under a banana, the
+  /// shelf board over a book), they start from the most open pre-shape at which the hand
+  /// touches nothing, the target included (a BarrettHand is pre-shaped so in practice).
+  std::vector<double> finger_start;
   Eigen::VectorXd q_scratch;
   int attempts = 0;
   std::vector<RobotGrasp> grasps;
@@ -225,9 +241,18 @@ struct RobotGraspStage::Impl {
         fingers.push_back({j.q_index, lower_is_open ? j.lower : j.upper, lower_is_open ? j.upper : j.lower});
       }
     }
-    // While the fingers close only the end-effector's links move: only they are tested.
+    // While a finger closes only the end-effector links its joint moves change pose: only they
+    // are tested.
     for (const std::string& name : ee.links) ee_link_ids.push_back(model.GetLink(name, "end_effector.links"));
-    finger_filter.links = ee_link_ids;
+    finger_link_ids.resize(fingers.size());
+    for (std::size_t i = 0; i < fingers.size(); ++i) {
+      for (int l : ee_link_ids) {
+        const std::vector<int> moving = model.QIndicesMoving(l);
+        if (std::binary_search(moving.begin(), moving.end(), fingers[i].q)) finger_link_ids[i].push_back(l);
+      }
+    }
+    finger_filters.resize(fingers.size());
+    for (std::size_t i = 0; i < fingers.size(); ++i) finger_filters[i].links = finger_link_ids[i];
     // Numeric arms: the reach shells once per plan (2000 FK), not per grasp. Mobile bases: a
     // placement whose own links collide is dropped before the IK (a numeric solve costs ~100
     // forward kinematics, an analytic one up to 8 whole-robot collision tests; the base test
@@ -265,11 +290,28 @@ struct RobotGraspStage::Impl {
       hand_filter.links = hand_link_ids;
     }
     q_scratch = state.q[static_cast<std::size_t>(robot)];
+    finger_start.resize(fingers.size());
     attempts = options.robot_attempts > 0 ? options.robot_attempts : std::max(4 * options.max_grasps, 16);
   }
 
+  /// Sets the fingers of q to this grasp's starting values (finger_start).
   void OpenHand(Eigen::VectorXd& q) const {
-    for (const HandJoint& f : fingers) q[f.q] = f.open;
+    for (std::size_t i = 0; i < fingers.size(); ++i) q[fingers[i].q] = finger_start[i];
+  }
+
+  /// With the fingers of q open and the hand colliding, the most open pre-shape (fingers at
+  /// k / kPreshapeLevels of their range, smallest k first) at which the hand links are free of
+  /// the world and the target; it is stored in finger_start and left in q. False if none.
+  bool FindPreshape(Eigen::VectorXd& q) {
+    for (int k = 1; k < kPreshapeLevels; ++k) {
+      const double a = static_cast<double>(k) / kPreshapeLevels;
+      for (const HandJoint& f : fingers) q[f.q] = f.open + a * (f.closed - f.open);
+      if (!scene::IsInCollision(scene, state, robot, q, cdata, hand_filter)) {
+        for (std::size_t i = 0; i < fingers.size(); ++i) finger_start[i] = q[fingers[i].q];
+        return true;
+      }
+    }
+    return false;
   }
 
   FilterVerdict Try(const Grasp& grasp) {
@@ -287,6 +329,7 @@ struct RobotGraspStage::Impl {
     const Grasp* g = &grasp;
     const Isometry3d X_WT = X_WO * g->X_OG * CalcToolInGrasp(hand, *g);
     Rng rng(Rng::Derive(options.seed, static_cast<std::uint64_t>(g->candidate)));
+    for (std::size_t i = 0; i < fingers.size(); ++i) finger_start[i] = fingers[i].open;
     Eigen::VectorXd q_hand_open = q_start;
     OpenHand(q_hand_open);
     double spread = 0.0;
@@ -297,8 +340,9 @@ struct RobotGraspStage::Impl {
       q_hand_open[*spread_q] = std::clamp(spread, model.q_lower()[*spread_q], model.q_upper()[*spread_q]);
     }
     // The hand's pose is fixed by the grasp (tool at X_WT, fingers open): when the first
-    // configuration that collides has the hand itself colliding, every configuration will,
-    // and the rest of the base placements are refused at once.
+    // configuration that collides has the hand itself colliding, every configuration will.
+    // Then the fingers are pre-shaped (FindPreshape) for all configurations of this grasp, or,
+    // with no free pre-shape, the rest of the base placements are refused at once.
     hand_blocked = false;
     bool hand_checked = false;
     auto free_of_collision = [&](const Eigen::VectorXd& q) {
@@ -309,8 +353,15 @@ struct RobotGraspStage::Impl {
       if (!scene::IsInCollision(scene, without_target, robot, q_scratch, cdata)) return true;
       if (!hand_checked && !hand_link_ids.empty()) {
         hand_checked = true;
-        hand_blocked = scene::IsInCollision(scene, without_target, robot, q_scratch, cdata, hand_filter);
-        if (hand_blocked) ++stats.hand_blocked;
+        if (scene::IsInCollision(scene, without_target, robot, q_scratch, cdata, hand_filter)) {
+          if (fingers.empty() || !FindPreshape(q_scratch)) {
+            hand_blocked = true;
+            ++stats.hand_blocked;
+            return false;
+          }
+          ++stats.preshaped;
+          return !scene::IsInCollision(scene, without_target, robot, q_scratch, cdata);
+        }
       }
       return false;
     };
@@ -332,10 +383,13 @@ struct RobotGraspStage::Impl {
       return FilterVerdict::kReject;
     }
     constexpr int kCloseSteps = 24;
-    for (const HandJoint& f : fingers) {
-      double free_value = f.open;
+    for (std::size_t i = 0; i < fingers.size(); ++i) {
+      const HandJoint& f = fingers[i];
+      const scene::CollisionFilter& finger_filter = finger_filters[i];
+      const double start = finger_start[i];
+      double free_value = start;
       for (int k = 1; k <= kCloseSteps; ++k) {
-        const double v = f.open + (f.closed - f.open) * k / kCloseSteps;
+        const double v = start + (f.closed - start) * k / kCloseSteps;
         q[f.q] = v;
         if (!scene::IsInCollision(scene, state, robot, q, cdata, finger_filter)) {
           free_value = v;

@@ -39,7 +39,8 @@ struct RobotGraspStats {
   int hand_grasps = 0;       ///< free-flying grasps tried on the robot
   int unreachable = 0;       ///< no base placement + IK solution without collision
   int finger_collision = 0;  ///< the fingers could not be placed without collision
-  int hand_blocked = 0;      ///< of the unreachable: the open hand itself collides at the grasp (no base can help)
+  int hand_blocked = 0;      ///< of the unreachable: the hand itself collides at the grasp, open and pre-shaped
+  int preshaped = 0;         ///< grasps tried with the fingers pre-shaped, the open hand colliding (thesis 3.6)
   double ms_hand = 0, ms_robot = 0;
 };
 
@@ -76,7 +77,9 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
 
 /// The whole-robot stage for one robot (thesis 3.2.1, 3.4.2, 3.6) as a GraspFilter: for a hand
 /// grasp of the target, a base placement in the grasp reachable zone with arm IK and a
-/// whole-robot collision check (hand open), then fingertip placement by bisection. Accepted
+/// whole-robot collision check (hand open; where the open hand itself collides at the grasp,
+/// the fingers pre-shaped: the most open of a few partly closed values at which the hand touches
+/// nothing), then fingertip placement from there by bisection. Accepted
 /// grasps are recorded with their configuration. At most options.robot_attempts grasps are
 /// tried (0 = max(4 * max_grasps, 16)), then it answers kStop. Not thread-safe; one per plan.
 class RobotGraspStage {

@@ -93,6 +93,7 @@ void BM_PlanGraspsWholeRobot(benchmark::State& state) {
   state.counters["ms_hand_quality"] = res.hand_stats.ms_quality;
   state.counters["ms_hand_collision"] = res.hand_stats.ms_collision;
   state.counters["hand_tried"] = res.robot_stats.hand_grasps;
+  state.counters["preshaped"] = res.robot_stats.preshaped;
   state.SetLabel(std::string(kObjects[state.range(0)]) + "/" + kRobots[state.range(1)]);
 }
 BENCHMARK(BM_PlanGraspsWholeRobot)

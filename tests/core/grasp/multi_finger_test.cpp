@@ -160,6 +160,49 @@ TEST(MultiFingerTest, AcceleratedGeneratorMatchesReferenceBitForBit) {
   EXPECT_GT(outcomes[static_cast<int>(MultiFingerReject::kPalmInCollision)], 50);
 }
 
+// With a memo, the fixed finger (Barrett finger 3) is solved once per palm pose and reused
+// over the spreads: the same contacts, bit for bit, as solving every finger each time; a
+// rejected candidate stays rejected (its reason may be another failing finger's).
+TEST(MultiFingerTest, MemoOverSpreadsGivesTheSameContacts) {
+  const std::vector<geometry::Mesh> meshes = {geometry::MakeCube(0.06), geometry::MakeDrinkingGlass(0.035, 0.15, 20)};
+  const MultiFingerHandModel hand = MakeBarrettHand(0.07, 0.058, 1.0 / 3.0, 2.44, std::numbers::pi, 0.008);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int accepted = 0;
+  for (const geometry::Mesh& mesh : meshes) {
+    const geometry::RayCaster caster(mesh);
+    const geometry::Aabb box = mesh.CalcBoundingBox();
+    const ObjectGeometry object{caster, 1.01 * box.diagonal()};
+    MultiFingerMemo memo;
+    MultiFingerContacts want, got;
+    for (int i = 0; i < 300; ++i) {
+      Eigen::Quaterniond q(u(rng), u(rng), u(rng), u(rng));
+      q.normalize();
+      Isometry3d X_OG = Isometry3d::Identity();
+      X_OG.linear() = q.toRotationMatrix();
+      X_OG.translation() = box.center() + 0.5 * box.size().cwiseProduct(Vector3d(u(rng), u(rng), u(rng)));
+      const double standoff = i % 2 == 0 ? 0.0 : 0.02;
+      for (const double spread : {0.0, 0.5 * hand.spread_max, hand.spread_max}) {
+        const MultiFingerReject a = CalcMultiFingerContacts(hand, object, X_OG, spread, want, standoff);
+        const MultiFingerReject b = CalcMultiFingerContacts(hand, object, X_OG, spread, got, standoff, &memo);
+        ASSERT_EQ(a == MultiFingerReject::kNone, b == MultiFingerReject::kNone) << i;
+        if (a != MultiFingerReject::kNone) continue;
+        ++accepted;
+        ASSERT_TRUE(want.X_OH.isApprox(got.X_OH, 0.0)) << i;
+        for (int k = 0; k < want.num_fingers; ++k) {
+          EXPECT_EQ(std::memcmp(&want.theta[k], &got.theta[k], sizeof(double)), 0) << i << " finger " << k;
+          EXPECT_TRUE(SameBits(want.tips[k], got.tips[k])) << i;
+          EXPECT_TRUE(SameBits(want.contacts[k].point, got.contacts[k].point)) << i;
+          EXPECT_TRUE(SameBits(want.contacts[k].normal, got.contacts[k].normal)) << i;
+          EXPECT_TRUE(SameBits(want.contacts[k].tangent, got.contacts[k].tangent)) << i;
+          EXPECT_EQ(want.contacts[k].face, got.contacts[k].face) << i;
+        }
+      }
+    }
+  }
+  EXPECT_GT(accepted, 100);
+}
+
 TEST(MultiFingerTest, FingertipFollowsEquation39) {
   const double l1 = 0.07, l2 = 0.058, tau = 1.0 / 3.0;
   const MultiFingerHandModel hand = MakeBarrettHand(l1, l2, tau, 2.44, std::numbers::pi, 0.008);

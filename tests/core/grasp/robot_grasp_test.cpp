@@ -90,6 +90,27 @@ TEST(RobotGraspTest, HumanGraspsTheGlassAndTheMugOnTheLivingTable) {
   }
 }
 
+// Where the open hand collides at the grasp pose (the Barrett's straight fingers against the
+// shelf board over the upright book, the human's fingers in the bowl round the banana), the
+// fingers start closing from a pre-shape; without it neither robot finds a grasp.
+TEST(RobotGraspTest, PreshapedHandGraspsTheBookOnTheShelfAndTheBananaInTheBowl) {
+  const auto scene = DefaultScene();
+  const scene::SceneState state(*scene);
+  const std::pair<const char*, const char*> cases[] = {{"jido2", "book"}, {"human", "banana"}};
+  for (const auto& [robot, object] : cases) {
+    SCOPED_TRACE(std::string(robot) + "/" + object);
+    const int r = scene->GetRobot(robot);
+    const int o = scene->GetObject(object);
+    GraspPlannerOptions opt;
+    opt.max_grasps = 1;
+    const RobotGraspResult res = PlanRobotGrasps(*scene, state, r, o, opt);
+    ASSERT_EQ(res.status, GraspPlanStatus::kOk) << res.reason;
+    ASSERT_EQ(res.grasps.size(), 1u);
+    EXPECT_GE(res.robot_stats.preshaped, 1);
+    ExpectValidRobotGrasp(*scene, state, r, o, res.grasps[0]);
+  }
+}
+
 TEST(RobotGraspTest, HumanGraspsAreDeterministic) {
   const auto scene = DefaultScene();
   const scene::SceneState state(*scene);
