@@ -33,6 +33,8 @@ namespace {
 
 /// Search cost factor of a query's unchecked candidate motions (connections, the direct motion).
 constexpr double kUncheckedCostFactor = 1.5;
+/// A shortcut saving less than this fraction of the path's length is not tried.
+constexpr double kMinShortcutSaving = 0.01;
 
 std::uint64_t HashStaticScene(const scene::SceneModel& scene, int robot) {
   Fnv1a h;
@@ -635,17 +637,53 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   for (int n : t_near) out.goal_connected = out.goal_connected || verdict(t, n) == 1;
   if (s != t && verdict(s, t) == 1) out.start_connected = out.goal_connected = true;
   if (!nodes.empty()) {
-    // Shortcuts between path nodes (Geraerts & Overmars 2007), verdicts memoised; kept as edges.
-    Rng rng(options.seed);
-    for (int k = 0; k < options.shortcut_attempts && nodes.size() > 2 && !stop.stop_requested(); ++k) {
-      std::size_t i = rng.UniformIndex(nodes.size()), j = rng.UniformIndex(nodes.size());
-      if (i > j) std::swap(i, j);
-      if (j < i + 2) continue;
-      if (motion_ok(nodes[i], nodes[j], nullptr)) {
-        if (g.FindEdge(nodes[i], nodes[j]) < 0) g.AddEdge(nodes[i], nodes[j]);
-        nodes.erase(nodes.begin() + static_cast<std::ptrdiff_t>(i + 1), nodes.begin() + static_cast<std::ptrdiff_t>(j));
+    // Shortcuts between path nodes, the largest length saving first: the saving of a pair is
+    // its length along the path minus its direct distance; a pair found blocked is not tried
+    // again. Stops after shortcut_attempts tries, or when no untried pair would save more than
+    // kMinShortcutSaving of the path's length (not worth its check). Deterministic; verdicts
+    // memoised; valid shortcuts are kept as edges.
+    const std::size_t m = nodes.size();
+    std::vector<double> dist(m * m, -1.0);  // direct distances between the path's nodes, lazily
+    std::vector<char> alive(m, 1), tried(m * m, 0);
+    std::vector<std::size_t> idx;  // alive positions, in path order
+    std::vector<double> along;     // length along the path to each alive position
+    auto direct = [&](std::size_t a, std::size_t b) {
+      double& d = dist[a * m + b];
+      if (d < 0.0) d = space->distance(g.state(nodes[a]), g.state(nodes[b]));
+      return d;
+    };
+    for (int k = 0; k < options.shortcut_attempts && m > 2 && !stop.stop_requested(); ++k) {
+      idx.clear();
+      along.clear();
+      for (std::size_t a = 0; a < m; ++a) {
+        if (!alive[a]) continue;
+        along.push_back(idx.empty() ? 0.0 : along.back() + direct(idx.back(), a));
+        idx.push_back(a);
       }
+      double best = kMinShortcutSaving * along.back();
+      std::size_t bi = 0, bj = 0;
+      for (std::size_t i = 0; i + 2 < idx.size(); ++i) {
+        for (std::size_t j = i + 2; j < idx.size(); ++j) {
+          if (tried[idx[i] * m + idx[j]]) continue;
+          const double saving = along[j] - along[i] - direct(idx[i], idx[j]);
+          if (saving > best) {
+            best = saving;
+            bi = i;
+            bj = j;
+          }
+        }
+      }
+      if (bj == 0) break;
+      const std::size_t a = idx[bi], b = idx[bj];
+      tried[a * m + b] = 1;
+      if (!motion_ok(nodes[a], nodes[b], nullptr)) continue;
+      if (g.FindEdge(nodes[a], nodes[b]) < 0) g.AddEdge(nodes[a], nodes[b]);
+      for (std::size_t c = bi + 1; c < bj; ++c) alive[idx[c]] = 0;
     }
+    std::vector<int> kept;
+    for (std::size_t a = 0; a < m; ++a)
+      if (alive[a]) kept.push_back(nodes[a]);
+    nodes = std::move(kept);
     out.found = true;
     out.path = std::make_unique<og::PathGeometric>(si);
     for (int v : nodes) out.path->append(g.state(v));
