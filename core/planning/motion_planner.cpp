@@ -152,7 +152,6 @@ PathResult PlanPath(const PathRequest& r) {
   if (r.planner == PlannerType::kRoadmap) {
     RoadmapQueryOptions qo;
     qo.shortcut_attempts = r.simplify ? r.shortcut_attempts : 0;
-    qo.seed = Rng::Derive(r.seed, 4);
     qo.feed_back = r.feed_back;
     RoadmapQuery q = r.roadmap->Query(si, space, validity, r.start, r.goal, qo, stop);
     out.revalidated_edges = q.revalidated_edges;

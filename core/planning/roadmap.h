@@ -15,8 +15,11 @@
 /// edges whose swept robot stays out of the vertical cylinders bounding the movable objects
 /// and the other robots are free, other roadmap edges are checked against what the roadmap
 /// did not see — movable objects, other robots, attached objects — and candidates fully); a
-/// node in collision blocks all its edges, a bad edge is blocked, and the search runs again. Moving an object therefore never forces a rebuild. The path is
-/// then shortcut on the roadmap's nodes.
+/// node in collision blocks all its edges, a bad edge is blocked, and the search runs again.
+/// Moving an object therefore never forces a rebuild. Roadmap edges are pre-tested against
+/// the movable objects and other robots with swept link boxes (per chunk of the local path;
+/// only chunks whose boxes meet theirs are checked). The path is then shortcut on its nodes,
+/// the largest length saving first.
 ///
 /// Every local path a query uses — connections, re-validated edges, shortcuts — is checked
 /// at the roadmap's resolution in the query's world and its verdict memoised for that world
@@ -81,8 +84,9 @@ struct RoadmapStats {
 
 /// Settings of one roadmap query.
 struct RoadmapQueryOptions {
-  int shortcut_attempts = 40;  ///< random shortcuts tried on the node path
-  std::uint64_t seed = 1;      ///< for the shortcut draws
+  /// Shortcuts tried on the node path, the largest length saving first (deterministic); fewer
+  /// when no untried pair would save 1% of the path's length.
+  int shortcut_attempts = 40;
   bool feed_back = true;       ///< keep start, goal, connections and shortcuts in the roadmap
 };
 
