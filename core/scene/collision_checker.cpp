@@ -30,6 +30,8 @@ struct CollisionData::Impl {
   std::vector<const Object*> env;
   std::vector<fcl::AABBd> env_aabb;
   std::vector<int> env_near;
+  std::vector<int> env_all;    // 0 .. env.size() - 1
+  std::vector<int> env_robot;  // scratch: those meeting the queried robot's box
 };
 
 namespace {
@@ -222,14 +224,24 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
   }
   // Parts of the robot: its links, then its attached objects.
   std::vector<int> env_hits;  // only used in find-all mode
+  // Environment objects that may meet the robot's links (its box), and all of them (for
+  // attached objects, which stick out of it).
+  const std::vector<int>* env_candidates = &impl.env_all;
+  if (filter.environment) {
+    impl.env_robot.clear();
+    const fcl::AABBd& robot_box = impl.robot_aabb[static_cast<std::size_t>(r)];
+    for (std::size_t e = 0; e < impl.env_aabb.size(); ++e)
+      if (Overlap(robot_box, impl.env_aabb[e])) impl.env_robot.push_back(static_cast<int>(e));
+    env_candidates = &impl.env_robot;
+  }
   auto against_world = [&](const std::vector<Object>& shapes, const fcl::AABBd& box, const Part& self_part,
                            int skip_object) -> bool {
     if (filter.environment) {
       // The environment objects the part's box meets, then its shapes against those.
       std::vector<int>& near = impl.env_near;
       near.clear();
-      for (std::size_t e = 0; e < impl.env_aabb.size(); ++e)
-        if (Overlap(box, impl.env_aabb[e])) near.push_back(static_cast<int>(e));
+      for (const int e : *env_candidates)
+        if (Overlap(box, impl.env_aabb[static_cast<std::size_t>(e)])) near.push_back(e);
       for (const Object& s : shapes) {
         env_hits.clear();
         for (const int e : near) {
@@ -276,6 +288,7 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
     if (against_world(links[l], link_boxes[l], Part{Part::Kind::kLink, r, static_cast<int>(l)}, -1)) return true;
   }
   if (filter.attached) {
+    env_candidates = &impl.env_all;
     const std::vector<int>& ee = impl.ee_links[static_cast<std::size_t>(r)];
     for (const Attachment& at : state.attachments) {
       if (at.robot != r) continue;
@@ -386,6 +399,7 @@ CollisionData::CollisionData(const SceneModel& scene) : impl_(std::make_unique<I
   };
   std::sort(env.begin(), env.end(), [&](const Object* a, const Object* b) { return key(a) < key(b); });
   for (const Object* o : env) {
+    impl_->env_all.push_back(static_cast<int>(impl_->env.size()));
     impl_->env.push_back(o);
     impl_->env_aabb.push_back(o->getAABB());
   }
