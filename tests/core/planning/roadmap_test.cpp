@@ -7,6 +7,7 @@
 #include <fstream>
 #include <thread>
 
+#include "core/common/rng.h"
 #include "core/planning/roadmap_cache.h"
 #include "planning_test_util.h"
 
@@ -123,6 +124,43 @@ TEST(RoadmapTest, MovedObjectIsAvoidedByLazyRevalidationWithoutRebuild) {
   EXPECT_GT(roadmap->stats().invalidated_edges, stats_before.invalidated_edges);
   EXPECT_GE(roadmap->stats().nodes, stats_before.nodes);  // grown by feedback, never rebuilt
   EXPECT_EQ(FirstInvalidSegment(r.scene, *moved, r.robot, after.waypoints, r.resolution / 10), -1);
+}
+
+// The swept-box pre-test skips the dynamic check of edge chunks whose link boxes miss every
+// movable object: with the box put next to the path at random lateral offsets (near misses
+// included), every answer of the same roadmap (its sweeps kept across worlds) is re-checked
+// in its world at a tenth of the resolution.
+TEST(RoadmapTest, SweptBoxPreTestKeepsPathsValidNearMovedObjects) {
+  auto roadmap = FreshDefaultRoadmap();
+  PathRequest r = Transit(roadmap);
+  const PathResult base = PlanPath(r);
+  ASSERT_TRUE(base.ok()) << base.reason;
+  const int box = r.scene->GetObject("box");
+  Rng rng(11);
+  int answered = 0, near_misses = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    const std::size_t i = rng.UniformIndex(base.waypoints.size() - 1);
+    const double t = rng.Uniform(0.0, 1.0);
+    const Eigen::Vector2d p = ((1 - t) * base.waypoints[i] + t * base.waypoints[i + 1]).head<2>();
+    const Eigen::Vector2d off(rng.Uniform(-0.7, 0.7), rng.Uniform(-0.7, 0.7));
+    auto moved = std::make_shared<scene::SceneState>(*r.scene);
+    moved->X_WO[static_cast<std::size_t>(box)] =
+        Eigen::Translation3d(p.x() + off.x(), p.y() + off.y(), 0.106) * Eigen::Isometry3d::Identity();
+    PathRequest q = r;
+    q.state = moved;
+    q.seed = static_cast<std::uint64_t>(trial);
+    const PathResult res = PlanPath(q);
+    if (!res.ok()) continue;  // start or goal blocked, or no way round: nothing to re-check
+    ++answered;
+    ASSERT_EQ(FirstInvalidSegment(r.scene, *moved, r.robot, res.waypoints, r.resolution / 10), -1)
+        << "trial " << trial << ": path collides with the moved box";
+    double closest = 1e9;
+    for (const Eigen::VectorXd& w : res.waypoints)
+      closest = std::min(closest, (w.head<2>() - (p + off)).norm());
+    near_misses += closest < 1.0;
+  }
+  EXPECT_GE(answered, 12);
+  EXPECT_GE(near_misses, 4);
 }
 
 TEST(RoadmapTest, PersistedRoadmapReloadsAndAnswersWithTheSamePath) {
