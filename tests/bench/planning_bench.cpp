@@ -1,6 +1,9 @@
 // Motion planning benchmarks in the default scene (issue 6): a warm-roadmap query vs a cold
-// RRT-Connect solve on the same transit problems (jido, 9-D: base + arm), and roadmap build
-// time and size for PRM vs Visibility-PRM. Goal: warm queries < 1 ms median, >= 10x faster.
+// RRT-Connect solve on the same transit problems (jido, 9-D: base + arm, and base only), and
+// roadmap build time and size for PRM vs Visibility-PRM. Goal: warm queries < 1 ms median,
+// >= 10x faster. Three warm regimes: the first query on a roadmap just loaded (nothing of the
+// world verified yet), a chain of new random queries on one roadmap (the daemon's steady
+// state), and repeated queries (everything memoised).
 
 #include <benchmark/benchmark.h>
 
