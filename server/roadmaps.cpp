@@ -4,6 +4,7 @@
 
 #include <chrono>
 
+#include "core/planning/motion_planner.h"
 #include "core/planning/roadmap_cache.h"
 #include "core/scene/scene_model.h"
 
@@ -46,6 +47,10 @@ void SceneRoadmaps::Run() {
             std::lock_guard lock(mutex_);
             entries_[r].progress = fraction;
           });
+      // Verdicts against the movable objects and other robots of the scene's start world, so
+      // that the first queries in it check only their own connections.
+      planning::PrevalidationResult pre;
+      if (!stop.stop_requested()) pre = planning::PrevalidateRoadmap(*roadmap, nullptr, stop);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::lock_guard lock(mutex_);
       Entry& e = entries_[r];
@@ -61,8 +66,10 @@ void SceneRoadmaps::Run() {
       e.source = cache.status == planning::CacheStatus::kLoaded ? "cache" : "built";
       e.stats = roadmap->stats();
       ready_[r] = std::move(roadmap);
-      spdlog::info("roadmap of '{}' {} in {:.2f} s: {} nodes, {} edges, {} components", e.robot, e.source, seconds,
-                   e.stats.nodes, e.stats.edges, e.stats.components);
+      spdlog::info("roadmap of '{}' {} in {:.2f} s: {} nodes, {} edges, {} components; {} edges re-validated "
+                   "against the start world in {:.3f} s ({} blocked)",
+                   e.robot, e.source, seconds, e.stats.nodes, e.stats.edges, e.stats.components, pre.revalidated_edges,
+                   pre.seconds, pre.invalidated_edges);
     } catch (const std::exception& ex) {
       std::lock_guard lock(mutex_);
       entries_[r].state = "failed";

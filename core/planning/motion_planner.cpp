@@ -219,6 +219,29 @@ PathResult PlanPath(const PathRequest& r) {
   return finish(PlanStatus::kSuccess, "");
 }
 
+PrevalidationResult PrevalidateRoadmap(Roadmap& roadmap, std::shared_ptr<const scene::SceneState> state,
+                                       const StopToken& stop) {
+  const auto t0 = Clock::now();
+  const scene::SceneModel& scene = roadmap.scene();
+  const scene::RobotInstance& ri = scene.robots()[static_cast<std::size_t>(roadmap.robot())];
+  const Eigen::VectorXd& q = ri.q_start;
+  RobotSpace space(ri.collision->robot, q, roadmap.options().space);
+  RobotValidity validity(roadmap.scene_ptr(), state ? *state : scene::SceneState(scene), roadmap.robot(), space,
+                         scene::CollisionFilter{}, roadmap.options().resolution);
+  const ob::SpaceInformationPtr si = MakeSpaceInformation(validity);
+  RoadmapQueryOptions qo;
+  qo.shortcut_attempts = 0;
+  qo.feed_back = false;
+  qo.validate_all = true;
+  const RoadmapQuery res = roadmap.Query(si, space, validity, q, q, qo, stop);
+  PrevalidationResult out;
+  out.revalidated_edges = res.revalidated_edges;
+  out.invalidated_edges = res.invalidated_edges;
+  out.collision_checks = validity.num_checks();
+  out.seconds = SecondsSince(t0);
+  return out;
+}
+
 PathResult PlanApproach(const ApproachRequest& a) {
   const auto t0 = Clock::now();
   const PathRequest& r = a.path;

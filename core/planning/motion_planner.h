@@ -124,4 +124,21 @@ struct ApproachRequest {
 /// direction, distance < 0 or steps < 1; an unreachable pre-grasp is a status.
 PathResult PlanApproach(const ApproachRequest& request);
 
+/// What PrevalidateRoadmap did.
+struct PrevalidationResult {
+  int revalidated_edges = 0;  ///< roadmap edges checked against the world's movable parts
+  int invalidated_edges = 0;  ///< of those, found blocked
+  long collision_checks = 0;
+  double seconds = 0.0;
+};
+
+/// Verifies every node and edge of `roadmap` against what it did not see — the movable
+/// objects and the other robots — in world `state` (null: the scene's start state), for its
+/// robot with the scene's start values of the entries it does not plan, and memoises the
+/// verdicts (RoadmapQueryOptions::validate_all): the first queries in that world then check
+/// only their own connections and shortcuts. The daemon runs it in the background after a
+/// roadmap is built or loaded. Stops early when `stop` fires.
+PrevalidationResult PrevalidateRoadmap(Roadmap& roadmap, std::shared_ptr<const scene::SceneState> state = nullptr,
+                                       const StopToken& stop = {});
+
 }  // namespace imap::planning

@@ -185,9 +185,7 @@ GrowStats Roadmap::Build(const StopToken& stop, const ProgressCallback& progress
   graph_->Clear();
   edge_sweeps_.clear();
   node_sweeps_.clear();
-  memo_.clear();
-  memo_blocked_.clear();
-  memo_signature_ = 0;
+  worlds_.clear();
   added_nodes_ = 0;
   SeededStateSampler sampler(*space_, options_.seed);
   const StopTest test = [&stop] { return stop.stop_requested(); };
@@ -217,9 +215,7 @@ void Roadmap::ReplaceGraph(std::unique_ptr<RoadmapGraph> graph) {
   graph_ = std::move(graph);
   edge_sweeps_.clear();
   node_sweeps_.clear();
-  memo_.clear();
-  memo_blocked_.clear();
-  memo_signature_ = 0;
+  worlds_.clear();
 }
 
 void Roadmap::AddPath(const og::PathGeometric& path, const RobotValidity* world) {
@@ -227,7 +223,12 @@ void Roadmap::AddPath(const og::PathGeometric& path, const RobotValidity* world)
   std::unique_lock lock(mutex_);
   RoadmapGraph& g = *graph_;
   const int n0 = g.num_nodes();
-  const bool memo = world != nullptr && HashQueryWorld(*world, robot_) == memo_signature_;
+  WorldMemo* memo = nullptr;
+  if (world != nullptr) {
+    const std::uint64_t signature = HashQueryWorld(*world, robot_);
+    for (WorldMemo& w : worlds_)
+      if (w.signature == signature) memo = &w;
+  }
   std::vector<int> near;
   std::vector<std::pair<double, int>> scratch;
   std::vector<double> ra(static_cast<std::size_t>(space_->dimension())), rb(ra.size());
@@ -247,7 +248,7 @@ void Roadmap::AddPath(const og::PathGeometric& path, const RobotValidity* world)
     if (i == 0) first = v;
     if (prev >= 0 && prev != v && g.FindEdge(prev, v) < 0) {
       g.AddEdge(prev, v);
-      if (memo) memo_[(static_cast<std::uint64_t>(std::min(prev, v)) << 32) | static_cast<std::uint32_t>(std::max(prev, v))] = 1;
+      if (memo) memo->verdicts[(static_cast<std::uint64_t>(std::min(prev, v)) << 32) | static_cast<std::uint32_t>(std::max(prev, v))] = 1;
     }
     prev = v;
   }
@@ -319,6 +320,25 @@ const Roadmap::Sweep& Roadmap::NodeSweep(int v) {
   return sw;
 }
 
+Roadmap::WorldMemo& Roadmap::WorldFor(std::uint64_t signature) {
+  ++use_clock_;
+  for (WorldMemo& w : worlds_) {
+    if (w.signature != signature) continue;
+    w.last_used = use_clock_;
+    return w;
+  }
+  if (worlds_.size() >= kMaxWorlds) {
+    const auto oldest = std::min_element(worlds_.begin(), worlds_.end(), [](const WorldMemo& a, const WorldMemo& b) {
+      return a.last_used < b.last_used;
+    });
+    worlds_.erase(oldest);
+  }
+  WorldMemo& w = worlds_.emplace_back();
+  w.signature = signature;
+  w.last_used = use_clock_;
+  return w;
+}
+
 RoadmapStats Roadmap::stats() const {
   std::shared_lock lock(mutex_);
   RoadmapStats s;
@@ -351,11 +371,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   const bool same_robot = query_space.MatchesTemplate(space_->q_template()) && validity.state().attachments.empty();
   const bool keep = same_robot && options.feed_back;
   const std::uint64_t signature = HashQueryWorld(validity, robot_);
-  if (signature != memo_signature_) {
-    memo_.clear();
-    memo_blocked_.clear();
-    memo_signature_ = signature;
-  }
+  WorldMemo& memo = WorldFor(signature);
   const int mark_nodes = g.num_nodes(), mark_edges = g.num_edges();
 
   // Vertical cylinders bounding what the static roadmap did not see: movable objects that
@@ -475,12 +491,12 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
   };
   auto remember = [&](std::uint64_t k, bool ok) {
-    memo_[k] = ok ? 1 : 2;
-    if (!ok) memo_blocked_.push_back(k);
+    memo.verdicts[k] = ok ? 1 : 2;
+    if (!ok) memo.blocked.push_back(k);
   };
   auto verdict = [&](int a, int b) {
-    const auto it = memo_.find(key(a, b));
-    return it == memo_.end() ? 0 : it->second;
+    const auto it = memo.verdicts.find(key(a, b));
+    return it == memo.verdicts.end() ? 0 : it->second;
   };
   // Edges older than this query are roadmap edges: valid against self and environment at the
   // resolution (built, or fed back from a query in some world with the full filter).
@@ -533,6 +549,16 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     return ok;
   };
 
+  if (options.validate_all && same_robot) {
+    for (int v = 0; v < mark_nodes && !stop.stop_requested(); ++v) node_ok(v);
+    for (int e = 0; e < mark_edges && !stop.stop_requested(); ++e) {
+      bool checked = false;
+      const bool ok = motion_ok(g.edge(e).a, g.edge(e).b, &checked);
+      out.revalidated_edges += checked ? 1 : 0;
+      out.invalidated_edges += checked && !ok ? 1 : 0;
+    }
+  }
+
   // Start and goal as nodes: an existing node when bit-identical, else a new node with
   // unchecked candidate edges to its connect_k nearest nodes (Lazy PRM: only the candidates a
   // searched path uses are ever checked). near_components: their components before the query.
@@ -576,7 +602,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   auto block_node = [&](int a) {
     for (const auto& [n, e] : g.neighbours(a)) blocked[static_cast<std::size_t>(e)] = 1;
   };
-  for (const std::uint64_t k : memo_blocked_) {
+  for (const std::uint64_t k : memo.blocked) {
     const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
     if (a == b) {
       block_node(a);
@@ -707,11 +733,12 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   if (!keep) {
     // Not valid against the static roadmap world: forget the query's nodes and their verdicts.
     g.Truncate(mark_nodes, mark_edges);
-    for (auto it = memo_.begin(); it != memo_.end();) {
+    // (Only this world's memo can hold them: every query forgets its own.)
+    for (auto it = memo.verdicts.begin(); it != memo.verdicts.end();) {
       const int hi = static_cast<int>(it->first & 0xffffffffu);
-      it = hi >= mark_nodes ? memo_.erase(it) : std::next(it);
+      it = hi >= mark_nodes ? memo.verdicts.erase(it) : std::next(it);
     }
-    std::erase_if(memo_blocked_, [&](std::uint64_t k) { return static_cast<int>(k & 0xffffffffu) >= mark_nodes; });
+    std::erase_if(memo.blocked, [&](std::uint64_t k) { return static_cast<int>(k & 0xffffffffu) >= mark_nodes; });
   } else {
     // Keep the start, the goal and the query's edges verified valid; drop the other candidates.
     std::vector<std::pair<int, int>> valid;

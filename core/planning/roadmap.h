@@ -23,7 +23,8 @@
 ///
 /// Every local path a query uses — connections, re-validated edges, shortcuts — is checked
 /// at the roadmap's resolution in the query's world and its verdict memoised for that world
-/// (a hash of object poses, other robots, attachments and the robot's fixed entries); when the
+/// (a hash of object poses, other robots, attachments and the robot's fixed entries; the
+/// memos of the 8 worlds used last are kept); when the
 /// robot is the roadmap's (same fixed entries, nothing attached) the start, the goal and the
 /// connections and shortcuts verified valid are also kept as roadmap nodes and edges (they are
 /// valid against the static environment too; unchecked candidates are dropped). Repeated
@@ -88,6 +89,11 @@ struct RoadmapQueryOptions {
   /// when no untried pair would save 1% of the path's length.
   int shortcut_attempts = 40;
   bool feed_back = true;       ///< keep start, goal, connections and shortcuts in the roadmap
+  /// Before searching, verify every roadmap node and edge against what the roadmap did not
+  /// see in this world (only when the query's robot is the roadmap's: same fixed entries,
+  /// nothing attached), memoising the verdicts: later queries in the same world then check
+  /// only their own connections and shortcuts (PrevalidateRoadmap).
+  bool validate_all = false;
 };
 
 /// Outcome of a roadmap query (the path is in the roadmap's space, start and goal included).
@@ -138,6 +144,7 @@ class Roadmap {
   const RoadmapOptions& options() const { return options_; }
   const RobotSpace& space() const { return *space_; }
   const scene::SceneModel& scene() const { return *scene_; }
+  const std::shared_ptr<const scene::SceneModel>& scene_ptr() const { return scene_; }
   int robot() const { return robot_; }
   RoadmapStats stats() const;
   /// The graph; hold lock() (shared) while reading it if other threads may write.
@@ -156,11 +163,20 @@ class Roadmap {
   std::unique_ptr<RoadmapGraph> graph_;
   std::uint64_t key_ = 0;
   mutable std::shared_mutex mutex_;
-  // Verdicts of local paths between node pairs (a < b, key a << 32 | b) in the world of
-  // memo_signature_: 1 valid, 2 blocked. Guarded by mutex_ (exclusive).
-  std::uint64_t memo_signature_ = 0;
-  std::unordered_map<std::uint64_t, char> memo_;
-  std::vector<std::uint64_t> memo_blocked_;  // the keys of memo_ with verdict 2
+  // Verdicts of local paths between node pairs (a < b, key a << 32 | b; a == b: node a) per
+  // query world (HashQueryWorld): 1 valid, 2 blocked; `blocked` lists the keys with 2. The
+  // kMaxWorlds worlds used last are kept (the start world pre-validated by the daemon, the
+  // worlds a task alternates between). Guarded by mutex_ (exclusive).
+  static constexpr std::size_t kMaxWorlds = 8;
+  struct WorldMemo {
+    std::uint64_t signature = 0;
+    std::uint64_t last_used = 0;
+    std::unordered_map<std::uint64_t, char> verdicts;
+    std::vector<std::uint64_t> blocked;
+  };
+  WorldMemo& WorldFor(std::uint64_t signature);  // found or made (the least recently used evicted)
+  std::vector<WorldMemo> worlds_;
+  std::uint64_t use_clock_ = 0;
   long revalidated_ = 0;
   long invalidated_ = 0;
   int added_nodes_ = 0;

@@ -163,6 +163,51 @@ BENCHMARK(BM_WarmRoadmapFirstQuery)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(30);
 
+/// As BM_WarmRoadmapFirstQuery on a roadmap just loaded and pre-validated against the scene's
+/// start world (PrevalidateRoadmap, what the daemon does in the background after a load):
+/// the query connects its start and goal and shortcuts. Also reports the pre-validation.
+void BM_PrevalidatedFirstQuery(benchmark::State& state) {
+  const auto& problems = Problems();
+  const int which = static_cast<int>(state.range(0));
+  const bool simplify = state.range(1) != 0;
+  std::size_t k = 0;
+  int fallbacks = 0, failures = 0;
+  double checks = 0, length = 0, pre_ms = 0, pre_edges = 0;
+  std::vector<double> times;
+  for (auto _ : state) {
+    state.PauseTiming();
+    PathRequest r = Request(problems[k % problems.size()], PlannerType::kRoadmap, k, which);
+    r.roadmap = LoadWarm(which);
+    r.simplify = simplify;
+    const PrevalidationResult pre = PrevalidateRoadmap(*r.roadmap);
+    pre_ms += pre.seconds * 1e3;
+    pre_edges += pre.revalidated_edges;
+    state.ResumeTiming();
+    const PathResult res = PlanPath(r);
+    failures += !res.ok();
+    fallbacks += res.solved_by != PlannerType::kRoadmap;
+    checks += static_cast<double>(res.collision_checks);
+    length += res.length;
+    times.push_back(res.planning_time);
+    ++k;
+  }
+  state.counters["fallbacks"] = fallbacks;
+  state.counters["failures"] = failures;
+  state.counters["checks_per_query"] = checks / static_cast<double>(k);
+  state.counters["mean_length"] = length / static_cast<double>(k);
+  state.counters["median_ms"] = MedianMs(times);
+  state.counters["prevalidation_ms"] = pre_ms / static_cast<double>(k);
+  state.counters["prevalidated_edges"] = pre_edges / static_cast<double>(k);
+  state.SetLabel(std::string(which == 0 ? "base+arm" : "base only") + (simplify ? "" : ", no shortcuts"));
+}
+BENCHMARK(BM_PrevalidatedFirstQuery)
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(30);
+
 /// The same problems again on one warm roadmap that has answered them before (the daemon's
 /// steady state in an unchanged world): verdicts memoised, start and goal kept as nodes.
 void BM_WarmRoadmapRepeatQuery(benchmark::State& state) {

@@ -163,6 +163,44 @@ TEST(RoadmapTest, SweptBoxPreTestKeepsPathsValidNearMovedObjects) {
   EXPECT_GE(near_misses, 4);
 }
 
+// Pre-validation memoises the start world's verdicts: the first query checks less than on a
+// roadmap just loaded, a query in another world (the box moved onto the path) is still sound,
+// and back in the start world the memo is still there (a repeat checks start and goal only,
+// as in WarmQueryIsSoundAndRepeatingItRechecksNothing).
+TEST(RoadmapTest, PrevalidatedWorldIsRememberedAcrossOtherWorlds) {
+  const PathResult cold = PlanPath(Transit(FreshDefaultRoadmap()));
+  ASSERT_TRUE(cold.ok()) << cold.reason;
+  auto roadmap = FreshDefaultRoadmap();
+  const PrevalidationResult pre = PrevalidateRoadmap(*roadmap);
+  EXPECT_GT(pre.revalidated_edges, 0);
+  EXPECT_GT(pre.collision_checks, 0);
+  const PathRequest r = Transit(roadmap);
+  const PathResult first = PlanPath(r);
+  ASSERT_TRUE(first.ok()) << first.reason;
+  EXPECT_LT(first.collision_checks, cold.collision_checks);
+  EXPECT_EQ(first.waypoints, cold.waypoints);  // the same verdicts, found earlier
+  EXPECT_EQ(FirstInvalidSegment(r.scene, scene::SceneState(*r.scene), r.robot, first.waypoints, r.resolution / 10), -1);
+  ASSERT_TRUE(PlanPath(r).ok());  // tries the shortcuts the first query's kept edges allow
+
+  PathRequest other = r;
+  auto moved = std::make_shared<scene::SceneState>(*r.scene);
+  const Eigen::VectorXd& w = first.waypoints[first.waypoints.size() / 2];
+  moved->X_WO[static_cast<std::size_t>(r.scene->GetObject("box"))] =
+      Eigen::Translation3d(w[0], w[1], 0.106) * Eigen::Isometry3d::Identity();
+  other.state = moved;
+  other.goal = WithBase(*r.scene, r.robot, 5.9, 0.8, 0.2);
+  other.feed_back = false;  // the graph stays as it is: the repeat below must find the same path
+  const PathResult elsewhere = PlanPath(other);
+  if (elsewhere.ok()) {
+    EXPECT_EQ(FirstInvalidSegment(r.scene, *moved, r.robot, elsewhere.waypoints, r.resolution / 10), -1);
+  }
+
+  const PathResult again = PlanPath(r);
+  ASSERT_TRUE(again.ok()) << again.reason;
+  EXPECT_LE(again.collision_checks, 2);  // start and goal validity only
+  EXPECT_EQ(again.revalidated_edges, 0);
+}
+
 TEST(RoadmapTest, PersistedRoadmapReloadsAndAnswersWithTheSamePath) {
   const auto dir = FreshDir("persist");
   auto built = std::make_shared<Roadmap>(DefaultScene(), 0, DefaultOptions());
