@@ -253,13 +253,14 @@ struct RobotGraspStage::Impl {
     }
     finger_filters.resize(fingers.size());
     for (std::size_t i = 0; i < fingers.size(); ++i) finger_filters[i].links = finger_link_ids[i];
-    // Numeric arms: the reach shells once per plan (2000 FK), not per grasp. Mobile bases: a
-    // placement whose own links collide is dropped before the IK (a numeric solve costs ~100
-    // forward kinematics, an analytic one up to 8 whole-robot collision tests; the base test
-    // is one query on a few links, and rejects only what the whole-robot test would).
+    // Numeric arms: the reach shells once per robot model and seed (CalcArmReachShared), not
+    // per plan or grasp. Mobile bases: a placement whose own links collide is dropped before
+    // the IK (a numeric solve costs ~100 forward kinematics, an analytic one up to 8
+    // whole-robot collision tests; the base test is one query on a few links, and rejects only
+    // what the whole-robot test would).
     if (inst.collision->ik == nullptr) {
-      Rng reach_rng(Rng::Derive(0x5eed, static_cast<std::uint64_t>(robot)));
-      reach_options.arm_reach = robot::CalcArmReach(model, reach_rng);
+      reach_options.arm_reach = robot::CalcArmReachShared(
+          inst.collision->robot, Rng::Derive(0x5eed, static_cast<std::uint64_t>(robot)));
     }
     if (model.num_base_q() > 0) {
       const robot::IkChain chain = robot::MakeArmChain(model);

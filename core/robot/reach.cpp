@@ -4,11 +4,63 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <numeric>
+#include <vector>
 
 #include "core/common/check.h"
 
 namespace imap::robot {
+
+namespace {
+
+/// The memo of CalcArmReachShared: a few robots per process, so a flat list.
+struct ArmReachMemo {
+  struct Entry {
+    std::weak_ptr<const RobotModel> model;
+    std::uint64_t seed = 0;
+    int samples = 0;
+    ArmReach reach;
+  };
+  std::mutex mutex;
+  std::vector<Entry> entries;
+
+  static bool SameOwner(const std::weak_ptr<const RobotModel>& a, const std::shared_ptr<const RobotModel>& b) {
+    return !a.owner_before(b) && !b.owner_before(a);
+  }
+  const ArmReach* Find(const std::shared_ptr<const RobotModel>& model, std::uint64_t seed, int samples) const {
+    for (const Entry& e : entries) {
+      if (e.seed == seed && e.samples == samples && SameOwner(e.model, model)) return &e.reach;
+    }
+    return nullptr;
+  }
+};
+
+ArmReachMemo& GetArmReachMemo() {
+  static ArmReachMemo memo;
+  return memo;
+}
+
+}  // namespace
+
+ArmReach CalcArmReachShared(const std::shared_ptr<const RobotModel>& model, std::uint64_t seed, int samples) {
+  IMAP_CHECK_ARG(model != nullptr, "CalcArmReachShared: model is null");
+  IMAP_CHECK_ARG(samples > 0, fmt::format("CalcArmReachShared: samples must be > 0, got {}", samples));
+  ArmReachMemo& memo = GetArmReachMemo();
+  {
+    std::lock_guard<std::mutex> lock(memo.mutex);
+    if (const ArmReach* r = memo.Find(model, seed, samples)) return *r;
+  }
+  // Computed outside the lock (a pure function of its inputs): two threads racing on the same
+  // key compute the same value, and the first stored is kept.
+  Rng rng(seed);
+  const ArmReach reach = CalcArmReach(*model, rng, samples);
+  std::lock_guard<std::mutex> lock(memo.mutex);
+  if (const ArmReach* r = memo.Find(model, seed, samples)) return *r;
+  std::erase_if(memo.entries, [](const ArmReachMemo::Entry& e) { return e.model.expired(); });
+  memo.entries.push_back({model, seed, samples, reach});
+  return reach;
+}
 
 ArmReach CalcArmReach(const SphericalWristIk& ik) {
   ArmReach reach;

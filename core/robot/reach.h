@@ -6,7 +6,9 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -40,6 +42,16 @@ struct ArmReach {
 /// and the wrist point W when the arm has one (ArmReach::has_wrist). Cost: `samples` forward
 /// kinematics; compute it once per robot and pass it in ReachOptions::arm_reach.
 ArmReach CalcArmReach(const RobotModel& model, Rng& rng, int samples = 2000);
+
+/// CalcArmReach(*model, rng, samples) with rng = Rng(seed), computed once per (model, seed,
+/// samples) and then served from a process-wide memo while `model` lives (a numeric arm's
+/// reach costs `samples` forward kinematics, ~1.7 ms for the human at 2000). Entries are keyed
+/// by the model's ownership (a weak_ptr, never its address), so a freed model's entry cannot
+/// answer for a model later allocated at the same address; entries of freed models are pruned.
+/// Thread-safe; the value is the one CalcArmReach returns (deterministic for the seed).
+/// Throws InvalidArgument for a null model or samples <= 0.
+ArmReach CalcArmReachShared(const std::shared_ptr<const RobotModel>& model, std::uint64_t seed,
+                            int samples = 2000);
 
 /// Relative widening of sampled reach extremes: max * (1 + m), min * (1 - m).
 inline constexpr double kReachMargin = 0.01;

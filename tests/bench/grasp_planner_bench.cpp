@@ -60,6 +60,7 @@ BENCHMARK(BM_PlanGraspsFreeHand)
 }  // namespace imap::grasp
 
 #include "core/grasp/robot_grasp.h"
+#include "core/robot/reach.h"
 #include "core/scene/scene_file.h"
 
 namespace imap::grasp {
@@ -94,8 +95,31 @@ void BM_PlanGraspsWholeRobot(benchmark::State& state) {
   state.counters["ms_hand_collision"] = res.hand_stats.ms_collision;
   state.counters["hand_tried"] = res.robot_stats.hand_grasps;
   state.counters["preshaped"] = res.robot_stats.preshaped;
+  state.counters["unreachable"] = res.robot_stats.unreachable;
+  state.counters["hand_blocked"] = res.robot_stats.hand_blocked;
+  state.counters["finger_collision"] = res.robot_stats.finger_collision;
   state.SetLabel(std::string(kObjects[state.range(0)]) + "/" + kRobots[state.range(1)]);
 }
+// The numeric arm's reach shells (2000 forward kinematics) per plan before, once per robot
+// model now (CalcArmReachShared): arg 0 computes them, arg 1 takes them from the memo.
+void BM_CalcArmReach(benchmark::State& state) {
+  static const auto scene = scene::LoadScene(std::string(IMAP_SOURCE_DIR) + "/deploy/scenes/default.json",
+                                             std::string(IMAP_SOURCE_DIR) + "/deploy/models");
+  const auto& model = scene->robots()[static_cast<std::size_t>(scene->GetRobot("human"))].collision->robot;
+  robot::ArmReach reach;
+  for (auto _ : state) {
+    if (state.range(0) == 0) {
+      Rng rng(Rng::Derive(0x5eed, 2));
+      reach = robot::CalcArmReach(*model, rng);
+    } else {
+      reach = robot::CalcArmReachShared(model, Rng::Derive(0x5eed, 2));
+    }
+    benchmark::DoNotOptimize(reach);
+  }
+  state.SetLabel(state.range(0) == 0 ? "human, computed" : "human, shared");
+}
+BENCHMARK(BM_CalcArmReach)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
 BENCHMARK(BM_PlanGraspsWholeRobot)
     ->ArgsProduct({{0, 1, 2, 3, 4, 5}, {0, 1, 2}})
     ->ArgNames({"object", "robot"})

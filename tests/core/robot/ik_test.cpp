@@ -270,6 +270,34 @@ TEST(ReachTest, HumanArmHasAWristPointWithItsShell) {
   EXPECT_FALSE(CalcArmReach(*LoadBundled("jido"), rng2).has_wrist);
 }
 
+TEST(ReachTest, SharedArmReachIsTheComputedOnePerModelAndSeed) {
+  std::shared_ptr<const RobotModel> human = LoadBundled("human");
+  Rng rng(11);
+  const ArmReach direct = CalcArmReach(*human, rng, 500);
+  auto same = [](const ArmReach& a, const ArmReach& b) {
+    return a.min == b.min && a.max == b.max && a.p_BC == b.p_BC && a.has_wrist == b.has_wrist && a.p_TW == b.p_TW &&
+           a.wrist_min == b.wrist_min && a.wrist_max == b.wrist_max;
+  };
+  EXPECT_TRUE(same(CalcArmReachShared(human, 11, 500), direct));
+  EXPECT_TRUE(same(CalcArmReachShared(human, 11, 500), direct));  // served from the memo
+  // Another seed or sample count is another entry.
+  Rng rng12(12);
+  EXPECT_TRUE(same(CalcArmReachShared(human, 12, 500), CalcArmReach(*human, rng12, 500)));
+  EXPECT_FALSE(same(CalcArmReachShared(human, 12, 500), direct));
+  // Another model (a copy: same contents, another owner) is computed for itself; the memo
+  // never answers by address, so a model freed and replaced is never served a stale value.
+  auto copy = std::make_shared<const RobotModel>(*human);
+  EXPECT_TRUE(same(CalcArmReachShared(copy, 11, 500), direct));
+  copy.reset();
+  auto jido = LoadBundled("jido");
+  Rng rng_j(11);
+  EXPECT_TRUE(same(CalcArmReachShared(jido, 11, 500), CalcArmReach(*jido, rng_j, 500)));
+  EXPECT_THAT([] { CalcArmReachShared(nullptr, 1); },
+              ::testing::ThrowsMessage<InvalidArgument>(::testing::HasSubstr("model is null")));
+  EXPECT_THAT([&] { CalcArmReachShared(human, 1, 0); },
+              ::testing::ThrowsMessage<InvalidArgument>(::testing::HasSubstr("samples must be > 0, got 0")));
+}
+
 TEST(ReachTest, HumanFailsCheaplyOutOfReach) {
   const auto human = LoadBundled("human");
   RobotData data(*human);
