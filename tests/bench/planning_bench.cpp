@@ -125,20 +125,24 @@ BENCHMARK(BM_ColdRrtConnect)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Ite
 /// Each problem asked once on a fresh copy of the warm roadmap: connecting start and goal and
 /// re-validating edges against the movable objects and other robots is all paid.
 /// arg 0 as WarmOptions; arg 1: 1 = the default 40 shortcut attempts, 0 = no shortcutting
-/// (the roadmap path as found by the lazy search).
+/// (the roadmap path as found by the lazy search); arg 2: 1 = the roadmap pre-validated against
+/// the scene's start world first (PrevalidateRoadmap, what the daemon does in the background
+/// after a load), so the query only connects its start and goal and shortcuts.
 void BM_WarmRoadmapFirstQuery(benchmark::State& state) {
   const auto& problems = Problems();
   const int which = static_cast<int>(state.range(0));
   const bool simplify = state.range(1) != 0;
+  const bool prevalidate = state.range(2) != 0;
   std::size_t k = 0;
   int fallbacks = 0, failures = 0;
-  double checks = 0, length = 0;
+  double checks = 0, length = 0, pre_ms = 0;
   std::vector<double> times;
   for (auto _ : state) {
     state.PauseTiming();
     PathRequest r = Request(problems[k % problems.size()], PlannerType::kRoadmap, k, which);
     r.roadmap = LoadWarm(which);
     r.simplify = simplify;
+    if (prevalidate) pre_ms += PrevalidateRoadmap(*r.roadmap).seconds * 1e3;
     state.ResumeTiming();
     const PathResult res = PlanPath(r);
     failures += !res.ok();
@@ -153,58 +157,12 @@ void BM_WarmRoadmapFirstQuery(benchmark::State& state) {
   state.counters["checks_per_query"] = checks / static_cast<double>(k);
   state.counters["mean_length"] = length / static_cast<double>(k);
   state.counters["median_ms"] = MedianMs(times);
-  state.SetLabel(std::string(which == 0 ? "base+arm" : "base only") + (simplify ? "" : ", no shortcuts"));
+  if (prevalidate) state.counters["prevalidation_ms"] = pre_ms / static_cast<double>(k);
+  state.SetLabel(std::string(which == 0 ? "base+arm" : "base only") + (simplify ? "" : ", no shortcuts") +
+                 (prevalidate ? ", pre-validated" : ""));
 }
 BENCHMARK(BM_WarmRoadmapFirstQuery)
-    ->Args({0, 1})
-    ->Args({1, 1})
-    ->Args({0, 0})
-    ->Args({1, 0})
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(30);
-
-/// As BM_WarmRoadmapFirstQuery on a roadmap just loaded and pre-validated against the scene's
-/// start world (PrevalidateRoadmap, what the daemon does in the background after a load):
-/// the query connects its start and goal and shortcuts. Also reports the pre-validation.
-void BM_PrevalidatedFirstQuery(benchmark::State& state) {
-  const auto& problems = Problems();
-  const int which = static_cast<int>(state.range(0));
-  const bool simplify = state.range(1) != 0;
-  std::size_t k = 0;
-  int fallbacks = 0, failures = 0;
-  double checks = 0, length = 0, pre_ms = 0, pre_edges = 0;
-  std::vector<double> times;
-  for (auto _ : state) {
-    state.PauseTiming();
-    PathRequest r = Request(problems[k % problems.size()], PlannerType::kRoadmap, k, which);
-    r.roadmap = LoadWarm(which);
-    r.simplify = simplify;
-    const PrevalidationResult pre = PrevalidateRoadmap(*r.roadmap);
-    pre_ms += pre.seconds * 1e3;
-    pre_edges += pre.revalidated_edges;
-    state.ResumeTiming();
-    const PathResult res = PlanPath(r);
-    failures += !res.ok();
-    fallbacks += res.solved_by != PlannerType::kRoadmap;
-    checks += static_cast<double>(res.collision_checks);
-    length += res.length;
-    times.push_back(res.planning_time);
-    ++k;
-  }
-  state.counters["fallbacks"] = fallbacks;
-  state.counters["failures"] = failures;
-  state.counters["checks_per_query"] = checks / static_cast<double>(k);
-  state.counters["mean_length"] = length / static_cast<double>(k);
-  state.counters["median_ms"] = MedianMs(times);
-  state.counters["prevalidation_ms"] = pre_ms / static_cast<double>(k);
-  state.counters["prevalidated_edges"] = pre_edges / static_cast<double>(k);
-  state.SetLabel(std::string(which == 0 ? "base+arm" : "base only") + (simplify ? "" : ", no shortcuts"));
-}
-BENCHMARK(BM_PrevalidatedFirstQuery)
-    ->Args({0, 1})
-    ->Args({1, 1})
-    ->Args({0, 0})
-    ->Args({1, 0})
+    ->ArgsProduct({{0, 1}, {1, 0}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(30);
 
