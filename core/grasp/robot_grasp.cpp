@@ -27,8 +27,10 @@ double Ms(Clock::time_point a, Clock::time_point b) {
 /// Obstacles within this distance of the object's bounding box are given to the hand filter [m].
 constexpr double kObstacleMargin = 0.4;
 
-/// Fingertip placement bisects each finger joint to this width [rad or m].
-constexpr double kFingerTolerance = 1e-9;
+/// Fingertip placement bisects each finger joint to this width [rad or m]: the fingers end
+/// within it of touching, as the planner's tips are placed within contact_tolerance (1e-6 m).
+/// A finer width buys nothing and costs a collision check per halving (1e-9 took 10 more).
+constexpr double kFingerTolerance = 1e-6;
 
 /// Pre-shapes tried when the open hand collides at a grasp: the fingers at k / kPreshapeLevels
 /// of their way from open to closed, k = 1 .. kPreshapeLevels - 1.
@@ -190,7 +192,12 @@ struct RobotGraspStage::Impl {
   /// not depend on the base or the arm solution), tested alone against the world.
   std::vector<int> hand_link_ids;
   scene::CollisionFilter hand_filter;
-  bool hand_blocked = false;  ///< this grasp's hand collides whatever the configuration
+  /// Arm links the tool pose alone places (robot::FindToolPlacedLinks less the hand links: the
+  /// wrist housing, the flange), tested alone against the world at the first configuration of a
+  /// grasp that collides: when they collide there, they collide at every configuration.
+  std::vector<int> wrist_link_ids;
+  scene::CollisionFilter wrist_filter;
+  bool hand_blocked = false;  ///< this grasp's hand or wrist collides whatever the configuration
   /// Per finger (as `fingers`): the value it starts closing from at this grasp. Thesis 3.6
   /// closes the fingers from open; where the open hand itself collides at the grasp pose (the
   /// Barrett's straight fingers reach 0.13 m past the palm: into the bowl under a banana, the
@@ -289,7 +296,18 @@ struct RobotGraspStage::Impl {
       }
       hand_filter.self = false;
       hand_filter.links = hand_link_ids;
+      for (int l : robot::FindToolPlacedLinks(model)) {
+        if (std::find(hand_link_ids.begin(), hand_link_ids.end(), l) == hand_link_ids.end()) {
+          wrist_link_ids.push_back(l);
+        }
+      }
+      // Self pairs and attached objects depend on the rest of the configuration: not tested.
+      wrist_filter.self = false;
+      wrist_filter.attached = false;
+      wrist_filter.links = wrist_link_ids;
     }
+    // Once the hand or the wrist is known to collide at this grasp, no base placement can help.
+    reach_options.abandon = [this] { return hand_blocked; };
     q_scratch = state.q[static_cast<std::size_t>(robot)];
     finger_start.resize(fingers.size());
     attempts = options.robot_attempts > 0 ? options.robot_attempts : std::max(4 * options.max_grasps, 16);
@@ -340,10 +358,11 @@ struct RobotGraspStage::Impl {
     if (spread_q) {
       q_hand_open[*spread_q] = std::clamp(spread, model.q_lower()[*spread_q], model.q_upper()[*spread_q]);
     }
-    // The hand's pose is fixed by the grasp (tool at X_WT, fingers open): when the first
-    // configuration that collides has the hand itself colliding, every configuration will.
-    // Then the fingers are pre-shaped (FindPreshape) for all configurations of this grasp, or,
-    // with no free pre-shape, the rest of the base placements are refused at once.
+    // The hand's pose is fixed by the grasp (tool at X_WT, fingers open), and so is the wrist's
+    // (wrist_link_ids): when the first configuration that collides has the wrist colliding,
+    // every configuration will, and the search ends there. When it has the hand itself
+    // colliding, the fingers are pre-shaped (FindPreshape) for all configurations of this
+    // grasp, or, with no free pre-shape, the search ends too.
     hand_blocked = false;
     bool hand_checked = false;
     auto free_of_collision = [&](const Eigen::VectorXd& q) {
@@ -352,17 +371,22 @@ struct RobotGraspStage::Impl {
       OpenHand(q_scratch);
       if (spread_q) q_scratch[*spread_q] = q_hand_open[*spread_q];
       if (!scene::IsInCollision(scene, without_target, robot, q_scratch, cdata)) return true;
-      if (!hand_checked && !hand_link_ids.empty()) {
-        hand_checked = true;
-        if (scene::IsInCollision(scene, without_target, robot, q_scratch, cdata, hand_filter)) {
-          if (fingers.empty() || !FindPreshape(q_scratch)) {
-            hand_blocked = true;
-            ++stats.hand_blocked;
-            return false;
-          }
-          ++stats.preshaped;
-          return !scene::IsInCollision(scene, without_target, robot, q_scratch, cdata);
+      if (hand_checked) return false;
+      hand_checked = true;
+      if (!wrist_link_ids.empty() &&
+          scene::IsInCollision(scene, without_target, robot, q_scratch, cdata, wrist_filter)) {
+        hand_blocked = true;
+        ++stats.wrist_blocked;
+        return false;
+      }
+      if (!hand_link_ids.empty() && scene::IsInCollision(scene, without_target, robot, q_scratch, cdata, hand_filter)) {
+        if (fingers.empty() || !FindPreshape(q_scratch)) {
+          hand_blocked = true;
+          ++stats.hand_blocked;
+          return false;
         }
+        ++stats.preshaped;
+        return !scene::IsInCollision(scene, without_target, robot, q_scratch, cdata);
       }
       return false;
     };
@@ -473,10 +497,11 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
     result.reason = result.robot_stats.hand_grasps == 0
                         ? hand_result.reason
                         : fmt::format("{} hand grasps tried, none reachable by robot '{}' without collision ({} "
-                                      "unreachable, {} of them with the robot's open hand colliding; {} finger "
-                                      "collisions)",
+                                      "unreachable, {} of them with the robot's open hand colliding, {} with its "
+                                      "wrist colliding; {} finger collisions)",
                                       result.robot_stats.hand_grasps, inst.name, result.robot_stats.unreachable,
-                                      result.robot_stats.hand_blocked, result.robot_stats.finger_collision);
+                                      result.robot_stats.hand_blocked, result.robot_stats.wrist_blocked,
+                                      result.robot_stats.finger_collision);
   }
   return result;
 }

@@ -40,6 +40,9 @@ struct RobotGraspStats {
   int unreachable = 0;       ///< no base placement + IK solution without collision
   int finger_collision = 0;  ///< the fingers could not be placed without collision
   int hand_blocked = 0;      ///< of the unreachable: the hand itself collides at the grasp, open and pre-shaped
+  /// Of the unreachable: an arm link that the tool pose alone places (robot::FindToolPlacedLinks:
+  /// the wrist housing, the flange) collides at the grasp, so no configuration reaches it.
+  int wrist_blocked = 0;
   int preshaped = 0;         ///< grasps tried with the fingers pre-shaped, the open hand colliding (thesis 3.6)
   double ms_hand = 0, ms_robot = 0;
 };

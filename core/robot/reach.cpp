@@ -72,6 +72,56 @@ ArmReach CalcArmReach(const SphericalWristIk& ik) {
 
 namespace {
 
+/// A sphere centre within this distance of a joint axis is taken as on it [m].
+constexpr double kOnAxisTolerance = 1e-9;
+
+}  // namespace
+
+std::vector<int> FindToolPlacedLinks(const RobotModel& model) {
+  const int tool = model.GetLink(model.description().tool.link, "tool_frame.link");
+  const std::vector<int> path = model.PathFromRoot(tool);  // root first, the tool link last
+  auto parent_joint = [&](int l) -> const Joint& {
+    return model.joints()[static_cast<std::size_t>(model.links()[static_cast<std::size_t>(l)].parent_joint)];
+  };
+  std::vector<int> out;
+  for (int l = 0; l < model.num_links(); ++l) {
+    const Link& link = model.links()[static_cast<std::size_t>(l)];
+    if (link.collisions.empty()) continue;
+    // Below the tool link through fixed joints only (a flange, a sensor on the palm).
+    int a = l;
+    while (a != tool) {
+      const Link& above = model.links()[static_cast<std::size_t>(a)];
+      if (above.parent_joint < 0 || parent_joint(a).type != JointType::kFixed) break;
+      a = above.parent_link;
+    }
+    if (a == tool) {
+      out.push_back(l);
+      continue;
+    }
+    const auto on_path = std::find(path.begin(), path.end(), l);
+    if (on_path == path.end()) continue;
+    // An ancestor: each shape's placement relative to the tool link must not depend on the joints
+    // between them. Fixed joints carry any shape; a revolute joint carries a point on its axis.
+    bool placed = true;
+    for (const CollisionShape& shape : link.collisions) {
+      Eigen::Vector3d p = shape.X_LG.translation();  // sphere centre in the current link frame
+      for (auto k = on_path + 1; k != path.end() && placed; ++k) {
+        const Joint& j = parent_joint(*k);
+        p = j.X_PJ.inverse() * p;  // in J, which is the child's frame rotated about the axis
+        if (j.type == JointType::kFixed) continue;
+        const bool revolute = j.type == JointType::kRevolute || j.type == JointType::kContinuous;
+        const Eigen::Vector3d u = j.axis_J.normalized();
+        placed = revolute && shape.type == ShapeType::kSphere && (p - p.dot(u) * u).norm() <= kOnAxisTolerance;
+      }
+      if (!placed) break;
+    }
+    if (placed) out.push_back(l);
+  }
+  return out;
+}
+
+namespace {
+
 /// Distance from point p to the line through a with unit direction u [m].
 double DistanceToLine(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& u) {
   return (p - a - (p - a).dot(u) * u).norm();
@@ -201,6 +251,10 @@ ReachResult FindNumericReach(const RobotModel& model, const IkChain& chain, cons
   Eigen::VectorXd q = q_start;
   int ik_calls = 0, base_rejects = 0;
   for (int s = 0; s < options.max_base_samples && ik_calls < options.max_numeric_base_samples; ++s) {
+    if (options.abandon && options.abandon()) {
+      result.reason = fmt::format("search abandoned after {} base placements", result.base_samples);
+      return result;
+    }
     ++result.base_samples;
     const double phi = rng.Uniform(0.0, 2.0 * M_PI);
     const double r = std::sqrt(rng.Uniform(r_min * r_min, r_max * r_max));  // uniform over the annulus area
@@ -311,6 +365,10 @@ ReachResult FindReachingConfiguration(const RobotModel& model, const SphericalWr
   const double r_max = std::sqrt(reach.max * reach.max - dz * dz);
   const double r_min = std::sqrt(std::max(0.0, reach.min * reach.min - dz * dz));
   for (int s = 0; s < options.max_base_samples; ++s) {
+    if (options.abandon && options.abandon()) {
+      result.reason = fmt::format("search abandoned after {} base placements", result.base_samples);
+      return result;
+    }
     ++result.base_samples;
     const double phi = rng.Uniform(0.0, 2.0 * M_PI);
     const double r = std::sqrt(rng.Uniform(r_min * r_min, r_max * r_max));  // uniform over the annulus area

@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/common/rng.h"
 #include "core/robot/ik_analytic.h"
@@ -53,6 +54,17 @@ ArmReach CalcArmReach(const RobotModel& model, Rng& rng, int samples = 2000);
 ArmReach CalcArmReachShared(const std::shared_ptr<const RobotModel>& model, std::uint64_t seed,
                             int samples = 2000);
 
+/// Links whose collision geometry the tool pose alone places in the world, whatever the
+/// configuration that reaches it: the tool link, links below it through fixed joints only, and
+/// ancestors of the tool link every shape of which is carried by the joints between the link and
+/// the tool link: all of them fixed, or the shape a sphere centred on the axis of each revolute
+/// one and no other kind between (a spherical wrist's housing centred on the wrist point).
+/// Where such geometry collides at one configuration reaching a tool pose it collides at all of
+/// them (up to rounding: geometry exactly touching an obstacle may be found free at one and in
+/// collision at another), so a whole-robot reach search for that pose can stop at once.
+/// Links without geometry are left out; ascending link indices. Cost O(links x depth).
+std::vector<int> FindToolPlacedLinks(const RobotModel& model);
+
 /// Relative widening of sampled reach extremes: max * (1 + m), min * (1 - m).
 inline constexpr double kReachMargin = 0.01;
 
@@ -78,6 +90,9 @@ struct ReachOptions {
   /// The arm's reach (CalcArmReach) when the caller caches it; computed per call otherwise
   /// (numeric arms: 2000 forward kinematics).
   std::optional<ArmReach> arm_reach;
+  /// Asked before each base placement: true ends the search (found == false), e.g. once
+  /// `filter` has learnt that no configuration can pass (the tool-placed links collide).
+  std::function<bool()> abandon;
 };
 
 /// Returns true when a full configuration is acceptable (e.g. collision-free).

@@ -97,9 +97,58 @@ void BM_PlanGraspsWholeRobot(benchmark::State& state) {
   state.counters["preshaped"] = res.robot_stats.preshaped;
   state.counters["unreachable"] = res.robot_stats.unreachable;
   state.counters["hand_blocked"] = res.robot_stats.hand_blocked;
+  state.counters["wrist_blocked"] = res.robot_stats.wrist_blocked;
   state.counters["finger_collision"] = res.robot_stats.finger_collision;
   state.SetLabel(std::string(kObjects[state.range(0)]) + "/" + kRobots[state.range(1)]);
 }
+// Thesis table 5.1 for the whole robot: the thesis planner reasons on the whole robot and found
+// 17-30 force-closure grasps per object (Horse 17, Couch 26, Spaceship 21, Doll 20, Cube 30), so
+// jido (gripper3, the thesis's robot) is asked for as many as the most the thesis found, 30, on
+// each object of the default scene: time to all of them (hand stage + base placement + IK +
+// whole-robot collision + finger closing), how many were found, the hand grasps that passed
+// the free-hand filters (force closure, hand collision) on the way, the best quality, facets.
+void BM_PlanGraspsTable51Jido(benchmark::State& state) {
+  static const auto scene = scene::LoadScene(std::string(IMAP_SOURCE_DIR) + "/deploy/scenes/default.json",
+                                             std::string(IMAP_SOURCE_DIR) + "/deploy/models");
+  static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
+  const int o = scene->GetObject(kObjects[state.range(0)]);
+  const int r = scene->GetRobot("jido");
+  const scene::SceneState st(*scene);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 30;  // the most whole-robot grasps thesis table 5.1 reports for one object
+  RobotGraspResult res;
+  const auto target = PrepareSceneGraspTarget(*scene, st, o);  // cached by the server per scene object
+  double ms_hand = 0.0, ms_robot = 0.0;
+  for (auto _ : state) {
+    res = PlanRobotGrasps(*scene, st, r, *target, opt);
+    benchmark::DoNotOptimize(res.grasps.data());
+    ms_hand += res.robot_stats.ms_hand;
+    ms_robot += res.robot_stats.ms_robot;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["facets"] = scene->objects()[o].mesh->num_triangles();
+  state.counters["found"] = static_cast<double>(res.grasps.size());
+  state.counters["fc_hand_grasps"] = res.hand_stats.collision_free;
+  state.counters["best_quality"] = res.grasps.empty() ? 0.0 : res.grasps.front().grasp.quality.epsilon;
+  state.counters["ms_hand"] = ms_hand / n;    // mean over the iterations
+  state.counters["ms_robot"] = ms_robot / n;  // mean over the iterations
+  state.counters["ms_robot_per_grasp"] =
+      res.grasps.empty() ? 0.0 : ms_robot / n / static_cast<double>(res.grasps.size());
+  // Where the hand stage's time goes (last iteration).
+  state.counters["ms_hand_frames"] = res.hand_stats.ms_frames;
+  state.counters["ms_hand_generate"] = res.hand_stats.ms_generate;
+  state.counters["ms_hand_fc"] = res.hand_stats.ms_force_closure;
+  state.counters["ms_hand_collision"] = res.hand_stats.ms_collision;
+  state.counters["ms_hand_quality"] = res.hand_stats.ms_quality;
+  state.counters["evaluated"] = res.hand_stats.evaluated;
+  state.counters["wrist_blocked"] = res.robot_stats.wrist_blocked;
+  state.counters["hand_tried"] = res.robot_stats.hand_grasps;
+  state.counters["unreachable"] = res.robot_stats.unreachable;
+  state.counters["finger_collision"] = res.robot_stats.finger_collision;
+  state.SetLabel(std::string(kObjects[state.range(0)]) + "/jido");
+}
+BENCHMARK(BM_PlanGraspsTable51Jido)->DenseRange(0, 5)->ArgName("object")->Unit(benchmark::kMillisecond);
+
 // The numeric arm's reach shells (2000 forward kinematics) per plan before, once per robot
 // model now (CalcArmReachShared): arg 0 computes them, arg 1 takes them from the memo.
 void BM_CalcArmReach(benchmark::State& state) {

@@ -50,6 +50,43 @@ TEST(RobotGraspTest, JidoGraspsTheBottleInTheDefaultScene) {
   for (const RobotGrasp& g : res.grasps) ExpectValidRobotGrasp(*scene, state, r, o, g);
 }
 
+// Thesis table 5.1 asks for up to 30 whole-robot grasps of an object. Most hand grasps of the
+// bottle on the upper shelf board put jido's wrist sphere into the shelf: such a grasp is given
+// up at its first colliding configuration (every arm solution puts the wrist there), and the 30
+// grasps found are valid.
+TEST(RobotGraspTest, JidoFindsThirtyBottleGraspsGivingUpThoseWhoseWristHitsTheShelf) {
+  const auto scene = DefaultScene();
+  const scene::SceneState state(*scene);
+  const int r = scene->GetRobot("jido");
+  const int o = scene->GetObject("bottle");
+  GraspPlannerOptions opt;
+  opt.max_grasps = 30;
+  const RobotGraspResult res = PlanRobotGrasps(*scene, state, r, o, opt);
+  ASSERT_EQ(res.status, GraspPlanStatus::kOk) << res.reason;
+  EXPECT_EQ(res.grasps.size(), 30u);
+  EXPECT_GT(res.robot_stats.wrist_blocked, 10);
+  EXPECT_LE(res.robot_stats.wrist_blocked, res.robot_stats.unreachable);
+  for (const RobotGrasp& g : res.grasps) ExpectValidRobotGrasp(*scene, state, r, o, g);
+  // The fingers end touching the bottle: 1e-5 m further closed, the robot collides.
+  const robot::RobotModel& model = scene->robots()[r].model();
+  const int finger = *model.FindQ("gripper_joint");
+  scene::CollisionData cd(*scene);
+  for (const RobotGrasp& g : res.grasps) {
+    Eigen::VectorXd q = g.q;
+    q[finger] -= 1e-5;
+    EXPECT_TRUE(scene::IsInCollision(*scene, state, r, q, cd)) << "candidate " << g.grasp.candidate;
+  }
+  // Bit-identical with three evaluation threads.
+  opt.threads = 3;
+  const RobotGraspResult res3 = PlanRobotGrasps(*scene, state, r, o, opt);
+  ASSERT_EQ(res3.grasps.size(), res.grasps.size());
+  for (std::size_t i = 0; i < res.grasps.size(); ++i) {
+    EXPECT_EQ(res3.grasps[i].grasp.candidate, res.grasps[i].grasp.candidate);
+    EXPECT_EQ(res3.grasps[i].q, res.grasps[i].q);
+  }
+  EXPECT_EQ(res3.robot_stats.wrist_blocked, res.robot_stats.wrist_blocked);
+}
+
 TEST(RobotGraspTest, JidoBarrettGraspsTheMug) {
   const auto scene = DefaultScene();
   const scene::SceneState state(*scene);

@@ -1,6 +1,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <iostream>
 
 #include "core/robot/ik_analytic.h"
@@ -231,6 +232,78 @@ TEST(ReachTest, JidoPlacesItsBaseInTheAnnulusAndReachesTheGrasp) {
                                                      [](const Eigen::VectorXd&) { return false; });
   EXPECT_FALSE(none.found);
   EXPECT_THAT(none.reason, ::testing::HasSubstr("no base placement"));
+}
+
+// The wrist sphere (arm_link5, centred where the last two axes meet), the flange fixed to the
+// palm and the palm: every arm solution reaching a tool pose puts their geometry in the same place,
+// and the links before the wrist are not among them.
+TEST(ReachTest, ToolPlacedLinksOfJidoStayPutOverTheArmSolutionsOfAToolPose) {
+  const auto jido = LoadBundled("jido");
+  const std::vector<int> placed = FindToolPlacedLinks(*jido);
+  std::vector<std::string> names;
+  for (int l : placed) names.push_back(jido->links()[static_cast<std::size_t>(l)].name);
+  EXPECT_THAT(names, ::testing::ElementsAre("arm_link5", "arm_link6", "gripper_palm"));
+  const SphericalWristIk ik(*jido);
+  RobotData data(*jido), other(*jido);
+  Rng rng(77);
+  IkSolutions sols;
+  // Where link l's shapes are: sphere centres, the full pose of other shapes.
+  auto placement_error = [&](int l) {
+    double err = 0.0;
+    for (const CollisionShape& c : jido->links()[static_cast<std::size_t>(l)].collisions) {
+      const Eigen::Isometry3d a = data.X_WL[static_cast<std::size_t>(l)] * c.X_LG;
+      const Eigen::Isometry3d b = other.X_WL[static_cast<std::size_t>(l)] * c.X_LG;
+      err = std::max(err, c.type == ShapeType::kSphere ? (a.translation() - b.translation()).norm() : PoseError(a, b));
+    }
+    return err;
+  };
+  const int link4 = jido->GetLink("arm_link4", "test");
+  double link4_moved = 0.0;
+  int compared = 0;
+  for (int t = 0; t < 200; ++t) {
+    const Eigen::VectorXd q = RandomConfiguration(*jido, rng);
+    CalcForwardKinematics(*jido, q, data);
+    const int n = ik.Solve(ik.CalcToolPose(ArmOf(ik, q)), sols);
+    for (int k = 0; k < n; ++k) {
+      Eigen::VectorXd q2 = q;
+      for (int j = 0; j < 6; ++j) {
+        q2[ik.q_indices()[static_cast<std::size_t>(j)]] = sols.q[static_cast<std::size_t>(k)][j];
+      }
+      CalcForwardKinematics(*jido, q2, other);
+      for (std::size_t i = 0; i < placed.size(); ++i) EXPECT_LT(placement_error(placed[i]), 1e-9) << names[i];
+      link4_moved = std::max(link4_moved, placement_error(link4));
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 400);
+  EXPECT_GT(link4_moved, 0.05);  // the forearm does move between solutions: the test can tell
+  // A link hanging below a prismatic joint (a finger) is not placed by the tool pose.
+  EXPECT_EQ(std::count(placed.begin(), placed.end(), jido->GetLink("gripper_finger_left", "test")), 0);
+}
+
+// The caller can end the base-placement search: `abandon` is asked before each placement.
+TEST(ReachTest, AbandonEndsTheBasePlacementSearch) {
+  const auto jido = LoadBundled("jido");
+  const SphericalWristIk ik(*jido);
+  RobotData data(*jido);
+  Rng rng(5);
+  const Eigen::Vector3d p_WO(3.0, 1.0, 0.80);
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+  X_WT.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  X_WT.translation() = p_WO + Eigen::Vector3d(0, 0, 0.10);
+  int filter_calls = 0;
+  ReachOptions opt;
+  opt.abandon = [&] { return filter_calls >= 3; };
+  const ReachResult r = FindReachingConfiguration(*jido, &ik, X_WT, p_WO, jido->NeutralConfiguration(), data, rng,
+                                                  opt, [&](const Eigen::VectorXd&) {
+                                                    ++filter_calls;
+                                                    return false;
+                                                  });
+  EXPECT_FALSE(r.found);
+  EXPECT_THAT(r.reason, ::testing::HasSubstr("abandoned"));
+  EXPECT_LT(r.base_samples, opt.max_base_samples);
+  EXPECT_GE(filter_calls, 3);
+  EXPECT_LE(filter_calls, 3 + IkSolutions::kMaxSolutions);  // the placement under way finishes
 }
 
 TEST(ReachTest, HumanUsesNumericIk) {
