@@ -78,6 +78,8 @@ std::uint64_t HashOptions(const RoadmapOptions& o) {
     h.I64(o.densify.k_neighbours);
     h.Dbl(o.densify.template_fraction);
   }
+  h.I64(o.cycles.k_neighbours);
+  if (o.cycles.k_neighbours > 0) h.Dbl(o.cycles.stretch);
   h.Dbl(o.resolution);
   h.U64(o.seed);
   return h.value();
@@ -206,6 +208,11 @@ GrowStats Roadmap::Build(const StopToken& stop, const ProgressCallback& progress
   stats.motion_checks += dense.motion_checks;
   stats.stopped = dense.stopped;
   stats.seconds += dense.seconds;
+  if (stats.stopped || options_.cycles.k_neighbours == 0) return stats;
+  const GrowStats cycles = AddUsefulCycles(*graph_, *static_validity_, options_.cycles, test);
+  stats.motion_checks += cycles.motion_checks;
+  stats.stopped = cycles.stopped;
+  stats.seconds += cycles.seconds;
   return stats;
 }
 
@@ -373,6 +380,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   const std::uint64_t signature = HashQueryWorld(validity, robot_);
   WorldMemo& memo = WorldFor(signature);
   const int mark_nodes = g.num_nodes(), mark_edges = g.num_edges();
+  g.SaveComponents(saved_components_);
 
   // Vertical cylinders bounding what the static roadmap did not see: movable objects that
   // are not attached (with attachments the robot is not the roadmap's and every check is
@@ -383,55 +391,54 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   //   min(R_all, rho(q_a) + sum over non-base entries of r_k |dq_k|)
   // of the vertical through the root origin (R_all: CalcRobotRadius over all configurations;
   // rho(q_a): CalcRobotExtent's horizontal radius at the edge's first node; r_k: validity.h).
-  struct Cylinder {
-    Eigen::Vector2d c;
-    double r;
-  };
-  std::vector<Cylinder> dynamic;
   const scene::SceneState& world = validity.state();
-  for (std::size_t o = 0; o < scene_->objects().size(); ++o) {
-    const bool attached = std::any_of(world.attachments.begin(), world.attachments.end(),
-                                      [o](const scene::Attachment& at) { return at.object == static_cast<int>(o); });
-    if (!attached) dynamic.push_back({world.X_WO[o].translation().head<2>(), object_radius_[o]});
-  }
-  for (std::size_t k = 0; k < scene_->robots().size(); ++k) {
-    if (static_cast<int>(k) == robot_) continue;
-    const scene::RobotInstance& other = scene_->robots()[k];
-    robot::RobotData other_data(other.model());
-    const RobotExtent extent =
-        CalcRobotExtent(other.model(), shape_radii_[k], world.q[k], other.X_WM, other_data);
-    const Eigen::Vector2d c = other_data.X_WL.empty() ? Eigen::Vector2d(other.X_WM.translation().head<2>())
-                                                      : Eigen::Vector2d(other_data.X_WL[0].translation().head<2>());
-    dynamic.push_back({c, std::min(robot_radius_[k], extent.horizontal_radius)});
-  }
-  // The same, as 3-D boxes for the swept link boxes (Sweep): objects' mesh boxes, other robots'
-  // link boxes, with the cylinders' 1 cm margin.
-  std::vector<Eigen::AlignedBox3d> dynamic_boxes;
-  for (std::size_t o = 0; o < scene_->objects().size(); ++o) {
-    const bool attached = std::any_of(world.attachments.begin(), world.attachments.end(),
-                                      [o](const scene::Attachment& at) { return at.object == static_cast<int>(o); });
-    if (attached) continue;
-    const scene::Body& body = scene_->objects()[o];
-    Eigen::AlignedBox3d box;
-    if (body.mesh) {
-      for (const Eigen::Vector3d& v : body.mesh->vertices) box.extend(world.X_WO[o] * v);
-    } else {
-      box = Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity()),
-                                Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()));
+  if (!memo.dynamic_ready) {
+    memo.dynamic_ready = true;
+    for (std::size_t o = 0; o < scene_->objects().size(); ++o) {
+      const bool attached = std::any_of(world.attachments.begin(), world.attachments.end(),
+                                        [o](const scene::Attachment& at) { return at.object == static_cast<int>(o); });
+      if (!attached) memo.cylinders.push_back({world.X_WO[o].translation().head<2>(), object_radius_[o]});
     }
-    dynamic_boxes.push_back(box);
+    for (std::size_t k = 0; k < scene_->robots().size(); ++k) {
+      if (static_cast<int>(k) == robot_) continue;
+      const scene::RobotInstance& other = scene_->robots()[k];
+      robot::RobotData other_data(other.model());
+      const RobotExtent extent =
+          CalcRobotExtent(other.model(), shape_radii_[k], world.q[k], other.X_WM, other_data);
+      const Eigen::Vector2d c = other_data.X_WL.empty() ? Eigen::Vector2d(other.X_WM.translation().head<2>())
+                                                        : Eigen::Vector2d(other_data.X_WL[0].translation().head<2>());
+      memo.cylinders.push_back({c, std::min(robot_radius_[k], extent.horizontal_radius)});
+    }
+    // The same, as 3-D boxes for the swept link boxes (Sweep): objects' mesh boxes, other
+    // robots' link boxes, with the cylinders' 1 cm margin.
+    for (std::size_t o = 0; o < scene_->objects().size(); ++o) {
+      const bool attached = std::any_of(world.attachments.begin(), world.attachments.end(),
+                                        [o](const scene::Attachment& at) { return at.object == static_cast<int>(o); });
+      if (attached) continue;
+      const scene::Body& body = scene_->objects()[o];
+      Eigen::AlignedBox3d box;
+      if (body.mesh) {
+        for (const Eigen::Vector3d& v : body.mesh->vertices) box.extend(world.X_WO[o] * v);
+      } else {
+        box = Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity()),
+                                  Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()));
+      }
+      memo.boxes.push_back(box);
+    }
+    for (std::size_t k = 0; k < scene_->robots().size(); ++k) {
+      if (static_cast<int>(k) == robot_) continue;
+      const scene::RobotInstance& other = scene_->robots()[k];
+      robot::RobotData other_data(other.model());
+      robot::CalcForwardKinematics(other.model(), world.q[k], other_data, other.X_WM);
+      ExtendLinkBoxes(other.model(), other_data.X_WL, memo.boxes);
+    }
+    for (Eigen::AlignedBox3d& box : memo.boxes) {
+      box.min().array() -= 0.01;
+      box.max().array() += 0.01;
+    }
   }
-  for (std::size_t k = 0; k < scene_->robots().size(); ++k) {
-    if (static_cast<int>(k) == robot_) continue;
-    const scene::RobotInstance& other = scene_->robots()[k];
-    robot::RobotData other_data(other.model());
-    robot::CalcForwardKinematics(other.model(), world.q[k], other_data, other.X_WM);
-    ExtendLinkBoxes(other.model(), other_data.X_WL, dynamic_boxes);
-  }
-  for (Eigen::AlignedBox3d& box : dynamic_boxes) {
-    box.min().array() -= 0.01;
-    box.max().array() += 0.01;
-  }
+  const std::vector<DynamicCylinder>& dynamic = memo.cylinders;
+  const std::vector<Eigen::AlignedBox3d>& dynamic_boxes = memo.boxes;
   const std::size_t per_chunk = static_cast<std::size_t>(1 + sweep_links_);
   // True when chunk c of `sw` is clear of every dynamic box (whole robot first, then per link).
   auto chunk_clear = [&](const Sweep& sw, std::size_t c) {
@@ -479,7 +486,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
                  CalcRobotExtent(self.model(), shape_radii_[static_cast<std::size_t>(robot_)], q_a, self.X_WM,
                                  self_data).horizontal_radius + swept);
     const double len2 = d.squaredNorm();
-    for (const Cylinder& cyl : dynamic) {
+    for (const DynamicCylinder& cyl : dynamic) {
       const double t = len2 > 0.0 ? std::clamp((cyl.c - p).dot(d) / len2, 0.0, 1.0) : 0.0;
       if ((p + t * d - cyl.c).norm() <= radius + cyl.r + 0.01) return false;
     }
@@ -490,9 +497,17 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     if (a > b) std::swap(a, b);
     return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
   };
+  std::vector<std::uint64_t> query_keys;  // verdicts about the query's own nodes (a or b >= mark_nodes)
   auto remember = [&](std::uint64_t k, bool ok) {
+    const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
+    if (b >= mark_nodes) query_keys.push_back(k);  // b >= a
     memo.verdicts[k] = ok ? 1 : 2;
-    if (!ok) memo.blocked.push_back(k);
+    if (ok) return;
+    if (a == b) {
+      memo.blocked_nodes.push_back(a);
+    } else if (const int e = g.FindEdge(a, b); e >= 0 && e < mark_edges) {
+      memo.blocked_edges.push_back(e);
+    }
   };
   auto verdict = [&](int a, int b) {
     const auto it = memo.verdicts.find(key(a, b));
@@ -602,26 +617,24 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   auto block_node = [&](int a) {
     for (const auto& [n, e] : g.neighbours(a)) blocked[static_cast<std::size_t>(e)] = 1;
   };
-  for (const std::uint64_t k : memo.blocked) {
-    const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
-    if (a == b) {
-      block_node(a);
-    } else if (const int e = g.FindEdge(a, b); e >= 0) {
-      blocked[static_cast<std::size_t>(e)] = 1;
-    }
-  }
+  for (const int v : memo.blocked_nodes) block_node(v);
+  for (const int e : memo.blocked_edges) blocked[static_cast<std::size_t>(e)] = 1;
+  // The query's candidate edges may join pairs already found blocked in this world.
+  for (int e = mark_edges; e < g.num_edges(); ++e)
+    if (verdict(g.edge(e).a, g.edge(e).b) == 2) blocked[static_cast<std::size_t>(e)] = 1;
   // Unchecked candidate motions cost more than roadmap edges in the search (their check is a
   // full one at the resolution, D / resolution states): a slightly longer path over known
   // edges, and candidates whose displacement bound D (validity.h) is small, are preferred.
-  std::vector<double> factor(static_cast<std::size_t>(g.num_edges()), 1.0);
+  std::vector<double> factor(static_cast<std::size_t>(g.num_edges() - mark_edges), 1.0);
   for (int e = mark_edges; e < g.num_edges(); ++e) {
     const RoadmapGraph::Edge& edge = g.edge(e);
     if (verdict(edge.a, edge.b) == 1) continue;
     const double bound = validity.CalcDisplacementBound(g.state(edge.a), g.state(edge.b));
-    factor[static_cast<std::size_t>(e)] = kUncheckedCostFactor * std::max(1.0, edge.length > 0.0 ? bound / edge.length : 1.0);
+    factor[static_cast<std::size_t>(e - mark_edges)] =
+        kUncheckedCostFactor * std::max(1.0, edge.length > 0.0 ? bound / edge.length : 1.0);
   }
   std::vector<std::pair<double, std::size_t>> order;
-  GraphSearch search(g, t, &factor);
+  GraphSearch search(g, t, &factor, mark_edges);
   while (nodes.empty() && !stop.stop_requested()) {
     std::vector<int> candidate = search.Find(s, blocked);
     if (candidate.empty()) break;
@@ -635,15 +648,25 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     }
     if (!nodes_valid) continue;
     order.clear();
+    bool known_blocked = false;
     for (std::size_t i = 0; i + 1 < candidate.size(); ++i) {
       const int a = candidate[i], b = candidate[i + 1];
-      if (verdict(a, b) != 0) continue;
+      if (const int v = verdict(a, b); v != 0) {
+        // Blocked verdicts are seeded into `blocked`, except for an edge that joined an
+        // already-blocked pair later (a fed-back path's join): block it now.
+        if (v == 2) {
+          blocked[static_cast<std::size_t>(g.FindEdge(a, b))] = 1;
+          known_blocked = true;
+        }
+        continue;
+      }
       const bool roadmap_edge = static_edge(a, b);
       const double cost = roadmap_edge && far_from_dynamic(a, b)
                               ? 0.0
                               : (roadmap_edge ? 0.5 : 1.0) * validity.CalcSteps(g.state(a), g.state(b), validity.resolution());
       order.emplace_back(cost, i);
     }
+    if (known_blocked) continue;
     std::sort(order.begin(), order.end());
     bool all_valid = true;
     for (const auto& [cost, i] : order) {
@@ -732,19 +755,16 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   }
   if (!keep) {
     // Not valid against the static roadmap world: forget the query's nodes and their verdicts.
-    g.Truncate(mark_nodes, mark_edges);
+    g.Truncate(mark_nodes, mark_edges, &saved_components_);
     // (Only this world's memo can hold them: every query forgets its own.)
-    for (auto it = memo.verdicts.begin(); it != memo.verdicts.end();) {
-      const int hi = static_cast<int>(it->first & 0xffffffffu);
-      it = hi >= mark_nodes ? memo.verdicts.erase(it) : std::next(it);
-    }
-    std::erase_if(memo.blocked, [&](std::uint64_t k) { return static_cast<int>(k & 0xffffffffu) >= mark_nodes; });
+    for (const std::uint64_t k : query_keys) memo.verdicts.erase(k);
+    std::erase_if(memo.blocked_nodes, [&](int v) { return v >= mark_nodes; });
   } else {
     // Keep the start, the goal and the query's edges verified valid; drop the other candidates.
     std::vector<std::pair<int, int>> valid;
     for (int e = mark_edges; e < g.num_edges(); ++e)
       if (verdict(g.edge(e).a, g.edge(e).b) == 1) valid.emplace_back(g.edge(e).a, g.edge(e).b);
-    g.Truncate(g.num_nodes(), mark_edges);
+    g.Truncate(g.num_nodes(), mark_edges, &saved_components_);
     for (const auto& [a, b] : valid) g.AddEdge(a, b);
     added_nodes_ += g.num_nodes() - mark_nodes;
   }

@@ -5,7 +5,10 @@
 /// environment collisions only; StaticFilter), by PRM (alg. 1) or Visibility-PRM (alg. 2),
 /// then densified (RoadmapOptions::densify, DensifyRoadmap: extra nodes, half of them on the
 /// travel-pose slice, joined to their nearest visible nodes) so that query states are close
-/// to nodes and the graph has cycles. The build is paid once, in the background, and cached.
+/// to nodes and the graph has cycles; optionally given useful cycles (RoadmapOptions::cycles,
+/// AddUsefulCycles: a direct edge wherever the graph detour between visible neighbours exceeds
+/// a stretch times their distance) so that graph paths are nearly straight. The build is paid
+/// once, in the background, and cached.
 ///
 /// A query is Lazy PRM (Bohlin & Kavraki 2000): start and goal become nodes with *unchecked*
 /// candidate edges to their connect_k nearest nodes (and to each other); A* searches the graph
@@ -66,6 +69,9 @@ struct RoadmapOptions {
   /// The build cost is paid once, in the background, and cached; PRM / Visibility-PRM node
   /// counts of the construction itself are compared by GrowPrm / GrowVisibilityPrm alone.
   DensifyParams densify = {.nodes = 600, .k_neighbours = 10, .template_fraction = 0.5};
+  /// Useful cycles after the densification (AddUsefulCycles), off by default: with k = 20 and
+  /// stretch 1.15 graph paths are 2-12% shorter (planning_bench), for 23% more build time.
+  CycleParams cycles = {.k_neighbours = 0, .stretch = 1.15};
   SpaceOptions space;        ///< base region defaults to the environment's bounding box
   double resolution = 0.02;  ///< motion check resolution [m] (validity.h)
   std::uint64_t seed = 1;
@@ -116,7 +122,7 @@ class Roadmap {
   Roadmap(const Roadmap&) = delete;
   Roadmap& operator=(const Roadmap&) = delete;
 
-  /// (Re)builds the graph (construction, then densification); deterministic for options.seed
+  /// (Re)builds the graph (construction, densification, useful cycles); deterministic for the seed
   /// unless `stop` fires. Progress is reported per sample: the construction in [0, 0.5], the
   /// densification in [0.5, 1] (the construction in [0, 1] without densification).
   GrowStats Build(const StopToken& stop = {}, const ProgressCallback& progress = {});
@@ -164,18 +170,31 @@ class Roadmap {
   std::uint64_t key_ = 0;
   mutable std::shared_mutex mutex_;
   // Verdicts of local paths between node pairs (a < b, key a << 32 | b; a == b: node a) per
-  // query world (HashQueryWorld): 1 valid, 2 blocked; `blocked` lists the keys with 2. The
-  // kMaxWorlds worlds used last are kept (the start world pre-validated by the daemon, the
-  // worlds a task alternates between). Guarded by mutex_ (exclusive).
+  // query world (HashQueryWorld): 1 valid, 2 blocked; `blocked_nodes` and `blocked_edges`
+  // list the blocked nodes and roadmap edges (edge ids older than the query that found them,
+  // which never change) for seeding a query's search. The kMaxWorlds worlds used last are kept
+  // (the start world pre-validated by the daemon, the worlds a task alternates between), each
+  // with what the static roadmap did not see, as the pre-tests use it (computed once per
+  // world): vertical cylinders and boxes bounding the movable objects that are not attached
+  // and the other robots. Guarded by mutex_ (exclusive).
   static constexpr std::size_t kMaxWorlds = 8;
+  struct DynamicCylinder {
+    Eigen::Vector2d c;  // axis position in the xy plane [m]
+    double r = 0.0;     // radius [m]
+  };
   struct WorldMemo {
     std::uint64_t signature = 0;
     std::uint64_t last_used = 0;
     std::unordered_map<std::uint64_t, char> verdicts;
-    std::vector<std::uint64_t> blocked;
+    std::vector<int> blocked_nodes;
+    std::vector<int> blocked_edges;
+    bool dynamic_ready = false;
+    std::vector<DynamicCylinder> cylinders;
+    std::vector<Eigen::AlignedBox3d> boxes;
   };
   WorldMemo& WorldFor(std::uint64_t signature);  // found or made (the least recently used evicted)
   std::vector<WorldMemo> worlds_;
+  RoadmapGraph::Components saved_components_;  // a query's scratch (its start's components)
   std::uint64_t use_clock_ = 0;
   long revalidated_ = 0;
   long invalidated_ = 0;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <queue>
 
@@ -13,13 +14,21 @@ namespace imap::planning {
 
 namespace ob = ompl::base;
 
-RoadmapGraph::RoadmapGraph(const RobotSpace& space) : space_(space) {}
+namespace {
+constexpr std::size_t kMaxDim = 64;  // planned entries (as RobotValidity's bound)
+}  // namespace
+
+RoadmapGraph::RoadmapGraph(const RobotSpace& space)
+    : space_(space), dim_(static_cast<std::size_t>(space.dimension())) {
+  IMAP_DEMAND(dim_ <= kMaxDim);
+}
 
 RoadmapGraph::~RoadmapGraph() { Clear(); }
 
 void RoadmapGraph::Clear() {
   for (ob::State* s : states_) space_.space()->freeState(s);
   states_.clear();
+  reals_.clear();
   guard_.clear();
   edges_.clear();
   adjacency_.clear();
@@ -28,8 +37,18 @@ void RoadmapGraph::Clear() {
   num_components_ = 0;
 }
 
-void RoadmapGraph::Truncate(int num_nodes, int num_edges) {
+void RoadmapGraph::SaveComponents(Components& out) const {
+  out.nodes = num_nodes();
+  out.edges = num_edges();
+  out.count = num_components_;
+  out.parent.assign(parent_.begin(), parent_.end());
+  out.size.assign(size_.begin(), size_.end());
+}
+
+void RoadmapGraph::Truncate(int num_nodes, int num_edges, const Components* saved) {
   IMAP_DEMAND(num_nodes >= 0 && num_nodes <= this->num_nodes() && num_edges >= 0 && num_edges <= this->num_edges());
+  IMAP_DEMAND(saved == nullptr || (saved->nodes <= num_nodes && saved->edges <= num_edges &&
+                                   saved->parent.size() == static_cast<std::size_t>(saved->nodes)));
   // Edges are appended to both endpoints' lists in index order: the removed ones are the tails.
   for (std::size_t e = edges_.size(); e-- > static_cast<std::size_t>(num_edges);) {
     const Edge& edge = edges_[e];
@@ -42,15 +61,27 @@ void RoadmapGraph::Truncate(int num_nodes, int num_edges) {
   edges_.resize(static_cast<std::size_t>(num_edges));
   for (std::size_t i = static_cast<std::size_t>(num_nodes); i < states_.size(); ++i) space_.space()->freeState(states_[i]);
   states_.resize(static_cast<std::size_t>(num_nodes));
+  reals_.resize(static_cast<std::size_t>(num_nodes) * dim_);
   guard_.resize(static_cast<std::size_t>(num_nodes));
   adjacency_.resize(static_cast<std::size_t>(num_nodes));
-  for (const Edge& e : edges_) IMAP_DEMAND(e.a < num_nodes && e.b < num_nodes);
-  // Components from scratch (union-find over the kept edges; no allocation).
+  // Edges older than `saved` join nodes older than it (< saved->nodes <= num_nodes).
+  const std::size_t first = saved != nullptr ? static_cast<std::size_t>(saved->edges) : 0;
+  for (std::size_t e = first; e < edges_.size(); ++e) IMAP_DEMAND(edges_[e].a < num_nodes && edges_[e].b < num_nodes);
+  // Components: the saved ones (or singletons) and the union of the edges after them.
   parent_.resize(static_cast<std::size_t>(num_nodes));
-  size_.assign(static_cast<std::size_t>(num_nodes), 1);
-  for (int i = 0; i < num_nodes; ++i) parent_[static_cast<std::size_t>(i)] = i;
-  num_components_ = num_nodes;
-  for (const Edge& e : edges_) Union(e.a, e.b);
+  size_.resize(static_cast<std::size_t>(num_nodes));
+  int from = 0;
+  if (saved != nullptr) {
+    std::copy(saved->parent.begin(), saved->parent.end(), parent_.begin());
+    std::copy(saved->size.begin(), saved->size.end(), size_.begin());
+    from = saved->nodes;
+  }
+  for (int i = from; i < num_nodes; ++i) {
+    parent_[static_cast<std::size_t>(i)] = i;
+    size_[static_cast<std::size_t>(i)] = 1;
+  }
+  num_components_ = (saved != nullptr ? saved->count : 0) + (num_nodes - from);
+  for (std::size_t e = first; e < edges_.size(); ++e) Union(edges_[e].a, edges_[e].b);
 }
 
 void RoadmapGraph::Union(int a, int b) {
@@ -72,6 +103,8 @@ int RoadmapGraph::AddNode(const ob::State* state, bool guard) {
   ob::State* s = space_.space()->allocState();
   space_.space()->copyState(s, state);
   states_.push_back(s);
+  reals_.resize(reals_.size() + dim_);
+  space_.ToReals(s, reals_.data() + reals_.size() - dim_);
   guard_.push_back(guard ? 1 : 0);
   adjacency_.emplace_back();
   parent_.push_back(num_nodes() - 1);
@@ -102,7 +135,9 @@ int RoadmapGraph::num_guards() const {
 void RoadmapGraph::FindNearest(const ob::State* s, int k, std::vector<int>& out,
                                std::vector<std::pair<double, int>>& scratch) const {
   scratch.clear();
-  for (int i = 0; i < num_nodes(); ++i) scratch.emplace_back(space_.space()->distance(s, state(i)), i);
+  double q[kMaxDim];
+  space_.ToReals(s, q);
+  for (int i = 0; i < num_nodes(); ++i) scratch.emplace_back(space_.RealsDistance(q, reals(i)), i);
   const std::size_t m = std::min<std::size_t>(static_cast<std::size_t>(std::max(k, 0)), scratch.size());
   std::partial_sort(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(m), scratch.end());
   out.clear();
@@ -273,6 +308,66 @@ GrowStats DensifyRoadmap(RoadmapGraph& graph, const RobotValidity& validity, ob:
   return stats;
 }
 
+GrowStats AddUsefulCycles(RoadmapGraph& graph, const RobotValidity& validity, const CycleParams& params,
+                          const StopTest& stop) {
+  IMAP_CHECK_ARG(params.k_neighbours >= 0,
+                 fmt::format("CycleParams.k_neighbours must be >= 0, got {}", params.k_neighbours));
+  IMAP_CHECK_ARG(params.stretch > 1.0 && std::isfinite(params.stretch),
+                 fmt::format("CycleParams.stretch must be > 1, got {}", params.stretch));
+  const auto t0 = Clock::now();
+  GrowStats stats;
+  const int n = graph.num_nodes();
+  std::vector<int> near;
+  std::vector<std::pair<double, int>> scratch;
+  std::vector<double> dist(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
+  std::vector<int> touched;
+  using Item = std::pair<double, int>;
+  std::vector<Item> heap;
+  for (int a = 0; a < n && params.k_neighbours > 0; ++a) {
+    if (stop && stop()) {
+      stats.stopped = true;
+      break;
+    }
+    graph.FindNearest(graph.state(a), params.k_neighbours + 1, near, scratch);
+    // FindNearest leaves the k nearest, nearest first, in scratch's head.
+    double radius = 0.0;
+    for (std::size_t j = 0; j < near.size(); ++j) radius = std::max(radius, scratch[j].first);
+    // Graph distances from a, up to stretch * radius (Dijkstra; the edges added below for a
+    // are not used for a's other candidates: a few more edges, never a wrong one).
+    const double bound = params.stretch * radius;
+    for (int v : touched) dist[static_cast<std::size_t>(v)] = std::numeric_limits<double>::infinity();
+    touched.clear();
+    heap.clear();
+    dist[static_cast<std::size_t>(a)] = 0.0;
+    touched.push_back(a);
+    heap.emplace_back(0.0, a);
+    while (!heap.empty()) {
+      std::pop_heap(heap.begin(), heap.end(), std::greater<Item>());
+      const auto [du, u] = heap.back();
+      heap.pop_back();
+      if (du > dist[static_cast<std::size_t>(u)]) continue;
+      for (const auto& [v, e] : graph.neighbours(u)) {
+        const double dv = du + graph.edge(e).length;
+        if (dv > bound || dv >= dist[static_cast<std::size_t>(v)]) continue;
+        if (std::isinf(dist[static_cast<std::size_t>(v)])) touched.push_back(v);
+        dist[static_cast<std::size_t>(v)] = dv;
+        heap.emplace_back(dv, v);
+        std::push_heap(heap.begin(), heap.end(), std::greater<Item>());
+      }
+    }
+    for (std::size_t j = 0; j < near.size(); ++j) {
+      const int b = near[j];
+      const double d = scratch[j].first;
+      if (b == a || d <= 0.0 || dist[static_cast<std::size_t>(b)] <= params.stretch * d) continue;
+      if (graph.FindEdge(a, b) >= 0) continue;
+      ++stats.motion_checks;
+      if (validity.CheckMotion(graph.state(a), graph.state(b))) graph.AddEdge(a, b);
+    }
+  }
+  stats.seconds = Seconds(t0);
+  return stats;
+}
+
 std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, const std::vector<char>* blocked,
                                const std::vector<double>* cost_factor) {
   const int n = graph.num_nodes();
@@ -283,22 +378,13 @@ std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, cons
   return search.Find(from, std::vector<char>(static_cast<std::size_t>(graph.num_edges()), 0));
 }
 
-GraphSearch::GraphSearch(const RoadmapGraph& graph, int to, const std::vector<double>* cost_factor)
-    : graph_(graph), to_(to), num_edges_(graph.num_edges()) {
+GraphSearch::GraphSearch(const RoadmapGraph& graph, int to, const std::vector<double>* cost_factor,
+                         int first_factor_edge)
+    : graph_(graph), to_(to), num_edges_(graph.num_edges()), factor_(cost_factor), first_factor_edge_(first_factor_edge) {
   const int n = graph.num_nodes();
   IMAP_DEMAND(to >= 0 && to < n);
-  IMAP_DEMAND(cost_factor == nullptr || static_cast<int>(cost_factor->size()) == graph.num_edges());
-  offsets_.resize(static_cast<std::size_t>(n) + 1);
-  offsets_[0] = 0;
-  for (int i = 0; i < n; ++i)
-    offsets_[static_cast<std::size_t>(i) + 1] = offsets_[static_cast<std::size_t>(i)] + static_cast<int>(graph.neighbours(i).size());
-  arcs_.reserve(static_cast<std::size_t>(offsets_.back()));
-  for (int i = 0; i < n; ++i) {
-    for (const auto& [v, e] : graph.neighbours(i)) {
-      const double factor = cost_factor != nullptr ? (*cost_factor)[static_cast<std::size_t>(e)] : 1.0;
-      arcs_.push_back({v, e, factor * graph.edge(e).length});
-    }
-  }
+  IMAP_DEMAND(first_factor_edge >= 0 && first_factor_edge <= num_edges_);
+  IMAP_DEMAND(cost_factor == nullptr || static_cast<int>(cost_factor->size()) == num_edges_ - first_factor_edge);
   h_.assign(static_cast<std::size_t>(n), -1.0);
   g_.resize(static_cast<std::size_t>(n));
   prev_.resize(static_cast<std::size_t>(n));
@@ -309,34 +395,41 @@ std::vector<int> GraphSearch::Find(int from, const std::vector<char>& blocked) {
   const int n = static_cast<int>(h_.size());
   IMAP_DEMAND(from >= 0 && from < n && blocked.size() == static_cast<std::size_t>(num_edges_));
   if (graph_.Component(from) != graph_.Component(to_)) return {};
-  const ob::StateSpacePtr& space = graph_.space().space();
+  const RobotSpace& space = graph_.space();
+  const double* goal = graph_.reals(to_);
   auto h = [&](int v) {
     double& x = h_[static_cast<std::size_t>(v)];
-    if (x < 0.0) x = space->distance(graph_.state(v), graph_.state(to_));
+    if (x < 0.0) x = space.RealsDistance(graph_.reals(v), goal);
     return x;
   };
   std::fill(g_.begin(), g_.end(), std::numeric_limits<double>::infinity());
   std::fill(prev_.begin(), prev_.end(), -1);
   std::fill(closed_.begin(), closed_.end(), 0);
-  using Item = std::pair<double, int>;  // (f = g + h, node)
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  using Item = std::pair<double, int>;  // (f = g + h, node); min-heap on (f, node)
+  open_.clear();
+  auto push = [&](double f, int v) {
+    open_.emplace_back(f, v);
+    std::push_heap(open_.begin(), open_.end(), std::greater<Item>());
+  };
   g_[static_cast<std::size_t>(from)] = 0.0;
-  open.emplace(h(from), from);
-  while (!open.empty()) {
-    const int u = open.top().second;
-    open.pop();
+  push(h(from), from);
+  while (!open_.empty()) {
+    std::pop_heap(open_.begin(), open_.end(), std::greater<Item>());
+    const int u = open_.back().second;
+    open_.pop_back();
     if (closed_[static_cast<std::size_t>(u)]) continue;
     closed_[static_cast<std::size_t>(u)] = 1;
     if (u == to_) break;
     const double gu = g_[static_cast<std::size_t>(u)];
-    const Arc* end = arcs_.data() + offsets_[static_cast<std::size_t>(u) + 1];
-    for (const Arc* a = arcs_.data() + offsets_[static_cast<std::size_t>(u)]; a != end; ++a) {
-      if (closed_[static_cast<std::size_t>(a->v)] || blocked[static_cast<std::size_t>(a->e)]) continue;
-      const double gv = gu + a->cost;
-      if (gv < g_[static_cast<std::size_t>(a->v)]) {
-        g_[static_cast<std::size_t>(a->v)] = gv;
-        prev_[static_cast<std::size_t>(a->v)] = u;
-        open.emplace(gv + h(a->v), a->v);
+    for (const auto& [v, e] : graph_.neighbours(u)) {
+      if (e >= num_edges_ || closed_[static_cast<std::size_t>(v)] || blocked[static_cast<std::size_t>(e)]) continue;
+      double cost = graph_.edge(e).length;
+      if (factor_ != nullptr && e >= first_factor_edge_) cost *= (*factor_)[static_cast<std::size_t>(e - first_factor_edge_)];
+      const double gv = gu + cost;
+      if (gv < g_[static_cast<std::size_t>(v)]) {
+        g_[static_cast<std::size_t>(v)] = gv;
+        prev_[static_cast<std::size_t>(v)] = u;
+        push(gv + h(v), v);
       }
     }
   }

@@ -45,10 +45,22 @@ class RoadmapGraph {
   int AddEdge(int a, int b);
   /// Removes every node and edge.
   void Clear();
+  /// The connected components at one moment (SaveComponents), to restore them cheaply when
+  /// the nodes and edges added since are truncated.
+  struct Components {
+    int nodes = 0;
+    int edges = 0;
+    int count = 0;
+    std::vector<int> parent, size;
+  };
+  /// Copies the current components into `out` (its buffers reused). O(V).
+  void SaveComponents(Components& out) const;
   /// Removes the nodes >= num_nodes and edges >= num_edges added last (edges must not join a
-  /// kept node to a removed one unless removed too); components are recomputed. O(V + E), no
-  /// allocation.
-  void Truncate(int num_nodes, int num_edges);
+  /// kept node to a removed one unless removed too); components are recomputed: from scratch,
+  /// O(V + E), or, given `saved` (taken when the graph had at most num_nodes nodes and
+  /// num_edges edges, none removed since), from it and the edges added after it. No allocation
+  /// beyond the kept sizes.
+  void Truncate(int num_nodes, int num_edges, const Components* saved = nullptr);
   /// Index of the edge joining a and b, or -1 (scans a's neighbours).
   int FindEdge(int a, int b) const;
 
@@ -57,13 +69,16 @@ class RoadmapGraph {
   int num_components() const { return num_components_; }
   int num_guards() const;
   const ompl::base::State* state(int i) const { return states_[static_cast<std::size_t>(i)]; }
+  /// Node i's planned entries as a flat vector (RobotSpace::ToReals), for RealsDistance scans.
+  const double* reals(int i) const { return reals_.data() + static_cast<std::size_t>(i) * dim_; }
   bool is_guard(int i) const { return guard_[static_cast<std::size_t>(i)] != 0; }
   const Edge& edge(int e) const { return edges_[static_cast<std::size_t>(e)]; }
   /// (neighbour, edge index) pairs of node i.
   const std::vector<std::pair<int, int>>& neighbours(int i) const { return adjacency_[static_cast<std::size_t>(i)]; }
   /// Representative of i's component (no path compression: safe for concurrent readers).
   int Component(int i) const;
-  /// Up to k node indices nearest to `s` in the space's metric, nearest first (linear scan).
+  /// Up to k node indices nearest to `s` in the space's metric, nearest first, ties by index
+  /// (linear scan over the flat node vectors).
   void FindNearest(const ompl::base::State* s, int k, std::vector<int>& out,
                    std::vector<std::pair<double, int>>& scratch) const;
 
@@ -72,6 +87,8 @@ class RoadmapGraph {
 
   const RobotSpace& space_;
   std::vector<ompl::base::State*> states_;
+  std::size_t dim_;
+  std::vector<double> reals_;  // dim_ per node
   std::vector<char> guard_;
   std::vector<Edge> edges_;
   std::vector<std::vector<std::pair<int, int>>> adjacency_;
@@ -109,6 +126,15 @@ struct DensifyParams {
   double template_fraction = 0.5;
 };
 
+/// Useful cycles after densification (Nieuwenhuisen & Overmars 2004): an edge a - b between
+/// nearby nodes is added when the graph's shortest path between them is more than `stretch`
+/// times their distance and the direct local path is valid, so that graph paths are close to
+/// straight where the free space allows and queries need few shortcuts.
+struct CycleParams {
+  int k_neighbours = 0;  ///< nearest nodes each node considers (0: none)
+  double stretch = 1.2;  ///< graph distance / direct distance above which an edge is tried, > 1
+};
+
 /// Polled once per sample; true stops a construction.
 using StopTest = std::function<bool()>;
 
@@ -141,6 +167,13 @@ GrowStats GrowVisibilityPrm(RoadmapGraph& graph, const RobotValidity& validity, 
 GrowStats DensifyRoadmap(RoadmapGraph& graph, const RobotValidity& validity, ompl::base::StateSampler& sampler,
                          const DensifyParams& params, const StopTest& stop, const ProgressCallback& progress = {});
 
+/// Adds the useful-cycle edges of `params` to `graph` (nodes in index order, each against its
+/// k nearest, graph distances from a Dijkstra bounded by stretch times the farthest candidate's
+/// distance); deterministic; stops when `stop` fires. Throws imap::InvalidArgument for
+/// k_neighbours < 0 or stretch <= 1.
+GrowStats AddUsefulCycles(RoadmapGraph& graph, const RobotValidity& validity, const CycleParams& params,
+                          const StopTest& stop);
+
 /// A* over `graph` from node `from` to node `to` (edge costs = lengths, heuristic = distance
 /// to `to`, admissible for a metric). Edges with (*blocked)[e] != 0 are skipped; an edge's cost
 /// is its length times (*cost_factor)[e] when given (factors >= 1 keep the heuristic
@@ -150,33 +183,29 @@ std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, cons
                                const std::vector<double>* cost_factor = nullptr);
 
 /// Repeated A* searches over one graph whose edges do not change between the searches, only
-/// which are blocked (Lazy PRM's search / check / block loop): the adjacency is laid out once
-/// as flat arrays with each edge's weighted cost, the heuristic (distance to the goal node) is
-/// computed once per node, and the search arrays are reused.
+/// which are blocked (Lazy PRM's search / check / block loop): the heuristic (distance to the
+/// goal node, on the flat node vectors) is computed once per node for all searches, and the
+/// search arrays are reused. Reads the graph's adjacency directly (no copy).
 class GraphSearch {
  public:
-  /// Snapshot of `graph` for searches towards node `to`; `cost_factor` as FindGraphPath's
-  /// (size num_edges(), or null for 1).
-  GraphSearch(const RoadmapGraph& graph, int to, const std::vector<double>* cost_factor);
-  /// A* from `from` to the snapshot's goal skipping edges with blocked[e] != 0 (size
-  /// num_edges() at construction). Returns from..to or empty when not connected.
+  /// Searches of `graph` towards node `to`. `cost_factor` (null: 1): the factor of edge e is
+  /// (*cost_factor)[e - first_factor_edge] for e >= first_factor_edge, 1 below (factors >= 1).
+  GraphSearch(const RoadmapGraph& graph, int to, const std::vector<double>* cost_factor, int first_factor_edge = 0);
+  /// A* from `from` to the goal skipping edges with blocked[e] != 0 (size num_edges() at
+  /// construction). Returns from..to or empty when not connected.
   std::vector<int> Find(int from, const std::vector<char>& blocked);
 
  private:
-  struct Arc {
-    int v;
-    int e;
-    double cost;
-  };
   const RoadmapGraph& graph_;
   int to_;
   int num_edges_;
-  std::vector<int> offsets_;  // node i's arcs: arcs_[offsets_[i] .. offsets_[i + 1])
-  std::vector<Arc> arcs_;
+  const std::vector<double>* factor_;
+  int first_factor_edge_;
   std::vector<double> h_;     // heuristic, < 0 until computed
   std::vector<double> g_;
   std::vector<int> prev_;
   std::vector<char> closed_;
+  std::vector<std::pair<double, int>> open_;  // binary heap storage
 };
 
 }  // namespace imap::planning

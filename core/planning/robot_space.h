@@ -73,6 +73,10 @@ class RobotSpace {
   /// Planned entries as a flat vector (state order) / back.
   void ToReals(const ompl::base::State* state, double* reals) const;
   void FromReals(const double* reals, ompl::base::State* state) const;
+  /// The space's metric on two flat vectors (ToReals layout): the same sums as the OMPL space's
+  /// distance() (SE(2): |dxy| + 0.5 |dyaw|; bounded entries: Euclidean; each continuous joint:
+  /// its angle), without the virtual calls, for scans over many states.
+  double RealsDistance(const double* a, const double* b) const;
 
   /// Stable hash of the robot model, the planned entries, the template's fixed entries, the
   /// base region and the options (keys roadmap caches).

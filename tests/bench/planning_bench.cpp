@@ -108,14 +108,19 @@ void BM_ColdRrtConnect(benchmark::State& state) {
   const int which = static_cast<int>(state.range(0));
   std::size_t k = 0;
   int failures = 0;
+  double checks = 0, length = 0;
   std::vector<double> times;
   for (auto _ : state) {
     const PathResult res = PlanPath(Request(problems[k % problems.size()], PlannerType::kRrtConnect, k, which));
     failures += !res.ok();
     times.push_back(res.planning_time);
+    checks += static_cast<double>(res.collision_checks);
+    length += res.length;
     ++k;
   }
   state.counters["failures"] = failures;
+  state.counters["checks_per_query"] = checks / static_cast<double>(k);
+  state.counters["mean_length"] = length / static_cast<double>(k);
   state.counters["problems"] = static_cast<double>(problems.size());
   state.counters["median_ms"] = MedianMs(times);
   state.SetLabel(which == 0 ? "base+arm" : "base only");

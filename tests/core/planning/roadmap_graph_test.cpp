@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <ompl/base/ScopedState.h>
 
 #include "core/common/check.h"
@@ -147,6 +148,92 @@ TEST(RoadmapGraphTest, DensifyAddsNodesWithValidEdgesAndCycles) {
     EXPECT_TRUE(p.validity->IsValid(g.state(g.edge(e).a)));
     EXPECT_TRUE(p.validity->CheckMotion(g.state(g.edge(e).a), g.state(g.edge(e).b), 0.002)) << "edge " << e;
   }
+}
+
+// Truncating with the components saved before the additions gives the components of a
+// recomputation from scratch.
+TEST(RoadmapGraphTest, TruncateFromSavedComponentsMatchesARecomputation) {
+  const Problem p = MakeProblem(1.2);
+  RoadmapGraph g(*p.space), h(*p.space);
+  ompl::base::ScopedState<> s(p.space->space());
+  p.space->ToState(p.start, s.get());
+  for (int i = 0; i < 12; ++i) {
+    g.AddNode(s.get());
+    h.AddNode(s.get());
+  }
+  const std::pair<int, int> before[] = {{0, 1}, {2, 3}, {3, 4}, {6, 7}};
+  const std::pair<int, int> after[] = {{1, 2}, {5, 6}, {8, 9}, {10, 11}, {4, 8}};
+  for (const auto& [a, b] : before) {
+    g.AddEdge(a, b);
+    h.AddEdge(a, b);
+  }
+  RoadmapGraph::Components saved;
+  g.SaveComponents(saved);
+  for (RoadmapGraph* x : {&g, &h}) {
+    x->AddNode(s.get());
+    for (const auto& [a, b] : after) x->AddEdge(a, b);
+    x->AddEdge(12, 0);
+  }
+  ASSERT_EQ(g.num_components(), 3);  // {0..4, 8, 9, 12}, {5, 6, 7}, {10, 11}: not what was saved
+  // Keep two of the later edges (not the new node): components from the saved ones.
+  g.Truncate(12, static_cast<int>(std::size(before)) + 2, &saved);
+  h.Truncate(12, static_cast<int>(std::size(before)) + 2);
+  EXPECT_EQ(g.num_components(), h.num_components());
+  EXPECT_EQ(g.num_components(), 12 - 6);
+  for (int a = 0; a < 12; ++a)
+    for (int b = 0; b < 12; ++b) EXPECT_EQ(g.Component(a) == g.Component(b), h.Component(a) == h.Component(b));
+}
+
+double GraphDistance(const RoadmapGraph& g, int a, int b) {
+  const std::vector<int> path = FindGraphPath(g, a, b);
+  if (path.empty()) return std::numeric_limits<double>::infinity();
+  double d = 0.0;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) d += g.edge(g.FindEdge(path[i], path[i + 1])).length;
+  return d;
+}
+
+// After AddUsefulCycles every node is within `stretch` times the direct distance, through the
+// graph, of each of its k nearest nodes it sees directly; the edges it adds are valid at a
+// tenth of the resolution. Without it the bound does not hold on this roadmap.
+TEST(RoadmapGraphTest, UsefulCyclesBoundTheStretchToVisibleNeighbours) {
+  const Problem p = MakeProblem(1.2);
+  RoadmapGraph g(*p.space);
+  SeededStateSampler sampler(*p.space, 2);
+  VisPrmParams vis;
+  vis.max_failures = 30;
+  GrowVisibilityPrm(g, *p.validity, sampler, vis, {});
+  DensifyParams dense;
+  dense.nodes = 60;
+  dense.k_neighbours = 4;
+  DensifyRoadmap(g, *p.validity, sampler, dense, {});
+  const CycleParams cycles{.k_neighbours = 8, .stretch = 1.2};
+  auto violations = [&] {
+    int bad = 0;
+    std::vector<int> near;
+    std::vector<std::pair<double, int>> scratch;
+    for (int a = 0; a < g.num_nodes(); ++a) {
+      g.FindNearest(g.state(a), cycles.k_neighbours + 1, near, scratch);
+      for (std::size_t j = 0; j < near.size(); ++j) {
+        const int b = near[j];
+        if (b == a || scratch[j].first <= 0.0 || !p.validity->CheckMotion(g.state(a), g.state(b))) continue;
+        if (GraphDistance(g, a, b) > cycles.stretch * scratch[j].first * (1 + 1e-12)) ++bad;
+      }
+    }
+    return bad;
+  };
+  ASSERT_GT(violations(), 0);
+  const int edges = g.num_edges();
+  const GrowStats st = AddUsefulCycles(g, *p.validity, cycles, {});
+  EXPECT_FALSE(st.stopped);
+  EXPECT_GT(g.num_edges(), edges);
+  EXPECT_GE(st.motion_checks, g.num_edges() - edges);
+  EXPECT_EQ(violations(), 0);
+  for (int e = edges; e < g.num_edges(); ++e)
+    EXPECT_TRUE(p.validity->CheckMotion(g.state(g.edge(e).a), g.state(g.edge(e).b), 0.002)) << "edge " << e;
+  EXPECT_THAT([&] { AddUsefulCycles(g, *p.validity, {.k_neighbours = 4, .stretch = 1.0}, {}); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("CycleParams.stretch must be > 1, got 1")));
+  EXPECT_THAT([&] { AddUsefulCycles(g, *p.validity, {.k_neighbours = -1, .stretch = 1.2}, {}); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("CycleParams.k_neighbours must be >= 0, got -1")));
 }
 
 TEST(RoadmapGraphTest, RejectsBadParameters) {

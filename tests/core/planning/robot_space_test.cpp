@@ -6,6 +6,7 @@
 #include <ompl/base/ScopedState.h>
 
 #include "core/common/check.h"
+#include "core/robot/robot_loader.h"
 #include "planning_test_util.h"
 
 namespace imap::planning {
@@ -101,6 +102,37 @@ TEST(RobotSpaceTest, RejectsBadTemplate) {
   none.plan_arm = false;
   EXPECT_THAT([&] { RobotSpace(Jido().collision->robot, Jido().q_start, none); },
               ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("nothing to plan")));
+}
+
+// The flat metric (roadmap scans) is the OMPL space's distance, bit for bit: SE(2) + bounded
+// entries (jido), and bounded + continuous joints (a small arm from URDF text).
+TEST(RobotSpaceTest, RealsDistanceIsTheSpaceDistance) {
+  const std::string xml =
+      "<robot name='arm'><link name='a'/><link name='b'/><link name='c'/>"
+      "<joint name='j1' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
+      "<limit lower='-2' upper='2' effort='1' velocity='1'/></joint>"
+      "<joint name='j2' type='continuous'><parent link='b'/><child link='c'/><axis xyz='1 0 0'/></joint></robot>";
+  auto arm = std::make_shared<const robot::RobotModel>(robot::LoadUrdfFromString(xml, ".", {}));
+  SpaceOptions base_only;
+  base_only.plan_arm = false;
+  const RobotSpace spaces[] = {RobotSpace(Jido().collision->robot, Jido().q_start),
+                               RobotSpace(Jido().collision->robot, Jido().q_start, base_only),
+                               RobotSpace(arm, Eigen::VectorXd::Zero(arm->num_q()))};
+  ASSERT_EQ(spaces[2].kinds(), (std::vector<EntryKind>{EntryKind::kBounded, EntryKind::kContinuous}));
+  for (const RobotSpace& space : spaces) {
+    SeededStateSampler sampler(space, 3);
+    ompl::base::ScopedState<> a(space.space()), b(space.space());
+    std::vector<double> ra(static_cast<std::size_t>(space.dimension())), rb(ra.size());
+    for (int i = 0; i < 2000; ++i) {
+      sampler.sampleUniform(a.get());
+      sampler.sampleUniform(b.get());
+      if (i % 7 == 0) space.space()->copyState(b.get(), a.get());  // zero distances too
+      space.ToReals(a.get(), ra.data());
+      space.ToReals(b.get(), rb.data());
+      ASSERT_EQ(space.RealsDistance(ra.data(), rb.data()), space.space()->distance(a.get(), b.get()))
+          << "dimension " << space.dimension() << ", sample " << i;
+    }
+  }
 }
 
 }  // namespace
