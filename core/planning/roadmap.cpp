@@ -292,9 +292,12 @@ void Roadmap::ComputeSweep(const ob::State* a, const ob::State* b, Sweep& out) c
     space_->space()->interpolate(a, b, t, s);
     space_->FromState(s, q);
     robot::CalcForwardKinematics(ri.model(), q, data, ri.X_WM);
-    // State i belongs to chunk i / K and, on a boundary, to the chunk before too.
+    // State i belongs to chunk i / K and, on a boundary, to the chunk before too; the last
+    // state of a path of exactly chunks * K intervals belongs to the last chunk only (it used
+    // to be given to chunk -1 for a one-chunk path of K intervals: a write before the array).
     const int c1 = std::min(i / kSweepChunk, chunks - 1);
-    const int c0 = i % kSweepChunk == 0 && i > 0 ? c1 - 1 : c1;
+    const int c0 = std::min(i % kSweepChunk == 0 && i > 0 ? i / kSweepChunk - 1 : c1, c1);
+    IMAP_DEMAND(c0 >= 0);
     for (const SweepShape& sh : sweep_shapes_) {
       const Eigen::Vector3d p = data.X_WL[static_cast<std::size_t>(sh.link)] * sh.c_L;
       const Eigen::AlignedBox3d box(p.array() - sh.r, p.array() + sh.r);

@@ -281,6 +281,34 @@ RobotValidity::RobotValidity(std::shared_ptr<const scene::SceneModel> scene, sce
     r_q[static_cast<std::size_t>(joint.mimic_q_index)] += std::abs(joint.mimic_multiplier) * r;
   }
   radius_yaw_ = R[0];
+  // Only the base planned: the rest of the robot (and what it holds) is rigid at the template's
+  // configuration, so a base turn moves each point by its distance to the root's vertical axis
+  // times |dyaw|: that extent replaces the bound over all configurations (half of it for
+  // jido's travel pose, as many fewer states per turning motion).
+  if (space.dimension() == 3 && space.kinds()[0] == EntryKind::kBaseX) {
+    const scene::RobotInstance& ri = scene_->robots()[static_cast<std::size_t>(robot_)];
+    robot::RobotData data(model);
+    RobotExtent extent = CalcRobotExtent(model, CalcShapeRadii(model), space.q_template(), ri.X_WM, data);
+    if (filter_.attached && !data.X_WL.empty()) {
+      const Eigen::Vector3d p_WR = data.X_WL[0].translation();
+      const bool upright = std::abs(data.X_WL[0].linear()(2, 2) - 1.0) < 1e-12;  // as CalcRobotExtent's
+      for (const scene::Attachment& a : state_.attachments) {
+        if (a.robot != robot_) continue;
+        const auto& body = scene_->objects()[static_cast<std::size_t>(a.object)];
+        const Eigen::Isometry3d X_WO = data.X_WL[static_cast<std::size_t>(a.link)] * a.X_LO;
+        if (!body.mesh) {
+          extent.radius = extent.horizontal_radius = R[0];  // unknown extent: the general bound
+          break;
+        }
+        for (const Eigen::Vector3d& v : body.mesh->vertices) {
+          const Eigen::Vector3d d = X_WO * v - p_WR;
+          extent.radius = std::max(extent.radius, d.norm());
+          extent.horizontal_radius = std::max(extent.horizontal_radius, upright ? d.head<2>().norm() : d.norm());
+        }
+      }
+    }
+    radius_yaw_ = std::min(radius_yaw_, extent.horizontal_radius);
+  }
   radii_.resize(space.planned().size());
   for (std::size_t k = 0; k < radii_.size(); ++k) {
     const EntryKind kind = space.kinds()[k];

@@ -39,14 +39,14 @@ std::vector<std::pair<int, Eigen::Vector3d>> SurfacePoints(const robot::RobotMod
   return pts;
 }
 
-TEST(ValidityTest, DisplacementBoundHoldsForMeasuredPointMotion) {
-  const auto scene = DefaultScene();
-  const auto& ri = scene->robots()[0];
-  RobotSpace space(ri.collision->robot, ri.q_start);
-  RobotValidity v(scene, scene::SceneState(*scene), 0, space, StaticFilter(), 0.02);
+/// Largest ratio (measured arc length of a robot surface point) / CalcDisplacementBound over
+/// 50 random motions of `space` (each of at most 0.5 per coordinate; with `turns_only`, turns of
+/// the base by 0.5 rad in place); fails the test when a point moves further than the bound.
+double TightestDisplacementRatio(const RobotSpace& space, const RobotValidity& v, const Eigen::Isometry3d& X_WM,
+                                 bool turns_only = false) {
   const robot::RobotModel& m = space.robot();
   const auto pts = SurfacePoints(m);
-  ASSERT_GT(pts.size(), 20u);
+  EXPECT_GT(pts.size(), 20u);
   SeededStateSampler sampler(space, 3);
   ompl::base::ScopedState<> a(space.space()), b(space.space()), c(space.space());
   robot::RobotData d0(m), d1(m);
@@ -55,17 +55,23 @@ TEST(ValidityTest, DisplacementBoundHoldsForMeasuredPointMotion) {
   for (int trial = 0; trial < 50; ++trial) {
     sampler.sampleUniform(a.get());
     sampler.sampleUniformNear(b.get(), a.get(), 0.5);
+    if (turns_only) {
+      std::vector<double> reals(static_cast<std::size_t>(space.dimension()));
+      space.ToReals(a.get(), reals.data());
+      reals[2] = std::remainder(reals[2] + 0.5, 2.0 * M_PI);
+      space.FromReals(reals.data(), b.get());
+    }
     const double bound = v.CalcDisplacementBound(a.get(), b.get());
     // Arc length of every point along the interpolated motion, sampled finely (a lower bound
     // on the true arc length, which the bound must exceed).
     double worst = 0.0;
     std::vector<double> arc(pts.size(), 0.0);
     space.FromState(a.get(), q0);
-    robot::CalcForwardKinematics(m, q0, d0, ri.X_WM);
+    robot::CalcForwardKinematics(m, q0, d0, X_WM);
     for (int k = 1; k <= 200; ++k) {
       space.space()->interpolate(a.get(), b.get(), k / 200.0, c.get());
       space.FromState(c.get(), q1);
-      robot::CalcForwardKinematics(m, q1, d1, ri.X_WM);
+      robot::CalcForwardKinematics(m, q1, d1, X_WM);
       for (std::size_t p = 0; p < pts.size(); ++p) {
         const auto& [l, p_L] = pts[p];
         arc[p] += (d1.X_WL[static_cast<std::size_t>(l)] * p_L - d0.X_WL[static_cast<std::size_t>(l)] * p_L).norm();
@@ -76,7 +82,28 @@ TEST(ValidityTest, DisplacementBoundHoldsForMeasuredPointMotion) {
     EXPECT_LE(worst, bound * (1 + 1e-9)) << "trial " << trial;
     tightest = std::max(tightest, worst / bound);
   }
-  EXPECT_GT(tightest, 0.2);  // the bound is conservative but not absurdly so
+  return tightest;
+}
+
+TEST(ValidityTest, DisplacementBoundHoldsForMeasuredPointMotion) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  RobotSpace space(ri.collision->robot, ri.q_start);
+  RobotValidity v(scene, scene::SceneState(*scene), 0, space, StaticFilter(), 0.02);
+  EXPECT_GT(TightestDisplacementRatio(space, v, ri.X_WM), 0.2);  // conservative but not absurdly so
+}
+
+// With only the base planned the arm is rigid at its travel pose: a turn is bounded by the
+// extent at that pose, not over all arm configurations (the bound stays sound and gets tight).
+TEST(ValidityTest, BaseOnlyDisplacementBoundUsesTheFixedArmExtent) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  SpaceOptions base_only;
+  base_only.plan_arm = false;
+  RobotSpace space(ri.collision->robot, ri.q_start, base_only);
+  RobotValidity v(scene, scene::SceneState(*scene), 0, space, StaticFilter(), 0.02);
+  EXPECT_GT(TightestDisplacementRatio(space, v, ri.X_WM), 0.2);
+  EXPECT_GT(TightestDisplacementRatio(space, v, ri.X_WM, /*turns_only=*/true), 0.8);
 }
 
 TEST(ValidityTest, MotionThroughThinWallIsRejected) {
