@@ -5,6 +5,10 @@ add_library(imap_test_support INTERFACE)
 target_include_directories(imap_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(imap_test_support INTERFACE
   IMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Sanitizer builds run several times slower: tests scale their planning time limits by this.
+if(IMAP_SANITIZE)
+  target_compile_definitions(imap_test_support INTERFACE IMAP_TEST_TIME_SCALE=8)
+endif()
 
 imap_add_test_area(common core/common LIBS imap::common)
 imap_add_test_area(geometry core/geometry LIBS imap::geometry CGAL::CGAL)

@@ -7,7 +7,15 @@
 #include <optional>
 #include <string>
 
+#ifndef IMAP_TEST_TIME_SCALE
+#define IMAP_TEST_TIME_SCALE 1
+#endif
+
 namespace imap::testing {
+
+/// Factor on planning time limits in tests: 8 in sanitizer builds (IMAP_SANITIZE, several times
+/// slower), 1 otherwise, so a limit that is a safe bound in a release build stays one there.
+inline constexpr double kTimeScale = IMAP_TEST_TIME_SCALE;
 
 /// The source tree root.
 inline std::filesystem::path SourceDir() { return IMAP_SOURCE_DIR; }

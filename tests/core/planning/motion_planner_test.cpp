@@ -23,7 +23,7 @@ PathRequest DefaultRequest(PlannerType type) {
   r.start = r.scene->robots()[static_cast<std::size_t>(r.robot)].q_start;
   r.goal = WithBase(*r.scene, r.robot, 6.0, 1.0, 0.0);  // living room -> kitchen through the door
   r.planner = type;
-  r.time_limit = 10.0;
+  r.time_limit = 10.0 * imap::testing::kTimeScale;
   r.seed = 7;
   return r;
 }
@@ -50,7 +50,7 @@ TEST(MotionPlannerTest, RrtAndPrmAlsoSolveTheDefaultTransit) {
   for (PlannerType type : {PlannerType::kRrt, PlannerType::kPrm}) {
     PathRequest r = DefaultRequest(type);
     r.space.plan_arm = false;  // base only: keeps OMPL's RRT / PRM quick
-    r.time_limit = 5.0;
+    r.time_limit = 5.0 * imap::testing::kTimeScale;
     SCOPED_TRACE(PlannerTypeName(type));
     ExpectSound(r, PlanPath(r));
   }

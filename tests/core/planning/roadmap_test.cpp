@@ -37,6 +37,7 @@ PathRequest Transit(std::shared_ptr<Roadmap> roadmap) {
   r.planner = PlannerType::kRoadmap;
   r.roadmap = std::move(roadmap);
   r.seed = 5;
+  r.time_limit = 5.0 * imap::testing::kTimeScale;
   return r;
 }
 

@@ -127,7 +127,7 @@ TEST(TransferTest, GlassCarriedFromLivingRoomTableToKitchenTable) {
     r.start = q_lift;
     r.goal = place.q;
     r.seed = 4;
-    r.time_limit = 30.0;  // a bound for loaded test machines; ~2 s CPU when idle
+    r.time_limit = 30.0 * imap::testing::kTimeScale;  // a bound for loaded test machines; ~2 s CPU when idle
     const PathResult res = PlanPath(r);
     ASSERT_TRUE(res.ok()) << res.reason;
     std::printf("transfer: %zu waypoints, %.2f s, %ld checks\n", res.waypoints.size(), res.planning_time,

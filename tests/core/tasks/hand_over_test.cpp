@@ -21,7 +21,7 @@ using Eigen::Isometry3d;
 HandOverOptions Options(std::uint64_t seed = 1) {
   HandOverOptions o;
   o.seed = seed;
-  o.time_limit = 90.0;
+  o.time_limit = 90.0 * imap::testing::kTimeScale;
   return o;
 }
 

@@ -25,7 +25,7 @@ using Eigen::Vector3d;
 PickPlaceOptions Options(std::uint64_t seed = 1) {
   PickPlaceOptions o;
   o.seed = seed;
-  o.time_limit = 60.0;
+  o.time_limit = 60.0 * imap::testing::kTimeScale;
   return o;
 }
 
@@ -220,7 +220,7 @@ TEST(PickPlaceTest, ACagedObjectFailsAtTheGraspSetWithinTheTimeLimit) {
   t.kind = PlaceTarget::Kind::kSupport;
   t.support = *scene->FindSupport("kitchen_table");
   PickPlaceOptions opt = Options();
-  opt.time_limit = 20.0;
+  opt.time_limit = 20.0 * imap::testing::kTimeScale;
   const auto t0 = std::chrono::steady_clock::now();
   const PickPlacePlan plan = PlanPickPlace(scene, state, scene->GetRobot("jido"), scene->GetObject("mug"), t, opt);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -242,7 +242,7 @@ TEST(PickPlaceTest, APlaceOutOfEveryReachFailsNamingTheOperator) {
   t.kind = PlaceTarget::Kind::kSupport;
   t.support = *scene->FindSupport("high_board");
   PickPlaceOptions opt = Options();
-  opt.time_limit = 30.0;
+  opt.time_limit = 30.0 * imap::testing::kTimeScale;
   const auto t0 = std::chrono::steady_clock::now();
   const PickPlacePlan plan = PlanPickPlace(scene, state, scene->GetRobot("jido"), scene->GetObject("glass"), t, opt);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
