@@ -153,6 +153,7 @@ PathResult PlanPath(const PathRequest& r) {
     RoadmapQueryOptions qo;
     qo.shortcut_attempts = r.simplify ? r.shortcut_attempts : 0;
     qo.feed_back = r.feed_back;
+    qo.endpoints_valid = true;  // checked above in this world
     RoadmapQuery q = r.roadmap->Query(si, space, validity, r.start, r.goal, qo, stop);
     out.revalidated_edges = q.revalidated_edges;
     if (q.found) {

@@ -547,7 +547,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
       if (chunk_clear(sw, c)) continue;
       space->interpolate(g.state(edge.a), g.state(edge.b), sw.t[c], chunk_a);
       space->interpolate(g.state(edge.a), g.state(edge.b), sw.t[c + 1], chunk_b);
-      if (!validity.CheckMotionWith(chunk_a, chunk_b, dyn)) return false;
+      if (!validity.CheckMotionCertifiedWith(chunk_a, chunk_b, dyn)) return false;
     }
     return true;
   };
@@ -561,7 +561,8 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
       // Statically valid: nothing dynamic within reach, or a check against it alone.
       ok = far_from_dynamic(a, b) || dynamic_edge_ok(a, b);
     } else if (ok) {
-      ok = validity.CheckMotion(g.state(a), g.state(b));
+      // CheckMotion's verdict; both ends were just verified (node_ok) in this world.
+      ok = validity.CheckMotionCertified(g.state(a), g.state(b), /*s2_valid=*/true);
     }
     remember(key(a, b), ok);
     return ok;
@@ -601,6 +602,10 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   const int s = insert(q_start, s_near, &out.start_connected);
   const int t = insert(q_goal, t_near, &out.goal_connected);
   space->freeState(tmp);
+  if (options.endpoints_valid) {
+    for (const int v : {s, t})
+      if (verdict(v, v) == 0 && space->satisfiesBounds(g.state(v))) remember(key(v, v), true);
+  }
   std::vector<int> s_components, t_components;
   for (int n : s_near) s_components.push_back(n == t ? -1 : g.Component(n));
   for (int n : t_near) t_components.push_back(n == s ? -1 : g.Component(n));

@@ -25,7 +25,9 @@
 /// the largest length saving first.
 ///
 /// Every local path a query uses — connections, re-validated edges, shortcuts — is checked
-/// at the roadmap's resolution in the query's world and its verdict memoised for that world
+/// at the roadmap's resolution in the query's world (RobotValidity::CheckMotionCertified: the
+/// states a clearance certificate proves free are skipped, the verdict is the plain check's)
+/// and its verdict memoised for that world
 /// (a hash of object poses, other robots, attachments and the robot's fixed entries; the
 /// memos of the 8 worlds used last are kept); when the
 /// robot is the roadmap's (same fixed entries, nothing attached) the start, the goal and the
@@ -100,6 +102,9 @@ struct RoadmapQueryOptions {
   /// nothing attached), memoising the verdicts: later queries in the same world then check
   /// only their own connections and shortcuts (PrevalidateRoadmap).
   bool validate_all = false;
+  /// The caller verified start and goal valid in the query's world (full filter; PlanPath
+  /// does): within the space's bounds they are not checked again.
+  bool endpoints_valid = false;
 };
 
 /// Outcome of a roadmap query (the path is in the roadmap's space, start and goal included).

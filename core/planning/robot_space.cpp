@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <ompl/base/spaces/RealVectorStateProjections.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/base/spaces/SE2StateSpace.h>
 #include <ompl/base/spaces/SO2StateSpace.h>
@@ -17,6 +18,25 @@ namespace imap::planning {
 namespace ob = ompl::base;
 
 namespace {
+
+/// The joints' RealVectorStateSpace, with the orthogonal projection onto its first two
+/// coordinates (cell sizes from the bounds) as its default projection. OMPL's default for more
+/// than two dimensions is a random linear projection whose matrix is drawn from a new
+/// ompl::RNG and whose cell sizes are inferred by sampling states (estimateBounds): about
+/// 0.1 ms per space, paid by every planning request (a warm roadmap query's largest fixed
+/// cost), for projection-based planners (KPIECE, SBL) that IMAP does not run.
+class JointSpace : public ob::RealVectorStateSpace {
+ public:
+  using ob::RealVectorStateSpace::RealVectorStateSpace;
+  void registerProjections() override {
+    if (getDimension() <= 2) {
+      ob::RealVectorStateSpace::registerProjections();
+      return;
+    }
+    registerDefaultProjection(
+        std::make_shared<ob::RealVectorOrthogonalProjectionEvaluator>(this, std::vector<unsigned int>{0, 1}));
+  }
+};
 
 bool IsEndEffectorOnly(const robot::RobotModel& model, int q_index, const std::vector<int>& arm_q) {
   if (model.description().arm.tip_link.empty()) return false;
@@ -79,7 +99,7 @@ RobotSpace::RobotSpace(std::shared_ptr<const robot::RobotModel> robot, const Eig
     kinds_ = {EntryKind::kBaseX, EntryKind::kBaseY, EntryKind::kBaseYaw};
   }
   if (!bounded.empty()) {
-    auto rv = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(bounded.size()));
+    auto rv = std::make_shared<JointSpace>(static_cast<unsigned>(bounded.size()));
     ob::RealVectorBounds b(static_cast<unsigned>(bounded.size()));
     for (std::size_t k = 0; k < bounded.size(); ++k) {
       b.setLow(k, model.q_lower()[bounded[k]]);

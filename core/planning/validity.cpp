@@ -1,5 +1,7 @@
 #include "core/planning/validity.h"
 
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/cylinder.h>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -216,7 +218,8 @@ struct RobotValidity::Scratch {
         owned(CollisionDataPool::Acquire(v.scene_)),
         data(*owned),
         q(v.space_.q_template()),
-        a(v.space_.space()->allocState()) {}
+        a(v.space_.space()->allocState()),
+        fk(v.space_.robot()) {}
   ~Scratch() {
     space->freeState(a);
     CollisionDataPool::Release(scene, std::move(owned));
@@ -229,6 +232,25 @@ struct RobotValidity::Scratch {
   Eigen::VectorXd q;
   ob::State* a;
   const ob::StateSpace* space = nullptr;
+  // Clearance certificates: FK, the robot's shape and link world boxes at the posed state,
+  // the obstacle boxes near the motion, the unchecked index gaps (a max-heap by length).
+  robot::RobotData fk;
+  std::vector<Eigen::AlignedBox3d> shape_box, link_box;
+  std::vector<Eigen::Isometry3d> X_WG;  // per shape
+  Eigen::AlignedBox3d robot_box;
+  std::vector<const Eigen::AlignedBox3d*> near;
+  std::vector<std::pair<int, int>> gaps;
+};
+
+/// Displacement bounds of one local path s1 -> s2 (validity.h's D, split): every point of a
+/// link moved by a planned non-base entry moves by at most |t - t'| d between the states at
+/// fractions t and t'; a link moved by the base alone by at most |t - t'| d_base (horizontally
+/// when the mount is upright); two links' relative displacement in the root frame is at most
+/// |t - t'| d_arm per moved link.
+struct RobotValidity::Motion {
+  double d = 0.0;       // [m]
+  double d_base = 0.0;  // |dxy| + R_yaw |dyaw| [m]
+  double d_arm = 0.0;   // sum over non-base planned entries of r_k |dq_k| [m]
 };
 
 RobotValidity::RobotValidity(std::shared_ptr<const scene::SceneModel> scene, scene::SceneState state, int robot,
@@ -401,6 +423,333 @@ bool RobotValidity::CheckMotionImpl(const ob::State* s1, const ob::State* s2, do
   if (!IsValidScratch(s2, sc, filter)) return false;
   const int n = CalcSteps(s1, s2, resolution);
   if (n <= 1) return true;
+  return BisectMotion(s1, s2, n, sc, filter);
+}
+
+namespace {
+
+/// Certificates are worth their cost from this many intervals of a local path on.
+constexpr int kMinCertifiedSteps = 4;
+/// Safety margin on certified clearances [m] (rounding in interpolation and box arithmetic).
+constexpr double kCertMargin = 1e-9;
+
+/// World box of a shape with local box (centre c_G, half extents e_G) at X_WG: exact for a box.
+Eigen::AlignedBox3d WorldBox(const Eigen::Isometry3d& X_WG, const Eigen::Vector3d& c_G, const Eigen::Vector3d& e_G) {
+  const Eigen::Vector3d c = X_WG * c_G;
+  const Eigen::Vector3d e = X_WG.linear().cwiseAbs() * e_G;
+  return Eigen::AlignedBox3d(c - e, c + e);
+}
+
+Eigen::AlignedBox3d WorldBox(const Eigen::Isometry3d& X_WB, const scene::PlacedGeometry& g) {
+  const fcl::AABBd& local = g.geometry->aabb_local;
+  return WorldBox(X_WB * g.X_BG, 0.5 * (local.min_ + local.max_), 0.5 * (local.max_ - local.min_));
+}
+
+/// Euclidean distance between two boxes (0 when they meet) [m].
+double BoxDistance(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
+  return (a.min() - b.max()).cwiseMax(b.min() - a.max()).cwiseMax(0.0).norm();
+}
+
+/// The same in the xy plane [m].
+double BoxDistanceXy(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
+  return (a.min() - b.max()).cwiseMax(b.min() - a.max()).cwiseMax(0.0).head<2>().norm();
+}
+
+/// Lower bound on the xy distance between the footprint of a shape (CertShape::Footprint) at
+/// X_WG and box o [m]: for a disc, the exact distance; for a rectangle, its largest separation
+/// along the four axes of the two rectangles (each projection is 1-Lipschitz). 0 when the
+/// shape's axis is not vertical (no footprint).
+/// `kind`: 0 none, 1 rectangle, 2 disc; c_G, e_G: the shape's local box centre and half
+/// extents (a disc's radius in e_G.x).
+double FootprintGap(int kind, const Eigen::Vector3d& c_G, const Eigen::Vector3d& e_G, const Eigen::Isometry3d& X_WG,
+                    const Eigen::AlignedBox3d& o) {
+  if (kind == 0 || std::abs(X_WG.linear()(2, 2)) < 1.0 - 1e-12) return 0.0;
+  const Eigen::Vector2d c = (X_WG * c_G).head<2>();
+  const Eigen::Vector2d o_min = o.min().head<2>(), o_max = o.max().head<2>();
+  if (kind == 2) return std::max(0.0, (o_min - c).cwiseMax(c - o_max).cwiseMax(0.0).norm() - e_G.x());
+  const Eigen::Vector2d u = X_WG.linear().col(0).head<2>().normalized();
+  const Eigen::Vector2d v(-u.y(), u.x());
+  const Eigen::Vector2d oc = 0.5 * (o_min + o_max), oe = 0.5 * (o_max - o_min);
+  double sep = 0.0;
+  auto along = [&](const Eigen::Vector2d& a) {
+    const double r_shape = e_G.x() * std::abs(u.dot(a)) + e_G.y() * std::abs(v.dot(a));
+    const double r_box = oe.x() * std::abs(a.x()) + oe.y() * std::abs(a.y());
+    sep = std::max(sep, std::abs((c - oc).dot(a)) - r_shape - r_box);
+  };
+  along(Eigen::Vector2d::UnitX());
+  along(Eigen::Vector2d::UnitY());
+  along(u);
+  along(v);
+  return sep;
+}
+
+/// Number of states j >= 1 past a certified state with j / n < tau.
+int CoveredSteps(double tau, int n) {
+  if (!(tau > 0.0)) return 0;
+  return std::clamp(static_cast<int>(std::ceil(tau * n)) - 1, 0, n);
+}
+
+}  // namespace
+
+void RobotValidity::BuildCertificateData() const {
+  const robot::RobotModel& model = space_.robot();
+  const scene::RobotInstance& self = scene_->robots()[static_cast<std::size_t>(robot_)];
+  for (int l = 0; l < model.num_links(); ++l) {
+    for (const scene::PlacedGeometry& g : self.collision->link_geometry[static_cast<std::size_t>(l)]) {
+      const fcl::AABBd& local = g.geometry->aabb_local;
+      CertShape sh{l, g.X_BG, 0.5 * (local.min_ + local.max_), 0.5 * (local.max_ - local.min_)};
+      if (dynamic_cast<const fcl::Boxd*>(g.geometry.get()) != nullptr) {
+        sh.footprint = CertShape::Footprint::kBox;
+      } else if (const auto* cyl = dynamic_cast<const fcl::Cylinderd*>(g.geometry.get()); cyl != nullptr) {
+        sh.footprint = CertShape::Footprint::kCylinder;
+        sh.e_G = Eigen::Vector3d(cyl->radius, cyl->radius, 0.5 * cyl->lz);
+        sh.c_G.setZero();
+      }
+      cert_shapes_.push_back(sh);
+    }
+  }
+  // Links moved by a planned entry other than the base's (links are topologically sorted).
+  std::vector<char> arm_q(static_cast<std::size_t>(model.num_q()), 0);
+  for (std::size_t k = 0; k < space_.planned().size(); ++k) {
+    const EntryKind kind = space_.kinds()[k];
+    if (kind != EntryKind::kBaseX && kind != EntryKind::kBaseY && kind != EntryKind::kBaseYaw)
+      arm_q[static_cast<std::size_t>(space_.planned()[k])] = 1;
+  }
+  link_arm_moved_.assign(static_cast<std::size_t>(model.num_links()), 0);
+  for (int l = 0; l < model.num_links(); ++l) {
+    const robot::Link& link = model.links()[static_cast<std::size_t>(l)];
+    if (link.parent_joint < 0) continue;
+    const robot::Joint& joint = model.joints()[static_cast<std::size_t>(link.parent_joint)];
+    bool moved = link.parent_link >= 0 && link_arm_moved_[static_cast<std::size_t>(link.parent_link)];
+    for (int k = 0; k < joint.num_q && joint.q_index >= 0; ++k) moved = moved || arm_q[static_cast<std::size_t>(joint.q_index + k)];
+    if (joint.mimic_q_index >= 0) moved = moved || arm_q[static_cast<std::size_t>(joint.mimic_q_index)];
+    link_arm_moved_[static_cast<std::size_t>(l)] = moved ? 1 : 0;
+  }
+  // The root moves in the mount's xy plane: links it carries alone keep their height in W
+  // when the mount's z axis is W's.
+  base_upright_ = std::abs(self.X_WM.linear()(2, 2) - 1.0) < 1e-12;
+  own_attachments_ = std::any_of(state_.attachments.begin(), state_.attachments.end(),
+                                 [&](const scene::Attachment& a) { return a.robot == robot_; });
+  for (const scene::Body& body : scene_->environment())
+    for (const scene::PlacedGeometry& g : body.shapes) env_boxes_.push_back(WorldBox(body.X_WB, g));
+  // Other robots at their configurations; movable objects at their poses, or following the
+  // link of the other robot holding them (the robot's own are not obstacles).
+  std::vector<std::vector<Eigen::Isometry3d>> X_WL(scene_->robots().size());
+  for (std::size_t k = 0; k < scene_->robots().size(); ++k) {
+    if (static_cast<int>(k) == robot_) continue;
+    const scene::RobotInstance& other = scene_->robots()[k];
+    robot::RobotData data(other.model());
+    robot::CalcForwardKinematics(other.model(), state_.q[k], data, other.X_WM);
+    X_WL[k] = data.X_WL;
+    for (std::size_t l = 0; l < other.collision->link_geometry.size(); ++l)
+      for (const scene::PlacedGeometry& g : other.collision->link_geometry[l]) robot_boxes_.push_back(WorldBox(data.X_WL[l], g));
+  }
+  for (std::size_t o = 0; o < scene_->objects().size(); ++o) {
+    Eigen::Isometry3d X_WO = state_.X_WO[o];
+    bool ours = false;
+    for (const scene::Attachment& a : state_.attachments) {
+      if (a.object != static_cast<int>(o)) continue;
+      ours = a.robot == robot_;
+      if (!ours) X_WO = X_WL[static_cast<std::size_t>(a.robot)][static_cast<std::size_t>(a.link)] * a.X_LO;
+    }
+    if (ours) continue;
+    for (const scene::PlacedGeometry& g : scene_->objects()[o].shapes) object_boxes_.push_back(WorldBox(X_WO, g));
+  }
+}
+
+bool RobotValidity::Certifiable(const scene::CollisionFilter& filter) const {
+  std::call_once(cert_once_, [this] { BuildCertificateData(); });
+  return filter.links.empty() && !(filter.attached && own_attachments_);
+}
+
+RobotValidity::Motion RobotValidity::CalcMotion(const ob::State* s1, const ob::State* s2) const {
+  const int n = space_.dimension();
+  double a[64], b[64];
+  IMAP_DEMAND(n <= 64);
+  space_.ToReals(s1, a);
+  space_.ToReals(s2, b);
+  Motion m;
+  int k = 0;
+  if (n >= 3 && space_.kinds()[0] == EntryKind::kBaseX) {
+    m.d_base = std::hypot(b[0] - a[0], b[1] - a[1]) + radius_yaw_ * std::abs(std::remainder(b[2] - a[2], 2.0 * M_PI));
+    k = 3;
+  }
+  for (; k < n; ++k) {
+    const double delta = space_.kinds()[static_cast<std::size_t>(k)] == EntryKind::kContinuous
+                             ? std::remainder(b[k] - a[k], 2.0 * M_PI)
+                             : b[k] - a[k];
+    m.d_arm += radii_[static_cast<std::size_t>(k)] * std::abs(delta);
+  }
+  m.d = m.d_base + m.d_arm;
+  return m;
+}
+
+void RobotValidity::PoseShapes(const ob::State* s, Scratch& sc) const {
+  const robot::RobotModel& model = space_.robot();
+  space_.FromState(s, sc.q);
+  robot::CalcForwardKinematics(model, sc.q, sc.fk, scene_->robots()[static_cast<std::size_t>(robot_)].X_WM);
+  sc.shape_box.resize(cert_shapes_.size());
+  sc.X_WG.resize(cert_shapes_.size());
+  sc.link_box.resize(static_cast<std::size_t>(model.num_links()));
+  for (Eigen::AlignedBox3d& b : sc.link_box) b.setEmpty();
+  sc.robot_box.setEmpty();
+  for (std::size_t i = 0; i < cert_shapes_.size(); ++i) {
+    const CertShape& sh = cert_shapes_[i];
+    sc.X_WG[i] = sc.fk.X_WL[static_cast<std::size_t>(sh.link)] * sh.X_LG;
+    sc.shape_box[i] = WorldBox(sc.X_WG[i], sh.c_G, sh.e_G);
+    sc.link_box[static_cast<std::size_t>(sh.link)].extend(sc.shape_box[i]);
+    sc.robot_box.extend(sc.shape_box[i]);
+  }
+}
+
+void RobotValidity::SelectNear(const Motion& m, const scene::CollisionFilter& filter, Scratch& sc) const {
+  // Every state of the path is within min(t, 1 - t) d of an end state: obstacles away from
+  // both ends' robot boxes inflated by d / 2 meet none of them. sc.robot_box holds s1's box
+  // extended by s2's (CheckMotionCertifiedImpl, CalcFreeSpan).
+  Eigen::AlignedBox3d swept = sc.robot_box;
+  swept.min().array() -= 0.5 * m.d + 1e-6;
+  swept.max().array() += 0.5 * m.d + 1e-6;
+  sc.near.clear();
+  auto add = [&](const std::vector<Eigen::AlignedBox3d>& boxes) {
+    for (const Eigen::AlignedBox3d& b : boxes)
+      if (b.intersects(swept)) sc.near.push_back(&b);
+  };
+  if (filter.environment) add(env_boxes_);
+  if (filter.objects) add(object_boxes_);
+  if (filter.other_robots) add(robot_boxes_);
+}
+
+double RobotValidity::Certify(const Motion& m, const scene::CollisionFilter& filter, double tau_min, double tau_max,
+                              Scratch& sc) const {
+  certificates_.fetch_add(1, std::memory_order_relaxed);
+  double tau = tau_max;
+  for (const Eigen::AlignedBox3d* o : sc.near) {
+    // The robot's box bounds every shape's gap from below (a level shape's xy gap is its 3-D
+    // gap when their heights overlap), and no shape moves more than d: an obstacle that far
+    // constrains nothing.
+    if (BoxDistance(sc.robot_box, *o) >= tau * m.d) continue;
+    for (std::size_t i = 0; i < cert_shapes_.size(); ++i) {
+      const bool moved = link_arm_moved_[static_cast<std::size_t>(cert_shapes_[i].link)] != 0;
+      const double bound = moved ? m.d : m.d_base;
+      if (bound <= 0.0) continue;  // the shape does not move
+      const Eigen::AlignedBox3d& b = sc.shape_box[i];
+      const bool level = !moved && base_upright_;  // moves horizontally only
+      double gap = 0.0;
+      if (level) {
+        if (b.min().z() > o->max().z() || b.max().z() < o->min().z()) continue;
+        gap = std::max(BoxDistanceXy(b, *o), FootprintGap(static_cast<int>(cert_shapes_[i].footprint), cert_shapes_[i].c_G,
+                                                             cert_shapes_[i].e_G, sc.X_WG[i], *o));
+      } else {
+        gap = BoxDistance(b, *o);
+      }
+      tau = std::min(tau, (gap - kCertMargin) / bound);
+      if (tau <= tau_min) return 0.0;
+    }
+  }
+  // Self pairs: rigid while only the base moves; otherwise each link moved by the arm entries
+  // moves by at most |t - t_s| d_arm relative to the root.
+  if (filter.self && m.d_arm > 0.0) {
+    for (const auto& [a, b] : scene_->robots()[static_cast<std::size_t>(robot_)].collision->self_pairs) {
+      const int movers = link_arm_moved_[static_cast<std::size_t>(a)] + link_arm_moved_[static_cast<std::size_t>(b)];
+      const Eigen::AlignedBox3d& ba = sc.link_box[static_cast<std::size_t>(a)];
+      const Eigen::AlignedBox3d& bb = sc.link_box[static_cast<std::size_t>(b)];
+      if (movers == 0 || ba.isEmpty() || bb.isEmpty()) continue;
+      tau = std::min(tau, (BoxDistance(ba, bb) - kCertMargin) / (movers * m.d_arm));
+      if (tau <= tau_min) return 0.0;
+    }
+  }
+  return std::max(tau, 0.0);
+}
+
+double RobotValidity::CalcFreeSpan(const ob::State* s1, const ob::State* s2, double t_s,
+                                   const scene::CollisionFilter& filter) const {
+  IMAP_CHECK_ARG(t_s >= 0.0 && t_s <= 1.0, fmt::format("CalcFreeSpan: t_s must be in [0, 1], got {}", t_s));
+  if (!Certifiable(filter)) return 0.0;
+  Scratch& sc = scratch();
+  const Motion m = CalcMotion(s1, s2);
+  if (m.d <= 0.0) return 1.0;  // nothing moves: the valid state is the whole path
+  PoseShapes(s2, sc);
+  const Eigen::AlignedBox3d box2 = sc.robot_box;
+  PoseShapes(s1, sc);
+  sc.robot_box.extend(box2);
+  SelectNear(m, filter, sc);
+  space_.space()->interpolate(s1, s2, t_s, sc.a);
+  PoseShapes(sc.a, sc);
+  return Certify(m, filter, 0.0, 1.0, sc);
+}
+
+bool RobotValidity::CheckMotionCertified(const ob::State* s1, const ob::State* s2, bool s2_valid) const {
+  return CheckMotionCertifiedImpl(s1, s2, filter_, s2_valid);
+}
+
+bool RobotValidity::CheckMotionCertifiedWith(const ob::State* s1, const ob::State* s2,
+                                             const scene::CollisionFilter& filter, bool s2_valid) const {
+  return CheckMotionCertifiedImpl(s1, s2, filter, s2_valid);
+}
+
+bool RobotValidity::CheckMotionCertifiedImpl(const ob::State* s1, const ob::State* s2,
+                                             const scene::CollisionFilter& filter, bool s2_valid) const {
+  Scratch& sc = scratch();
+  if (!s2_valid && !IsValidScratch(s2, sc, filter)) return false;
+  const int n = CalcSteps(s1, s2, resolution_);
+  if (n <= 1) return true;
+  if (n < kMinCertifiedSteps || !Certifiable(filter)) return BisectMotion(s1, s2, n, sc, filter);
+  // The middle state first, before any certificate: a blocked local path is most often
+  // blocked there (a shortcut across an obstacle), and then costs one query.
+  const int first = n / 2;
+  space_.space()->interpolate(s1, s2, static_cast<double>(first) / n, sc.a);
+  if (!IsValidScratch(sc.a, sc, filter)) return false;
+  const Motion m = CalcMotion(s1, s2);
+  const double tau_min = 1.0 / n;  // a certificate below one interval certifies nothing
+  PoseShapes(s2, sc);
+  const Eigen::AlignedBox3d box2 = sc.robot_box;
+  PoseShapes(s1, sc);
+  sc.robot_box.extend(box2);
+  SelectNear(m, filter, sc);
+  // States 0 (s1, valid by contract) and n (s2, checked) certify their neighbourhoods; the
+  // unknown index ranges [lo, hi] are then checked at their middle, the largest first.
+  // (A certificate need not reach past the far end of its gap: tau_max.)
+  const int k1 = CoveredSteps(Certify(m, filter, tau_min, 1.0, sc), n);
+  PoseShapes(s2, sc);
+  const int k2 = k1 >= n - 1 ? 0 : CoveredSteps(Certify(m, filter, tau_min, static_cast<double>(n - 1 - k1) / n, sc), n);
+  auto longer = [](const std::pair<int, int>& x, const std::pair<int, int>& y) {
+    return x.second - x.first < y.second - y.first || (x.second - x.first == y.second - y.first && x.first > y.first);
+  };
+  sc.gaps.clear();
+  auto push = [&](int lo, int hi) {
+    if (lo > hi) return;
+    sc.gaps.emplace_back(lo, hi);
+    std::push_heap(sc.gaps.begin(), sc.gaps.end(), longer);
+  };
+  // The middle state's certificate splits what the ends left unknown.
+  if (k1 + 1 <= n - 1 - k2) {
+    PoseShapes(sc.a, sc);  // sc.a still holds the middle state
+    const int k = first > k1 && first < n - k2
+                      ? CoveredSteps(Certify(m, filter, tau_min, static_cast<double>(std::max(first - k1, n - k2 - first)) / n, sc), n)
+                      : 0;
+    push(k1 + 1, std::min(first - k - 1, n - 1 - k2));
+    push(std::max(first + k + 1, k1 + 1), n - 1 - k2);
+  }
+  while (!sc.gaps.empty()) {
+    std::pop_heap(sc.gaps.begin(), sc.gaps.end(), longer);
+    const auto [lo, hi] = sc.gaps.back();
+    sc.gaps.pop_back();
+    const int mid = lo + (hi - lo) / 2;
+    space_.space()->interpolate(s1, s2, static_cast<double>(mid) / n, sc.a);
+    if (!IsValidScratch(sc.a, sc, filter)) return false;
+    int k = 0;
+    if (hi - lo + 1 >= kMinCertifiedSteps - 1) {
+      PoseShapes(sc.a, sc);
+      k = CoveredSteps(Certify(m, filter, tau_min, static_cast<double>(std::max(mid - lo, hi - mid) + 1) / n, sc), n);
+    }
+    push(lo, mid - k - 1);
+    push(mid + k + 1, hi);
+  }
+  return true;
+}
+
+bool RobotValidity::BisectMotion(const ob::State* s1, const ob::State* s2, int n, Scratch& sc,
+                                 const scene::CollisionFilter& filter) const {
   // Bisection order (as OMPL's DiscreteMotionValidator): coarse first, collisions found early.
   // Intermediate states i/n, i = 1..n-1, visited by halving intervals.
   int stride = 1;

@@ -14,10 +14,16 @@
 /// axis (the radius of the subtree beyond the joint, over all configurations) and 1 for
 /// prismatic entries; n = ceil(D / resolution).
 ///
+/// CheckMotionCertified gives CheckMotion's verdict with fewer collision queries: a valid state
+/// of the path whose robot shapes' world boxes are at least g from every obstacle box (and
+/// whose self pairs' link boxes are apart) certifies the states within |t - t_s| D < g of it
+/// free, so only the states no certificate covers are checked.
+///
 /// Thread safety: IsValid / CheckMotion may run concurrently; each thread lazily gets its own
 /// scene::CollisionData and scratch states, reused across calls (no allocation after the first).
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <atomic>
 #include <map>
 #include <memory>
@@ -104,8 +110,34 @@ class RobotValidity {
   bool CheckMotionWith(const ompl::base::State* s1, const ompl::base::State* s2,
                        const scene::CollisionFilter& filter) const;
 
+  /// Clearance-certified CheckMotion at resolution() (Schwarzer, Saha & Latombe 2005, adaptive
+  /// collision checking, applied to the discretised local path): the same verdict as
+  /// CheckMotion / CheckMotionWith for a valid s1, with fewer collision queries. After s2 is
+  /// checked, a certificate at a valid state s of the path (its clearance bound, CalcFreeSpan)
+  /// proves the states of the path within a fraction tau of it free, and those are not
+  /// checked; the other states are checked largest-gap first (bisection-like), each one
+  /// certifying its own neighbourhood. Falls back to CheckMotion's order for filters it cannot
+  /// certify (a link subset, or the robot's own attachments included). `s2_valid`: s2 is
+  /// known valid under the filter too (both ends verified by the caller), so not re-checked.
+  bool CheckMotionCertified(const ompl::base::State* s1, const ompl::base::State* s2, bool s2_valid = false) const;
+  bool CheckMotionCertifiedWith(const ompl::base::State* s1, const ompl::base::State* s2,
+                                const scene::CollisionFilter& filter, bool s2_valid = false) const;
+  /// Certificate of the local path s1 -> s2 about its state at fraction t_s in [0, 1], which
+  /// must be valid under `filter`: every state at a fraction t with |t - t_s| < tau is free of
+  /// what `filter` selects (continuously, not only at the resolution's states). From the world
+  /// boxes of the robot's collision shapes at that state (exact for primitives), the boxes of
+  /// the environment's shapes, movable objects and other robots, and per-link displacement
+  /// bounds |t - t_s| D' (validity.h's bound; links moved by the base alone keep their height
+  /// when the mount is upright; self pairs bounded by the arm entries' part). Returns 0 when
+  /// nothing can be certified (or the filter is not certifiable), at most 1. Allocation-free
+  /// after the first call per thread.
+  double CalcFreeSpan(const ompl::base::State* s1, const ompl::base::State* s2, double t_s,
+                      const scene::CollisionFilter& filter) const;
+
   /// Number of collision queries run so far (all threads).
   long num_checks() const { return checks_.load(std::memory_order_relaxed); }
+  /// Number of clearance certificates computed so far (CheckMotionCertified, CalcFreeSpan).
+  long num_certificates() const { return certificates_.load(std::memory_order_relaxed); }
 
  private:
   struct Scratch;
@@ -113,6 +145,38 @@ class RobotValidity {
   bool IsValidScratch(const ompl::base::State* s, Scratch& sc, const scene::CollisionFilter& filter) const;
   bool CheckMotionImpl(const ompl::base::State* s1, const ompl::base::State* s2, double resolution,
                        const scene::CollisionFilter& filter) const;
+
+  // Clearance certificates: the robot's shapes and the obstacles' world boxes, built once.
+  struct CertShape {
+    int link = 0;
+    Eigen::Isometry3d X_LG = Eigen::Isometry3d::Identity();  // shape frame in the link frame
+    Eigen::Vector3d c_G = Eigen::Vector3d::Zero();           // local box centre in G [m]
+    Eigen::Vector3d e_G = Eigen::Vector3d::Zero();           // local box half extents [m]
+    // Footprint of a box or cylinder whose axis G_z is vertical in W (a rectangle of half
+    // extents e_G.xy about G's origin along G_x, G_y, or a disc of radius e_G.x): its xy
+    // distance to an obstacle box bounds the shape's gap better than its world box's.
+    enum class Footprint { kNone, kBox, kCylinder } footprint = Footprint::kNone;
+  };
+  struct Motion;  // displacement bounds of one local path (validity.cpp)
+  void BuildCertificateData() const;
+  bool Certifiable(const scene::CollisionFilter& filter) const;
+  Motion CalcMotion(const ompl::base::State* s1, const ompl::base::State* s2) const;
+  void PoseShapes(const ompl::base::State* s, Scratch& sc) const;
+  void SelectNear(const Motion& m, const scene::CollisionFilter& filter, Scratch& sc) const;
+  double Certify(const Motion& m, const scene::CollisionFilter& filter, double tau_min, double tau_max,
+                 Scratch& sc) const;
+  bool CheckMotionCertifiedImpl(const ompl::base::State* s1, const ompl::base::State* s2,
+                                const scene::CollisionFilter& filter, bool s2_valid) const;
+  bool BisectMotion(const ompl::base::State* s1, const ompl::base::State* s2, int n, Scratch& sc,
+                    const scene::CollisionFilter& filter) const;
+
+  mutable std::once_flag cert_once_;
+  mutable std::vector<CertShape> cert_shapes_;
+  mutable std::vector<char> link_arm_moved_;  // per link: moved by a planned non-base entry
+  mutable std::vector<Eigen::AlignedBox3d> env_boxes_, object_boxes_, robot_boxes_;
+  mutable bool base_upright_ = false;
+  mutable bool own_attachments_ = false;
+  mutable std::atomic<long> certificates_{0};
 
   std::shared_ptr<const scene::SceneModel> scene_;
   scene::SceneState state_;

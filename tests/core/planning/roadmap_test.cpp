@@ -93,6 +93,35 @@ TEST(RoadmapTest, WarmQueryIsSoundAndRepeatingItRechecksNothing) {
   EXPECT_GE(roadmap->stats().nodes, built.nodes + 2);  // start and goal kept
 }
 
+// Start and goal verified by the caller (PlanPath) are not checked again: the same path, two
+// collision queries fewer.
+TEST(RoadmapTest, CallerVerifiedEndpointsAreNotCheckedAgain) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  const Eigen::VectorXd start = ri.q_start, goal = WithBase(*scene, 0, 1.0, 1.0, 1.57);
+  std::vector<std::vector<double>> states[2];
+  long checks[2] = {0, 0};
+  for (const bool trusted : {false, true}) {
+    auto roadmap = FreshDefaultRoadmap();
+    RobotSpace space(ri.collision->robot, start, roadmap->options().space);
+    RobotValidity validity(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{},
+                           roadmap->options().resolution);
+    const auto si = MakeSpaceInformation(validity);
+    RoadmapQueryOptions qo;
+    qo.endpoints_valid = trusted;
+    const RoadmapQuery q = roadmap->Query(si, space, validity, start, goal, qo);
+    ASSERT_TRUE(q.found) << q.reason;
+    checks[trusted] = validity.num_checks();
+    for (std::size_t i = 0; i < q.path->getStateCount(); ++i) {
+      std::vector<double> reals(static_cast<std::size_t>(space.dimension()));
+      space.ToReals(q.path->getState(i), reals.data());
+      states[trusted].push_back(reals);
+    }
+  }
+  EXPECT_EQ(states[1], states[0]);
+  EXPECT_EQ(checks[1], checks[0] - 2);
+}
+
 TEST(RoadmapTest, MovedObjectIsAvoidedByLazyRevalidationWithoutRebuild) {
   auto roadmap = FreshDefaultRoadmap();
   PathRequest r = Transit(roadmap);

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <ompl/base/ScopedState.h>
+#include <ompl/base/spaces/RealVectorStateProjections.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
 
 #include "core/common/check.h"
 #include "core/robot/robot_loader.h"
@@ -55,6 +57,26 @@ TEST(RobotSpaceTest, ArmOnlyAndBaseOnlySubspaces) {
   SpaceOptions hand;
   hand.plan_hand = true;
   EXPECT_EQ(RobotSpace(Jido().collision->robot, Jido().q_start, hand).dimension(), 10);
+}
+
+// The joints' default projection is the orthogonal one onto their first two coordinates, with
+// cell sizes from the bounds (no random matrix, no sampling at setup: a fixed cost of every
+// planning request otherwise).
+TEST(RobotSpaceTest, JointSubspaceProjectsOrthogonallyWithCellSizesFromBounds) {
+  SpaceOptions arm;
+  arm.plan_base = false;
+  RobotSpace space(Jido().collision->robot, Jido().q_start, arm);
+  const auto* joints = space.space()->as<ompl::base::CompoundStateSpace>()->getSubspace(0).get();
+  ASSERT_EQ(joints->getDimension(), 6u);
+  const ompl::base::ProjectionEvaluatorPtr& p = joints->getDefaultProjection();
+  ASSERT_NE(dynamic_cast<const ompl::base::RealVectorOrthogonalProjectionEvaluator*>(p.get()), nullptr);
+  EXPECT_EQ(p->getDimension(), 2u);
+  const auto& bounds = joints->as<ompl::base::RealVectorStateSpace>()->getBounds();
+  ASSERT_EQ(p->getCellSizes().size(), 2u);
+  for (unsigned k = 0; k < 2; ++k) {
+    EXPECT_GT(p->getCellSizes()[k], 0.0);
+    EXPECT_LE(p->getCellSizes()[k], bounds.high[k] - bounds.low[k]);
+  }
 }
 
 TEST(RobotSpaceTest, BaseRegionIsIntersectedWithModelBounds) {

@@ -7,6 +7,7 @@
 
 #include "core/common/check.h"
 #include "core/common/rng.h"
+#include "core/planning/roadmap.h"
 #include "core/robot/kinematics.h"
 #include "planning_test_util.h"
 
@@ -167,6 +168,164 @@ TEST(ValidityTest, RobotExtentBoundsEveryShapePointAndIsTighterThanOverAllConfig
   }
 }
 
+/// Valid states of `space` in `v`'s world and random motions from them of every length (up
+/// to `reach` per coordinate), deterministic for the seed.
+std::vector<std::pair<std::vector<double>, std::vector<double>>> RandomMotions(const RobotSpace& space,
+                                                                              const RobotValidity& v, int count,
+                                                                              std::uint64_t seed, double reach) {
+  SeededStateSampler sampler(space, seed);
+  Rng rng(seed);
+  ompl::base::ScopedState<> a(space.space()), b(space.space());
+  std::vector<std::pair<std::vector<double>, std::vector<double>>> out;
+  std::vector<double> ra(static_cast<std::size_t>(space.dimension())), rb(ra.size());
+  while (static_cast<int>(out.size()) < count) {
+    sampler.sampleUniform(a.get());
+    if (!v.IsValid(a.get())) continue;
+    sampler.sampleUniformNear(b.get(), a.get(), rng.Uniform(0.05, reach));
+    space.ToReals(a.get(), ra.data());
+    space.ToReals(b.get(), rb.data());
+    out.emplace_back(ra, rb);
+  }
+  return out;
+}
+
+// Clearance certificates only skip states they prove free: the certified check's verdict is
+// CheckMotion's on every motion (full and dynamic filters, base + arm and base only, in the
+// default scene with its objects and other robots), with fewer collision queries.
+TEST(ValidityTest, CertifiedMotionCheckGivesCheckMotionsVerdictWithFewerQueries) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  for (const bool arm : {true, false}) {
+    SpaceOptions o;
+    o.plan_arm = arm;
+    o.base_region = CalcEnvironmentRegion(*scene);  // the flat (the model allows +-20 m)
+    RobotSpace space(ri.collision->robot, ri.q_start, o);
+    RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
+    ompl::base::ScopedState<> a(space.space()), b(space.space());
+    int valid = 0, invalid = 0;
+    long plain_checks = 0, certified_checks = 0;
+    const auto motions = RandomMotions(space, v, 300, arm ? 5 : 6, arm ? 1.5 : 3.0);
+    for (std::size_t i = 0; i < motions.size(); ++i) {
+      space.FromReals(motions[i].first.data(), a.get());
+      space.FromReals(motions[i].second.data(), b.get());
+      long c0 = v.num_checks();
+      const bool plain = v.CheckMotion(a.get(), b.get());
+      long c1 = v.num_checks();
+      const bool certified = v.CheckMotionCertified(a.get(), b.get());
+      const long c2 = v.num_checks();
+      ASSERT_EQ(certified, plain) << (arm ? "base+arm" : "base only") << " motion " << i;
+      if (v.IsValid(b.get())) {
+        EXPECT_EQ(v.CheckMotionCertified(a.get(), b.get(), /*s2_valid=*/true), plain) << i;
+      }
+      EXPECT_EQ(v.CheckMotionCertifiedWith(a.get(), b.get(), DynamicFilter()),
+                v.CheckMotionWith(a.get(), b.get(), DynamicFilter())) << i;
+      valid += plain ? 1 : 0;
+      invalid += plain ? 0 : 1;
+      if (plain) {
+        plain_checks += c1 - c0;
+        certified_checks += c2 - c1;
+      }
+    }
+    EXPECT_GT(valid, 30) << arm;
+    EXPECT_GT(invalid, 30) << arm;
+    // Base only: a tenth of the queries (measured 516 vs 5009); with the arm moving 1.5 rad per
+    // joint, self pairs and link clearances certify less (11216 vs 13346).
+    EXPECT_LT(certified_checks * (arm ? 1 : 3), plain_checks) << arm;
+    EXPECT_GT(v.num_certificates(), 0);
+  }
+}
+
+// Every state a certificate covers is free, checked at a tenth of the resolution, about both
+// ends of random motions in the default scene (walls, furniture, objects, other robots, self
+// pairs while the arm moves); and certificates are not vacuous.
+TEST(ValidityTest, CertifiedSpansAreFreeAtTenTimesTheResolution) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  for (const bool arm : {true, false}) {
+    SpaceOptions o;
+    o.plan_arm = arm;
+    o.base_region = CalcEnvironmentRegion(*scene);  // the flat (the model allows +-20 m)
+    RobotSpace space(ri.collision->robot, ri.q_start, o);
+    RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
+    ompl::base::ScopedState<> a(space.space()), b(space.space()), c(space.space());
+    int useful = 0;
+    const auto motions = RandomMotions(space, v, 150, arm ? 7 : 8, arm ? 1.5 : 3.0);
+    for (std::size_t i = 0; i < motions.size(); ++i) {
+      space.FromReals(motions[i].first.data(), a.get());
+      space.FromReals(motions[i].second.data(), b.get());
+      const int n = v.CalcSteps(a.get(), b.get(), 0.002);  // ten times finer
+      for (const double t_s : {0.0, 1.0}) {
+        if (t_s == 1.0 && !v.IsValid(b.get())) continue;
+        const double tau = v.CalcFreeSpan(a.get(), b.get(), t_s, scene::CollisionFilter{});
+        ASSERT_GE(tau, 0.0);
+        ASSERT_LE(tau, 1.0);
+        if (tau * n >= 20) ++useful;
+        for (int k = 0; k <= n; ++k) {
+          const double t = static_cast<double>(k) / n;
+          if (std::abs(t - t_s) >= tau) continue;
+          space.space()->interpolate(a.get(), b.get(), t, c.get());
+          ASSERT_TRUE(v.IsValid(c.get())) << (arm ? "base+arm" : "base only") << " motion " << i << " t_s " << t_s
+                                          << " tau " << tau << " t " << t;
+        }
+      }
+    }
+    EXPECT_GT(useful, arm ? 15 : 100) << arm;  // measured 26 and 180 (of 300 certificates)
+  }
+}
+
+// Straight at a wall (the robot's front face square to it): the certificate stops short of
+// the first contact (found by sampling at 0.1 mm), and not by much: a certificate radius made
+// 10% larger would reach into the wall.
+TEST(ValidityTest, CertificateStopsShortOfTheFirstContactAndIsTight) {
+  const auto scene = SceneFromText(R"({
+    "name": "thin",
+    "environment": [{"name": "wall", "pose": {"xyz": [3.0, 2.0, 0.5]}, "box": [0.01, 4.0, 1.0]}],
+    "robots": [{"name": "jido", "model": "robots/jido.json", "base": [2.0, 2.0, 0.0],
+      "configuration": {"arm_joint2": -0.3, "arm_joint3": 2.2, "arm_joint5": 1.2}}]})");
+  const auto& ri = scene->robots()[0];
+  SpaceOptions o;
+  o.plan_arm = false;
+  RobotSpace space(ri.collision->robot, ri.q_start, o);
+  RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
+  ompl::base::ScopedState<> a(space.space()), b(space.space()), c(space.space());
+  Eigen::VectorXd q = ri.q_start;
+  space.ToState(q, a.get());
+  q[0] = 4.2;
+  space.ToState(q, b.get());
+  ASSERT_TRUE(v.IsValid(a.get()));
+  double t_contact = 1.0;
+  for (int k = 0; k <= 22000; ++k) {
+    space.space()->interpolate(a.get(), b.get(), k / 22000.0, c.get());
+    if (!v.IsValid(c.get())) {
+      t_contact = k / 22000.0;
+      break;
+    }
+  }
+  ASSERT_LT(t_contact, 1.0);
+  const double tau = v.CalcFreeSpan(a.get(), b.get(), 0.0, scene::CollisionFilter{});
+  EXPECT_LE(tau, t_contact);
+  EXPECT_GT(tau * 1.1, t_contact);
+  // Turned by 30 degrees the same motion still never certifies past the contact.
+  q = ri.q_start;
+  q[2] = M_PI / 6;
+  space.ToState(q, a.get());
+  q[0] = 4.2;
+  space.ToState(q, b.get());
+  t_contact = 1.0;
+  for (int k = 0; k <= 22000; ++k) {
+    space.space()->interpolate(a.get(), b.get(), k / 22000.0, c.get());
+    if (!v.IsValid(c.get())) {
+      t_contact = k / 22000.0;
+      break;
+    }
+  }
+  ASSERT_LT(t_contact, 1.0);
+  const double tau_turned = v.CalcFreeSpan(a.get(), b.get(), 0.0, scene::CollisionFilter{});
+  EXPECT_LE(tau_turned, t_contact);
+  EXPECT_GT(tau_turned, 0.5 * t_contact);
+  EXPECT_EQ(v.CheckMotionCertified(a.get(), b.get()), v.CheckMotion(a.get(), b.get()));
+}
+
 TEST(ValidityTest, RejectsBadArguments) {
   const auto scene = DefaultScene();
   const auto& ri = scene->robots()[0];
@@ -177,6 +336,11 @@ TEST(ValidityTest, RejectsBadArguments) {
               ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("not for scene robot 'jido2'")));
   EXPECT_THAT([&] { RobotValidity(scene, scene::SceneState(*scene), 0, space, {}, 0.0); },
               ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("resolution must be > 0 m, got 0")));
+  RobotValidity v(scene, scene::SceneState(*scene), 0, space, {}, 0.02);
+  ompl::base::ScopedState<> a(space.space());
+  space.ToState(ri.q_start, a.get());
+  EXPECT_THAT([&] { v.CalcFreeSpan(a.get(), a.get(), 1.5, {}); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("t_s must be in [0, 1], got 1.5")));
 }
 
 }  // namespace
