@@ -11,7 +11,7 @@ if(IMAP_SANITIZE)
 endif()
 
 imap_add_test_area(common core/common LIBS imap::common)
-imap_add_test_area(geometry core/geometry LIBS imap::geometry CGAL::CGAL)
+imap_add_test_area(geometry core/geometry LIBS imap::geometry CGAL::CGAL fcl)
 imap_add_test_area(protocol protocol LIBS imap::protocol)
 imap_add_test_area(server server LIBS imap::server)
 add_subdirectory(e2e)

@@ -3,7 +3,6 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 #include <fcl/geometry/bvh/BVH_model.h>
-#include <fcl/math/bv/OBB.h>
 #include <fcl/math/bv/OBBRSS.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
@@ -12,6 +11,7 @@
 #include <limits>
 
 #include "core/common/check.h"
+#include "core/geometry/mesh_collider.h"
 
 namespace imap::grasp {
 
@@ -109,25 +109,22 @@ void BuildMultiFingerBody(const MultiFingerHandModel& hand, const MultiFingerCon
 }
 
 struct GraspCollisionWorld::Impl {
-  // Collision queries use OBB trees: FCL bounds a sphere, capsule or box by an OBB in closed
-  // form, whereas for an OBBRSS tree it fits one to the shape's bounding vertices (an
-  // eigen-decomposition per query). The yes/no answer does not depend on the tree's bounding
-  // volumes (the same shape-triangle leaf tests decide it). Distance queries need RSS-type
-  // volumes: the obstacles keep an OBBRSS tree for ObstacleClearance.
-  using CollisionBvh = fcl::BVHModel<fcl::OBBd>;
+  // Collision queries use our MeshCollider (exact primitive-triangle tests on a box tree; FCL's
+  // mesh-shape collision is its oracle in tests/core/geometry/mesh_collider_test.cpp and costs
+  // 10-30x more near contact, where every fingertip is). Distance queries need RSS-type volumes:
+  // the obstacles keep an FCL OBBRSS tree for ObstacleClearance.
   using DistanceBvh = fcl::BVHModel<fcl::OBBRSSd>;
   /// A mesh with its trees and its bounding box in O, for a cheap rejection first.
   struct Body {
-    std::shared_ptr<CollisionBvh> collision;
+    std::shared_ptr<const geometry::MeshCollider> collider;
     std::shared_ptr<DistanceBvh> distance;
     Eigen::AlignedBox3d box_O;
   };
   Body object;
   std::vector<Body> obstacles;
 
-  template <typename Bvh>
-  static std::shared_ptr<Bvh> MakeBvh(const geometry::Mesh& mesh) {
-    auto bvh = std::make_shared<Bvh>();
+  static std::shared_ptr<DistanceBvh> MakeBvh(const geometry::Mesh& mesh) {
+    auto bvh = std::make_shared<DistanceBvh>();
     std::vector<fcl::Vector3d> v(mesh.vertices.begin(), mesh.vertices.end());
     std::vector<fcl::Triangle> t;
     t.reserve(mesh.triangles.size());
@@ -140,8 +137,8 @@ struct GraspCollisionWorld::Impl {
 
   static Body MakeBody(const geometry::Mesh& mesh, bool with_distance) {
     Body b;
-    b.collision = MakeBvh<CollisionBvh>(mesh);
-    if (with_distance) b.distance = MakeBvh<DistanceBvh>(mesh);
+    b.collider = std::make_shared<const geometry::MeshCollider>(mesh);
+    if (with_distance) b.distance = MakeBvh(mesh);
     for (const Vector3d& v : mesh.vertices) b.box_O.extend(v);
     // Pad by a relative 1e-9 so that rounding in the primitive's box can never cull a touch.
     const double pad = 1e-9 * (1.0 + b.box_O.diagonal().norm() + b.box_O.center().norm());
@@ -214,11 +211,19 @@ Eigen::AlignedBox3d PrimitiveBox(const HandPrimitive& p) {
   return Eigen::AlignedBox3d(c - half, c + half);
 }
 
-bool Collide(const fcl::CollisionGeometryd& a, const Isometry3d& X_a, const fcl::CollisionGeometryd& b) {
-  fcl::CollisionRequestd request;
-  fcl::CollisionResultd result;
-  fcl::collide(&a, X_a, &b, Isometry3d::Identity(), request, result);
-  return result.isCollision();
+/// Primitive p, shrunk by `shrink` [m] (radii and half extents, floored at 1e-9 like the FCL
+/// shapes), against a mesh.
+bool Hits(const geometry::MeshCollider& mesh, const HandPrimitive& p, double shrink) {
+  switch (p.kind) {
+    case HandPrimitive::Kind::kSphere: return mesh.HitsSphere(p.X_OP.translation(), std::max(1e-9, p.radius - shrink));
+    case HandPrimitive::Kind::kCapsule: {
+      const Vector3d half_axis = (0.5 * p.length) * p.X_OP.linear().col(2);
+      return mesh.HitsCapsule(p.X_OP.translation() - half_axis, p.X_OP.translation() + half_axis,
+                              std::max(1e-9, p.radius - shrink));
+    }
+    case HandPrimitive::Kind::kBox: break;
+  }
+  return mesh.HitsBox(p.X_OP, (0.5 * p.size.array() - shrink).max(0.5e-9).matrix());
 }
 
 }  // namespace
@@ -230,8 +235,7 @@ bool GraspCollisionWorld::HitsObject(const HandBody& body, double tolerance) con
     if (!PrimitiveBox(p).intersects(impl_->object.box_O)) continue;
     // Fingertips touch the object by design; only a penetration deeper than the
     // tolerance counts. Other parts must stay clear of it.
-    const PrimitiveShape shape(p, p.is_fingertip ? tolerance : 0.0);
-    if (Collide(shape.get(), p.X_OP, *impl_->object.collision)) return true;
+    if (Hits(*impl_->object.collider, p, p.is_fingertip ? tolerance : 0.0)) return true;
   }
   return false;
 }
@@ -240,9 +244,8 @@ bool GraspCollisionWorld::HitsObstacles(const HandBody& body) const {
   for (int i = 0; i < body.count; ++i) {
     const HandPrimitive& p = body.primitives[i];
     const Eigen::AlignedBox3d box = PrimitiveBox(p);
-    const PrimitiveShape shape(p, 0.0);
     for (const auto& o : impl_->obstacles) {
-      if (box.intersects(o.box_O) && Collide(shape.get(), p.X_OP, *o.collision)) return true;
+      if (box.intersects(o.box_O) && Hits(*o.collider, p, 0.0)) return true;
     }
   }
   return false;

@@ -30,9 +30,9 @@ bool SectionPolyhedralCone(const Contact& c, double mu, int m, const Eigen::Vect
   double s[kMaxConeEdges];
   const Eigen::Vector3d t2 = c.normal.cross(c.tangent);
   bool pos = false, neg = false;
+  const ConeEdgeAngles& angles = GetConeEdgeAngles(m);
   for (int j = 0; j < m; ++j) {
-    const double th = 2.0 * std::numbers::pi * j / m;
-    e[j] = c.normal + mu * (std::cos(th) * c.tangent + std::sin(th) * t2);
+    e[j] = c.normal + mu * (angles.cos[j] * c.tangent + angles.sin[j] * t2);
     s[j] = nu.dot(e[j]) / e[j].norm();
     pos |= s[j] > kSectionTol;
     neg |= s[j] < -kSectionTol;

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -23,6 +25,22 @@ void CheckWrenchSpaceParams(const WrenchSpaceParams& params) {
   IMAP_CHECK_ARG(params.center_of_mass.allFinite(), "center_of_mass must be finite");
 }
 
+const ConeEdgeAngles& GetConeEdgeAngles(int m) {
+  IMAP_CHECK_ARG(m >= 1 && m <= kMaxConeEdges, fmt::format("cone edges must be in [1, {}], got {}", kMaxConeEdges, m));
+  static const std::array<ConeEdgeAngles, kMaxConeEdges + 1> kTable = [] {
+    std::array<ConeEdgeAngles, kMaxConeEdges + 1> t{};
+    for (int n = 1; n <= kMaxConeEdges; ++n) {
+      for (int j = 0; j < n; ++j) {
+        const double th = 2.0 * std::numbers::pi * j / n;
+        t[static_cast<std::size_t>(n)].cos[j] = std::cos(th);
+        t[static_cast<std::size_t>(n)].sin[j] = std::sin(th);
+      }
+    }
+    return t;
+  }();
+  return kTable[static_cast<std::size_t>(m)];
+}
+
 int CalcPrimitiveWrenches(std::span<const Contact> contacts, const WrenchSpaceParams& params,
                           std::span<Wrench> out) {
   CheckWrenchSpaceParams(params);
@@ -32,14 +50,9 @@ int CalcPrimitiveWrenches(std::span<const Contact> contacts, const WrenchSpacePa
                  fmt::format("wrench buffer too small: need {}, got {}", count, out.size()));
   const double lambda = 1.0 / params.torque_radius;
   const int m = params.friction > 0.0 ? params.num_edges : 0;
-  // cos/sin of the edge angles, computed once per call (m <= 64, on the stack).
-  double cs[kMaxConeEdges];
-  double sn[kMaxConeEdges];
-  for (int j = 0; j < m; ++j) {
-    const double th = 2.0 * std::numbers::pi * j / m;
-    cs[j] = std::cos(th);
-    sn[j] = std::sin(th);
-  }
+  const ConeEdgeAngles& angles = GetConeEdgeAngles(std::max(m, 1));
+  const double* cs = angles.cos;
+  const double* sn = angles.sin;
   int k = 0;
   for (int i = 0; i < n; ++i) {
     const Contact& c = contacts[i];

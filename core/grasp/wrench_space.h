@@ -31,6 +31,15 @@ int NumPrimitiveWrenches(int num_contacts, const WrenchSpaceParams& params);
 /// Throws imap::InvalidArgument when a parameter is out of range (message names it).
 void CheckWrenchSpaceParams(const WrenchSpaceParams& params);
 
+/// cos and sin of the friction-cone edge angles 2 pi j / m, j < m, for one m.
+struct ConeEdgeAngles {
+  double cos[kMaxConeEdges];
+  double sin[kMaxConeEdges];
+};
+/// The edge angles for m edges, 1 <= m <= kMaxConeEdges: tabulated once per process (the same
+/// std::cos / std::sin values a per-call loop would compute), read-only, thread-safe.
+const ConeEdgeAngles& GetConeEdgeAngles(int m);
+
 /// Writes the primitive wrenches w_ij = (f_ij, lambda (p_i - c) x f_ij) with
 /// f_ij = n_i + mu (cos(2 pi j/m) t1 + sin(2 pi j/m) t2), t2 = n_i x t1 (normal component 1:
 /// the "sum of normal forces <= 1" L1 convention) into `out`, contact-major; returns the count.

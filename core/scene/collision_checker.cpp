@@ -1,15 +1,19 @@
 #include "core/scene/collision_checker.h"
 
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 #include <fcl/narrowphase/distance.h>
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <optional>
 #include <tuple>
 
 #include "core/common/check.h"
+#include "core/scene/collision_geometry.h"
 
 namespace imap::scene {
 
@@ -78,8 +82,27 @@ inline bool Overlap(const fcl::AABBd& a, const fcl::AABBd& b) {
            a.max_[1] < b.min_[1] || a.max_[2] < b.min_[2]);
 }
 
+/// Sphere or box against a MeshGeometry with its MeshCollider; nullopt for other pairs.
+std::optional<bool> CollideMeshPrimitive(const Object& mesh_object, const Object& other) {
+  const fcl::CollisionGeometryd* g = mesh_object.collisionGeometry().get();
+  if (g->getObjectType() != fcl::OT_BVH) return std::nullopt;
+  const fcl::NODE_TYPE t = other.collisionGeometry()->getNodeType();
+  if (t != fcl::GEOM_SPHERE && t != fcl::GEOM_BOX) return std::nullopt;
+  const auto* mesh = dynamic_cast<const MeshGeometry*>(g);
+  if (mesh == nullptr) return std::nullopt;
+  const Eigen::Isometry3d X_MP = mesh_object.getTransform().inverse(Eigen::Isometry) * other.getTransform();
+  if (t == fcl::GEOM_SPHERE) {
+    const auto& sphere = static_cast<const fcl::Sphered&>(*other.collisionGeometry());
+    return mesh->collider().HitsSphere(X_MP.translation(), sphere.radius);
+  }
+  const auto& box = static_cast<const fcl::Boxd&>(*other.collisionGeometry());
+  return mesh->collider().HitsBox(X_MP, 0.5 * box.side);
+}
+
 bool Collide(const Object& a, const Object& b) {
   if (!Overlap(Box(a), Box(b))) return false;
+  if (const std::optional<bool> hit = CollideMeshPrimitive(a, b)) return *hit;
+  if (const std::optional<bool> hit = CollideMeshPrimitive(b, a)) return *hit;
   static const fcl::CollisionRequestd kRequest;  // one contact, no penetration data (immutable)
   fcl::CollisionResultd result;
   return fcl::collide(&a, &b, kRequest, result) > 0;

@@ -13,7 +13,6 @@ namespace imap::scene {
 
 FclGeometryPtr MakeMeshGeometry(const geometry::Mesh& mesh, const std::string& what) {
   IMAP_CHECK_ARG(!mesh.empty(), fmt::format("{}: collision mesh has no triangles", what));
-  auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
   std::vector<fcl::Triangle> tris;
   tris.reserve(mesh.triangles.size());
   const int nv = mesh.num_vertices();
@@ -22,6 +21,7 @@ FclGeometryPtr MakeMeshGeometry(const geometry::Mesh& mesh, const std::string& w
                    fmt::format("{}: triangle index out of range [0, {})", what, nv));
     tris.emplace_back(static_cast<std::size_t>(t[0]), static_cast<std::size_t>(t[1]), static_cast<std::size_t>(t[2]));
   }
+  auto bvh = std::make_shared<MeshGeometry>(mesh);
   bvh->beginModel(static_cast<int>(tris.size()), nv);
   bvh->addSubModel(mesh.vertices, tris);
   bvh->endModel();

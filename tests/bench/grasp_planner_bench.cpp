@@ -176,3 +176,44 @@ BENCHMARK(BM_PlanGraspsWholeRobot)
 
 }  // namespace
 }  // namespace imap::grasp
+
+#include "core/scene/collision_checker.h"
+namespace imap::grasp {
+namespace {
+// One finger collision check at the whole-robot grasps jido finds on an object (fingers closed
+// until they touch: the costliest case, every fingertip on the surface), as the robot stage's
+// fingertip placement makes them ~20 times per grasp. arg 1: 0 = the finger links against
+// everything, 1 = against the movable objects only, 2 = against everything but them.
+// FCL's mesh-shape collision took 69-111 us per check here (objects 2, 3, 5; arg 1 0), our
+// MeshCollider (collision_geometry.h) 3.5 us.
+void BM_FingerCollisionCheck(benchmark::State& state) {
+  static const auto scene = scene::LoadScene(std::string(IMAP_SOURCE_DIR) + "/deploy/scenes/default.json",
+                                             std::string(IMAP_SOURCE_DIR) + "/deploy/models");
+  static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
+  const int o = scene->GetObject(kObjects[state.range(0)]);
+  const int r = scene->GetRobot("jido");
+  const scene::SceneState st(*scene);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 30;
+  const auto target = PrepareSceneGraspTarget(*scene, st, o);
+  auto res = PlanRobotGrasps(*scene, st, r, *target, opt);
+  const auto& model = scene->robots()[r].model();
+  const std::vector<int> fl = {model.GetLink("gripper_finger_left", "finger"), model.GetLink("gripper_finger_right", "finger")};
+  scene::CollisionFilter f;
+  f.links = fl;
+  const int mode = static_cast<int>(state.range(1));
+  if (mode == 1) { f.environment = false; f.self = false; f.other_robots = false; }
+  if (mode == 2) { f.objects = false; }
+  scene::CollisionData cd(*scene);
+  int hits = 0;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& q = res.grasps[k++ % res.grasps.size()].q;
+    hits += scene::IsInCollision(*scene, st, r, q, cd, f);
+  }
+  state.counters["hits"] = hits;  // 0: the fingers touch, never penetrate
+  state.SetLabel(std::string(kObjects[state.range(0)]) + (mode == 0 ? ", all" : mode == 1 ? ", objects" : ", no objects"));
+}
+BENCHMARK(BM_FingerCollisionCheck)->ArgsProduct({{2, 3, 5}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
+}  // namespace
+}  // namespace imap::grasp

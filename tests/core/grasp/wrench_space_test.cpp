@@ -83,5 +83,19 @@ TEST(WrenchSpaceTest, RejectsBadInputWithMessages) {
               ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("contacts[0].tangent must be a unit vector")));
 }
 
+TEST(WrenchSpaceTest, ConeEdgeAnglesAreTheDirectCosinesAndSines) {
+  for (int m = 1; m <= kMaxConeEdges; ++m) {
+    const ConeEdgeAngles& a = GetConeEdgeAngles(m);
+    for (int j = 0; j < m; ++j) {
+      const double th = 2.0 * std::numbers::pi * j / m;
+      // To the last bit or so: libm's sincos and separate sin / cos may differ by an ulp.
+      ASSERT_NEAR(a.cos[j], std::cos(th), 2e-16) << m << " " << j;
+      ASSERT_NEAR(a.sin[j], std::sin(th), 2e-16) << m << " " << j;
+    }
+  }
+  EXPECT_THROW(GetConeEdgeAngles(0), InvalidArgument);
+  EXPECT_THROW(GetConeEdgeAngles(kMaxConeEdges + 1), InvalidArgument);
+}
+
 }  // namespace
 }  // namespace imap::grasp

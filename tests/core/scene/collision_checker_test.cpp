@@ -3,10 +3,18 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+
+#include <limits>
 #include <thread>
 
 #include "core/common/check.h"
 #include "core/common/rng.h"
+#include "core/scene/collision_geometry.h"
 #include "scene_test_util.h"
 
 namespace imap::scene {
@@ -209,6 +217,145 @@ TEST(CollisionCheckerTest, BadInputIsRejected) {
               ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("robot index 7 out of range")));
   EXPECT_THAT([&] { IsInCollision(*scene, state, 0, Eigen::VectorXd::Zero(2), data); },
               ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("must have 10 entries, got 2")));
+}
+
+}  // namespace
+}  // namespace imap::scene
+
+namespace imap::scene {
+namespace {
+
+// A copy of a primitive FCL shape grown by `delta` [m] (shrunk when negative); meshes as they are.
+std::shared_ptr<fcl::CollisionGeometryd> Grown(const fcl::CollisionGeometryd& g, double delta) {
+  switch (g.getNodeType()) {
+    case fcl::GEOM_SPHERE: return std::make_shared<fcl::Sphered>(static_cast<const fcl::Sphered&>(g).radius + delta);
+    case fcl::GEOM_BOX:
+      return std::make_shared<fcl::Boxd>(static_cast<const fcl::Boxd&>(g).side + Eigen::Vector3d::Constant(2 * delta));
+    case fcl::GEOM_CYLINDER: {
+      const auto& c = static_cast<const fcl::Cylinderd&>(g);
+      return std::make_shared<fcl::Cylinderd>(c.radius + delta, c.lz + 2 * delta);
+    }
+    default: return nullptr;
+  }
+}
+
+// Mesh objects against sphere and box link shapes go through our MeshCollider
+// (collision_geometry.h); FCL decides every shape pair here directly as the oracle. The
+// default scene's meshes (mug, glass, banana, ...) are placed at random round one shape of
+// one of jido's end-effector links at its start configuration, and that link alone is
+// tested. FCL's box-triangle test is GJK with a 1e-6 tolerance, so the oracle's answer is
+// taken from the link's shapes shrunk by 1e-6 (a hit) and grown by 1e-6 (a miss): answers
+// closer to touching than that are not compared.
+TEST(CollisionCheckerTest, MeshObjectsAgainstLinkShapesAnswerAsFcl) {
+  const auto scene = DefaultScene();
+  const int jido = scene->GetRobot("jido");
+  const RobotInstance& inst = scene->robots()[static_cast<std::size_t>(jido)];
+  const robot::RobotModel& model = inst.model();
+  SceneState state(*scene);
+  CollisionData data(*scene);
+  const Eigen::VectorXd q = state.q[static_cast<std::size_t>(jido)];
+  ASSERT_FALSE(IsInCollision(*scene, state, jido, q, data));
+  const std::vector<Eigen::Isometry3d> X_WL = data.robot_data(jido).X_WL;
+  std::vector<int> ee;
+  for (const std::string& name : model.description().end_effector.links) {
+    const int l = model.GetLink(name, "ee");
+    if (!inst.collision->link_geometry[static_cast<std::size_t>(l)].empty()) ee.push_back(l);
+  }
+  ASSERT_FALSE(ee.empty());
+  Rng rng(5);
+  int compared = 0, hits = 0, sphere_decided = 0;
+  for (std::size_t o = 0; o < scene->objects().size(); ++o) {
+    const Body& object = scene->objects()[o];
+    if (object.mesh == nullptr) continue;
+    for (int i = 0; i < 400; ++i) {
+      SceneState s = state;
+      for (std::size_t k = 0; k < s.X_WO.size(); ++k) s.X_WO[k].translation() += Eigen::Vector3d(50.0, 0, 0);
+      const int l = ee[rng.UniformIndex(ee.size())];
+      const auto& link_shapes = inst.collision->link_geometry[static_cast<std::size_t>(l)];
+      const PlacedGeometry& shape = link_shapes[rng.UniformIndex(link_shapes.size())];
+      const Eigen::Isometry3d X_WS = X_WL[static_cast<std::size_t>(l)] * shape.X_BG;
+      // A random facet of the object, facing the shape's centre from a random direction, its
+      // centroid up to 1.3 times the shape's bounding radius away (spheres: their radius).
+      const bool sphere = shape.geometry->getNodeType() == fcl::GEOM_SPHERE;
+      const double size = sphere ? static_cast<const fcl::Sphered&>(*shape.geometry).radius : shape.geometry->aabb_radius;
+      Eigen::Vector3d u(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+      if (sphere) {
+        // Fingertip spheres mostly overlap their finger's box: come from a direction where the
+        // sphere sticks out of the link's other shapes (a ball of a third of the radius at the
+        // sphere's surface that way touches none of them), where only the sphere decides.
+        const fcl::Sphered probe(size / 3.0);
+        for (int k = 0; k < 100; ++k) {
+          u = Eigen::Vector3d(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1)).normalized();
+          Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+          X_WB.translation() = X_WS.translation() + size * u;
+          bool clear = true;
+          for (const PlacedGeometry& other : link_shapes) {
+            if (&other == &shape) continue;
+            fcl::CollisionRequestd request;
+            fcl::CollisionResultd result;
+            fcl::collide(&probe, X_WB, other.geometry.get(), X_WL[static_cast<std::size_t>(l)] * other.X_BG, request,
+                         result);
+            clear = clear && !result.isCollision();
+          }
+          if (clear) break;
+        }
+      }
+      u.normalize();
+      const int f = static_cast<int>(rng.UniformIndex(static_cast<std::uint64_t>(object.mesh->num_triangles())));
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(rng.Uniform(-3.14, 3.14), u).toRotationMatrix() *
+                                Eigen::Quaterniond::FromTwoVectors(object.mesh->FaceNormal(f), -u).toRotationMatrix();
+      Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+      X_WO.linear() = R;
+      X_WO.translation() = X_WS.translation() + u * size * rng.Uniform(0.5, 1.3) - R * object.mesh->FaceCentroid(f);
+      s.X_WO[o] = X_WO;
+      CollisionFilter filter;
+      filter.self = filter.environment = filter.other_robots = filter.attached = false;
+      const std::vector<int> only{l};
+      filter.links = only;
+      const bool ours = IsInCollision(*scene, s, jido, q, data, filter);
+      // The oracle: FCL on the link's shapes shrunk and grown by 1e-6.
+      auto fcl_hits = [&](double delta) {
+        for (const PlacedGeometry& lg : link_shapes) {
+          const auto g = Grown(*lg.geometry, delta);
+          for (const PlacedGeometry& og : object.shapes) {
+            fcl::CollisionRequestd request;
+            fcl::CollisionResultd result;
+            fcl::collide(g != nullptr ? g.get() : lg.geometry.get(), X_WL[static_cast<std::size_t>(l)] * lg.X_BG,
+                         og.geometry.get(), X_WO * og.X_BG, request, result);
+            if (result.isCollision()) return true;
+          }
+        }
+        return false;
+      };
+      const bool sure_hit = fcl_hits(-1e-6);
+      const bool sure_miss = !fcl_hits(1e-6);
+      if (!sure_hit && !sure_miss) continue;
+      ++compared;
+      hits += sure_hit;
+      EXPECT_EQ(ours, sure_hit) << object.name << " link " << model.links()[static_cast<std::size_t>(l)].name
+                                << " trial " << i;
+      // Hits that only a sphere decides (the link's other shapes grown by 1e-6 miss).
+      if (sure_hit && sphere) {
+        bool other_hit = false;
+        for (const PlacedGeometry& lg : link_shapes) {
+          if (&lg == &shape) continue;
+          const auto g = Grown(*lg.geometry, 1e-6);
+          for (const PlacedGeometry& og : object.shapes) {
+            fcl::CollisionRequestd request;
+            fcl::CollisionResultd result;
+            fcl::collide(g != nullptr ? g.get() : lg.geometry.get(), X_WL[static_cast<std::size_t>(l)] * lg.X_BG,
+                         og.geometry.get(), X_WO * og.X_BG, request, result);
+            other_hit = other_hit || result.isCollision();
+          }
+        }
+        sphere_decided += !other_hit;
+      }
+    }
+  }
+  EXPECT_GT(compared, 2000);
+  EXPECT_GT(hits, compared / 10);
+  EXPECT_LT(hits, 9 * compared / 10);
+  EXPECT_GT(sphere_decided, 50);
 }
 
 }  // namespace
