@@ -94,9 +94,31 @@ double MeanStabilityPenalty(const geometry::Mesh& mesh, const std::vector<Contac
   return contacts.empty() ? 0.0 : sum / static_cast<double>(contacts.size());
 }
 
+/// Quality (3.5) of a grasp that passed the filters: epsilon, stable-grasp penalty, optional
+/// clearance (of its hand body g.body), and their total. Time added to s.ms_quality.
+void CalcQualityTerms(const GraspObject& object, const GraspPlannerOptions& opt, const GraspCollisionWorld& world,
+                      const WrenchSpaceParams& wparams, Grasp& g, Scratch& s) {
+  const auto t0 = Clock::now();
+  const HullMargin m = CalcEpsilonQuality(g.contacts, wparams, opt.quality_metric, s.quality);
+  g.quality.epsilon = m.epsilon;
+  g.quality.stability_penalty = MeanStabilityPenalty(object.mesh, g.contacts, opt.stability);
+  // The clearance (a distance query per obstacle) is only computed when it is weighted.
+  if (world.num_obstacles() > 0 && opt.clearance_weight > 0.0) {
+    s.body.count = 0;
+    for (const HandPrimitive& p : g.body) s.body.Add(p);
+    g.quality.clearance = world.ObstacleClearance(s.body);
+  } else {
+    g.quality.clearance = std::numeric_limits<double>::infinity();
+  }
+  g.quality.clearance_term =
+      opt.clearance_weight > 0.0 ? opt.clearance_weight * std::min(g.quality.clearance, opt.clearance_cap) : 0.0;
+  g.quality.total = g.quality.epsilon * (1.0 - g.quality.stability_penalty) + g.quality.clearance_term;
+  s.ms_quality += Ms(t0, Clock::now());
+}
+
 std::optional<Grasp> Evaluate(const GraspObject& object, const HandModel& hand, const GraspPlannerOptions& opt,
                               const GraspCollisionWorld& world, const WrenchSpaceParams& wparams,
-                              const GraspFrame& frame, const Candidate& cand, Scratch& s) {
+                              const GraspFrame& frame, const Candidate& cand, bool compute_quality, Scratch& s) {
   ++s.evaluated;
   const ObjectGeometry geom{*object.caster, object.extent};
   Grasp g;
@@ -161,23 +183,10 @@ std::optional<Grasp> Evaluate(const GraspObject& object, const HandModel& hand, 
     return std::nullopt;
   }
   ++s.collision_free;
-  auto t3 = Clock::now();
-  s.ms_collision += Ms(t2, t3);
-
-  // Quality (3.5): epsilon, stable-grasp penalty, optional clearance.
-  const HullMargin m = CalcEpsilonQuality(g.contacts, wparams, opt.quality_metric, s.quality);
-  g.quality.epsilon = m.epsilon;
-  g.quality.stability_penalty = MeanStabilityPenalty(object.mesh, g.contacts, opt.stability);
-  // The clearance (a distance query per obstacle) is only computed when it is weighted.
-  g.quality.clearance = world.num_obstacles() > 0 && opt.clearance_weight > 0.0
-                            ? world.ObstacleClearance(s.body)
-                            : std::numeric_limits<double>::infinity();
-  g.quality.clearance_term =
-      opt.clearance_weight > 0.0 ? opt.clearance_weight * std::min(g.quality.clearance, opt.clearance_cap) : 0.0;
-  g.quality.total = g.quality.epsilon * (1.0 - g.quality.stability_penalty) + g.quality.clearance_term;
+  s.ms_collision += Ms(t2, Clock::now());
   g.frame = frame;
   g.body.assign(s.body.primitives.begin(), s.body.primitives.begin() + s.body.count);
-  s.ms_quality += Ms(t3, Clock::now());
+  if (compute_quality) CalcQualityTerms(object, opt, world, wparams, g, s);
   return g;
 }
 
@@ -262,6 +271,7 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
   result.stats.ms_frames = Ms(t_start, Clock::now());
 
   const int threads = std::min(options.threads, kChunk);
+  const bool defer_quality = options.quality_after_filter && filter;
   std::vector<Scratch> scratch(threads);
   std::vector<std::optional<Grasp>> slot(kChunk);
   bool stopped = false;
@@ -276,7 +286,7 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
       for (int i = begin + t; i < end; i += threads) {
         if (stop.stop_requested()) return;
         const Candidate& c = candidates[i];
-        slot[i - begin] = Evaluate(object, hand, options, world, wparams, frames[c.frame], c, scratch[t]);
+        slot[i - begin] = Evaluate(object, hand, options, world, wparams, frames[c.frame], c, !defer_quality, scratch[t]);
         if (slot[i - begin]) slot[i - begin]->candidate = i;
       }
     };
@@ -296,7 +306,10 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
     for (auto& s : slot) {
       if (!s || static_cast<int>(result.grasps.size()) >= options.max_grasps || filter_stopped) continue;
       const FilterVerdict verdict = filter ? filter(*s) : FilterVerdict::kAccept;
-      if (verdict == FilterVerdict::kAccept) result.grasps.push_back(std::move(*s));
+      if (verdict == FilterVerdict::kAccept) {
+        if (defer_quality) CalcQualityTerms(object, options, world, wparams, *s, scratch[0]);
+        result.grasps.push_back(std::move(*s));
+      }
       if (verdict == FilterVerdict::kStop) filter_stopped = true;
     }
     if (filter_stopped || static_cast<int>(result.grasps.size()) >= options.max_grasps) break;

@@ -86,6 +86,12 @@ struct GraspPlannerOptions {
   /// 0 = max(4 * max_grasps, 16).
   int robot_attempts = 0;
   double contact_tolerance = 1e-6;  ///< allowed fingertip penetration in the collision test [m]
+  /// With a filter: compute the quality terms only for the grasps the filter accepts, after it
+  /// (the filter then sees grasps whose `quality` is not filled in yet). The grasps returned
+  /// are the same. PlanRobotGrasps sets it for its own hand stage: the whole-robot stage
+  /// rejects many hand grasps (unreachable, wrist blocked), and epsilon is the costliest
+  /// free-hand term (a 6-D hull).
+  bool quality_after_filter = false;
 };
 
 /// Quality terms of a grasp; total = epsilon * (1 - stability_penalty) + clearance_term.

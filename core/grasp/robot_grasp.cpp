@@ -147,9 +147,12 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
 RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
                                  const SceneGraspTarget& target, const GraspPlannerOptions& options,
                                  const StopToken& stop) {
+  // Quality only for the hand grasps the robot stage accepts (PlanRobotGrasps copies it back).
+  GraspPlannerOptions hand_options = options;
+  hand_options.quality_after_filter = true;
   return PlanRobotGrasps(scene, state, robot, target, options, stop,
                          [&](const HandModel& hand, const GraspFilter& robot_filter) {
-                           return PlanGrasps(*target.grasp_object, hand, options, target.world.get(), stop,
+                           return PlanGrasps(*target.grasp_object, hand, hand_options, target.world.get(), stop,
                                              robot_filter);
                          });
 }
@@ -478,6 +481,18 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
   const GraspPlanResult hand_result = hand_stage(stage.hand(), stage.filter());
   RobotGraspResult result;
   result.grasps = stage.grasps();
+  // The stage kept each grasp as it accepted it; the hand stage may fill the quality in after
+  // (GraspPlannerOptions::quality_after_filter): take it from the hand stage's result.
+  for (RobotGrasp& rg : result.grasps) {
+    const auto same = std::find_if(hand_result.grasps.begin(), hand_result.grasps.end(), [&](const Grasp& g) {
+      return g.candidate == rg.grasp.candidate && g.X_OG.isApprox(rg.grasp.X_OG, 0.0) &&
+             g.contacts.size() == rg.grasp.contacts.size() &&
+             (g.contacts.empty() || g.contacts[0].point == rg.grasp.contacts[0].point);
+    });
+    // (A hand stage that filters its own results further, like the non-convex planner's, may
+    // drop one; it computes qualities before its filter, so the stage's copy has it already.)
+    if (same != hand_result.grasps.end()) rg.grasp.quality = same->quality;
+  }
   result.robot_stats = stage.stats();
   result.hand_stats = hand_result.stats;
   result.torque_scale = hand_result.torque_scale;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/grasp/quality.h"
 #include "core/robot/kinematics.h"
 #include "core/scene/scene_file.h"
 #include "test_support.h"
@@ -32,10 +33,23 @@ void ExpectValidRobotGrasp(const scene::SceneModel& scene, const scene::SceneSta
   // Joint limits.
   EXPECT_TRUE((g.q.array() >= model.q_lower().array() - 1e-12).all());
   EXPECT_TRUE((g.q.array() <= model.q_upper().array() + 1e-12).all());
-  // Contacts on the object's surface, in the object frame.
-  const auto X_WO = scene::CalcObjectPose(scene, state, o);
-  (void)X_WO;
+  // Contacts on the object's surface (in the object frame O), within 1e-6 of the object's size.
+  const auto target = PrepareSceneGraspTarget(scene, state, o);
+  const GraspObject& object = *target->grasp_object;
+  for (const Contact& c : g.grasp.contacts) {
+    const double d = (object.caster->ClosestPoint(c.point).point - c.point).norm();
+    EXPECT_LT(d, 1e-6 * object.mass.max_radius) << "candidate " << g.grasp.candidate;
+  }
+  // Quality recomputed from the contacts (the planner fills it in after the robot stage).
+  WrenchSpaceParams w;
+  w.center_of_mass = object.mass.center_of_mass;
+  w.torque_radius = object.mass.max_radius;
+  QualityData qd;
+  const HullMargin m = CalcEpsilonQuality(g.grasp.contacts, w, QualityMetric::kL1, qd);
   EXPECT_GT(g.grasp.quality.epsilon, 0.0);
+  EXPECT_NEAR(g.grasp.quality.epsilon, m.epsilon, 1e-12) << "candidate " << g.grasp.candidate;
+  EXPECT_DOUBLE_EQ(g.grasp.quality.total,
+                   g.grasp.quality.epsilon * (1.0 - g.grasp.quality.stability_penalty) + g.grasp.quality.clearance_term);
 }
 
 TEST(RobotGraspTest, JidoGraspsTheBottleInTheDefaultScene) {
