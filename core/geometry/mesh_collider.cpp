@@ -23,6 +23,13 @@ double PointBoxDistanceSquared(const Vector3d& p, const Eigen::AlignedBox3d& box
   return d.squaredNorm();
 }
 
+/// Rounding allowance [m] of a plane distance n . x - offset: relative 1e-12 of the magnitudes
+/// involved, so that a plane rejection is only ever taken where the exact test would reject.
+template <typename T>
+double PlaneSlack(const T& t, const Vector3d& x) {
+  return 1e-12 * (std::abs(t.offset) + x.cwiseAbs().sum() + t.a.cwiseAbs().sum() + 1.0);
+}
+
 bool BoxesOverlap(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
   return (a.min().array() <= b.max().array()).all() && (b.min().array() <= a.max().array()).all();
 }
@@ -38,7 +45,11 @@ MeshCollider::MeshCollider(const Mesh& mesh) {
   for (int f = 0; f < nt; ++f) {
     const Mesh::Triangle& t = mesh.triangles[static_cast<std::size_t>(f)];
     IMAP_CHECK_ARG(t.minCoeff() >= 0 && t.maxCoeff() < nv, "mesh collider: triangle index out of range");
-    tris[static_cast<std::size_t>(f)] = {mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2)};
+    const Vector3d &a = mesh.corner(f, 0), &b = mesh.corner(f, 1), &c = mesh.corner(f, 2);
+    const Vector3d cross = (b - a).cross(c - a);
+    const double len = cross.norm();
+    const Vector3d n = len > 0.0 ? Vector3d(cross / len) : Vector3d::Zero();
+    tris[static_cast<std::size_t>(f)] = {a, b, c, n, n.dot(a)};
     centroid[static_cast<std::size_t>(f)] = mesh.FaceCentroid(f);
   }
   std::vector<int> order(static_cast<std::size_t>(nt));
@@ -111,8 +122,13 @@ bool MeshCollider::Traverse(NodeTest&& node_test, LeafTest&& leaf_test) const {
 
 bool MeshCollider::HitsSphere(const Vector3d& c, double r) const {
   const double r2 = r * r;
+  // Leaf: the plane first (a point at distance >= r from the plane is >= r from the triangle;
+  // the plane distance is computed with a relative margin so rounding never rejects a hit).
   return Traverse([&](const Eigen::AlignedBox3d& box) { return PointBoxDistanceSquared(c, box) < r2; },
-                  [&](const Tri& t) { return (ClosestPointOnTriangle(c, t.a, t.b, t.c) - c).squaredNorm() < r2; });
+                  [&](const Tri& t) {
+                    if (std::abs(t.n.dot(c) - t.offset) >= r + PlaneSlack(t, c)) return false;
+                    return (ClosestPointOnTriangle(c, t.a, t.b, t.c) - c).squaredNorm() < r2;
+                  });
 }
 
 bool MeshCollider::HitsCapsule(const Vector3d& a, const Vector3d& b, double r) const {
@@ -121,7 +137,13 @@ bool MeshCollider::HitsCapsule(const Vector3d& a, const Vector3d& b, double r) c
   cap.min().array() -= r;
   cap.max().array() += r;
   return Traverse([&](const Eigen::AlignedBox3d& box) { return BoxesOverlap(box, cap); },
-                  [&](const Tri& t) { return SegmentTriangleDistanceSquared(a, b, t.a, t.b, t.c) < r2; });
+                  [&](const Tri& t) {
+                    // Both ends >= r on the same side of the plane: the segment is too.
+                    const double da = t.n.dot(a) - t.offset, db = t.n.dot(b) - t.offset;
+                    const double slack = PlaneSlack(t, a) + PlaneSlack(t, b);
+                    if ((da >= r + slack && db >= r + slack) || (da <= -r - slack && db <= -r - slack)) return false;
+                    return SegmentTriangleDistanceSquared(a, b, t.a, t.b, t.c) < r2;
+                  });
 }
 
 bool MeshCollider::HitsBox(const Eigen::Isometry3d& X_MB, const Vector3d& half) const {
@@ -141,6 +163,8 @@ bool MeshCollider::HitsBox(const Eigen::Isometry3d& X_MB, const Vector3d& half) 
         return (d.cwiseAbs().array() <= (e + half).array()).all();
       },
       [&](const Tri& t) {
+        // The triangle's plane against the box first (its radius along n is |R^T n| . half).
+        if (std::abs(t.n.dot(p) - t.offset) > (R_T * t.n).cwiseAbs().dot(half) + PlaneSlack(t, p)) return false;
         return TriangleOverlapsCenteredBox(R_T * (t.a - p), R_T * (t.b - p), R_T * (t.c - p), half);
       });
 }

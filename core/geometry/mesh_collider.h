@@ -49,8 +49,12 @@ class MeshCollider {
     int first = 0;
     int count = 0;
   };
+  /// A triangle with its plane n . x = offset (n unit; zero for a degenerate triangle): the
+  /// cheap first rejection of every leaf test.
   struct Tri {
     Eigen::Vector3d a, b, c;
+    Eigen::Vector3d n;
+    double offset;
   };
   template <typename NodeTest, typename LeafTest>
   bool Traverse(NodeTest&& node_test, LeafTest&& leaf_test) const;
