@@ -182,12 +182,28 @@ struct alignas(32) FacePlane {
   double w;    ///< n · (a − center) [m]
 };
 
+/// A face as the point queries read it (closest point, overlap, faces near),
+/// all in one place: its corners (copies of the mesh's, so that distances are
+/// the same bits as from the mesh), its plane in the BVH frame and how far the
+/// corners lie off that plane: 0 up to rounding, more for slivers, whose unit
+/// normal is rounded. Every point of the face lies within `slack` of the plane,
+/// so |n · (p − center) − w| − slack bounds the face's distance to p from below.
+/// (Two cache lines: the plane test reads only the first.)
+struct alignas(64) PointFace {
+  Vector3d n;        ///< unit outward normal (zero if degenerate)
+  double w;          ///< n · (a − center) [m]
+  double slack;      ///< max |n · (corner − a)| [m]
+  Vector3d a, b, c;  ///< corners, mesh frame [m]
+};
+
 /// Everything a query reads. RayCaster::Impl derives from it only to have a
 /// name the header can forward-declare; the helpers here take this type.
 struct RayCasterData {
   Mesh mesh;
   std::vector<Vector3d> normals;
   std::vector<FacePlane> planes;
+  /// Per face, in face order: what the point queries read.
+  std::vector<PointFace> point_faces;
   /// 1 / (smallest altitude) of each face [1/m]: turns a float position error
   /// into a barycentric one (inf for degenerate faces).
   std::vector<float> inv_altitude;
@@ -311,6 +327,32 @@ RayHit RefineHit(const internal::RayCasterData& m, int f, const Vector3d& origin
   return hit;
 }
 
+/// Cheap rejection of faces before the exact point–triangle distance: the face's
+/// plane distance minus its slack, |n · p − w| − plane_slack[f], is a lower bound
+/// of its distance to p. A face is skipped only when that bound exceeds the limit
+/// by `margin`, which is far above the rounding of both the bound and the exact
+/// distance (~1e-15 of the coordinates), so a skipped face's computed distance is
+/// surely above the limit: every query decides exactly as without the test.
+struct PlaneBound {
+  const internal::RayCasterData* model;
+  Vector3d p_C;   ///< query point in the BVH frame [m]
+  double margin;  ///< [m]
+  double limit;   ///< faces whose bound exceeds limit + margin are skipped [m]
+
+  PlaneBound(const internal::RayCasterData& m, const Vector3d& p, double limit_m)
+      : model(&m),
+        p_C(p - m.center),
+        margin(1e-9 * (m.half_diagonal + (p - m.center).norm() + m.center.norm())),
+        limit(limit_m + margin) {}
+  /// Sets the limit [m] (the best distance so far, or the query radius).
+  void SetLimit(double limit_m) { limit = limit_m + margin; }
+  /// True when face f is surely farther from p than the limit.
+  bool Beyond(int f) const {
+    const internal::PointFace& pf = model->point_faces[static_cast<std::size_t>(f)];
+    return std::abs(pf.n.dot(p_C) - pf.w) - pf.slack > limit;
+  }
+};
+
 /// Context of CastRayAll's occlusion filter; the Embree context comes first so
 /// that the filter can recover the whole struct from the pointer it is given.
 struct CollectContext {
@@ -348,6 +390,12 @@ struct ClosestContext {
   double best_d2;   ///< best squared distance so far [m^2]
   int best_face;
   Vector3d best_point;
+  PlaneBound bound;  ///< skips the faces surely farther than sqrt(best_d2)
+  /// The search stops (stopped = true) at a face whose distance d has
+  /// d − stop_radius < −stop_tol; -inf: never [m].
+  double stop_radius;
+  double stop_tol;
+  bool stopped;
 };
 
 /// Float query radius that surely contains every face at squared distance
@@ -357,23 +405,34 @@ float SearchRadius(const ClosestContext& ctx, double d2) {
                         std::numeric_limits<float>::infinity());
 }
 
-/// Closest point to p on face f of mesh (exact, in double).
-Vector3d ClosestOnFace(const Mesh& mesh, int f, const Vector3d& p) {
-  return ClosestPointOnTriangle(p, mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2));
+/// Closest point to p on face f (exact, in double).
+Vector3d ClosestOnFace(const internal::RayCasterData& m, int f, const Vector3d& p) {
+  const internal::PointFace& pf = m.point_faces[static_cast<std::size_t>(f)];
+  return ClosestPointOnTriangle(p, pf.a, pf.b, pf.c);
 }
 
 /// Exact point–triangle distance in double; shrinks the query sphere to the
 /// best distance plus a float-rounding margin, so pruning never loses the answer.
+/// A face whose plane alone is farther than the best distance is skipped (it
+/// could neither beat nor tie it).
 bool ClosestCallback(RTCPointQueryFunctionArguments* args) {
   auto* ctx = static_cast<ClosestContext*>(args->userPtr);
-  const Mesh& mesh = ctx->model->mesh;
   const int f = static_cast<int>(args->primID);
-  const Vector3d q = ClosestOnFace(mesh, f, ctx->p);
+  if (ctx->stopped || ctx->bound.Beyond(f)) return false;
+  const Vector3d q = ClosestOnFace(*ctx->model, f, ctx->p);
   const double d2 = (q - ctx->p).squaredNorm();
   if (d2 < ctx->best_d2 || (d2 == ctx->best_d2 && f < ctx->best_face)) {
     ctx->best_d2 = d2;
     ctx->best_face = f;
     ctx->best_point = q;
+    const double d = std::sqrt(d2);
+    // (A face deeper than the stop depth need not be the closest: the closest is deeper still.)
+    if (d - ctx->stop_radius < -ctx->stop_tol) {
+      ctx->stopped = true;
+      args->query->radius = 0.0f;
+      return true;
+    }
+    ctx->bound.SetLimit(d);
     const float radius = SearchRadius(*ctx, d2);
     if (radius < args->query->radius) {
       args->query->radius = radius;
@@ -389,6 +448,7 @@ struct WithinContext {
   Vector3d p;     ///< query point, mesh frame [m]
   double radius;  ///< [m]
   bool found;
+  PlaneBound bound;  ///< skips the faces surely farther than radius
 };
 
 /// Exact point–triangle distance in double, as ClosestCallback; on the first face
@@ -397,9 +457,9 @@ struct WithinContext {
 bool WithinCallback(RTCPointQueryFunctionArguments* args) {
   auto* ctx = static_cast<WithinContext*>(args->userPtr);
   if (ctx->found) return false;
-  const Mesh& mesh = ctx->model->mesh;
   const int f = static_cast<int>(args->primID);
-  const Vector3d q = ClosestOnFace(mesh, f, ctx->p);
+  if (ctx->bound.Beyond(f)) return false;
+  const Vector3d q = ClosestOnFace(*ctx->model, f, ctx->p);
   if (std::sqrt((q - ctx->p).squaredNorm()) <= ctx->radius) {
     ctx->found = true;
     args->query->radius = 0.0f;
@@ -414,16 +474,88 @@ struct NearContext {
   Vector3d p;     ///< query point, mesh frame [m]
   double radius;  ///< [m]
   std::vector<int>* faces;
+  PlaneBound bound;  ///< skips the faces surely farther than radius
 };
 
 /// Keeps every face within the radius (exact distance in double, as ClosestCallback).
 bool NearCallback(RTCPointQueryFunctionArguments* args) {
   auto* ctx = static_cast<NearContext*>(args->userPtr);
-  const Mesh& mesh = ctx->model->mesh;
   const int f = static_cast<int>(args->primID);
-  const Vector3d q = ClosestOnFace(mesh, f, ctx->p);
+  if (ctx->bound.Beyond(f)) return false;
+  const Vector3d q = ClosestOnFace(*ctx->model, f, ctx->p);
   if (std::sqrt((q - ctx->p).squaredNorm()) <= ctx->radius) ctx->faces->push_back(f);
   return false;
+}
+
+// Meshes of at most this many faces are scanned face by face by the point
+// queries (a box, a book: the BVH traversal would cost more than the faces).
+constexpr int kScanFaces = 32;
+
+/// ClosestPoint by a scan of every face, from a known candidate (best_face -1
+/// and best_d2 = inf: none): the same (distance, index) minimum as the BVH search.
+/// With a stop depth (ClosestContext::stop_radius, stop_tol), returns false as
+/// soon as a face is found deeper.
+bool ClosestByScan(const internal::RayCasterData& m, const Vector3d& p, int best_face, double best_d2,
+                   Vector3d best_point, double stop_radius, double stop_tol, ClosestPointResult& out) {
+  PlaneBound bound(m, p, std::sqrt(best_d2));
+  const int n = static_cast<int>(m.point_faces.size());
+  for (int f = 0; f < n; ++f) {
+    if (bound.Beyond(f)) continue;
+    const Vector3d q = ClosestOnFace(m, f, p);
+    const double d2 = (q - p).squaredNorm();
+    if (d2 < best_d2 || (d2 == best_d2 && f < best_face)) {
+      best_d2 = d2;
+      best_face = f;
+      best_point = q;
+      const double d = std::sqrt(d2);
+      if (d - stop_radius < -stop_tol) return false;
+      bound.SetLimit(d);
+    }
+  }
+  out = {best_point, best_face, std::sqrt(best_d2)};
+  return true;
+}
+
+/// The seeded closest-point search of ClosestPoint(p, hint) and ClosestPointIfClear:
+/// false when stopped at a face deeper than the stop depth (the hint included).
+bool ClosestSeeded(const internal::RayCasterData& m, const Vector3d& p, int hint, double stop_radius,
+                   double stop_tol, ClosestPointResult& out) {
+  const Vector3d p_C = p - m.center;  // in the BVH frame
+  IMAP_CHECK_ARG((p_C.array().abs() < kMaxFloatCoordinate).all(),
+                 fmt::format("ClosestPoint: p must be finite and within {} m of the mesh, got {}",
+                             kMaxFloatCoordinate, Format(p)));
+  IMAP_CHECK_ARG(hint >= 0 && hint < m.mesh.num_triangles(),
+                 fmt::format("ClosestPoint: hint face {} out of range [0, {})", hint, m.mesh.num_triangles()));
+  // The hint is one face of the search, examined first: the result is the
+  // (distance, index) minimum over all faces either way. Its distance bounds the
+  // answer, so the one sphere of that radius (plus the float margin) contains
+  // every face that can be closer or tie, and the traversal is conclusive.
+  const Vector3d q = ClosestOnFace(m, hint, p);
+  const double d2 = (q - p).squaredNorm();
+  if (std::sqrt(d2) - stop_radius < -stop_tol) return false;
+  if (m.mesh.num_triangles() <= kScanFaces) return ClosestByScan(m, p, hint, d2, q, stop_radius, stop_tol, out);
+  ClosestContext context{&m,
+                         p,
+                         1e-6 * (m.half_diagonal + p_C.norm()),
+                         d2,
+                         hint,
+                         q,
+                         PlaneBound(m, p, std::sqrt(d2)),
+                         stop_radius,
+                         stop_tol,
+                         false};
+  RTCPointQueryContext query_context;
+  rtcInitPointQueryContext(&query_context);
+  RTCPointQuery query;
+  query.x = static_cast<float>(p_C.x());
+  query.y = static_cast<float>(p_C.y());
+  query.z = static_cast<float>(p_C.z());
+  query.time = 0.0f;
+  query.radius = SearchRadius(context, context.best_d2);
+  rtcPointQuery(m.scene, &query, &query_context, &ClosestCallback, &context);
+  if (context.stopped) return false;
+  out = {context.best_point, context.best_face, std::sqrt(context.best_d2)};
+  return true;
 }
 
 // Three fixed, generic unit directions for Contains (not aligned with axes,
@@ -461,10 +593,18 @@ RayCaster::RayCaster(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
   m.half_diagonal = 0.5 * box.diagonal();
   m.box = box;
   m.planes.resize(mesh.triangles.size());
+  m.point_faces.resize(mesh.triangles.size());
   m.inv_altitude.resize(mesh.triangles.size());
   for (int f = 0; f < mesh.num_triangles(); ++f) {
     const Vector3d& n = m.normals[f];
     m.planes[f] = {n, n.dot(mesh.corner(f, 0) - m.center)};
+    m.point_faces[f] = {n,
+                        m.planes[f].w,
+                        std::max(std::abs(n.dot(mesh.corner(f, 1) - mesh.corner(f, 0))),
+                                 std::abs(n.dot(mesh.corner(f, 2) - mesh.corner(f, 0)))),
+                        mesh.corner(f, 0),
+                        mesh.corner(f, 1),
+                        mesh.corner(f, 2)};
     // Smallest altitude = 2·area / longest edge.
     const double longest = std::max({(mesh.corner(f, 1) - mesh.corner(f, 0)).norm(),
                                      (mesh.corner(f, 2) - mesh.corner(f, 1)).norm(),
@@ -604,8 +744,22 @@ ClosestPointResult RayCaster::ClosestPoint(const Vector3d& p) const {
   IMAP_CHECK_ARG((p_C.array().abs() < kMaxFloatCoordinate).all(),
                  fmt::format("ClosestPoint: p must be finite and within {} m of the mesh, got {}",
                              kMaxFloatCoordinate, Format(p)));
-  ClosestContext context{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()),
-                         std::numeric_limits<double>::infinity(), -1, Vector3d::Zero()};
+  if (m.mesh.num_triangles() <= kScanFaces) {
+    ClosestPointResult out;
+    ClosestByScan(m, p, -1, std::numeric_limits<double>::infinity(), Vector3d::Zero(),
+                  -std::numeric_limits<double>::infinity(), 0.0, out);
+    return out;
+  }
+  ClosestContext context{&m,
+                         p,
+                         1e-6 * (m.half_diagonal + p_C.norm()),
+                         std::numeric_limits<double>::infinity(),
+                         -1,
+                         Vector3d::Zero(),
+                         PlaneBound(m, p, std::numeric_limits<double>::infinity()),
+                         -std::numeric_limits<double>::infinity(),
+                         0.0,
+                         false};
   RTCPointQueryContext query_context;
   rtcInitPointQueryContext(&query_context);
   // Growing search spheres: Embree visits nodes in no distance order, so one
@@ -635,6 +789,24 @@ ClosestPointResult RayCaster::ClosestPoint(const Vector3d& p) const {
   return {context.best_point, context.best_face, std::sqrt(context.best_d2)};
 }
 
+ClosestPointResult RayCaster::ClosestPoint(const Vector3d& p, int hint) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  ClosestPointResult out;
+  ClosestSeeded(*impl_, p, hint, -std::numeric_limits<double>::infinity(), 0.0, out);
+  return out;
+}
+
+std::optional<ClosestPointResult> RayCaster::ClosestPointIfClear(const Vector3d& p, int hint, double radius,
+                                                                 double tol) const {
+  IMAP_DEMAND(impl_ != nullptr);
+  IMAP_CHECK_ARG(std::isfinite(radius) && std::isfinite(tol) && tol >= 0.0,
+                 fmt::format("ClosestPointIfClear: radius and tol must be finite, tol >= 0, got {} and {}", radius,
+                             tol));
+  ClosestPointResult out;
+  if (!ClosestSeeded(*impl_, p, hint, radius, tol, out)) return std::nullopt;
+  return out;
+}
+
 bool RayCaster::IsWithinDistance(const Vector3d& p, double radius) const {
   IMAP_DEMAND(impl_ != nullptr);
   const Impl& m = *impl_;
@@ -644,10 +816,18 @@ bool RayCaster::IsWithinDistance(const Vector3d& p, double radius) const {
                              kMaxFloatCoordinate, Format(p)));
   IMAP_CHECK_ARG(radius >= 0.0 && radius < kMaxFloatCoordinate,
                  fmt::format("IsWithinDistance: radius must be finite and >= 0, got {}", radius));
+  if (m.mesh.num_triangles() <= kScanFaces) {
+    const PlaneBound bound(m, p, radius);
+    for (int f = 0; f < m.mesh.num_triangles(); ++f) {
+      if (!bound.Beyond(f) && std::sqrt((ClosestOnFace(m, f, p) - p).squaredNorm()) <= radius) return true;
+    }
+    return false;
+  }
   // The float sphere surely contains every face within `radius` despite the
   // BVH's float rounding (the margin of ClosestPoint's search radius).
-  ClosestContext bounds{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()), 0.0, -1, Vector3d::Zero()};
-  WithinContext context{&m, p, radius, false};
+  ClosestContext bounds{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()), 0.0, -1, Vector3d::Zero(),
+                        PlaneBound(m, p, radius), 0.0, 0.0, false};
+  WithinContext context{&m, p, radius, false, PlaneBound(m, p, radius)};
   RTCPointQueryContext query_context;
   rtcInitPointQueryContext(&query_context);
   RTCPointQuery query;
@@ -670,8 +850,16 @@ void RayCaster::CollectFacesNear(const Vector3d& p, double radius, std::vector<i
   IMAP_CHECK_ARG(radius >= 0.0 && radius < kMaxFloatCoordinate,
                  fmt::format("CollectFacesNear: radius must be finite and >= 0, got {}", radius));
   faces.clear();
-  ClosestContext bounds{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()), 0.0, -1, Vector3d::Zero()};
-  NearContext context{&m, p, radius, &faces};
+  if (m.mesh.num_triangles() <= kScanFaces) {
+    const PlaneBound bound(m, p, radius);
+    for (int f = 0; f < m.mesh.num_triangles(); ++f) {
+      if (!bound.Beyond(f) && std::sqrt((ClosestOnFace(m, f, p) - p).squaredNorm()) <= radius) faces.push_back(f);
+    }
+    return;
+  }
+  ClosestContext bounds{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()), 0.0, -1, Vector3d::Zero(),
+                        PlaneBound(m, p, radius), 0.0, 0.0, false};
+  NearContext context{&m, p, radius, &faces, PlaneBound(m, p, radius)};
   RTCPointQueryContext query_context;
   rtcInitPointQueryContext(&query_context);
   RTCPointQuery query;
@@ -687,10 +875,12 @@ bool RayCaster::IsWithinDistance(const Vector3d& p, double radius, std::span<con
   IMAP_DEMAND(impl_ != nullptr);
   const Mesh& mesh = impl_->mesh;
   const int num_faces = mesh.num_triangles();
+  const PlaneBound bound(*impl_, p, radius);
   for (const int f : faces) {
     IMAP_CHECK_ARG(f >= 0 && f < num_faces,
                    fmt::format("IsWithinDistance: face {} out of range [0, {})", f, num_faces));
-    const Vector3d q = ClosestOnFace(mesh, f, p);
+    if (bound.Beyond(f)) continue;
+    const Vector3d q = ClosestOnFace(*impl_, f, p);
     if (std::sqrt((q - p).squaredNorm()) <= radius) return true;
   }
   return false;
@@ -702,12 +892,15 @@ bool RayCaster::IsWithinDistancePruning(const Vector3d& p, double radius, double
   const Mesh& mesh = impl_->mesh;
   const int num_faces = mesh.num_triangles();
   const std::size_t n = faces.size();
+  // A face surely farther than both radii is neither an answer nor kept.
+  const PlaneBound bound(*impl_, p, std::max(radius, keep_radius));
   std::size_t kept = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const int f = faces[i];
     IMAP_CHECK_ARG(f >= 0 && f < num_faces,
                    fmt::format("IsWithinDistancePruning: face {} out of range [0, {})", f, num_faces));
-    const Vector3d q = ClosestOnFace(mesh, f, p);
+    if (bound.Beyond(f)) continue;
+    const Vector3d q = ClosestOnFace(*impl_, f, p);
     const double d = std::sqrt((q - p).squaredNorm());
     if (d <= radius) {
       // Keep the unexamined tail, and this face first: the next query point is

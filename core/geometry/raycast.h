@@ -13,7 +13,9 @@
 /// (its double plane, or Möller & Trumbore 1997 near edges), so points lie on
 /// their triangle's plane to double rounding. Closest-point queries are exact
 /// in double (Ericson, "Real-Time Collision Detection" sec. 5.1.5); Embree only
-/// prunes the search.
+/// prunes the search, and so does a per-face plane bound (precomputed once per
+/// mesh), with margins far above double rounding. Meshes of at most 32 faces
+/// are scanned face by face instead (a box: cheaper than any traversal).
 ///
 /// Frames and units: all points, directions and distances are in the frame of
 /// the mesh given to the constructor (usually the object frame O) [m].
@@ -158,6 +160,26 @@ class RayCaster {
   /// InvalidArgument for a non-finite p. Cost: O(log F) near the surface.
   ClosestPointResult ClosestPoint(const Eigen::Vector3d& p) const;
 
+  /// ClosestPoint(p), seeded with face `hint` (any face; best one near the answer,
+  /// e.g. the closest face of a nearby earlier query point, or the face a ray
+  /// hit): the same result bit for bit (the same per-face distances, the same
+  /// lowest-index tie-break), found in one BVH traversal of the sphere through
+  /// the hint's closest point instead of growing spheres from a small one.
+  /// The sphere-tracing loops of the contact generators chain it query to query.
+  /// Throws InvalidArgument for a non-finite p or a hint out of range.
+  /// Cost: O(log F) plus the faces nearer to p than the hint; no allocation.
+  ClosestPointResult ClosestPoint(const Eigen::Vector3d& p, int hint) const;
+
+  /// ClosestPoint(p, hint) when the sphere of `radius` [m] at p reaches at most
+  /// `tol` [m] into the surface, nullopt when it reaches deeper: exactly when
+  /// ClosestPoint(p, hint).distance − radius < −tol (as computed, bit for bit:
+  /// the search stops at the first face found whose distance d has
+  /// d − radius < −tol, since the closest face is at least as deep). A sphere
+  /// tracer's step test. Throws InvalidArgument as ClosestPoint(p, hint), and
+  /// for a non-finite radius or tol or tol < 0.
+  std::optional<ClosestPointResult> ClosestPointIfClear(const Eigen::Vector3d& p, int hint, double radius,
+                                                        double tol) const;
+
   /// True when some point of the surface lies within `radius` of p: the same
   /// decision as `ClosestPoint(p).distance <= radius`, bit for bit (each face's
   /// distance is computed exactly as ClosestPoint does, and sqrt is monotone),
@@ -168,7 +190,7 @@ class RayCaster {
   bool IsWithinDistance(const Eigen::Vector3d& p, double radius) const;
 
   /// Every face whose distance to p is <= radius (computed exactly as
-  /// ClosestPoint does), in BVH order; `faces` is cleared and refilled and does
+  /// ClosestPoint does), in BVH order (face order for meshes of <= 32 faces); `faces` is cleared and refilled and does
   /// not allocate once it has enough capacity. With IsWithinDistance(q, r, faces)
   /// below, it answers many overlap queries of nearby points with one traversal.
   /// Same input checks as IsWithinDistance. Cost: O(log F) plus the faces near

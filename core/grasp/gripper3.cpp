@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 namespace imap::grasp {
 
@@ -34,12 +35,18 @@ struct Touch {
   int face = -1;
 };
 
+/// The first touch found by TraceFirstTouch: the path parameter and the closest
+/// surface point of the sphere centre there (ClosestPoint of that centre).
+struct TraceResult {
+  double s = 0.0;
+  geometry::ClosestPointResult cp;
+};
+
 /// The contact of a sphere of radius `rf` centred at `c`, which touches the
-/// surface (distance rf): the closest surface point; the normal is the facet's
-/// when the contact is inside a facet, else the direction to the centre
-/// (edge and vertex contacts).
-Touch MakeTouch(const geometry::RayCaster& caster, const Vector3d& c) {
-  const auto cp = caster.ClosestPoint(c);
+/// surface (distance rf), from `cp` = ClosestPoint(c): the closest surface
+/// point; the normal is the facet's when the contact is inside a facet, else
+/// the direction to the centre (edge and vertex contacts).
+Touch MakeTouch(const geometry::RayCaster& caster, const Vector3d& c, const geometry::ClosestPointResult& cp) {
   Touch t;
   t.centre = c;
   t.point = cp.point;
@@ -68,15 +75,27 @@ Touch MakeTouch(const geometry::RayCaster& caster, const Vector3d& c) {
 /// otherwise the conservative step is taken. The cap keeps the swept sphere's
 /// unexplored sliver under 0.12 rf thick, and the hand-collision filter checks
 /// the tips on the exact geometry afterwards.
+///
+/// Every closest-point query is seeded with a face near its answer (`hint` for
+/// the start: the face the approach ray hit, or the touch the path swings from;
+/// then the previous query's closest face, whose distance from the new point is
+/// at most the previous distance plus the step): the same closest points bit for
+/// bit as unseeded queries, in one BVH traversal each. Returns the touch and its closest point, which
+/// MakeTouch takes instead of querying the same centre again.
 template <typename Path, typename Derivative>
-std::optional<double> TraceFirstTouch(const geometry::RayCaster& caster, Path&& p, Derivative&& dp, double s_max,
-                                      double speed, double rf, double tol) {
+std::optional<TraceResult> TraceFirstTouch(const geometry::RayCaster& caster, Path&& p, Derivative&& dp,
+                                           double s_max, double speed, double rf, double tol, int hint) {
+  // A sphere reaching deeper than tol ends the trace without a touch (started inside, or
+  // stepped in) or rejects a Newton trial: ClosestPointIfClear decides that as
+  // `distance - rf < -tol` does, and stops its search at the first face that deep.
   double s = 0.0;
   Vector3d q = p(s);
-  geometry::ClosestPointResult cp = caster.ClosestPoint(q);
+  const auto cp0 = caster.ClosestPointIfClear(q, hint, rf, tol);
+  if (!cp0) return std::nullopt;  // started inside
+  geometry::ClosestPointResult cp = *cp0;
   for (int i = 0; i < kMaxTraceSteps && s <= s_max; ++i) {
     const double gap = cp.distance - rf;
-    if (gap <= tol) return gap < -tol ? std::nullopt : std::optional<double>(s);  // started inside
+    if (gap <= tol) return TraceResult{s, cp};  // touching (gap >= -tol here)
     const Vector3d d = dp(s);
     const double rate = cp.distance > 0.0 ? -(q - cp.point).dot(d) / cp.distance : 0.0;
     const double step = gap / speed;
@@ -84,18 +103,19 @@ std::optional<double> TraceFirstTouch(const geometry::RayCaster& caster, Path&& 
       const double newton = std::min(gap / rate, rf / std::max(d.norm(), 1e-300));
       if (newton > step) {
         const Vector3d q_trial = p(s + newton);
-        const geometry::ClosestPointResult cp_trial = caster.ClosestPoint(q_trial);
-        if (cp_trial.distance - rf >= -tol) {
+        if (const auto cp_trial = caster.ClosestPointIfClear(q_trial, cp.face, rf, tol)) {
           s += newton;
           q = q_trial;
-          cp = cp_trial;
+          cp = *cp_trial;
           continue;
         }
       }
     }
     s += step;
     q = p(s);
-    cp = caster.ClosestPoint(q);
+    const auto cp_next = caster.ClosestPointIfClear(q, cp.face, rf, tol);
+    if (!cp_next) return std::nullopt;  // stepped inside: the loop would end without a touch
+    cp = *cp_next;
   }
   return std::nullopt;
 }
@@ -140,9 +160,9 @@ Gripper3Reject CalcGripper3Contacts(const Gripper3Model& hand, const ObjectGeome
   const Vector3d start1 = o + far * x;
   const auto s1 = TraceFirstTouch(
       caster, [&](double s) { return Vector3d(start1 - s * x); }, [&](double) { return Vector3d(-x); }, 2.0 * far,
-      1.0, rf, tol);
+      1.0, rf, tol, h1->face);
   if (!s1) return Gripper3Reject::kNoFirstContact;
-  const Touch t1 = MakeTouch(caster, start1 - *s1 * x);
+  const Touch t1 = MakeTouch(caster, start1 - s1->s * x, s1->cp);
 
   // P2: the second tip of the same finger is R from P'_1 in the plane through
   // P'_1 parallel to the grasp plane, on the +Y side (eq. 3.6): swing a circle
@@ -150,9 +170,9 @@ Gripper3Reject CalcGripper3Contacts(const Gripper3Model& hand, const ObjectGeome
   const Vector3d c1 = t1.centre;
   const auto circle = [&](double phi) { return Vector3d(c1 + r * (std::cos(phi) * x + std::sin(phi) * y)); };
   const auto circle_d = [&](double phi) { return Vector3d(r * (-std::sin(phi) * x + std::cos(phi) * y)); };
-  const auto phi2 = TraceFirstTouch(caster, circle, circle_d, std::numbers::pi, r, rf, tol);
+  const auto phi2 = TraceFirstTouch(caster, circle, circle_d, std::numbers::pi, r, rf, tol, t1.face);
   if (!phi2) return Gripper3Reject::kNoSecondContact;
-  const Touch t2 = MakeTouch(caster, circle(*phi2));
+  const Touch t2 = MakeTouch(caster, circle(phi2->s), phi2->cp);
   if ((t2.centre - c1).dot(y) <= 0.0) return Gripper3Reject::kNoSecondContact;
 
   // Relocate the frame (eq. 3.7-3.8): Y along the double finger, Z kept, X = Y x Z.
@@ -175,9 +195,9 @@ Gripper3Reject CalcGripper3Contacts(const Gripper3Model& hand, const ObjectGeome
   const Vector3d start3 = mid - far * xr;
   const auto s3 = TraceFirstTouch(
       caster, [&](double s) { return Vector3d(start3 + s * xr); }, [&](double) { return Vector3d(xr); }, 2.0 * far,
-      1.0, rf, tol);
+      1.0, rf, tol, h3->face);
   if (!s3) return Gripper3Reject::kNoThirdContact;
-  const Touch t3 = MakeTouch(caster, start3 + *s3 * xr);
+  const Touch t3 = MakeTouch(caster, start3 + s3->s * xr, s3->cp);
 
   const double opening = (mid - t3.centre).dot(xr);
   if (opening < hand.min_opening || opening > hand.max_opening) return Gripper3Reject::kOpeningOutOfRange;

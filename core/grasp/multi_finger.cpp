@@ -122,6 +122,8 @@ MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, cons
     const double step = (f.theta_closed - f.theta_open) / n;
     Vector3d prev = open_tip;
     double theta_contact = std::numeric_limits<double>::quiet_NaN();
+    geometry::ClosestPointResult plane_cp;  // of the fingertip at the last plane solution
+    bool plane_contact = false;             // the contact is that plane solution
     // Conservative advancement over blocks of closing steps: every point a step
     // in a block examines (its fingertip sphere, its ray from the previous tip,
     // len + r <= speed * step + r long) lies within `reach` of the tip at the
@@ -163,7 +165,9 @@ MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, cons
 
       // Eq. 3.11 / 3.19 with the tip radius: the sphere touches the facet plane.
       double theta_plane = std::numeric_limits<double>::quiet_NaN();
+      int plane_face = -1;
       if (hit) {
+        plane_face = hit->face;
         const Vector3d nf = hit->normal;
         const Vector3d a = hit->point;
         const double hi = std::min(f.theta_closed, t1 + step);
@@ -176,12 +180,15 @@ MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, cons
       // or an edge or another facet may be met first. Then solve the exact
       // sphere-to-mesh first contact by bisection on the overlap test (exactly
       // "sphere-to-mesh gap <= 0", decided without a closest-point query).
+      // (Seeded with the hit face, the closest-point query gives the unseeded answer in one
+      // traversal; when the plane solution is the contact, its closest point is the contact's.)
       double theta;
-      const double plane_mesh_gap = std::isnan(theta_plane)
-                                        ? std::numeric_limits<double>::quiet_NaN()
-                                        : caster.ClosestPoint(tip_at(theta_plane)).distance - r;
+      if (!std::isnan(theta_plane)) plane_cp = caster.ClosestPoint(tip_at(theta_plane), plane_face);
+      const double plane_mesh_gap =
+          std::isnan(theta_plane) ? std::numeric_limits<double>::quiet_NaN() : plane_cp.distance - r;
       if (!std::isnan(theta_plane) && std::abs(plane_mesh_gap) <= tol) {
         theta = theta_plane;
+        plane_contact = true;
       } else {
         const double hi = (!std::isnan(theta_plane) && plane_mesh_gap < 0.0) ? theta_plane : t1;
         // Every fingertip this bisection visits lies within speed * (hi - t0) / 2
@@ -201,13 +208,18 @@ MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, cons
         if (!touches_near(hi, hi - t0)) continue;  // not touching yet in this step
         if (touches_near(t0, hi - t0)) return MultiFingerReject::kPalmInCollision;
         theta = Bisect(t0, hi, touches_near);
+        plane_contact = false;
       }
       theta_contact = theta;
     }
     if (std::isnan(theta_contact)) return MultiFingerReject::kFingerMissed;
 
     const Vector3d tip = tip_at(theta_contact);
-    const auto cp = caster.ClosestPoint(tip);
+    // The bisection's face list holds a face within r of the last touching fingertip, near
+    // this one: a seed for the exact query (the same answer as unseeded).
+    const geometry::ClosestPointResult cp = plane_contact      ? plane_cp
+                                            : out.faces.empty() ? caster.ClosestPoint(tip)
+                                                                : caster.ClosestPoint(tip, out.faces.front());
     Contact c;
     c.point = cp.point;
     c.face = cp.face;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 #include <thread>
@@ -593,6 +594,154 @@ TEST(RayCasterTest, OverlapQueriesAgreeWithClosestPoint) {
   const std::vector<int> bad = {sphere.num_triangles()};
   EXPECT_THAT([&] { caster.IsWithinDistance(Vector3d::Zero(), 0.1, bad); },
               ThrowsMessage<InvalidArgument>(HasSubstr("out of range")));
+}
+
+/// The exact closest-point answer by definition: the (squared distance, face
+/// index) minimum over every face, with ClosestPointOnTriangle's own rounding.
+ClosestPointResult LexicographicClosest(const Mesh& m, const Vector3d& p) {
+  ClosestPointResult best{Vector3d::Zero(), -1, 0.0};
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (int f = 0; f < m.num_triangles(); ++f) {
+    const Vector3d q = ClosestPointOnTriangle(p, m.corner(f, 0), m.corner(f, 1), m.corner(f, 2));
+    const double d2 = (q - p).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = {q, f, 0.0};
+    }
+  }
+  best.distance = std::sqrt(best_d2);
+  return best;
+}
+
+/// A fan of slivers (base 1e-9, length 1) and thin wedges about `offset`: the
+/// slivers' unit normals are rounded to ~1e-7, so their corners lie off their
+/// stored planes by ~1e-7, which the plane-bound pruning must allow for.
+Mesh MakeSliverFan(const Vector3d& offset) {
+  Mesh m;
+  m.vertices.push_back(offset);
+  for (int k = 0; k < 16; ++k) {
+    const double a = 0.37 * k;
+    m.vertices.push_back(offset + Vector3d(std::cos(a), std::sin(a), 0.05 * k));
+    m.vertices.push_back(offset + Vector3d(std::cos(a), std::sin(a), 0.05 * k + 1e-9));
+    m.triangles.emplace_back(0, 2 * k + 1, 2 * k + 2);
+  }
+  for (int k = 0; k + 1 < 16; ++k) m.triangles.emplace_back(0, 2 * k + 2, 2 * k + 3);  // thin wedges
+  return m;
+}
+
+// ClosestPoint (with or without a hint face) returns exactly the lexicographic
+// minimum, bit for bit, on a BVH-searched mesh (icosphere), on meshes small
+// enough to be scanned (cube, 12 faces; sliver fans, 31), near their faces,
+// where the per-face plane bounds are tight, and far away; and every hint gives
+// the same answer.
+TEST(RayCasterTest, SeededClosestPointIsExactlyTheLexicographicMinimum) {
+  const std::vector<Mesh> meshes = {MakeTestIcosphere(0.5, 3, Vector3d(3.0, 1.0, -2.0)), MakeUnitCube(),
+                                    MakeSliverFan(Vector3d::Zero()), MakeSliverFan(Vector3d(100.0, -50.0, 20.0)),
+                                    MakeTestIcosphere(0.05, 2, Vector3d(-40.0, 7.0, 0.0))};
+  Rng rng(2024);
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    const Mesh& mesh = meshes[k];
+    const RayCaster caster(mesh);
+    Aabb box = mesh.CalcBoundingBox();
+    const double scale = box.diagonal();
+    for (int i = 0; i < 3000; ++i) {
+      Vector3d p;
+      if (i % 4 == 3) {  // just off a corner: where a sliver's plane is off by most
+        const int f = static_cast<int>(rng.Uniform() * mesh.num_triangles());
+        p = mesh.corner(f, i % 3) + std::pow(10.0, rng.Uniform(-12.0, -8.0)) * scale * RandomUnit(rng);
+      } else if (i % 3 == 0) {  // just off a face, or off one of its edges
+        const int f = static_cast<int>(rng.Uniform() * mesh.num_triangles());
+        const double u = rng.Uniform(), v = rng.Uniform() * (1.0 - u);
+        const Vector3d on = mesh.corner(f, 0) + u * (mesh.corner(f, 1) - mesh.corner(f, 0)) +
+                            v * (mesh.corner(f, 2) - mesh.corner(f, 0));
+        p = on + std::pow(10.0, rng.Uniform(-9.0, -1.0)) * scale * RandomUnit(rng);
+      } else if (i % 3 == 1) {
+        p = box.center() + scale * rng.Uniform(0.0, 2.0) * RandomUnit(rng);
+      } else {
+        p = box.center() + scale * rng.Uniform(10.0, 1000.0) * RandomUnit(rng);
+      }
+      const ClosestPointResult want = LexicographicClosest(mesh, p);
+      const ClosestPointResult got = caster.ClosestPoint(p);
+      ASSERT_EQ(got.face, want.face) << k << " " << i;
+      ASSERT_EQ(got.point, want.point) << k << " " << i;
+      ASSERT_EQ(got.distance, want.distance) << k << " " << i;
+      for (const int hint : {want.face, static_cast<int>(rng.Uniform() * mesh.num_triangles())}) {
+        const ClosestPointResult seeded = caster.ClosestPoint(p, hint);
+        ASSERT_EQ(seeded.face, want.face) << k << " " << i << " hint " << hint;
+        ASSERT_EQ(seeded.point, want.point) << k << " " << i << " hint " << hint;
+        ASSERT_EQ(seeded.distance, want.distance) << k << " " << i << " hint " << hint;
+      }
+    }
+  }
+  const RayCaster cube(MakeUnitCube());
+  EXPECT_THAT([&] { cube.ClosestPoint(Vector3d::Zero(), 12); },
+              ThrowsMessage<InvalidArgument>(HasSubstr("ClosestPoint: hint face 12 out of range [0, 12)")));
+  EXPECT_THAT([&] { cube.ClosestPoint(Vector3d(std::nan(""), 0, 0), 0); },
+              ThrowsMessage<InvalidArgument>(HasSubstr("ClosestPoint: p must be finite")));
+}
+
+// ClosestPointIfClear answers nullopt exactly when the closest distance minus the
+// radius is below -tol (as computed), and otherwise the closest point itself;
+// also at radii where that difference is exactly -tol.
+TEST(RayCasterTest, ClosestPointIfClearDecidesAsTheClosestDistance) {
+  const std::vector<Mesh> meshes = {MakeTestIcosphere(0.5, 3, Vector3d(3.0, 1.0, -2.0)), MakeUnitCube()};
+  Rng rng(77);
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    const RayCaster caster(meshes[k]);
+    Aabb box = meshes[k].CalcBoundingBox();
+    box.min -= 0.5 * box.size();
+    box.max += 0.5 * box.size();
+    int clear = 0, blocked = 0;
+    for (int i = 0; i < 3000; ++i) {
+      const Vector3d p = RandomInBox(rng, box);
+      const ClosestPointResult cp = caster.ClosestPoint(p);
+      const double tol = i % 2 == 0 ? 0.0 : 1e-3;
+      const int hint = static_cast<int>(rng.Uniform() * meshes[k].num_triangles());
+      for (const double r : {rng.Uniform(0.0, 0.5), cp.distance + tol, std::nextafter(cp.distance + tol, 0.0),
+                             std::nextafter(cp.distance + tol, 10.0)}) {
+        const auto got = caster.ClosestPointIfClear(p, hint, r, tol);
+        ASSERT_EQ(got.has_value(), !(cp.distance - r < -tol)) << k << " " << i << " r " << r;
+        if (got) {
+          ++clear;
+          ASSERT_EQ(got->face, cp.face);
+          ASSERT_EQ(got->point, cp.point);
+          ASSERT_EQ(got->distance, cp.distance);
+        } else {
+          ++blocked;
+        }
+      }
+    }
+    EXPECT_GT(clear, 3000) << k;
+    EXPECT_GT(blocked, 3000) << k;
+    EXPECT_THAT([&] { caster.ClosestPointIfClear(Vector3d::Zero(), 0, 0.1, -1.0); },
+                ThrowsMessage<InvalidArgument>(HasSubstr("ClosestPointIfClear: radius and tol must be finite")));
+  }
+}
+
+// The overlap queries of a mesh small enough to be scanned (the cube) decide as
+// its closest-point distance does, and list exactly the faces within the radius.
+TEST(RayCasterTest, OverlapQueriesOnScannedMeshAgreeWithClosestPoint) {
+  const Mesh cube = MakeUnitCube();
+  const RayCaster caster(cube);
+  Rng rng(5);
+  std::vector<int> faces;
+  for (int i = 0; i < 3000; ++i) {
+    const Vector3d p = Vector3d::Constant(0.5) + rng.Uniform(0.0, 1.5) * RandomUnit(rng);
+    const double d = caster.ClosestPoint(p).distance;
+    for (const double r : {rng.Uniform(0.0, 0.5), d, std::nextafter(d, 0.0), std::nextafter(d, 1.0)}) {
+      ASSERT_EQ(caster.IsWithinDistance(p, r), d <= r) << i << " r " << r;
+    }
+    const double r = rng.Uniform(0.0, 0.8);
+    caster.CollectFacesNear(p, r, faces);
+    std::set<int> want;
+    for (int f = 0; f < cube.num_triangles(); ++f) {
+      if ((ClosestPointOnTriangle(p, cube.corner(f, 0), cube.corner(f, 1), cube.corner(f, 2)) - p).norm() <= r) {
+        want.insert(f);
+      }
+    }
+    ASSERT_EQ(std::set<int>(faces.begin(), faces.end()), want) << i;
+    ASSERT_EQ(faces.size(), want.size()) << i;
+  }
 }
 
 TEST(RayCasterTest, ClosestPointOnCubeIsAnalytic) {

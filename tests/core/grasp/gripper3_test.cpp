@@ -81,6 +81,35 @@ TEST(Gripper3Test, ContactsLieOnTheSurfaceOfACylinder) {
   EXPECT_GT(ok, 10);
 }
 
+// Each contact is exactly (bit for bit) the closest surface point of its tip centre, as an
+// unseeded whole-mesh query finds it: the generator reuses its sphere tracer's last seeded
+// query for it. On a BVH-searched mesh (a 64-sided cylinder) and a scanned one (a box).
+TEST(Gripper3Test, ContactIsExactlyTheClosestPointOfItsTip) {
+  Gripper3Model hand;
+  hand.tip_radius = 0.008;
+  hand.tip_spacing = 0.02;
+  hand.max_opening = 0.2;
+  for (const geometry::Mesh& mesh : {geometry::MakeCylinder(0.03, 0.12, 64), geometry::MakeBox(0.06, 0.08, 0.10)}) {
+    const geometry::RayCaster caster(mesh);
+    const ObjectGeometry object{caster, 1.0};
+    GraspFrameOptions fo;
+    fo.tilt_steps = 2;
+    fo.roll_steps = 6;
+    int ok = 0;
+    for (const GraspFrame& f : GenerateGraspFrames(mesh, geometry::CalcMassProperties(mesh), fo)) {
+      Gripper3Contacts out;
+      if (CalcGripper3Contacts(hand, object, f.X_OG, out) != Gripper3Reject::kNone) continue;
+      ++ok;
+      for (int i = 0; i < 3; ++i) {
+        const geometry::ClosestPointResult cp = caster.ClosestPoint(out.tips[i]);
+        EXPECT_EQ(out.contacts[i].point, cp.point);
+        EXPECT_EQ(out.contacts[i].face, cp.face);
+      }
+    }
+    EXPECT_GT(ok, 20) << mesh.num_triangles();
+  }
+}
+
 TEST(Gripper3Test, RejectsWhenTheObjectIsTooWide) {
   const geometry::Mesh box = geometry::MakeBox(0.3, 0.3, 0.3);
   const geometry::RayCaster caster(box);
