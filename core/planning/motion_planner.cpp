@@ -95,6 +95,36 @@ std::unique_ptr<ob::Planner> MakePlanner(PlannerType type, const ob::SpaceInform
   return std::make_unique<og::RRTConnect>(si);
 }
 
+/// The query objects of one request (Roadmap::QueryContext): for kRoadmap the roadmap's kept
+/// context for the request's fixed entries and world (given back on destruction), otherwise
+/// built for the request (the roadmap's space options and resolution when one is given, else
+/// r.space, its base region defaulting to the environment's, and r.resolution).
+struct ContextLease {
+  ContextLease(const PathRequest& r, const scene::SceneState& state)
+      : roadmap(r.planner == PlannerType::kRoadmap ? r.roadmap.get() : nullptr) {
+    if (roadmap != nullptr) {
+      context = roadmap->TakeContext(r.start, state);
+      return;
+    }
+    const scene::RobotInstance& ri = r.scene->robots()[static_cast<std::size_t>(r.robot)];
+    SpaceOptions so = r.roadmap ? r.roadmap->options().space : r.space;
+    if (so.base_region.isEmpty()) so.base_region = CalcEnvironmentRegion(*r.scene);
+    const double resolution = r.roadmap ? r.roadmap->options().resolution : r.resolution;
+    context = std::make_unique<Roadmap::QueryContext>();
+    context->space = std::make_unique<RobotSpace>(ri.collision->robot, r.start, so);
+    context->validity = std::make_unique<RobotValidity>(r.scene, state, r.robot, *context->space,
+                                                        scene::CollisionFilter{}, resolution);
+    context->si = MakeSpaceInformation(*context->validity);
+  }
+  ~ContextLease() {
+    if (roadmap != nullptr) roadmap->ReturnContext(std::move(context));
+  }
+  ContextLease(const ContextLease&) = delete;
+  ContextLease& operator=(const ContextLease&) = delete;
+  Roadmap* roadmap;
+  std::unique_ptr<Roadmap::QueryContext> context;
+};
+
 PlanStatus StopStatus(const StopToken& stop) {
   if (stop.stop_requested() && stop.reason() != StopReason::kDeadline) return PlanStatus::kCancelled;
   return PlanStatus::kTimeout;
@@ -112,24 +142,27 @@ PathResult PlanPath(const PathRequest& r) {
   out.joint_names = model.q_names();
   out.solved_by = r.planner;
 
-  SpaceOptions so = r.roadmap ? r.roadmap->options().space : r.space;
-  if (so.base_region.isEmpty()) so.base_region = CalcEnvironmentRegion(scene);
-  RobotSpace space(ri.collision->robot, r.start, so);
+  const scene::SceneState state = r.state ? *r.state : scene::SceneState(scene);
+  // The space, validity and SpaceInformation: a warm roadmap's context for this world (kept
+  // across requests, given back when `lease` goes, after every state allocated from it), or
+  // this request's own.
+  ContextLease lease(r, state);
+  const RobotSpace& space = *lease.context->space;
+  const RobotValidity& validity = *lease.context->validity;
+  const ob::SpaceInformationPtr& si = lease.context->si;
+  const long checks0 = validity.num_checks();
   const int mismatch = space.FirstTemplateMismatch(r.goal);
   IMAP_CHECK_ARG(mismatch < 0, fmt::format("PathRequest.goal entry '{}' = {} differs from the start's {} but is not "
                                            "planned (SpaceOptions.plan_base / plan_hand)",
                                            mismatch < 0 ? "" : model.q_name(mismatch), mismatch < 0 ? 0.0 : r.goal[mismatch],
                                            mismatch < 0 ? 0.0 : r.start[mismatch]));
-  const scene::SceneState state = r.state ? *r.state : scene::SceneState(scene);
-  const double resolution = r.roadmap ? r.roadmap->options().resolution : r.resolution;
-  RobotValidity validity(r.scene, state, r.robot, space, scene::CollisionFilter{}, resolution);
+  const double resolution = validity.resolution();
   SetSamplerSeed(space, Rng::Derive(r.seed, 1));
-  const ob::SpaceInformationPtr si = MakeSpaceInformation(validity);
   auto finish = [&](PlanStatus status, std::string reason) {
     out.status = status;
     out.reason = std::move(reason);
     out.planning_time = SecondsSince(t0);
-    out.collision_checks = validity.num_checks();
+    out.collision_checks = validity.num_checks() - checks0;
     if (r.roadmap) out.roadmap = r.roadmap->stats();
     return out;
   };
@@ -226,19 +259,22 @@ PrevalidationResult PrevalidateRoadmap(Roadmap& roadmap, std::shared_ptr<const s
   const scene::SceneModel& scene = roadmap.scene();
   const scene::RobotInstance& ri = scene.robots()[static_cast<std::size_t>(roadmap.robot())];
   const Eigen::VectorXd& q = ri.q_start;
-  RobotSpace space(ri.collision->robot, q, roadmap.options().space);
-  RobotValidity validity(roadmap.scene_ptr(), state ? *state : scene::SceneState(scene), roadmap.robot(), space,
-                         scene::CollisionFilter{}, roadmap.options().resolution);
-  const ob::SpaceInformationPtr si = MakeSpaceInformation(validity);
+  // The world's context stays with the roadmap: the first queries in this world reuse it.
+  std::unique_ptr<Roadmap::QueryContext> context = roadmap.TakeContext(q, state ? *state : scene::SceneState(scene));
+  const RobotSpace& space = *context->space;
+  const RobotValidity& validity = *context->validity;
+  const long checks0 = validity.num_checks();
   RoadmapQueryOptions qo;
   qo.shortcut_attempts = 0;
   qo.feed_back = false;
   qo.validate_all = true;
-  const RoadmapQuery res = roadmap.Query(si, space, validity, q, q, qo, stop);
+  RoadmapQuery res = roadmap.Query(context->si, space, validity, q, q, qo, stop);
   PrevalidationResult out;
   out.revalidated_edges = res.revalidated_edges;
   out.invalidated_edges = res.invalidated_edges;
-  out.collision_checks = validity.num_checks();
+  out.collision_checks = validity.num_checks() - checks0;
+  res.path.reset();  // lives in the context's space
+  roadmap.ReturnContext(std::move(context));
   out.seconds = SecondsSince(t0);
   return out;
 }

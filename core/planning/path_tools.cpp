@@ -21,12 +21,12 @@ void ShortcutPath(og::PathGeometric& path, const RobotValidity& validity, Rng& r
     std::size_t j = rng.UniformIndex(states.size());
     if (i > j) std::swap(i, j);
     if (j < i + 2) continue;
-    if (validity.CheckMotion(states[i], states[j])) erase_range(i, j);
+    if (validity.CheckMotionCertified(states[i], states[j])) erase_range(i, j);
   }
   // Final pass: drop a waypoint whose neighbours see each other.
   for (std::size_t i = 0; i + 2 < states.size();) {
     if (stop.stop_requested()) return;
-    if (validity.CheckMotion(states[i], states[i + 2])) {
+    if (validity.CheckMotionCertified(states[i], states[i + 2])) {
       erase_range(i, i + 2);
     } else {
       ++i;

@@ -18,7 +18,9 @@ namespace imap::planning {
 /// Shortcutting (Geraerts & Overmars 2007, "Creating high-quality paths for motion planning"):
 /// `attempts` times pick two waypoints i < j at random and, when the local path between them
 /// is valid, drop the waypoints in between; then drop every waypoint whose neighbours see
-/// each other. Endpoints are kept bit-exact. Stops early when `stop` fires.
+/// each other. Endpoints are kept bit-exact. Stops early when `stop` fires. The waypoints must
+/// be valid: local paths are checked by RobotValidity::CheckMotionCertified (CheckMotion's
+/// verdict with fewer queries).
 void ShortcutPath(ompl::geometric::PathGeometric& path, const RobotValidity& validity, Rng& rng, int attempts,
                   const StopToken& stop = {});
 

@@ -349,6 +349,61 @@ Roadmap::WorldMemo& Roadmap::WorldFor(std::uint64_t signature) {
   return w;
 }
 
+bool SameQueryWorld(const scene::SceneState& a, const scene::SceneState& b, int robot) {
+  auto same_pose = [](const Eigen::Isometry3d& x, const Eigen::Isometry3d& y) { return x.matrix() == y.matrix(); };
+  if (a.X_WO.size() != b.X_WO.size() || a.q.size() != b.q.size() || a.attachments.size() != b.attachments.size())
+    return false;
+  for (std::size_t o = 0; o < a.X_WO.size(); ++o)
+    if (!same_pose(a.X_WO[o], b.X_WO[o])) return false;
+  for (std::size_t r = 0; r < a.q.size(); ++r) {
+    if (static_cast<int>(r) == robot) continue;
+    if (a.q[r].size() != b.q[r].size() || a.q[r] != b.q[r]) return false;
+  }
+  for (std::size_t i = 0; i < a.attachments.size(); ++i) {
+    const scene::Attachment& x = a.attachments[i];
+    const scene::Attachment& y = b.attachments[i];
+    if (x.object != y.object || x.robot != y.robot || x.link != y.link || !same_pose(x.X_LO, y.X_LO)) return false;
+  }
+  return true;
+}
+
+std::unique_ptr<Roadmap::QueryContext> Roadmap::TakeContext(const Eigen::VectorXd& q, const scene::SceneState& state) {
+  {
+    std::lock_guard<std::mutex> lock(contexts_mutex_);
+    for (auto it = contexts_.end(); it != contexts_.begin();) {
+      --it;  // the latest first
+      if (!(*it)->space->MatchesTemplate(q) || !SameQueryWorld((*it)->validity->state(), state, robot_)) continue;
+      std::unique_ptr<QueryContext> out = std::move(*it);
+      contexts_.erase(it);
+      return out;
+    }
+  }
+  const scene::RobotInstance& ri = scene_->robots()[static_cast<std::size_t>(robot_)];
+  auto out = std::make_unique<QueryContext>();
+  out->space = std::make_unique<RobotSpace>(ri.collision->robot, q, options_.space);
+  out->validity = std::make_unique<RobotValidity>(scene_, state, robot_, *out->space, scene::CollisionFilter{},
+                                                  options_.resolution);
+  out->si = MakeSpaceInformation(*out->validity);
+  return out;
+}
+
+void Roadmap::ReturnContext(std::unique_ptr<QueryContext> context) {
+  if (!context) return;
+  IMAP_DEMAND(context->space && context->validity && context->si && &context->space->robot() == &space_->robot());
+  std::unique_ptr<QueryContext> dropped;  // destroyed outside the lock
+  std::lock_guard<std::mutex> lock(contexts_mutex_);
+  contexts_.push_back(std::move(context));
+  if (contexts_.size() > kMaxContexts) {
+    dropped = std::move(contexts_.front());
+    contexts_.erase(contexts_.begin());
+  }
+}
+
+std::size_t Roadmap::num_contexts() const {
+  std::lock_guard<std::mutex> lock(contexts_mutex_);
+  return contexts_.size();
+}
+
 RoadmapStats Roadmap::stats() const {
   std::shared_lock lock(mutex_);
   RoadmapStats s;

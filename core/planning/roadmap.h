@@ -120,6 +120,31 @@ struct RoadmapQuery {
 
 class Roadmap {
  public:
+  /// What a query in one world needs (PlanPath, PrevalidateRoadmap): the query's space (the
+  /// roadmap's space options, the fixed entries of its template), its validity in the world
+  /// (full collision filter, the roadmap's resolution) and the SpaceInformation over them
+  /// (MakeSpaceInformation). Building one costs about as much as a warm query's search (two
+  /// OMPL space setups, the certificates' obstacle boxes and other robots' FK, per-thread
+  /// collision scratch), so the roadmap keeps the kMaxContexts given back last for reuse.
+  struct QueryContext {
+    std::unique_ptr<RobotSpace> space;
+    std::unique_ptr<RobotValidity> validity;
+    ompl::base::SpaceInformationPtr si;
+  };
+  /// Maximum number of contexts kept (the worlds used last).
+  static constexpr std::size_t kMaxContexts = 8;
+  /// A context for configuration `q` (full, size num_q: its non-planned entries are the space's
+  /// fixed entries) in world `state`: a kept one whose space has bit-identical fixed entries and
+  /// whose world is the same (SameQueryWorld), taken out of the pool, or a new one. The caller
+  /// has it alone until ReturnContext (num_checks() then continues from earlier uses). Throws
+  /// as RobotSpace / RobotValidity for a bad q or state.
+  std::unique_ptr<QueryContext> TakeContext(const Eigen::VectorXd& q, const scene::SceneState& state);
+  /// Gives a context back (made by TakeContext of this roadmap); the oldest beyond
+  /// kMaxContexts is dropped. Null is ignored.
+  void ReturnContext(std::unique_ptr<QueryContext> context);
+  /// Number of contexts kept now.
+  std::size_t num_contexts() const;
+
   /// An empty roadmap for scene robot `robot` (non-planned entries and other robots at the
   /// scene's start values). Throws imap::InvalidArgument for a bad robot index or options.
   Roadmap(std::shared_ptr<const scene::SceneModel> scene, int robot, const RoadmapOptions& options = {});
@@ -174,6 +199,8 @@ class Roadmap {
   std::unique_ptr<RoadmapGraph> graph_;
   std::uint64_t key_ = 0;
   mutable std::shared_mutex mutex_;
+  mutable std::mutex contexts_mutex_;  // guards contexts_ (oldest first)
+  std::vector<std::unique_ptr<QueryContext>> contexts_;
   // Verdicts of local paths between node pairs (a < b, key a << 32 | b; a == b: node a) per
   // query world (HashQueryWorld): 1 valid, 2 blocked; `blocked_nodes` and `blocked_edges`
   // list the blocked nodes and roadmap edges (edge ids older than the query that found them,
@@ -234,6 +261,12 @@ class Roadmap {
   std::vector<std::vector<double>> shape_radii_;  // per scene robot, CalcShapeRadii
   std::vector<double> object_radius_;  // per movable object, about its frame origin (inf: unknown)
 };
+
+/// True when worlds `a` and `b` give robot `robot` the same collision verdicts because they are
+/// bit-identical where a query of that robot reads them: movable object poses, the other
+/// robots' configurations and the attachments (the robot's own configuration is the query's,
+/// not the world's, so state.q[robot] is not compared).
+bool SameQueryWorld(const scene::SceneState& a, const scene::SceneState& b, int robot);
 
 /// The axis-aligned bounding box of the environment bodies in the xy plane [m].
 Eigen::AlignedBox2d CalcEnvironmentRegion(const scene::SceneModel& scene);

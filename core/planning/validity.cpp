@@ -212,6 +212,14 @@ class CollisionDataPool {
 
 }  // namespace
 
+/// The robot's collision shapes at one state: world poses and boxes per shape, boxes per link
+/// (empty for a link without shapes) and of the whole robot.
+struct RobotValidity::ShapePose {
+  std::vector<Eigen::AlignedBox3d> shape_box, link_box;
+  std::vector<Eigen::Isometry3d> X_WG;  // per shape
+  Eigen::AlignedBox3d robot_box;
+};
+
 struct RobotValidity::Scratch {
   explicit Scratch(const RobotValidity& v)
       : scene(v.scene_),
@@ -235,9 +243,7 @@ struct RobotValidity::Scratch {
   // Clearance certificates: FK, the robot's shape and link world boxes at the posed state,
   // the obstacle boxes near the motion, the unchecked index gaps (a max-heap by length).
   robot::RobotData fk;
-  std::vector<Eigen::AlignedBox3d> shape_box, link_box;
-  std::vector<Eigen::Isometry3d> X_WG;  // per shape
-  Eigen::AlignedBox3d robot_box;
+  ShapePose pose[3];  // CheckMotionCertifiedImpl: s1, s2, the state checked last
   std::vector<const Eigen::AlignedBox3d*> near;
   std::vector<std::pair<int, int>> gaps;
 };
@@ -584,29 +590,39 @@ RobotValidity::Motion RobotValidity::CalcMotion(const ob::State* s1, const ob::S
   return m;
 }
 
-void RobotValidity::PoseShapes(const ob::State* s, Scratch& sc) const {
-  const robot::RobotModel& model = space_.robot();
+void RobotValidity::PoseShapes(const ob::State* s, Scratch& sc, ShapePose& out) const {
   space_.FromState(s, sc.q);
-  robot::CalcForwardKinematics(model, sc.q, sc.fk, scene_->robots()[static_cast<std::size_t>(robot_)].X_WM);
-  sc.shape_box.resize(cert_shapes_.size());
-  sc.X_WG.resize(cert_shapes_.size());
-  sc.link_box.resize(static_cast<std::size_t>(model.num_links()));
-  for (Eigen::AlignedBox3d& b : sc.link_box) b.setEmpty();
-  sc.robot_box.setEmpty();
+  robot::CalcForwardKinematics(space_.robot(), sc.q, sc.fk, scene_->robots()[static_cast<std::size_t>(robot_)].X_WM);
+  PoseShapesAt(sc.fk.X_WL, out);
+}
+
+void RobotValidity::PoseShapesAt(const std::vector<Eigen::Isometry3d>& X_WL, ShapePose& out) const {
+  out.shape_box.resize(cert_shapes_.size());
+  out.X_WG.resize(cert_shapes_.size());
+  out.link_box.resize(static_cast<std::size_t>(space_.robot().num_links()));
+  for (Eigen::AlignedBox3d& b : out.link_box) b.setEmpty();
+  out.robot_box.setEmpty();
   for (std::size_t i = 0; i < cert_shapes_.size(); ++i) {
     const CertShape& sh = cert_shapes_[i];
-    sc.X_WG[i] = sc.fk.X_WL[static_cast<std::size_t>(sh.link)] * sh.X_LG;
-    sc.shape_box[i] = WorldBox(sc.X_WG[i], sh.c_G, sh.e_G);
-    sc.link_box[static_cast<std::size_t>(sh.link)].extend(sc.shape_box[i]);
-    sc.robot_box.extend(sc.shape_box[i]);
+    out.X_WG[i] = X_WL[static_cast<std::size_t>(sh.link)] * sh.X_LG;
+    out.shape_box[i] = WorldBox(out.X_WG[i], sh.c_G, sh.e_G);
+    out.link_box[static_cast<std::size_t>(sh.link)].extend(out.shape_box[i]);
+    out.robot_box.extend(out.shape_box[i]);
   }
 }
 
-void RobotValidity::SelectNear(const Motion& m, const scene::CollisionFilter& filter, Scratch& sc) const {
+const std::vector<Eigen::Isometry3d>& RobotValidity::CheckedLinkPoses(Scratch& sc) const {
+  // IsInCollision poses the robot first (the same FK as PoseShapes', or kept from the query
+  // before at the same configuration), and its CollisionData keeps the link poses.
+  return sc.data.robot_data(robot_).X_WL;
+}
+
+void RobotValidity::SelectNear(const Motion& m, const Eigen::AlignedBox3d& ends_box, const scene::CollisionFilter& filter,
+                               Scratch& sc) const {
   // Every state of the path is within min(t, 1 - t) d of an end state: obstacles away from
-  // both ends' robot boxes inflated by d / 2 meet none of them. sc.robot_box holds s1's box
-  // extended by s2's (CheckMotionCertifiedImpl, CalcFreeSpan).
-  Eigen::AlignedBox3d swept = sc.robot_box;
+  // both ends' robot boxes (`ends_box`, s1's box extended by s2's) inflated by d / 2 meet none
+  // of them.
+  Eigen::AlignedBox3d swept = ends_box;
   swept.min().array() -= 0.5 * m.d + 1e-6;
   swept.max().array() += 0.5 * m.d + 1e-6;
   sc.near.clear();
@@ -620,25 +636,25 @@ void RobotValidity::SelectNear(const Motion& m, const scene::CollisionFilter& fi
 }
 
 double RobotValidity::Certify(const Motion& m, const scene::CollisionFilter& filter, double tau_min, double tau_max,
-                              Scratch& sc) const {
+                              const ShapePose& p, const Eigen::AlignedBox3d& robot_box, const Scratch& sc) const {
   certificates_.fetch_add(1, std::memory_order_relaxed);
   double tau = tau_max;
   for (const Eigen::AlignedBox3d* o : sc.near) {
     // The robot's box bounds every shape's gap from below (a level shape's xy gap is its 3-D
     // gap when their heights overlap), and no shape moves more than d: an obstacle that far
     // constrains nothing.
-    if (BoxDistance(sc.robot_box, *o) >= tau * m.d) continue;
+    if (BoxDistance(robot_box, *o) >= tau * m.d) continue;
     for (std::size_t i = 0; i < cert_shapes_.size(); ++i) {
       const bool moved = link_arm_moved_[static_cast<std::size_t>(cert_shapes_[i].link)] != 0;
       const double bound = moved ? m.d : m.d_base;
       if (bound <= 0.0) continue;  // the shape does not move
-      const Eigen::AlignedBox3d& b = sc.shape_box[i];
+      const Eigen::AlignedBox3d& b = p.shape_box[i];
       const bool level = !moved && base_upright_;  // moves horizontally only
       double gap = 0.0;
       if (level) {
         if (b.min().z() > o->max().z() || b.max().z() < o->min().z()) continue;
         gap = std::max(BoxDistanceXy(b, *o), FootprintGap(static_cast<int>(cert_shapes_[i].footprint), cert_shapes_[i].c_G,
-                                                             cert_shapes_[i].e_G, sc.X_WG[i], *o));
+                                                             cert_shapes_[i].e_G, p.X_WG[i], *o));
       } else {
         gap = BoxDistance(b, *o);
       }
@@ -651,8 +667,8 @@ double RobotValidity::Certify(const Motion& m, const scene::CollisionFilter& fil
   if (filter.self && m.d_arm > 0.0) {
     for (const auto& [a, b] : scene_->robots()[static_cast<std::size_t>(robot_)].collision->self_pairs) {
       const int movers = link_arm_moved_[static_cast<std::size_t>(a)] + link_arm_moved_[static_cast<std::size_t>(b)];
-      const Eigen::AlignedBox3d& ba = sc.link_box[static_cast<std::size_t>(a)];
-      const Eigen::AlignedBox3d& bb = sc.link_box[static_cast<std::size_t>(b)];
+      const Eigen::AlignedBox3d& ba = p.link_box[static_cast<std::size_t>(a)];
+      const Eigen::AlignedBox3d& bb = p.link_box[static_cast<std::size_t>(b)];
       if (movers == 0 || ba.isEmpty() || bb.isEmpty()) continue;
       tau = std::min(tau, (BoxDistance(ba, bb) - kCertMargin) / (movers * m.d_arm));
       if (tau <= tau_min) return 0.0;
@@ -668,14 +684,17 @@ double RobotValidity::CalcFreeSpan(const ob::State* s1, const ob::State* s2, dou
   Scratch& sc = scratch();
   const Motion m = CalcMotion(s1, s2);
   if (m.d <= 0.0) return 1.0;  // nothing moves: the valid state is the whole path
-  PoseShapes(s2, sc);
-  const Eigen::AlignedBox3d box2 = sc.robot_box;
-  PoseShapes(s1, sc);
-  sc.robot_box.extend(box2);
-  SelectNear(m, filter, sc);
+  ShapePose& p1 = sc.pose[0];
+  ShapePose& p2 = sc.pose[1];
+  PoseShapes(s2, sc, p2);
+  PoseShapes(s1, sc, p1);
+  Eigen::AlignedBox3d ends = p1.robot_box;
+  ends.extend(p2.robot_box);
+  SelectNear(m, ends, filter, sc);
   space_.space()->interpolate(s1, s2, t_s, sc.a);
-  PoseShapes(sc.a, sc);
-  return Certify(m, filter, 0.0, 1.0, sc);
+  ShapePose& p = sc.pose[2];
+  PoseShapes(sc.a, sc, p);
+  return Certify(m, filter, 0.0, 1.0, p, p.robot_box, sc);
 }
 
 bool RobotValidity::CheckMotionCertified(const ob::State* s1, const ob::State* s2, bool s2_valid) const {
@@ -690,28 +709,39 @@ bool RobotValidity::CheckMotionCertifiedWith(const ob::State* s1, const ob::Stat
 bool RobotValidity::CheckMotionCertifiedImpl(const ob::State* s1, const ob::State* s2,
                                              const scene::CollisionFilter& filter, bool s2_valid) const {
   Scratch& sc = scratch();
-  if (!s2_valid && !IsValidScratch(s2, sc, filter)) return false;
   const int n = CalcSteps(s1, s2, resolution_);
+  const bool certified = n >= kMinCertifiedSteps && Certifiable(filter);
+  ShapePose& p1 = sc.pose[0];
+  ShapePose& p2 = sc.pose[1];
+  ShapePose& p = sc.pose[2];
+  // Each checked state's shapes are posed from the link poses its collision query computed
+  // (CheckedLinkPoses): no second FK.
+  if (!s2_valid) {
+    if (!IsValidScratch(s2, sc, filter)) return false;
+    if (certified) PoseShapesAt(CheckedLinkPoses(sc), p2);
+  }
   if (n <= 1) return true;
-  if (n < kMinCertifiedSteps || !Certifiable(filter)) return BisectMotion(s1, s2, n, sc, filter);
+  if (!certified) return BisectMotion(s1, s2, n, sc, filter);
   // The middle state first, before any certificate: a blocked local path is most often
   // blocked there (a shortcut across an obstacle), and then costs one query.
   const int first = n / 2;
   space_.space()->interpolate(s1, s2, static_cast<double>(first) / n, sc.a);
   if (!IsValidScratch(sc.a, sc, filter)) return false;
+  PoseShapesAt(CheckedLinkPoses(sc), p);
   const Motion m = CalcMotion(s1, s2);
   const double tau_min = 1.0 / n;  // a certificate below one interval certifies nothing
-  PoseShapes(s2, sc);
-  const Eigen::AlignedBox3d box2 = sc.robot_box;
-  PoseShapes(s1, sc);
-  sc.robot_box.extend(box2);
-  SelectNear(m, filter, sc);
+  if (s2_valid) PoseShapes(s2, sc, p2);
+  PoseShapes(s1, sc, p1);
+  Eigen::AlignedBox3d ends = p1.robot_box;
+  ends.extend(p2.robot_box);
+  SelectNear(m, ends, filter, sc);
   // States 0 (s1, valid by contract) and n (s2, checked) certify their neighbourhoods; the
   // unknown index ranges [lo, hi] are then checked at their middle, the largest first.
-  // (A certificate need not reach past the far end of its gap: tau_max.)
-  const int k1 = CoveredSteps(Certify(m, filter, tau_min, 1.0, sc), n);
-  PoseShapes(s2, sc);
-  const int k2 = k1 >= n - 1 ? 0 : CoveredSteps(Certify(m, filter, tau_min, static_cast<double>(n - 1 - k1) / n, sc), n);
+  // (A certificate need not reach past the far end of its gap: tau_max. s1's is bounded with
+  // both ends' box as the robot's.)
+  const int k1 = CoveredSteps(Certify(m, filter, tau_min, 1.0, p1, ends, sc), n);
+  const int k2 =
+      k1 >= n - 1 ? 0 : CoveredSteps(Certify(m, filter, tau_min, static_cast<double>(n - 1 - k1) / n, p2, p2.robot_box, sc), n);
   auto longer = [](const std::pair<int, int>& x, const std::pair<int, int>& y) {
     return x.second - x.first < y.second - y.first || (x.second - x.first == y.second - y.first && x.first > y.first);
   };
@@ -723,9 +753,10 @@ bool RobotValidity::CheckMotionCertifiedImpl(const ob::State* s1, const ob::Stat
   };
   // The middle state's certificate splits what the ends left unknown.
   if (k1 + 1 <= n - 1 - k2) {
-    PoseShapes(sc.a, sc);  // sc.a still holds the middle state
     const int k = first > k1 && first < n - k2
-                      ? CoveredSteps(Certify(m, filter, tau_min, static_cast<double>(std::max(first - k1, n - k2 - first)) / n, sc), n)
+                      ? CoveredSteps(Certify(m, filter, tau_min, static_cast<double>(std::max(first - k1, n - k2 - first)) / n,
+                                             p, p.robot_box, sc),
+                                     n)
                       : 0;
     push(k1 + 1, std::min(first - k - 1, n - 1 - k2));
     push(std::max(first + k + 1, k1 + 1), n - 1 - k2);
@@ -739,8 +770,9 @@ bool RobotValidity::CheckMotionCertifiedImpl(const ob::State* s1, const ob::Stat
     if (!IsValidScratch(sc.a, sc, filter)) return false;
     int k = 0;
     if (hi - lo + 1 >= kMinCertifiedSteps - 1) {
-      PoseShapes(sc.a, sc);
-      k = CoveredSteps(Certify(m, filter, tau_min, static_cast<double>(std::max(mid - lo, hi - mid) + 1) / n, sc), n);
+      PoseShapesAt(CheckedLinkPoses(sc), p);
+      k = CoveredSteps(
+          Certify(m, filter, tau_min, static_cast<double>(std::max(mid - lo, hi - mid) + 1) / n, p, p.robot_box, sc), n);
     }
     push(lo, mid - k - 1);
     push(mid + k + 1, hi);
@@ -785,7 +817,9 @@ bool RobotValidity::CheckMotionFrom(const ob::State* s1, const ob::State* s2, do
 }
 
 bool MotionValidity::checkMotion(const ob::State* s1, const ob::State* s2) const {
-  const bool ok = validity_.CheckMotion(s1, s2);
+  // CheckMotion's verdict (s1 valid by OMPL's contract), with the states a clearance
+  // certificate proves free skipped: the same tree, fewer collision queries.
+  const bool ok = validity_.CheckMotionCertified(s1, s2);
   if (ok) {
     ++valid_;
   } else {

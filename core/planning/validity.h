@@ -161,10 +161,14 @@ class RobotValidity {
   void BuildCertificateData() const;
   bool Certifiable(const scene::CollisionFilter& filter) const;
   Motion CalcMotion(const ompl::base::State* s1, const ompl::base::State* s2) const;
-  void PoseShapes(const ompl::base::State* s, Scratch& sc) const;
-  void SelectNear(const Motion& m, const scene::CollisionFilter& filter, Scratch& sc) const;
+  struct ShapePose;  // the robot's shapes at one state (validity.cpp)
+  void PoseShapes(const ompl::base::State* s, Scratch& sc, ShapePose& out) const;
+  void PoseShapesAt(const std::vector<Eigen::Isometry3d>& X_WL, ShapePose& out) const;
+  const std::vector<Eigen::Isometry3d>& CheckedLinkPoses(Scratch& sc) const;
+  void SelectNear(const Motion& m, const Eigen::AlignedBox3d& ends_box, const scene::CollisionFilter& filter,
+                  Scratch& sc) const;
   double Certify(const Motion& m, const scene::CollisionFilter& filter, double tau_min, double tau_max,
-                 Scratch& sc) const;
+                 const ShapePose& p, const Eigen::AlignedBox3d& robot_box, const Scratch& sc) const;
   bool CheckMotionCertifiedImpl(const ompl::base::State* s1, const ompl::base::State* s2,
                                 const scene::CollisionFilter& filter, bool s2_valid) const;
   bool BisectMotion(const ompl::base::State* s1, const ompl::base::State* s2, int n, Scratch& sc,
@@ -203,7 +207,9 @@ class StateValidity : public ompl::base::StateValidityChecker {
   const RobotValidity& validity_;
 };
 
-/// OMPL adaptor: MotionValidator at the RobotValidity's physical resolution.
+/// OMPL adaptor: MotionValidator at the RobotValidity's physical resolution. checkMotion(s1, s2)
+/// is RobotValidity::CheckMotionCertified (CheckMotion's verdict, fewer queries); the variant
+/// reporting the last valid state checks in order from s1 (CheckMotionFrom).
 class MotionValidity : public ompl::base::MotionValidator {
  public:
   MotionValidity(const ompl::base::SpaceInformationPtr& si, const RobotValidity& validity)

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -340,6 +342,120 @@ TEST(RoadmapTest, PrmRoadmapAlsoAnswers) {
   const PathResult res = PlanPath(r);
   ASSERT_TRUE(res.ok()) << res.reason;
   EXPECT_EQ(FirstInvalidSegment(r.scene, scene::SceneState(*r.scene), r.robot, res.waypoints, r.resolution / 10), -1);
+}
+
+// Worlds are the same for a robot's queries when the object poses, the other robots and the
+// attachments are bit-identical; its own configuration in the state is not part of it.
+TEST(RoadmapTest, SameQueryWorldComparesWhatAQueryReads) {
+  const auto scene = DefaultScene();
+  const scene::SceneState w(*scene);
+  scene::SceneState own = w;
+  own.q[0][0] += 1.0;
+  EXPECT_TRUE(SameQueryWorld(w, w, 0));
+  EXPECT_TRUE(SameQueryWorld(w, own, 0));
+  ASSERT_FALSE(w.X_WO.empty());
+  scene::SceneState moved = w;
+  moved.X_WO[0].translation().x() = std::nextafter(moved.X_WO[0].translation().x(), 1e9);
+  EXPECT_FALSE(SameQueryWorld(w, moved, 0));
+  scene::SceneState held = w;
+  scene::AttachInPlace(*scene, held, 0, 0, scene->robots()[0].model().links().back().name);
+  EXPECT_FALSE(SameQueryWorld(w, held, 0));
+  EXPECT_FALSE(SameQueryWorld(held, w, 0));
+  if (scene->robots().size() > 1) {
+    scene::SceneState other = w;
+    other.q[1][0] += 0.5;
+    EXPECT_FALSE(SameQueryWorld(w, other, 0));
+    EXPECT_TRUE(SameQueryWorld(w, other, 1));
+  }
+}
+
+// A roadmap keeps the query contexts (space, validity, SpaceInformation) given back: the same
+// world and fixed entries get the same one back, another world or other fixed entries a new
+// one, and at most kMaxContexts are kept.
+TEST(RoadmapTest, QueryContextsAreReusedOnlyForTheirWorldAndFixedEntries) {
+  auto roadmap = FreshDefaultRoadmap();
+  const auto scene = DefaultScene();
+  const scene::SceneState w(*scene);
+  const Eigen::VectorXd q = scene->robots()[0].q_start;
+  auto c1 = roadmap->TakeContext(q, w);
+  const Roadmap::QueryContext* first = c1.get();
+  EXPECT_TRUE(c1->space->MatchesTemplate(q));
+  EXPECT_TRUE(SameQueryWorld(c1->validity->state(), w, 0));
+  EXPECT_EQ(c1->validity->resolution(), roadmap->options().resolution);
+  EXPECT_EQ(c1->space->hash(), roadmap->space().hash());
+  EXPECT_EQ(roadmap->num_contexts(), 0u);
+  roadmap->ReturnContext(std::move(c1));
+  EXPECT_EQ(roadmap->num_contexts(), 1u);
+  // Other planned values (the base) and another own configuration in the state: the same.
+  scene::SceneState own = w;
+  own.q[0] = WithBase(*scene, 0, 6.0, 1.0, 0.0);
+  auto c2 = roadmap->TakeContext(WithBase(*scene, 0, 6.0, 1.0, 0.0), own);
+  EXPECT_EQ(c2.get(), first);
+  EXPECT_EQ(roadmap->num_contexts(), 0u);
+  // Taken: a second request in the same world gets its own.
+  auto c3 = roadmap->TakeContext(q, w);
+  EXPECT_NE(c3.get(), first);
+  roadmap->ReturnContext(std::move(c2));
+  roadmap->ReturnContext(std::move(c3));
+  EXPECT_EQ(roadmap->num_contexts(), 2u);
+  // A moved object, or another fixed entry: new contexts.
+  scene::SceneState moved = w;
+  moved.X_WO[0].translation().y() += 0.25;
+  auto c4 = roadmap->TakeContext(q, moved);
+  EXPECT_NE(c4.get(), first);
+  EXPECT_TRUE(SameQueryWorld(c4->validity->state(), moved, 0));
+  const std::vector<int>& planned = roadmap->space().planned();
+  int fixed = -1;
+  for (int i = 0; i < q.size() && fixed < 0; ++i)
+    if (std::find(planned.begin(), planned.end(), i) == planned.end()) fixed = i;
+  ASSERT_GE(fixed, 0);
+  Eigen::VectorXd q_other = q;
+  const robot::RobotModel& model = scene->robots()[0].model();
+  q_other[fixed] = q[fixed] == model.q_lower()[fixed] ? model.q_upper()[fixed] : model.q_lower()[fixed];
+  auto c5 = roadmap->TakeContext(q_other, w);
+  EXPECT_TRUE(c5->space->MatchesTemplate(q_other));
+  EXPECT_FALSE(c5->space->MatchesTemplate(q));
+  EXPECT_EQ(roadmap->num_contexts(), 2u);
+  roadmap->ReturnContext(std::move(c4));
+  roadmap->ReturnContext(std::move(c5));
+  roadmap->ReturnContext(nullptr);
+  EXPECT_EQ(roadmap->num_contexts(), 4u);
+  for (int k = 0; k < 2 * static_cast<int>(Roadmap::kMaxContexts); ++k) {
+    scene::SceneState elsewhere = w;
+    elsewhere.X_WO[0].translation().z() += 0.01 * (k + 1);
+    roadmap->ReturnContext(roadmap->TakeContext(q, elsewhere));
+  }
+  EXPECT_EQ(roadmap->num_contexts(), Roadmap::kMaxContexts);
+}
+
+// A context used by an earlier request answers as a fresh one: the same path as on a fresh
+// copy of the roadmap, and its collision count is the request's own (no earlier checks).
+TEST(RoadmapTest, ReusedQueryContextGivesTheFreshContextsAnswer) {
+  auto fresh = FreshDefaultRoadmap();
+  auto used = FreshDefaultRoadmap();
+  PathRequest earlier = Transit(used);
+  earlier.goal = WithBase(*earlier.scene, earlier.robot, 5.9, 0.8, 0.2);
+  earlier.feed_back = false;  // the graph stays as loaded
+  earlier.seed = 11;
+  const PathResult e = PlanPath(earlier);
+  ASSERT_TRUE(e.ok()) << e.reason;
+  ASSERT_EQ(used->num_contexts(), 1u);
+  const PathResult a = PlanPath(Transit(fresh));
+  const PathResult b = PlanPath(Transit(used));
+  ASSERT_TRUE(a.ok()) << a.reason;
+  ASSERT_TRUE(b.ok()) << b.reason;
+  EXPECT_EQ(used->num_contexts(), 1u);
+  EXPECT_EQ(b.waypoints, a.waypoints);
+  EXPECT_GT(b.collision_checks, 0);
+  EXPECT_LE(b.collision_checks, a.collision_checks);  // verdicts the earlier query memoised
+  // A cold planner's answer (own context) and the roadmap's fallback seeds are unaffected too.
+  PathRequest cold = Transit(nullptr);
+  cold.planner = PlannerType::kRrtConnect;
+  const PathResult c1 = PlanPath(cold);
+  const PathResult c2 = PlanPath(cold);
+  ASSERT_TRUE(c1.ok()) << c1.reason;
+  EXPECT_EQ(c1.waypoints, c2.waypoints);
+  EXPECT_EQ(c1.collision_checks, c2.collision_checks);
 }
 
 }  // namespace

@@ -343,5 +343,36 @@ TEST(ValidityTest, RejectsBadArguments) {
               ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("t_s must be in [0, 1], got 1.5")));
 }
 
+// The planners' motion validator (MakeSpaceInformation) is the certified check: OMPL sees
+// CheckMotion's verdicts, for fewer collision queries than the plain check.
+TEST(ValidityTest, MotionValidatorGivesCheckMotionsVerdictWithFewerQueries) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  SpaceOptions o;
+  o.plan_arm = false;
+  o.base_region = CalcEnvironmentRegion(*scene);
+  RobotSpace space(ri.collision->robot, ri.q_start, o);
+  RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
+  RobotValidity plain(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
+  const auto si = MakeSpaceInformation(v);
+  ompl::base::ScopedState<> a(space.space()), b(space.space());
+  int valid = 0, invalid = 0;
+  const auto motions = RandomMotions(space, v, 200, 7, 3.0);
+  const long c0 = v.num_checks();
+  for (std::size_t i = 0; i < motions.size(); ++i) {
+    space.FromReals(motions[i].first.data(), a.get());
+    space.FromReals(motions[i].second.data(), b.get());
+    const bool expected = plain.CheckMotion(a.get(), b.get());
+    ASSERT_EQ(si->checkMotion(a.get(), b.get()), expected) << i;
+    valid += expected ? 1 : 0;
+    invalid += expected ? 0 : 1;
+  }
+  EXPECT_GT(valid, 20);
+  EXPECT_GT(invalid, 20);
+  EXPECT_LT(v.num_checks() - c0, plain.num_checks());
+  EXPECT_GT(v.num_certificates(), 0);
+  EXPECT_EQ(plain.num_certificates(), 0);
+}
+
 }  // namespace
 }  // namespace imap::planning
