@@ -267,6 +267,32 @@ BENCHMARK(BM_WarmRoadmapNewQueries)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(200);
 
+/// The cold side of BM_WarmRoadmapNewQueries: RRT-Connect (with its shortcuts) on the same
+/// chain of random queries, each solved from scratch. arg 0 as WarmOptions.
+void BM_ColdRrtConnectNewQueries(benchmark::State& state) {
+  const int which = static_cast<int>(state.range(0));
+  constexpr int kQueries = 200;
+  static std::vector<Eigen::VectorXd> goals[2] = {RandomGoals(0, kQueries + 1), RandomGoals(1, kQueries + 1)};
+  std::size_t k = 0;
+  int failures = 0;
+  double checks = 0;
+  std::vector<double> times;
+  for (auto _ : state) {
+    const std::vector<Eigen::VectorXd>& gq = goals[which];
+    const PathResult res =
+        PlanPath(Request({gq[k % kQueries], gq[k % kQueries + 1]}, PlannerType::kRrtConnect, k, which));
+    failures += !res.ok();
+    checks += static_cast<double>(res.collision_checks);
+    times.push_back(res.planning_time);
+    ++k;
+  }
+  state.counters["failures"] = failures;
+  state.counters["checks_per_query"] = checks / static_cast<double>(k);
+  state.counters["median_ms"] = MedianMs(times);
+  state.SetLabel(which == 0 ? "base+arm" : "base only");
+}
+BENCHMARK(BM_ColdRrtConnectNewQueries)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(200);
+
 /// Roadmap construction in the default scene: arg 0 = PRM (300 nodes), 1 = Visibility-PRM (M = 100).
 void BM_BuildRoadmap(benchmark::State& state) {
   RoadmapOptions o = WarmOptions();
