@@ -1,6 +1,12 @@
 // Oracle test: SplitMeshByPlane against CGAL's Polygon_mesh_processing::clip
 // (clip_volume = true keeps the clipped part closed). The only file of the
 // plane split that includes CGAL; slow to compile (~90 s), kept to one TU.
+//
+// GCC 12 at -O2 with the sanitizers (IMAP_SANITIZE) reports a false
+// -Wmaybe-uninitialized inside CGAL's Epic_converter and Point_inside_vertical_ray_cast
+// (as in core/decomposition/exact_cgal.cpp); the code is CGAL's, so the warning is silenced
+// for this file only, before every include (it is attributed to <bits/stl_pair.h>).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/clip.h>
