@@ -411,6 +411,20 @@ Vector3d ClosestOnFace(const internal::RayCasterData& m, int f, const Vector3d& 
   return ClosestPointOnTriangle(p, pf.a, pf.b, pf.c);
 }
 
+/// One Embree point query of `radius` round p_C (BVH frame) with `callback` and its context.
+void RunPointQuery(RTCScene scene, const Vector3d& p_C, float radius, RTCPointQueryFunction callback,
+                   void* context) {
+  RTCPointQueryContext query_context;
+  rtcInitPointQueryContext(&query_context);
+  RTCPointQuery query;
+  query.x = static_cast<float>(p_C.x());
+  query.y = static_cast<float>(p_C.y());
+  query.z = static_cast<float>(p_C.z());
+  query.time = 0.0f;
+  query.radius = radius;
+  rtcPointQuery(scene, &query, &query_context, callback, context);
+}
+
 /// Exact point–triangle distance in double; shrinks the query sphere to the
 /// best distance plus a float-rounding margin, so pruning never loses the answer.
 /// A face whose plane alone is farther than the best distance is skipped (it
@@ -544,15 +558,7 @@ bool ClosestSeeded(const internal::RayCasterData& m, const Vector3d& p, int hint
                          stop_radius,
                          stop_tol,
                          false};
-  RTCPointQueryContext query_context;
-  rtcInitPointQueryContext(&query_context);
-  RTCPointQuery query;
-  query.x = static_cast<float>(p_C.x());
-  query.y = static_cast<float>(p_C.y());
-  query.z = static_cast<float>(p_C.z());
-  query.time = 0.0f;
-  query.radius = SearchRadius(context, context.best_d2);
-  rtcPointQuery(m.scene, &query, &query_context, &ClosestCallback, &context);
+  RunPointQuery(m.scene, p_C, SearchRadius(context, context.best_d2), &ClosestCallback, &context);
   if (context.stopped) return false;
   out = {context.best_point, context.best_face, std::sqrt(context.best_d2)};
   return true;
@@ -760,8 +766,6 @@ ClosestPointResult RayCaster::ClosestPoint(const Vector3d& p) const {
                          -std::numeric_limits<double>::infinity(),
                          0.0,
                          false};
-  RTCPointQueryContext query_context;
-  rtcInitPointQueryContext(&query_context);
   // Growing search spheres: Embree visits nodes in no distance order, so one
   // query of infinite radius tests many faces before the radius shrinks. A
   // round is conclusive once the best face found lies inside its sphere;
@@ -770,13 +774,7 @@ ClosestPointResult RayCaster::ClosestPoint(const Vector3d& p) const {
   float radius = static_cast<float>(kInitialSearchFraction * m.half_diagonal);
   radius = std::max(radius, std::numeric_limits<float>::min());
   for (;;) {
-    RTCPointQuery query;
-    query.x = static_cast<float>(p_C.x());
-    query.y = static_cast<float>(p_C.y());
-    query.z = static_cast<float>(p_C.z());
-    query.time = 0.0f;
-    query.radius = radius;
-    rtcPointQuery(m.scene, &query, &query_context, &ClosestCallback, &context);
+    RunPointQuery(m.scene, p_C, radius, &ClosestCallback, &context);
     if (context.best_face >= 0) {
       const float needed = SearchRadius(context, context.best_d2);
       if (needed <= radius) break;
@@ -828,15 +826,7 @@ bool RayCaster::IsWithinDistance(const Vector3d& p, double radius) const {
   ClosestContext bounds{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()), 0.0, -1, Vector3d::Zero(),
                         PlaneBound(m, p, radius), 0.0, 0.0, false};
   WithinContext context{&m, p, radius, false, PlaneBound(m, p, radius)};
-  RTCPointQueryContext query_context;
-  rtcInitPointQueryContext(&query_context);
-  RTCPointQuery query;
-  query.x = static_cast<float>(p_C.x());
-  query.y = static_cast<float>(p_C.y());
-  query.z = static_cast<float>(p_C.z());
-  query.time = 0.0f;
-  query.radius = SearchRadius(bounds, radius * radius);
-  rtcPointQuery(m.scene, &query, &query_context, &WithinCallback, &context);
+  RunPointQuery(m.scene, p_C, SearchRadius(bounds, radius * radius), &WithinCallback, &context);
   return context.found;
 }
 
@@ -860,15 +850,7 @@ void RayCaster::CollectFacesNear(const Vector3d& p, double radius, std::vector<i
   ClosestContext bounds{&m, p, 1e-6 * (m.half_diagonal + p_C.norm()), 0.0, -1, Vector3d::Zero(),
                         PlaneBound(m, p, radius), 0.0, 0.0, false};
   NearContext context{&m, p, radius, &faces, PlaneBound(m, p, radius)};
-  RTCPointQueryContext query_context;
-  rtcInitPointQueryContext(&query_context);
-  RTCPointQuery query;
-  query.x = static_cast<float>(p_C.x());
-  query.y = static_cast<float>(p_C.y());
-  query.z = static_cast<float>(p_C.z());
-  query.time = 0.0f;
-  query.radius = SearchRadius(bounds, radius * radius);
-  rtcPointQuery(m.scene, &query, &query_context, &NearCallback, &context);
+  RunPointQuery(m.scene, p_C, SearchRadius(bounds, radius * radius), &NearCallback, &context);
 }
 
 bool RayCaster::IsWithinDistance(const Vector3d& p, double radius, std::span<const int> faces) const {

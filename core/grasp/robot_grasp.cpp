@@ -20,6 +20,13 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+/// The same hand grasp (one candidate can give grasps of several parts or frames): candidate,
+/// frame and first contact equal.
+bool IsSameGrasp(const Grasp& a, const Grasp& b) {
+  return a.candidate == b.candidate && a.X_OG.isApprox(b.X_OG, 0.0) && a.contacts.size() == b.contacts.size() &&
+         (a.contacts.empty() || a.contacts[0].point == b.contacts[0].point);
+}
+
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
@@ -463,11 +470,7 @@ const std::vector<RobotGrasp>& RobotGraspStage::grasps() const { return impl_->g
 const RobotGraspStats& RobotGraspStage::stats() const { return impl_->stats; }
 const RobotGrasp* RobotGraspStage::Find(const Grasp& grasp) const {
   for (const RobotGrasp& rg : impl_->grasps) {
-    if (rg.grasp.candidate == grasp.candidate && rg.grasp.X_OG.isApprox(grasp.X_OG, 0.0) &&
-        rg.grasp.contacts.size() == grasp.contacts.size() &&
-        (rg.grasp.contacts.empty() || rg.grasp.contacts[0].point == grasp.contacts[0].point)) {
-      return &rg;
-    }
+    if (IsSameGrasp(rg.grasp, grasp)) return &rg;
   }
   return nullptr;
 }
@@ -484,11 +487,8 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
   // The stage kept each grasp as it accepted it; the hand stage may fill the quality in after
   // (GraspPlannerOptions::quality_after_filter): take it from the hand stage's result.
   for (RobotGrasp& rg : result.grasps) {
-    const auto same = std::find_if(hand_result.grasps.begin(), hand_result.grasps.end(), [&](const Grasp& g) {
-      return g.candidate == rg.grasp.candidate && g.X_OG.isApprox(rg.grasp.X_OG, 0.0) &&
-             g.contacts.size() == rg.grasp.contacts.size() &&
-             (g.contacts.empty() || g.contacts[0].point == rg.grasp.contacts[0].point);
-    });
+    const auto same = std::find_if(hand_result.grasps.begin(), hand_result.grasps.end(),
+                                   [&](const Grasp& g) { return IsSameGrasp(g, rg.grasp); });
     // (A hand stage that filters its own results further, like the non-convex planner's, may
     // drop one; it computes qualities before its filter, so the stage's copy has it already.)
     if (same != hand_result.grasps.end()) rg.grasp.quality = same->quality;

@@ -66,12 +66,18 @@ BENCHMARK(BM_PlanGraspsFreeHand)
 namespace imap::grasp {
 namespace {
 
+/// The default scene, loaded once per process for all the benchmarks below.
+std::shared_ptr<const scene::SceneModel> DefaultScene() {
+  static const auto s = scene::LoadScene(std::string(IMAP_SOURCE_DIR) + "/deploy/scenes/default.json",
+                                         std::string(IMAP_SOURCE_DIR) + "/deploy/models");
+  return s;
+}
+
 // Table 5.1 for the whole robot: jido (gripper3), jido2 (Barrett) and the human model
 // (human_hand, numeric 7-DOF arm) grasping the default scene's objects, base placement + IK +
 // whole-robot collision included.
 void BM_PlanGraspsWholeRobot(benchmark::State& state) {
-  static const auto scene = scene::LoadScene(std::string(IMAP_SOURCE_DIR) + "/deploy/scenes/default.json",
-                                             std::string(IMAP_SOURCE_DIR) + "/deploy/models");
+  static const auto scene = DefaultScene();
   static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
   static const char* kRobots[] = {"jido", "jido2", "human"};
   const int o = scene->GetObject(kObjects[state.range(0)]);
@@ -108,8 +114,7 @@ void BM_PlanGraspsWholeRobot(benchmark::State& state) {
 // whole-robot collision + finger closing), how many were found, the hand grasps that passed
 // the free-hand filters (force closure, hand collision) on the way, the best quality, facets.
 void BM_PlanGraspsTable51Jido(benchmark::State& state) {
-  static const auto scene = scene::LoadScene(std::string(IMAP_SOURCE_DIR) + "/deploy/scenes/default.json",
-                                             std::string(IMAP_SOURCE_DIR) + "/deploy/models");
+  static const auto scene = DefaultScene();
   static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
   const int o = scene->GetObject(kObjects[state.range(0)]);
   const int r = scene->GetRobot("jido");
@@ -152,8 +157,7 @@ BENCHMARK(BM_PlanGraspsTable51Jido)->DenseRange(0, 5)->ArgName("object")->Unit(b
 // The numeric arm's reach shells (2000 forward kinematics) per plan before, once per robot
 // model now (CalcArmReachShared): arg 0 computes them, arg 1 takes them from the memo.
 void BM_CalcArmReach(benchmark::State& state) {
-  static const auto scene = scene::LoadScene(std::string(IMAP_SOURCE_DIR) + "/deploy/scenes/default.json",
-                                             std::string(IMAP_SOURCE_DIR) + "/deploy/models");
+  static const auto scene = DefaultScene();
   const auto& model = scene->robots()[static_cast<std::size_t>(scene->GetRobot("human"))].collision->robot;
   robot::ArmReach reach;
   for (auto _ : state) {
@@ -187,8 +191,7 @@ namespace {
 // FCL's mesh-shape collision took 69-111 us per check here (objects 2, 3, 5; arg 1 0), our
 // MeshCollider (collision_geometry.h) 3.5 us.
 void BM_FingerCollisionCheck(benchmark::State& state) {
-  static const auto scene = scene::LoadScene(std::string(IMAP_SOURCE_DIR) + "/deploy/scenes/default.json",
-                                             std::string(IMAP_SOURCE_DIR) + "/deploy/models");
+  static const auto scene = DefaultScene();
   static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
   const int o = scene->GetObject(kObjects[state.range(0)]);
   const int r = scene->GetRobot("jido");
