@@ -118,7 +118,8 @@ void CalcQualityTerms(const GraspObject& object, const GraspPlannerOptions& opt,
 
 std::optional<Grasp> Evaluate(const GraspObject& object, const HandModel& hand, const GraspPlannerOptions& opt,
                               const GraspCollisionWorld& world, const WrenchSpaceParams& wparams,
-                              const GraspFrame& frame, const Candidate& cand, bool compute_quality, Scratch& s) {
+                              const GraspFrame& frame, const Candidate& cand, bool compute_quality,
+                              bool tips_certified, Scratch& s) {
   ++s.evaluated;
   const ObjectGeometry geom{*object.caster, object.extent};
   Grasp g;
@@ -172,7 +173,7 @@ std::optional<Grasp> Evaluate(const GraspObject& object, const HandModel& hand, 
   } else {
     BuildMultiFingerBody(hand.multi, s.mf, hand.palm_size, hand.palm_thickness, s.body);
   }
-  if (world.HitsObject(s.body, opt.contact_tolerance)) {
+  if (world.HitsObject(s.body, opt.contact_tolerance, tips_certified)) {
     ++s.stage_rejects[static_cast<int>(Stage::kHandHitsObject)];
     s.ms_collision += Ms(t2, Clock::now());
     return std::nullopt;
@@ -270,6 +271,13 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
   result.stats.candidates = static_cast<int>(candidates.size());
   result.stats.ms_frames = Ms(t_start, Clock::now());
 
+  // The gripper3 generator ends each tip's trace with an exact closest-point query of the
+  // tip centre over the whole mesh, which found it at most Gripper3TraceTolerance inside:
+  // when that is below contact_tolerance / 2 and the world's object is the mesh traced,
+  // the hand collision filter need not test the tips again.
+  const bool tips_certified = hand.type == EndEffectorType::kGripper3 &&
+                              Gripper3TraceTolerance(object.extent) <= 0.5 * options.contact_tolerance &&
+                              world.HasObject(object.mesh);
   const int threads = std::min(options.threads, kChunk);
   const bool defer_quality = options.quality_after_filter && filter;
   std::vector<Scratch> scratch(threads);
@@ -286,7 +294,8 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
       for (int i = begin + t; i < end; i += threads) {
         if (stop.stop_requested()) return;
         const Candidate& c = candidates[i];
-        slot[i - begin] = Evaluate(object, hand, options, world, wparams, frames[c.frame], c, !defer_quality, scratch[t]);
+        slot[i - begin] = Evaluate(object, hand, options, world, wparams, frames[c.frame], c, !defer_quality,
+                                   tips_certified, scratch[t]);
         if (slot[i - begin]) slot[i - begin]->candidate = i;
       }
     };

@@ -191,7 +191,7 @@ Gripper3Reject CalcGripper3Contacts(const Gripper3Model& hand, const ObjectGeome
   const double rf = hand.tip_radius;
   const double r = hand.tip_spacing;
   const double far = object.extent;
-  const double tol = 1e-12 * far;
+  const double tol = Gripper3TraceTolerance(far);
   const Vector3d o = X_OG.translation();
   const Vector3d x = X_OG.linear().col(0);
   const Vector3d y = X_OG.linear().col(1);

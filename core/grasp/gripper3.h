@@ -51,6 +51,11 @@ struct ObjectGeometry {
   double extent;  ///< > bounding-box diagonal [m]
 };
 
+/// How far [m] a fingertip found by CalcGripper3Contacts may reach into the object,
+/// at most: the tip traces stop within this of touching (1e-12 of `extent`), and each
+/// ends with an exact closest-point query of the tip centre over the whole mesh.
+inline double Gripper3TraceTolerance(double extent) { return 1e-12 * extent; }
+
 /// Thesis algorithm 9. `X_OG` is the candidate grasp frame in the object frame O
 /// (see grasp_frames.h for the axes). Contacts carry the inward unit normal and
 /// a tangent t1 = normalise(Z_G x n). Returns kNone and fills `out`, or the

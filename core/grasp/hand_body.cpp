@@ -121,6 +121,7 @@ struct GraspCollisionWorld::Impl {
     Eigen::AlignedBox3d box_O;
   };
   Body object;
+  geometry::Mesh object_mesh;  ///< for HasObject
   std::vector<Body> obstacles;
 
   static std::shared_ptr<DistanceBvh> MakeBvh(const geometry::Mesh& mesh) {
@@ -153,12 +154,18 @@ GraspCollisionWorld::GraspCollisionWorld(const geometry::Mesh& object,
     : impl_(std::make_unique<Impl>()) {
   IMAP_CHECK_ARG(!object.empty(), "object mesh is empty");
   impl_->object = Impl::MakeBody(object, false);
+  impl_->object_mesh = object;
   for (const auto& o : obstacles) {
     if (!o.empty()) impl_->obstacles.push_back(Impl::MakeBody(o, true));
   }
 }
 
 GraspCollisionWorld::~GraspCollisionWorld() = default;
+
+bool GraspCollisionWorld::HasObject(const geometry::Mesh& mesh) const {
+  const geometry::Mesh& m = impl_->object_mesh;
+  return m.vertices == mesh.vertices && m.triangles == mesh.triangles;
+}
 
 int GraspCollisionWorld::num_obstacles() const { return static_cast<int>(impl_->obstacles.size()); }
 
@@ -228,14 +235,20 @@ bool Hits(const geometry::MeshCollider& mesh, const HandPrimitive& p, double shr
 
 }  // namespace
 
-bool GraspCollisionWorld::HitsObject(const HandBody& body, double tolerance) const {
-  for (int i = 0; i < body.count; ++i) {
-    const HandPrimitive& p = body.primitives[i];
-    // A primitive whose box misses the object's cannot touch it.
-    if (!PrimitiveBox(p).intersects(impl_->object.box_O)) continue;
-    // Fingertips touch the object by design; only a penetration deeper than the
-    // tolerance counts. Other parts must stay clear of it.
-    if (Hits(*impl_->object.collider, p, p.is_fingertip ? tolerance : 0.0)) return true;
+bool GraspCollisionWorld::HitsObject(const HandBody& body, double tolerance, bool tips_certified) const {
+  // Box (0.6 us), capsule (2.4 us), sphere (0.2 us, but a fingertip touches: it meets
+  // every face near its contact) on a 1232-face mug (BM_PrimitiveMeshCollision).
+  for (const HandPrimitive::Kind kind :
+       {HandPrimitive::Kind::kBox, HandPrimitive::Kind::kCapsule, HandPrimitive::Kind::kSphere}) {
+    for (int i = 0; i < body.count; ++i) {
+      const HandPrimitive& p = body.primitives[i];
+      if (p.kind != kind || (p.is_fingertip && tips_certified)) continue;
+      // A primitive whose box misses the object's cannot touch it.
+      if (!PrimitiveBox(p).intersects(impl_->object.box_O)) continue;
+      // Fingertips touch the object by design; only a penetration deeper than the
+      // tolerance counts. Other parts must stay clear of it.
+      if (Hits(*impl_->object.collider, p, p.is_fingertip ? tolerance : 0.0)) return true;
+    }
   }
   return false;
 }

@@ -72,9 +72,16 @@ class GraspCollisionWorld {
   GraspCollisionWorld(const GraspCollisionWorld&) = delete;
   GraspCollisionWorld& operator=(const GraspCollisionWorld&) = delete;
 
+  /// True when the world's object is exactly `mesh` (the same vertices and triangles).
+  bool HasObject(const geometry::Mesh& mesh) const;
+
   /// True when a non-fingertip primitive intersects the object, or a fingertip
-  /// penetrates it deeper than `tolerance` [m].
-  bool HitsObject(const HandBody& body, double tolerance) const;
+  /// penetrates it deeper than `tolerance` [m]. With `tips_certified`, the caller
+  /// vouches that no fingertip penetrates deeper than tolerance / 2 (the gripper3
+  /// generator's last exact closest-point query of each tip centre says so), and the
+  /// fingertips are not tested again. Boxes are tested first, then capsules, then
+  /// spheres: the same answer in any order, the cheapest tests that usually decide first.
+  bool HitsObject(const HandBody& body, double tolerance, bool tips_certified = false) const;
   /// True when any primitive intersects an obstacle.
   bool HitsObstacles(const HandBody& body) const;
   /// Smallest distance from the hand body to the obstacles [m] (inf when none).

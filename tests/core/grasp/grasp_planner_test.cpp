@@ -9,6 +9,8 @@
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/shapes.h"
 #include "core/grasp/force_closure.h"
+#include "core/grasp/gripper3.h"
+#include "core/grasp/hand_body.h"
 #include "core/grasp/quality.h"
 
 namespace imap::grasp {
@@ -67,6 +69,32 @@ TEST(GraspPlannerTest, Gripper3OnABoxFindsForceClosureGrasps) {
   EXPECT_GE(r.stats.evaluated, 8);
   EXPECT_EQ(r.stats.force_closure >= r.stats.collision_free, true);
   EXPECT_NEAR(r.torque_scale, 1.0 / obj->mass.max_radius, 1e-15);
+}
+
+// The hand filter skips gripper3 fingertips (the generator certifies them); the whole
+// hand body of every grasp must still pass the full test, tips included.
+TEST(GraspPlannerTest, Gripper3HandsPassTheFullCollisionTestTipsIncluded) {
+  for (const geometry::Mesh& mesh : {geometry::MakeCylinder(0.03, 0.12, 48), geometry::MakeBox(0.05, 0.07, 0.12)}) {
+    const auto obj = MakeGraspObject(mesh, true);
+    const GraspCollisionWorld world(mesh, {});
+    EXPECT_TRUE(world.HasObject(mesh));
+    EXPECT_FALSE(world.HasObject(geometry::MakeBox(0.05, 0.07, 0.13)));
+    GraspPlannerOptions opt;
+    opt.max_grasps = 20;
+    const GraspPlanResult r = PlanGrasps(*obj, Gripper(), opt, &world);
+    ASSERT_EQ(r.status, GraspPlanStatus::kOk) << r.reason;
+    for (const Grasp& g : r.grasps) {
+      HandBody body;
+      for (const HandPrimitive& p : g.body) body.Add(p);
+      EXPECT_FALSE(world.HitsObject(body, opt.contact_tolerance));
+      // With no tolerance at all, the touching tips may or may not count: shrink them by the
+      // trace tolerance and they must not.
+      for (int i = 0; i < body.count; ++i) {
+        if (body.primitives[i].is_fingertip) body.primitives[i].radius -= 2.0 * Gripper3TraceTolerance(obj->extent);
+      }
+      EXPECT_FALSE(world.HitsObject(body, 0.0));
+    }
+  }
 }
 
 TEST(GraspPlannerTest, ResultsAreBitIdenticalAtAnyThreadCount) {
