@@ -128,6 +128,13 @@ LiOutcome TestForceClosureLi(std::span<const Contact> contacts, double friction,
     const int j = (i + 1) % 3;
     lines[6 + i] = {g.c[i], (g.c[j] - g.c[i]).normalized()};
   }
+  // Each line's two directions and their angles, once (not per candidate point).
+  double line_angle[9];
+  for (int l = 0; l < 9; ++l) line_angle[l] = std::atan2(lines[l].d.y(), lines[l].d.x());
+  struct Ray {
+    double angle;
+    Vec2 d;  // unit
+  };
   for (int l1 = 0; l1 < 9; ++l1) {
     for (int l2 = l1 + 1; l2 < 9; ++l2) {
       const double den = Cross(lines[l1].d, lines[l2].d);
@@ -136,27 +143,29 @@ LiOutcome TestForceClosureLi(std::span<const Contact> contacts, double friction,
       const Vec2 v = lines[l1].q + (Cross(lines[l2].q - lines[l1].q, lines[l2].d) / den) * lines[l1].d;
       // Lines through B split its neighbourhood into sectors; a disc of radius `reach`
       // meets no other line, so one point per sector samples every incident cell.
-      double angles[18];
+      Ray rays[18];
       int na = 0;
       double reach = 1.0;
       for (int l = 0; l < 9; ++l) {
         const double dist = std::abs(Cross(v - lines[l].q, lines[l].d));
         if (l == l1 || l == l2 || dist < kOnLineTol * std::max(1.0, (v - lines[l].q).norm())) {
-          const double th = std::atan2(lines[l].d.y(), lines[l].d.x());
-          angles[na++] = th;
-          angles[na++] = th > 0.0 ? th - std::numbers::pi : th + std::numbers::pi;
+          const double th = line_angle[l];
+          rays[na++] = {th, lines[l].d};
+          rays[na++] = {th > 0.0 ? th - std::numbers::pi : th + std::numbers::pi, Vec2(-lines[l].d)};
         } else {
           reach = std::min(reach, dist);
         }
       }
-      std::sort(angles, angles + na);
+      std::sort(rays, rays + na, [](const Ray& a, const Ray& b) { return a.angle < b.angle; });
       const double h = 0.5 * reach;
+      // Two lines at least cross at B (not parallel), so every sector is narrower than pi and
+      // its bisector is the sum of its two boundary directions.
       for (int k = 0; k < na; ++k) {
-        const double lo = angles[k];
-        const double hi = k + 1 < na ? angles[k + 1] : angles[0] + 2.0 * std::numbers::pi;
-        if (hi - lo < 1e-15) continue;
-        const double mid = 0.5 * (lo + hi);
-        if (FeasiblePoint(g, v + h * Vec2(std::cos(mid), std::sin(mid)))) return LiOutcome::kForceClosure;
+        const Ray& lo = rays[k];
+        const Ray& hi = rays[k + 1 < na ? k + 1 : 0];
+        const double width = k + 1 < na ? hi.angle - lo.angle : hi.angle + 2.0 * std::numbers::pi - lo.angle;
+        if (width < 1e-15) continue;
+        if (FeasiblePoint(g, v + h * (lo.d + hi.d).normalized())) return LiOutcome::kForceClosure;
       }
     }
   }
