@@ -55,6 +55,43 @@ bool CalcPlane(const Wrench* w, const std::array<int, 6>& v, const Wrench& inter
   return true;
 }
 
+// Largest |n . w - b| accepted over the 6 vertices of a facet whose plane PlaneThroughRidge
+// built from its neighbours' normals (relative to the wrenches' size); above it, CalcPlane
+// solves the vertices afresh. Far below kTol, far above a plane solved from the vertices.
+constexpr double kRidgePlaneResidual = 1e-13;
+
+// The plane of the facet that replaces visible facet F (normal nf) across its ridge shared with
+// the hidden facet G (normal ng), with vertices v (F's, one replaced by the apex p): the
+// ridge's 4 edge vectors are orthogonal to both nf and ng, so the new normal is their
+// combination orthogonal to d = p - r0 (r0 on the ridge), (ng . d) nf - (nf . d) ng: 12
+// dot products instead of an elimination. Its residual on the 6 vertices is checked, and
+// CalcPlane takes over when it is not tiny (nearly coplanar neighbours).
+bool PlaneThroughRidge(const Wrench* w, const std::array<int, 6>& v, int apex_slot, const Wrench& nf,
+                       const Wrench& ng, const Wrench& interior, Wrench& n, double& b) {
+  const Wrench& r0 = w[v[apex_slot == 0 ? 1 : 0]];
+  const Wrench d = w[v[apex_slot]] - r0;
+  n = ng.dot(d) * nf - nf.dot(d) * ng;
+  const double len = n.norm();
+  if (len > 1e-6) {
+    n /= len;
+    b = n.dot(r0);
+    double size = 1.0, residual = 0.0;
+    for (int i = 0; i < 6; ++i) {
+      const Wrench& x = w[v[i]];
+      size = std::max(size, x.cwiseAbs().maxCoeff());
+      residual = std::max(residual, std::abs(n.dot(x) - b));
+    }
+    if (residual <= kRidgePlaneResidual * size) {
+      if (n.dot(interior) > b) {
+        n = -n;
+        b = -b;
+      }
+      return true;
+    }
+  }
+  return CalcPlane(w, v, interior, n, b);
+}
+
 // Greedy full-dimensional simplex: returns false if the points span fewer than 6 dimensions.
 bool FindInitialSimplex(std::span<const Wrench> w, std::array<int, 7>& s) {
   const int count = static_cast<int>(w.size());
@@ -221,7 +258,7 @@ HullMargin CalcWrenchHullMargin(std::span<const Wrench> w, HullMode mode, Wrench
       f.v[k] = apex;
       f.adj = facets[vi].adj;  // only adj[k] is meaningful; the others are matched below
       const int gi = facets[vi].adj[k];
-      if (!CalcPlane(w.data(), f.v, interior, f.n, f.b)) return Fallback(w);
+      if (!PlaneThroughRidge(w.data(), f.v, k, facets[vi].n, facets[gi].n, interior, f.n, f.b)) return Fallback(w);
       f.stamp = stamp;
       f.visible = false;
       f.alive = true;

@@ -6,6 +6,11 @@
 #include <cstdio>
 #include <vector>
 
+#include "core/geometry/mass_properties.h"
+#include "core/geometry/raycast.h"
+#include "core/geometry/shapes.h"
+#include "core/grasp/grasp_frames.h"
+#include "core/grasp/gripper3.h"
 #include "core/grasp/qhull_epsilon.h"
 #include "core/grasp/quality.h"
 #include "random_grasps.h"
@@ -87,6 +92,49 @@ TEST(WrenchHullTest, OriginOnAFacetIsNotForceClosure) {
   EXPECT_FALSE(CalcWrenchHullMargin(w, HullMode::kEpsilon, data).force_closure);
   EXPECT_FALSE(CalcWrenchHullMargin(w, HullMode::kForceClosureOnly, data).force_closure);
   EXPECT_FALSE(CalcWrenchHullMarginQhull(w).force_closure);
+}
+
+// The planner's own grasps, not random ones: gripper3 contacts on boxes put several contacts
+// on one face, with tangents in the grasp plane (the degenerate, nearly coplanar wrench sets
+// where the search builds its neighbours' planes from the ridge and must fall back to an
+// elimination), and on a faceted cylinder.
+TEST(WrenchHullTest, MatchesQhullOnThePlannersContactsOnBoxesAndACylinder) {
+  Gripper3Model hand;
+  hand.tip_radius = 0.01;
+  hand.tip_spacing = 0.04;
+  hand.max_opening = 0.2;
+  WrenchHullData data;
+  std::vector<Wrench> w;
+  int compared = 0, force_closure = 0;
+  double max_diff = 0.0;
+  for (const geometry::Mesh& mesh : {geometry::MakeBox(0.16, 0.23, 0.03), geometry::MakeBox(0.06, 0.06, 0.06),
+                                     geometry::MakeCylinder(0.04, 0.1, 24)}) {
+    const geometry::RayCaster caster(mesh);
+    const geometry::MassProperties mass = geometry::CalcMassProperties(mesh);
+    const ObjectGeometry object{caster, 1.5 * mesh.CalcBoundingBox().diagonal()};
+    WrenchSpaceParams params;
+    params.center_of_mass = mass.center_of_mass;
+    params.torque_radius = mass.max_radius;
+    GraspFrameOptions fo;
+    fo.tilt_steps = 2;
+    fo.roll_steps = 4;
+    int n = 0;
+    for (const GraspFrame& f : GenerateGraspFrames(mesh, mass, fo)) {
+      Gripper3Contacts out;
+      if (CalcGripper3Contacts(hand, object, f.X_OG, out) != Gripper3Reject::kNone || n++ >= 150) continue;
+      w.resize(NumPrimitiveWrenches(3, params));
+      CalcPrimitiveWrenches(out.contacts, params, w);
+      const HullMargin fast = CalcWrenchHullMargin(w, HullMode::kEpsilon, data);
+      const HullMargin ref = CalcWrenchHullMarginQhull(w);
+      EXPECT_NEAR(fast.epsilon, ref.epsilon, 1e-9) << mesh.num_triangles() << " frame " << n;
+      max_diff = std::max(max_diff, std::abs(fast.epsilon - ref.epsilon));
+      force_closure += ref.force_closure;
+      ++compared;
+    }
+  }
+  std::printf("%d planner grasps (%d force closure), max |d eps| = %.3g\n", compared, force_closure, max_diff);
+  EXPECT_GT(compared, 300);
+  EXPECT_GT(force_closure, 100);
 }
 
 // The large comparison (>= 100k grasps) runs as 20 ctest shards named "...Oracle...", so that
