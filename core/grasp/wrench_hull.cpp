@@ -162,6 +162,10 @@ HullMargin CalcWrenchHullMargin(std::span<const Wrench> w, HullMode mode, Wrench
   std::array<int, 7> simplex;
   if (!FindInitialSimplex(w, simplex)) return out;  // rank < 6: origin on the boundary at best
 
+  if (data.stamp_ > (1u << 31)) {  // stamps must not wrap round to the ones already stored
+    data.stamp_ = 0;
+    data.ridge_table_.assign(data.ridge_table_.size(), {0u, 0});
+  }
   auto& facets = data.facets_;
   auto& heap = data.heap_;
   facets.clear();
@@ -272,16 +276,39 @@ HullMargin CalcWrenchHullMargin(std::span<const Wrench> w, HullMode mode, Wrench
         if (s != k) keys.push_back({PackRidgeKey(f.v, s, k), ni, s});
     }
     for (int vi : visible) facets[vi].alive = false;
-    // Pair the new facets across the ridges that contain the apex.
-    std::sort(keys.begin(), keys.end(),
-              [](const WrenchHullData::RidgeKey& a, const WrenchHullData::RidgeKey& b) { return a.key < b.key; });
+    // Pair the new facets across the ridges that contain the apex: every such ridge is shared
+    // by exactly two new facets (else the hull is degenerate here: Qhull takes over). Keys
+    // are matched in a hash table: the same pairs as sorting them, in O(keys).
     if (keys.size() % 2 != 0) return Fallback(w);
-    for (std::size_t i = 0; i < keys.size(); i += 2) {
-      if (keys[i].key != keys[i + 1].key || (i + 2 < keys.size() && keys[i + 2].key == keys[i].key))
-        return Fallback(w);
-      facets[keys[i].facet].adj[keys[i].slot] = keys[i + 1].facet;
-      facets[keys[i + 1].facet].adj[keys[i + 1].slot] = keys[i].facet;
+    std::size_t capacity = 16;
+    while (capacity < 2 * keys.size()) capacity *= 2;
+    auto& table = data.ridge_table_;
+    if (table.size() < capacity) table.assign(capacity, {0u, 0});  // stamps start at 1
+    auto& paired = data.paired_;
+    paired.assign(keys.size(), false);
+    const std::size_t mask = capacity - 1;
+    std::size_t pairs = 0;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      std::size_t at = static_cast<std::size_t>((keys[i].key * 0x9E3779B97F4A7C15ull) >> 32) & mask;
+      while (true) {
+        auto& e = table[at];
+        if (e.first != stamp) {
+          e = {stamp, static_cast<int>(i)};
+          break;
+        }
+        const auto j = static_cast<std::size_t>(e.second);
+        if (keys[j].key == keys[i].key) {
+          if (paired[j]) return Fallback(w);  // a third facet on one ridge
+          paired[j] = paired[i] = true;
+          facets[keys[i].facet].adj[keys[i].slot] = keys[j].facet;
+          facets[keys[j].facet].adj[keys[j].slot] = keys[i].facet;
+          ++pairs;
+          break;
+        }
+        at = (at + 1) & mask;
+      }
     }
+    if (2 * pairs != keys.size()) return Fallback(w);
     for (int ni : new_facets) push_heap(ni);
   }
   out.num_facets = static_cast<int>(facets.size());

@@ -86,6 +86,10 @@ class WrenchHullData {
   std::vector<std::pair<int, int>> horizon_;  // (visible facet, slot)
   std::vector<int> new_facets_;
   std::vector<RidgeKey> keys_;
+  /// Open-addressing table pairing the new facets' ridge keys: (insertion stamp, key index);
+  /// a slot holds an entry of this insertion only when its stamp matches.
+  std::vector<std::pair<std::uint32_t, int>> ridge_table_;
+  std::vector<bool> paired_;
   std::uint32_t stamp_ = 0;
 };
 
