@@ -596,6 +596,14 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   ob::State* chunk_b = space->allocState();
   auto dynamic_edge_ok = [&](int a, int b) {
     const int e = g.FindEdge(a, b);
+    // An edge whose sweep is not computed yet (fed back by a recent query, or first used) in a
+    // single query: one certified check of the whole edge against the dynamic filter costs a
+    // few collision queries (the movable objects are small and mostly far), its sweep one FK
+    // per state; the sweeps pay off when every edge is checked (validate_all).
+    if (!options.validate_all && (static_cast<std::size_t>(e) >= edge_sweeps_.size() ||
+                                  edge_sweeps_[static_cast<std::size_t>(e)].boxes.empty())) {
+      return validity.CheckMotionCertifiedWith(g.state(a), g.state(b), dyn, /*s2_valid=*/true);
+    }
     const Sweep& sw = EdgeSweep(e);
     const RoadmapGraph::Edge& edge = g.edge(e);
     for (std::size_t c = 0; c + 1 < sw.t.size(); ++c) {
@@ -616,8 +624,10 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
       // Statically valid: nothing dynamic within reach, or a check against it alone.
       ok = far_from_dynamic(a, b) || dynamic_edge_ok(a, b);
     } else if (ok) {
-      // CheckMotion's verdict; both ends were just verified (node_ok) in this world.
-      ok = validity.CheckMotionCertified(g.state(a), g.state(b), /*s2_valid=*/true);
+      // CheckMotion's verdict; both ends were just verified (node_ok) in this world. A motion
+      // across a wall or table (shortcuts, mostly) is often proven blocked without a query.
+      ok = !validity.ProvesBlocked(g.state(a), g.state(b)) &&
+           validity.CheckMotionCertified(g.state(a), g.state(b), /*s2_valid=*/true);
     }
     remember(key(a, b), ok);
     return ok;

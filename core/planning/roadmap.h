@@ -21,8 +21,11 @@
 /// node in collision blocks all its edges, a bad edge is blocked, and the search runs again.
 /// Moving an object therefore never forces a rebuild. Roadmap edges are pre-tested against
 /// the movable objects and other robots with swept link boxes (per chunk of the local path;
-/// only chunks whose boxes meet theirs are checked). The path is then shortcut on its nodes,
-/// the largest length saving first.
+/// only chunks whose boxes meet theirs are checked), computed for every edge by pre-validation
+/// (validate_all); a query's edge whose sweep is not computed yet is checked whole against
+/// them instead (one certified check, cheaper than its sweep). The path is then shortcut on
+/// its nodes, the largest length saving first; a candidate motion proven blocked by the
+/// environment without a collision query (RobotValidity::ProvesBlocked) is not checked.
 ///
 /// Every local path a query uses — connections, re-validated edges, shortcuts — is checked
 /// at the roadmap's resolution in the query's world (RobotValidity::CheckMotionCertified: the

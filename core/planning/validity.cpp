@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <mutex>
 
@@ -246,6 +247,7 @@ struct RobotValidity::Scratch {
   ShapePose pose[3];  // CheckMotionCertifiedImpl: s1, s2, the state checked last
   std::vector<const Eigen::AlignedBox3d*> near;
   std::vector<std::pair<int, int>> gaps;
+  std::vector<double> link_d, pair_d, dq;  // Motion's per-link and per-pair bounds, |dq| per entry
 };
 
 /// Displacement bounds of one local path s1 -> s2 (validity.h's D, split): every point of a
@@ -253,10 +255,18 @@ struct RobotValidity::Scratch {
 /// fractions t and t'; a link moved by the base alone by at most |t - t'| d_base (horizontally
 /// when the mount is upright); two links' relative displacement in the root frame is at most
 /// |t - t'| d_arm per moved link.
+///
+/// Per link and per self pair the bounds are tighter (BuildCertificateData's coefficients): a
+/// link is moved only by the joints above it, each by at most the distance of the link's
+/// points from the joint's origin times |dq|, and the two links of a self pair move relative
+/// to each other only by the joints below their common ancestor.
 struct RobotValidity::Motion {
   double d = 0.0;       // [m]
   double d_base = 0.0;  // |dxy| + R_yaw |dyaw| [m]
   double d_arm = 0.0;   // sum over non-base planned entries of r_k |dq_k| [m]
+  const double* link_d = nullptr;  // per link: bound on its points' displacement per unit t [m]
+  const double* pair_d = nullptr;  // per self pair: bound on their relative displacement [m]
+  double link_d_max = 0.0;         // max over links of link_d (<= d) [m]
 };
 
 RobotValidity::RobotValidity(std::shared_ptr<const scene::SceneModel> scene, scene::SceneState state, int robot,
@@ -514,6 +524,9 @@ void RobotValidity::BuildCertificateData() const {
       cert_shapes_.push_back(sh);
     }
   }
+  link_shapes_.assign(static_cast<std::size_t>(model.num_links()) + 1, 0);
+  for (const CertShape& sh : cert_shapes_) ++link_shapes_[static_cast<std::size_t>(sh.link) + 1];
+  for (std::size_t l = 1; l < link_shapes_.size(); ++l) link_shapes_[l] += link_shapes_[l - 1];
   // Links moved by a planned entry other than the base's (links are topologically sorted).
   std::vector<char> arm_q(static_cast<std::size_t>(model.num_q()), 0);
   for (std::size_t k = 0; k < space_.planned().size(); ++k) {
@@ -531,13 +544,112 @@ void RobotValidity::BuildCertificateData() const {
     if (joint.mimic_q_index >= 0) moved = moved || arm_q[static_cast<std::size_t>(joint.mimic_q_index)];
     link_arm_moved_[static_cast<std::size_t>(l)] = moved ? 1 : 0;
   }
+  // Per-link displacement coefficients. A joint j above link l moves l's points about j's
+  // origin o_j: a revolute entry by at most |p - o_j| |dq| (the distance to the axis is at most
+  // that to o_j), a prismatic one by |dq|; |p - o_j| is bounded over all configurations by the
+  // chain from o_j down to l (each lower joint's offset plus its prismatic travel, as
+  // SweepSubtreeRadii) plus l's own shapes' radius about its origin. Mimic followers add
+  // |multiplier| times theirs to their leader's entry. Planar / floating joints below the
+  // root: max(1, radius) per entry, as r_k. Each coefficient is also capped by r_k (validity.h),
+  // which bounds it too.
+  const int dim = space_.dimension();
+  const int first_arm = dim >= 3 && space_.kinds()[0] == EntryKind::kBaseX ? 3 : 0;
+  std::vector<int> state_of_q(static_cast<std::size_t>(model.num_q()), -1);
+  for (std::size_t k = 0; k < space_.planned().size(); ++k) state_of_q[static_cast<std::size_t>(space_.planned()[k])] = static_cast<int>(k);
+  const std::vector<double> own = LinkShapeRadii(model);
+  auto joint_extra = [&](const robot::Joint& joint) {
+    double extra = joint.X_PJ.translation().norm();
+    if (joint.type == robot::JointType::kPrismatic) extra += std::max(std::abs(joint.lower), std::abs(joint.upper));
+    if (joint.type == robot::JointType::kPlanar || joint.type == robot::JointType::kFloating) {
+      for (int k = 0; k < joint.num_q; ++k) {
+        const int i = joint.q_index + k;
+        extra += std::max(std::abs(model.q_lower()[i]), std::abs(model.q_upper()[i]));
+      }
+    }
+    return extra;
+  };
+  // Adds to coef (size dim) what the joints from link l up to (not above) link `stop` do to
+  // l's points; returns the bound on their distance from `stop`'s origin (-1: the root's).
+  auto accumulate = [&](int l, int stop, double* coef) {
+    double chain = own[static_cast<std::size_t>(l)];
+    for (int c = l; c != stop && model.links()[static_cast<std::size_t>(c)].parent_joint >= 0;
+         c = model.links()[static_cast<std::size_t>(c)].parent_link) {
+      const robot::Joint& joint = model.joints()[static_cast<std::size_t>(model.links()[static_cast<std::size_t>(c)].parent_joint)];
+      const bool rotary = joint.type == robot::JointType::kRevolute || joint.type == robot::JointType::kContinuous;
+      for (int k = 0; k < joint.num_q && joint.q_index >= 0; ++k) {
+        const int s = state_of_q[static_cast<std::size_t>(joint.q_index + k)];
+        if (s < first_arm) continue;
+        coef[s] += joint.num_q == 1 ? (rotary ? chain : 1.0) : std::max(1.0, chain);
+      }
+      if (joint.mimic_q_index >= 0) {
+        const int s = state_of_q[static_cast<std::size_t>(joint.mimic_q_index)];
+        if (s >= first_arm) coef[s] += std::abs(joint.mimic_multiplier) * (rotary ? chain : 1.0);
+      }
+      chain += joint_extra(joint);
+    }
+    return chain;
+  };
+  link_coef_.assign(static_cast<std::size_t>(model.num_links() * dim), 0.0);
+  link_yaw_radius_.assign(static_cast<std::size_t>(model.num_links()), radius_yaw_);
+  for (int l = 0; l < model.num_links(); ++l) {
+    double* coef = link_coef_.data() + static_cast<std::size_t>(l * dim);
+    const double from_root = accumulate(l, -1, coef);
+    for (int k = first_arm; k < dim; ++k) coef[k] = std::min(coef[k], radii_[static_cast<std::size_t>(k)]);
+    // |p - p_R| bounds the distance to the root's vertical axis.
+    link_yaw_radius_[static_cast<std::size_t>(l)] = std::min(radius_yaw_, from_root);
+  }
+  if (first_arm == 3 && dim == 3) {
+    // Only the base planned: the rest is rigid at the template, so each link's extent about
+    // the root's vertical axis there bounds it (as radius_yaw_ for the whole robot).
+    robot::RobotData data(model);
+    robot::CalcForwardKinematics(model, space_.q_template(), data, self.X_WM);
+    if (!data.X_WL.empty()) {
+      const Eigen::Vector3d p_WR = data.X_WL[0].translation();
+      const bool upright = std::abs(data.X_WL[0].linear()(2, 2) - 1.0) < 1e-12;  // as CalcRobotExtent's
+      for (int l = 0; l < model.num_links(); ++l) {
+        double r = 0.0;
+        for (const robot::CollisionShape& shape : model.links()[static_cast<std::size_t>(l)].collisions) {
+          const Eigen::Vector3d p = data.X_WL[static_cast<std::size_t>(l)] * shape.X_LG.translation() - p_WR;
+          r = std::max(r, (upright ? p.head<2>().norm() : p.norm()) + ShapeOwnRadius(shape));
+        }
+        link_yaw_radius_[static_cast<std::size_t>(l)] = std::min(link_yaw_radius_[static_cast<std::size_t>(l)], r);
+      }
+    }
+  }
+  for (std::size_t i = 0; i < cert_shapes_.size(); ++i)
+    if (cert_shapes_[i].link == 0 && cert_shapes_[i].footprint != CertShape::Footprint::kNone)
+      upright_root_shapes_.push_back(static_cast<int>(i));
+  // Self pairs: relative to their common ancestor c, only the joints between c and each link
+  // move it (the joints above c move both rigidly together).
+  const auto& pairs = self.collision->self_pairs;
+  pair_coef_.assign(pairs.size() * static_cast<std::size_t>(dim), 0.0);
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    const auto [a, b] = pairs[p];
+    std::vector<char> above_a(static_cast<std::size_t>(model.num_links()), 0);
+    for (int c = a; c >= 0; c = model.links()[static_cast<std::size_t>(c)].parent_link) above_a[static_cast<std::size_t>(c)] = 1;
+    int common = b;
+    while (common >= 0 && !above_a[static_cast<std::size_t>(common)]) common = model.links()[static_cast<std::size_t>(common)].parent_link;
+    double* coef = pair_coef_.data() + p * static_cast<std::size_t>(dim);
+    accumulate(a, common, coef);
+    accumulate(b, common, coef);
+    for (int k = first_arm; k < dim; ++k) coef[k] = std::min(coef[k], 2.0 * radii_[static_cast<std::size_t>(k)]);
+  }
   // The root moves in the mount's xy plane: links it carries alone keep their height in W
   // when the mount's z axis is W's.
   base_upright_ = std::abs(self.X_WM.linear()(2, 2) - 1.0) < 1e-12;
   own_attachments_ = std::any_of(state_.attachments.begin(), state_.attachments.end(),
                                  [&](const scene::Attachment& a) { return a.robot == robot_; });
   for (const scene::Body& body : scene_->environment())
-    for (const scene::PlacedGeometry& g : body.shapes) env_boxes_.push_back(WorldBox(body.X_WB, g));
+    for (const scene::PlacedGeometry& g : body.shapes) {
+      env_boxes_.push_back(WorldBox(body.X_WB, g));
+      const auto* box = dynamic_cast<const fcl::Boxd*>(g.geometry.get());
+      const Eigen::Isometry3d X_WG = body.X_WB * g.X_BG;
+      if (box == nullptr || std::abs(X_WG.linear()(2, 2) - 1.0) > 1e-12) continue;
+      const Eigen::Vector3d c = X_WG.translation();
+      upright_env_.push_back({c.head<2>(), X_WG.linear().col(0).head<2>().normalized(),
+                              Eigen::Vector2d(0.5 * box->side.x(), 0.5 * box->side.y()), c.z() - 0.5 * box->side.z(),
+                              c.z() + 0.5 * box->side.z(), env_boxes_.back()});
+    }
   // Other robots at their configurations; movable objects at their poses, or following the
   // link of the other robot holding them (the robot's own are not obstacles).
   std::vector<std::vector<Eigen::Isometry3d>> X_WL(scene_->robots().size());
@@ -568,7 +680,7 @@ bool RobotValidity::Certifiable(const scene::CollisionFilter& filter) const {
   return filter.links.empty() && !(filter.attached && own_attachments_);
 }
 
-RobotValidity::Motion RobotValidity::CalcMotion(const ob::State* s1, const ob::State* s2) const {
+RobotValidity::Motion RobotValidity::CalcMotion(const ob::State* s1, const ob::State* s2, Scratch& sc) const {
   const int n = space_.dimension();
   double a[64], b[64];
   IMAP_DEMAND(n <= 64);
@@ -576,17 +688,42 @@ RobotValidity::Motion RobotValidity::CalcMotion(const ob::State* s1, const ob::S
   space_.ToReals(s2, b);
   Motion m;
   int k = 0;
+  double dxy = 0.0, dyaw = 0.0;
   if (n >= 3 && space_.kinds()[0] == EntryKind::kBaseX) {
-    m.d_base = std::hypot(b[0] - a[0], b[1] - a[1]) + radius_yaw_ * std::abs(std::remainder(b[2] - a[2], 2.0 * M_PI));
+    dxy = std::hypot(b[0] - a[0], b[1] - a[1]);
+    dyaw = std::abs(std::remainder(b[2] - a[2], 2.0 * M_PI));
+    m.d_base = dxy + radius_yaw_ * dyaw;
     k = 3;
   }
+  const int first_arm = k;
+  sc.dq.assign(static_cast<std::size_t>(n), 0.0);
   for (; k < n; ++k) {
     const double delta = space_.kinds()[static_cast<std::size_t>(k)] == EntryKind::kContinuous
                              ? std::remainder(b[k] - a[k], 2.0 * M_PI)
                              : b[k] - a[k];
+    sc.dq[static_cast<std::size_t>(k)] = std::abs(delta);
     m.d_arm += radii_[static_cast<std::size_t>(k)] * std::abs(delta);
   }
   m.d = m.d_base + m.d_arm;
+  const std::size_t links = link_yaw_radius_.size();
+  sc.link_d.resize(links);
+  for (std::size_t l = 0; l < links; ++l) {
+    const double* coef = link_coef_.data() + l * static_cast<std::size_t>(n);
+    double d = dxy + link_yaw_radius_[l] * dyaw;
+    for (int i = first_arm; i < n; ++i) d += coef[i] * sc.dq[static_cast<std::size_t>(i)];
+    sc.link_d[l] = d;
+    m.link_d_max = std::max(m.link_d_max, d);
+  }
+  const std::size_t pairs = pair_coef_.size() / static_cast<std::size_t>(std::max(n, 1));
+  sc.pair_d.resize(pairs);
+  for (std::size_t p = 0; p < pairs; ++p) {
+    const double* coef = pair_coef_.data() + p * static_cast<std::size_t>(n);
+    double d = 0.0;
+    for (int i = first_arm; i < n; ++i) d += coef[i] * sc.dq[static_cast<std::size_t>(i)];
+    sc.pair_d[p] = d;
+  }
+  m.link_d = sc.link_d.data();
+  m.pair_d = sc.pair_d.data();
   return m;
 }
 
@@ -643,10 +780,10 @@ double RobotValidity::Certify(const Motion& m, const scene::CollisionFilter& fil
     // The robot's box bounds every shape's gap from below (a level shape's xy gap is its 3-D
     // gap when their heights overlap), and no shape moves more than d: an obstacle that far
     // constrains nothing.
-    if (BoxDistance(robot_box, *o) >= tau * m.d) continue;
+    if (BoxDistance(robot_box, *o) >= tau * m.link_d_max) continue;
     for (std::size_t i = 0; i < cert_shapes_.size(); ++i) {
       const bool moved = link_arm_moved_[static_cast<std::size_t>(cert_shapes_[i].link)] != 0;
-      const double bound = moved ? m.d : m.d_base;
+      const double bound = m.link_d[static_cast<std::size_t>(cert_shapes_[i].link)];
       if (bound <= 0.0) continue;  // the shape does not move
       const Eigen::AlignedBox3d& b = p.shape_box[i];
       const bool level = !moved && base_upright_;  // moves horizontally only
@@ -662,19 +799,110 @@ double RobotValidity::Certify(const Motion& m, const scene::CollisionFilter& fil
       if (tau <= tau_min) return 0.0;
     }
   }
-  // Self pairs: rigid while only the base moves; otherwise each link moved by the arm entries
-  // moves by at most |t - t_s| d_arm relative to the root.
+  // Self pairs: rigid while only the base moves; otherwise the two links move relative to
+  // each other by at most |t - t_s| pair_d (Motion).
   if (filter.self && m.d_arm > 0.0) {
-    for (const auto& [a, b] : scene_->robots()[static_cast<std::size_t>(robot_)].collision->self_pairs) {
-      const int movers = link_arm_moved_[static_cast<std::size_t>(a)] + link_arm_moved_[static_cast<std::size_t>(b)];
+    const auto& pairs = scene_->robots()[static_cast<std::size_t>(robot_)].collision->self_pairs;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto [a, b] = pairs[k];
+      const double bound = m.pair_d[k];
       const Eigen::AlignedBox3d& ba = p.link_box[static_cast<std::size_t>(a)];
       const Eigen::AlignedBox3d& bb = p.link_box[static_cast<std::size_t>(b)];
-      if (movers == 0 || ba.isEmpty() || bb.isEmpty()) continue;
-      tau = std::min(tau, (BoxDistance(ba, bb) - kCertMargin) / (movers * m.d_arm));
+      if (!(bound > 0.0) || ba.isEmpty() || bb.isEmpty()) continue;
+      double gap = BoxDistance(ba, bb);
+      // The links' world boxes are loose (several shapes, rotated): refine when they bind.
+      if ((gap - kCertMargin) / bound < tau) gap = std::max(gap, ShapePairGap(a, b, p, tau * bound + kCertMargin));
+      tau = std::min(tau, (gap - kCertMargin) / bound);
       if (tau <= tau_min) return 0.0;
     }
   }
   return std::max(tau, 0.0);
+}
+
+void RobotValidity::CalcLinkDisplacementBounds(const ob::State* s1, const ob::State* s2, std::vector<double>& link_d,
+                                               std::vector<double>& pair_d) const {
+  std::call_once(cert_once_, [this] { BuildCertificateData(); });
+  Scratch& sc = scratch();
+  CalcMotion(s1, s2, sc);
+  link_d = sc.link_d;
+  pair_d = sc.pair_d;
+}
+
+bool RobotValidity::ProvesBlocked(const ob::State* s1, const ob::State* s2) const {
+  std::call_once(cert_once_, [this] { BuildCertificateData(); });
+  if (!filter_.environment || !filter_.links.empty() || upright_env_.empty() || upright_root_shapes_.empty() ||
+      !base_upright_ || space_.dimension() < 3 || space_.kinds()[0] != EntryKind::kBaseX)
+    return false;
+  constexpr double kDepth = 1e-3;  // required overlap [m]: far beyond the checker's tolerances
+  Scratch& sc = scratch();
+  const int n = CalcSteps(s1, s2, resolution_);
+  if (n < 2) return false;
+  space_.space()->interpolate(s1, s2, static_cast<double>(n / 2) / n, sc.a);
+  double r[64];
+  IMAP_DEMAND(space_.dimension() <= 64);
+  space_.ToReals(sc.a, r);
+  const Eigen::Isometry3d X_WR = scene_->robots()[static_cast<std::size_t>(robot_)].X_WM * robot::PlanarPose(r[0], r[1], r[2]);
+  for (const int i : upright_root_shapes_) {
+    const CertShape& sh = cert_shapes_[static_cast<std::size_t>(i)];
+    const Eigen::Isometry3d X_WG = X_WR * sh.X_LG;
+    if (std::abs(X_WG.linear()(2, 2) - 1.0) > 1e-12) continue;
+    const Eigen::AlignedBox3d b = WorldBox(X_WG, sh.c_G, sh.e_G);
+    const Eigen::Vector2d c = (X_WG * sh.c_G).head<2>();
+    const Eigen::Vector2d u = X_WG.linear().col(0).head<2>().normalized();
+    const Eigen::Vector2d v(-u.y(), u.x());
+    for (const UprightBox& o : upright_env_) {
+      if (!b.intersects(o.box)) continue;
+      if (std::min(b.max().z(), o.z1) - std::max(b.min().z(), o.z0) <= kDepth) continue;
+      const Eigen::Vector2d ov(-o.u.y(), o.u.x());
+      bool inside = true;
+      if (sh.footprint == CertShape::Footprint::kCylinder) {
+        // Disc of radius e_G.x about c against the rectangle: the centre's distance to it.
+        const Eigen::Vector2d d = c - o.c;
+        const Eigen::Vector2d local(d.dot(o.u), d.dot(ov));
+        const double dist = (local.cwiseAbs() - o.e).cwiseMax(0.0).norm();
+        inside = dist < sh.e_G.x() - kDepth;
+      } else {
+        // Two rectangles overlap by more than kDepth along each of their four axes (SAT: then
+        // they intersect, and every separating direction is among those axes).
+        for (const Eigen::Vector2d& a : {u, v, o.u, ov}) {
+          const double r_shape = sh.e_G.x() * std::abs(u.dot(a)) + sh.e_G.y() * std::abs(v.dot(a));
+          const double r_box = o.e.x() * std::abs(o.u.dot(a)) + o.e.y() * std::abs(ov.dot(a));
+          if (std::abs((c - o.c).dot(a)) > r_shape + r_box - kDepth) {
+            inside = false;
+            break;
+          }
+        }
+      }
+      if (inside) return true;
+    }
+  }
+  return false;
+}
+
+double RobotValidity::ShapePairGap(int a, int b, const ShapePose& p, double enough) const {
+  // Lower bound on the distance between links a and b: the smallest over their shape pairs of
+  // the largest of three lower bounds of the pair's distance — their world boxes' gap, and
+  // the gap between one shape's own local box and the other's box expressed in that shape's
+  // frame (exact on that side; distances are frame-invariant). A pair whose world boxes are
+  // at least `enough` apart needs no refinement.
+  double out = std::numeric_limits<double>::infinity();
+  for (int i = link_shapes_[static_cast<std::size_t>(a)]; i < link_shapes_[static_cast<std::size_t>(a) + 1]; ++i) {
+    const CertShape& si = cert_shapes_[static_cast<std::size_t>(i)];
+    for (int j = link_shapes_[static_cast<std::size_t>(b)]; j < link_shapes_[static_cast<std::size_t>(b) + 1]; ++j) {
+      const CertShape& sj = cert_shapes_[static_cast<std::size_t>(j)];
+      double gap = BoxDistance(p.shape_box[static_cast<std::size_t>(i)], p.shape_box[static_cast<std::size_t>(j)]);
+      if (gap < enough) {
+        const Eigen::Isometry3d X_ij = p.X_WG[static_cast<std::size_t>(i)].inverse() * p.X_WG[static_cast<std::size_t>(j)];
+        gap = std::max(gap, BoxDistance(Eigen::AlignedBox3d(si.c_G - si.e_G, si.c_G + si.e_G), WorldBox(X_ij, sj.c_G, sj.e_G)));
+      }
+      if (gap < enough) {
+        const Eigen::Isometry3d X_ji = p.X_WG[static_cast<std::size_t>(j)].inverse() * p.X_WG[static_cast<std::size_t>(i)];
+        gap = std::max(gap, BoxDistance(Eigen::AlignedBox3d(sj.c_G - sj.e_G, sj.c_G + sj.e_G), WorldBox(X_ji, si.c_G, si.e_G)));
+      }
+      out = std::min(out, gap);
+    }
+  }
+  return out;
 }
 
 double RobotValidity::CalcFreeSpan(const ob::State* s1, const ob::State* s2, double t_s,
@@ -682,7 +910,7 @@ double RobotValidity::CalcFreeSpan(const ob::State* s1, const ob::State* s2, dou
   IMAP_CHECK_ARG(t_s >= 0.0 && t_s <= 1.0, fmt::format("CalcFreeSpan: t_s must be in [0, 1], got {}", t_s));
   if (!Certifiable(filter)) return 0.0;
   Scratch& sc = scratch();
-  const Motion m = CalcMotion(s1, s2);
+  const Motion m = CalcMotion(s1, s2, sc);
   if (m.d <= 0.0) return 1.0;  // nothing moves: the valid state is the whole path
   ShapePose& p1 = sc.pose[0];
   ShapePose& p2 = sc.pose[1];
@@ -728,7 +956,7 @@ bool RobotValidity::CheckMotionCertifiedImpl(const ob::State* s1, const ob::Stat
   space_.space()->interpolate(s1, s2, static_cast<double>(first) / n, sc.a);
   if (!IsValidScratch(sc.a, sc, filter)) return false;
   PoseShapesAt(CheckedLinkPoses(sc), p);
-  const Motion m = CalcMotion(s1, s2);
+  const Motion m = CalcMotion(s1, s2, sc);
   const double tau_min = 1.0 / n;  // a certificate below one interval certifies nothing
   if (s2_valid) PoseShapes(s2, sc, p2);
   PoseShapes(s1, sc, p1);

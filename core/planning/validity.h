@@ -16,8 +16,12 @@
 ///
 /// CheckMotionCertified gives CheckMotion's verdict with fewer collision queries: a valid state
 /// of the path whose robot shapes' world boxes are at least g from every obstacle box (and
-/// whose self pairs' link boxes are apart) certifies the states within |t - t_s| D < g of it
-/// free, so only the states no certificate covers are checked.
+/// whose self pairs' shapes are apart) certifies the states within |t - t_s| D_l < g of it
+/// free, so only the states no certificate covers are checked. D_l is the link's own bound
+/// (CalcLinkDisplacementBounds: only the joints above the link move it, each by its distance
+/// from the joint times |dq|); a self pair's is their relative bound (only the joints below
+/// their common ancestor count), its gap the smallest over their shape pairs, each measured in
+/// either shape's own frame as well as in the world.
 ///
 /// Thread safety: IsValid / CheckMotion may run concurrently; each thread lazily gets its own
 /// scene::CollisionData and scratch states, reused across calls (no allocation after the first).
@@ -134,6 +138,24 @@ class RobotValidity {
   double CalcFreeSpan(const ompl::base::State* s1, const ompl::base::State* s2, double t_s,
                       const scene::CollisionFilter& filter) const;
 
+  /// The per-link and per-self-pair displacement bounds certificates use for the local path
+  /// s1 -> s2 (tighter than CalcDisplacementBound's D, which bounds them all): link_d[l]
+  /// bounds the path length of every point of link l (size num_links) and pair_d[p] the change
+  /// of the distance between any point of one link of self pair p (RobotCollisionModel's
+  /// self_pairs order) and any point of the other [m]; both scale with |t - t'| between the
+  /// path's states at fractions t, t'. The robot's own attached objects are not covered.
+  void CalcLinkDisplacementBounds(const ompl::base::State* s1, const ompl::base::State* s2,
+                                  std::vector<double>& link_d, std::vector<double>& pair_d) const;
+
+  /// True when the local path s1 -> s2 is certainly blocked by the environment, proven without
+  /// a collision query: at its middle state (the one CheckMotionCertified checks first) an
+  /// upright box or cylinder of the robot's root link overlaps an upright box of the
+  /// environment by more than 1 mm in every direction (exact box and disc tests), so
+  /// CheckMotion rejects the path too. False when it cannot tell (or the filter leaves the
+  /// environment out, or the base is not planned or its mount not upright). A cheap pre-test
+  /// for candidates that are often blocked (shortcuts across walls); costs no collision query.
+  bool ProvesBlocked(const ompl::base::State* s1, const ompl::base::State* s2) const;
+
   /// Number of collision queries run so far (all threads).
   long num_checks() const { return checks_.load(std::memory_order_relaxed); }
   /// Number of clearance certificates computed so far (CheckMotionCertified, CalcFreeSpan).
@@ -160,7 +182,7 @@ class RobotValidity {
   struct Motion;  // displacement bounds of one local path (validity.cpp)
   void BuildCertificateData() const;
   bool Certifiable(const scene::CollisionFilter& filter) const;
-  Motion CalcMotion(const ompl::base::State* s1, const ompl::base::State* s2) const;
+  Motion CalcMotion(const ompl::base::State* s1, const ompl::base::State* s2, Scratch& sc) const;
   struct ShapePose;  // the robot's shapes at one state (validity.cpp)
   void PoseShapes(const ompl::base::State* s, Scratch& sc, ShapePose& out) const;
   void PoseShapesAt(const std::vector<Eigen::Isometry3d>& X_WL, ShapePose& out) const;
@@ -177,6 +199,24 @@ class RobotValidity {
   mutable std::once_flag cert_once_;
   mutable std::vector<CertShape> cert_shapes_;
   mutable std::vector<char> link_arm_moved_;  // per link: moved by a planned non-base entry
+  // Per-link and per-self-pair displacement coefficients (BuildCertificateData): link l's
+  // points move relative to the root by at most sum_k link_coef_[l * dim + k] |dq_k| (planned
+  // non-base entries k, state order) and, by the base, by |dxy| + link_yaw_radius_[l] |dyaw|;
+  // the two links of self pair p move relative to each other by at most
+  // sum_k pair_coef_[p * dim + k] |dq_k| (only the joints below their common ancestor count).
+  mutable std::vector<double> link_coef_, link_yaw_radius_, pair_coef_;
+  // ProvesBlocked: the environment's upright boxes (centre, x axis and half extents in xy,
+  // height range, world box) and the root link's upright shapes (CertShape indices).
+  struct UprightBox {
+    Eigen::Vector2d c, u, e;
+    double z0 = 0.0, z1 = 0.0;
+    Eigen::AlignedBox3d box;
+  };
+  mutable std::vector<UprightBox> upright_env_;
+  mutable std::vector<int> upright_root_shapes_;
+  mutable std::vector<int> link_shapes_;  // link l's shapes are cert_shapes_[link_shapes_[l], link_shapes_[l + 1])
+  // Lower bound on the distance between links a and b at pose p from their shapes [m].
+  double ShapePairGap(int a, int b, const ShapePose& p, double enough) const;
   mutable std::vector<Eigen::AlignedBox3d> env_boxes_, object_boxes_, robot_boxes_;
   mutable bool base_upright_ = false;
   mutable bool own_attachments_ = false;

@@ -237,7 +237,7 @@ void BM_WarmRoadmapNewQueries(benchmark::State& state) {
   const auto roadmap = LoadWarm(which);
   std::size_t k = 0;
   int fallbacks = 0, failures = 0;
-  double checks = 0;
+  double checks = 0, length = 0;
   std::vector<double> times;
   for (auto _ : state) {
     const std::vector<Eigen::VectorXd>& gq = goals[which];
@@ -248,12 +248,14 @@ void BM_WarmRoadmapNewQueries(benchmark::State& state) {
     failures += !res.ok();
     fallbacks += res.ok() && res.solved_by != PlannerType::kRoadmap;
     checks += static_cast<double>(res.collision_checks);
+    length += res.length;
     times.push_back(res.planning_time);
     ++k;
   }
   state.counters["fallbacks"] = fallbacks;
   state.counters["failures"] = failures;
   state.counters["checks_per_query"] = checks / static_cast<double>(k);
+  state.counters["mean_length"] = length / static_cast<double>(k);
   state.counters["median_ms"] = MedianMs(times);
   std::sort(times.begin(), times.end());
   state.counters["p90_ms"] = times[times.size() * 9 / 10] * 1e3;
@@ -275,7 +277,7 @@ void BM_ColdRrtConnectNewQueries(benchmark::State& state) {
   static std::vector<Eigen::VectorXd> goals[2] = {RandomGoals(0, kQueries + 1), RandomGoals(1, kQueries + 1)};
   std::size_t k = 0;
   int failures = 0;
-  double checks = 0;
+  double checks = 0, length = 0;
   std::vector<double> times;
   for (auto _ : state) {
     const std::vector<Eigen::VectorXd>& gq = goals[which];
@@ -283,11 +285,13 @@ void BM_ColdRrtConnectNewQueries(benchmark::State& state) {
         PlanPath(Request({gq[k % kQueries], gq[k % kQueries + 1]}, PlannerType::kRrtConnect, k, which));
     failures += !res.ok();
     checks += static_cast<double>(res.collision_checks);
+    length += res.length;
     times.push_back(res.planning_time);
     ++k;
   }
   state.counters["failures"] = failures;
   state.counters["checks_per_query"] = checks / static_cast<double>(k);
+  state.counters["mean_length"] = length / static_cast<double>(k);
   state.counters["median_ms"] = MedianMs(times);
   state.SetLabel(which == 0 ? "base+arm" : "base only");
 }

@@ -273,6 +273,182 @@ TEST(ValidityTest, CertifiedSpansAreFreeAtTenTimesTheResolution) {
   }
 }
 
+// The per-link and per-self-pair bounds the certificates use hold for measured point motion
+// (random motions of the whole arm by up to 3 rad per joint, the base moving and turning): no
+// surface point of link l travels further than link_d[l], and the distance between a point of
+// one link of a self pair and a point of the other changes by at most pair_d * |t - t'|. They
+// are tighter than the whole-robot bound D where it matters: the proximal links, and the pairs
+// whose links share most of the chain.
+TEST(ValidityTest, PerLinkAndSelfPairDisplacementBoundsHoldAndAreTighterThanTheWholeRobotBound) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  const robot::RobotModel& m = ri.model();
+  RobotSpace space(ri.collision->robot, ri.q_start);
+  RobotValidity v(scene, scene::SceneState(*scene), 0, space, StaticFilter(), 0.02);
+  const auto pts = SurfacePoints(m);
+  const auto& pairs = ri.collision->self_pairs;
+  ASSERT_GT(pairs.size(), 5u);
+  SeededStateSampler sampler(space, 11);
+  ompl::base::ScopedState<> a(space.space()), b(space.space()), c(space.space());
+  robot::RobotData d0(m), d1(m), dc(m);
+  Eigen::VectorXd q = space.q_template();
+  std::vector<double> link_d, pair_d;
+  std::vector<double> link_ratio(static_cast<std::size_t>(m.num_links()), 0.0), pair_ratio(pairs.size(), 0.0);
+  double proximal_share = 0.0;  // mean of link_d / D over the arm's first link
+  const std::optional<int> arm1_link = m.FindLink("arm_link1");
+  ASSERT_TRUE(arm1_link.has_value());
+  const int arm1 = *arm1_link;
+  constexpr int kTrials = 40, kSteps = 100;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    sampler.sampleUniform(a.get());
+    sampler.sampleUniformNear(b.get(), a.get(), 3.0);
+    if (trial % 2 == 1) {
+      // The arm alone (the base's motion would dominate the arm links' bounds).
+      std::vector<double> ra(static_cast<std::size_t>(space.dimension())), rb(ra.size());
+      space.ToReals(a.get(), ra.data());
+      space.ToReals(b.get(), rb.data());
+      std::copy(ra.begin(), ra.begin() + 3, rb.begin());
+      space.FromReals(rb.data(), b.get());
+    }
+    const double D = v.CalcDisplacementBound(a.get(), b.get());
+    v.CalcLinkDisplacementBounds(a.get(), b.get(), link_d, pair_d);
+    ASSERT_EQ(link_d.size(), static_cast<std::size_t>(m.num_links()));
+    ASSERT_EQ(pair_d.size(), pairs.size());
+    for (double x : link_d) EXPECT_LE(x, D * (1 + 1e-12));
+    proximal_share += link_d[static_cast<std::size_t>(arm1)] / D / kTrials;
+    // Arc length per surface point (sampled: a lower bound on the true one).
+    std::vector<double> arc(pts.size(), 0.0);
+    space.FromState(a.get(), q);
+    robot::CalcForwardKinematics(m, q, d0, ri.X_WM);
+    const robot::RobotData start = d0;
+    for (int k = 1; k <= kSteps; ++k) {
+      space.space()->interpolate(a.get(), b.get(), static_cast<double>(k) / kSteps, c.get());
+      space.FromState(c.get(), q);
+      robot::CalcForwardKinematics(m, q, d1, ri.X_WM);
+      for (std::size_t p = 0; p < pts.size(); ++p) {
+        const auto& [l, p_L] = pts[p];
+        arc[p] += (d1.X_WL[static_cast<std::size_t>(l)] * p_L - d0.X_WL[static_cast<std::size_t>(l)] * p_L).norm();
+      }
+      // Self pairs: every point pair's distance change since the start, against pair_d * t.
+      const double t = static_cast<double>(k) / kSteps;
+      for (std::size_t pr = 0; pr < pairs.size(); ++pr) {
+        const auto [la, lb] = pairs[pr];
+        double worst = 0.0;
+        for (const auto& [l1, p1] : pts) {
+          if (l1 != la) continue;
+          for (const auto& [l2, p2] : pts) {
+            if (l2 != lb) continue;
+            const double before = (start.X_WL[static_cast<std::size_t>(la)] * p1 - start.X_WL[static_cast<std::size_t>(lb)] * p2).norm();
+            const double now = (d1.X_WL[static_cast<std::size_t>(la)] * p1 - d1.X_WL[static_cast<std::size_t>(lb)] * p2).norm();
+            worst = std::max(worst, std::abs(now - before));
+          }
+        }
+        EXPECT_LE(worst, pair_d[pr] * t * (1 + 1e-9) + 1e-12) << "trial " << trial << " pair " << m.links()[static_cast<std::size_t>(la)].name
+                                                             << " - " << m.links()[static_cast<std::size_t>(lb)].name;
+        if (pair_d[pr] > 0.0) pair_ratio[pr] = std::max(pair_ratio[pr], worst / (pair_d[pr] * t));
+      }
+      std::swap(d0, d1);
+    }
+    for (std::size_t p = 0; p < pts.size(); ++p) {
+      const std::size_t l = static_cast<std::size_t>(pts[p].first);
+      EXPECT_LE(arc[p], link_d[l] * (1 + 1e-9)) << "trial " << trial << " link " << m.links()[l].name;
+      if (link_d[l] > 0.0 && trial % 2 == 1) link_ratio[l] = std::max(link_ratio[l], arc[p] / link_d[l]);
+    }
+  }
+  // Not vacuous: the bounds come within a factor of the measured motion (measured worst ratios
+  // over the arm-only motions 0.45-0.80 for the arm links, 0.23 for arm_link1, whose shape
+  // sits on joint 1's axis; 0.33-0.80 for 16 of the 18 pairs), and the first arm link is
+  // bounded by well under the whole robot's D (measured 0.25 of it on average).
+  for (std::size_t l = 0; l < link_ratio.size(); ++l) {
+    if (link_ratio[l] > 0.0) {
+      EXPECT_GT(link_ratio[l], 0.2) << m.links()[l].name;
+    }
+  }
+  int tight_pairs = 0;
+  for (double r : pair_ratio) tight_pairs += r > 0.25 ? 1 : 0;
+  EXPECT_GE(tight_pairs, static_cast<int>(pairs.size()) * 3 / 4);
+  EXPECT_LT(proximal_share, 0.6);
+}
+
+// Certificates of self pairs alone (filter: self only, so nothing else constrains them) are
+// sound: every state a certificate covers is free of self collision at a tenth of the
+// resolution, about both ends and the middle of random arm motions of up to 3 rad per joint;
+// and they are not vacuous.
+TEST(ValidityTest, SelfPairCertificatesAreFreeAtTenTimesTheResolution) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  SpaceOptions o;
+  o.base_region = CalcEnvironmentRegion(*scene);
+  RobotSpace space(ri.collision->robot, ri.q_start, o);
+  scene::CollisionFilter self_only;
+  self_only.environment = self_only.objects = self_only.other_robots = self_only.attached = false;
+  RobotValidity v(scene, scene::SceneState(*scene), 0, space, self_only, 0.02);
+  ompl::base::ScopedState<> a(space.space()), b(space.space()), c(space.space());
+  int useful = 0, certificates = 0;
+  const auto motions = RandomMotions(space, v, 150, 13, 3.0);
+  for (std::size_t i = 0; i < motions.size(); ++i) {
+    space.FromReals(motions[i].first.data(), a.get());
+    space.FromReals(motions[i].second.data(), b.get());
+    const int n = v.CalcSteps(a.get(), b.get(), 0.002);  // ten times finer
+    for (const double t_s : {0.0, 0.5, 1.0}) {
+      space.space()->interpolate(a.get(), b.get(), t_s, c.get());
+      if (t_s > 0.0 && !v.IsValid(c.get())) continue;
+      const double tau = v.CalcFreeSpan(a.get(), b.get(), t_s, self_only);
+      ++certificates;
+      if (tau * v.CalcSteps(a.get(), b.get(), 0.02) >= 10) ++useful;
+      for (int k = 0; k <= n; ++k) {
+        const double t = static_cast<double>(k) / n;
+        if (std::abs(t - t_s) >= tau) continue;
+        space.space()->interpolate(a.get(), b.get(), t, c.get());
+        ASSERT_TRUE(v.IsValid(c.get())) << "motion " << i << " t_s " << t_s << " tau " << tau << " t " << t;
+      }
+    }
+  }
+  EXPECT_GT(useful, certificates / 2) << certificates;  // measured 320 of 369
+}
+
+// ProvesBlocked never contradicts CheckMotion (a proven-blocked motion is rejected by the plain
+// check at the resolution, and its middle state is in collision), and it proves a fair share
+// of the blocked random motions of the base across the flat (walls, tables, shelf, counter)
+// without a collision query; with the environment filtered out it proves nothing.
+TEST(ValidityTest, ProvesBlockedOnlyMotionsCheckMotionRejects) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  for (const bool arm : {true, false}) {
+    SpaceOptions o;
+    o.plan_arm = arm;
+    o.base_region = CalcEnvironmentRegion(*scene);
+    RobotSpace space(ri.collision->robot, ri.q_start, o);
+    RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
+    RobotValidity static_only(scene, scene::SceneState(*scene), 0, space, StaticFilter(), 0.02);
+    scene::CollisionFilter no_env;
+    no_env.environment = false;
+    RobotValidity without_env(scene, scene::SceneState(*scene), 0, space, no_env, 0.02);
+    ompl::base::ScopedState<> a(space.space()), b(space.space()), mid(space.space());
+    int blocked = 0, proven = 0;
+    const auto motions = RandomMotions(space, v, 400, arm ? 17 : 19, 4.0);
+    for (std::size_t i = 0; i < motions.size(); ++i) {
+      space.FromReals(motions[i].first.data(), a.get());
+      space.FromReals(motions[i].second.data(), b.get());
+      const long checks = v.num_checks();
+      const bool proves = v.ProvesBlocked(a.get(), b.get());
+      EXPECT_EQ(v.num_checks(), checks);  // no collision query
+      EXPECT_EQ(static_only.ProvesBlocked(a.get(), b.get()), proves) << i;  // the environment alone
+      EXPECT_FALSE(without_env.ProvesBlocked(a.get(), b.get())) << i;
+      const bool plain = v.CheckMotion(a.get(), b.get());
+      blocked += plain ? 0 : 1;
+      if (!proves) continue;
+      ++proven;
+      ASSERT_FALSE(plain) << (arm ? "base+arm" : "base only") << " motion " << i;
+      const int n = v.CalcSteps(a.get(), b.get(), 0.02);
+      space.space()->interpolate(a.get(), b.get(), static_cast<double>(n / 2) / n, mid.get());
+      EXPECT_FALSE(v.IsValid(mid.get())) << i;
+    }
+    EXPECT_GT(blocked, 100) << arm;
+    EXPECT_GT(proven, blocked / 4) << arm << " " << blocked;  // measured 169 of 343, 140 of 294
+  }
+}
+
 // Straight at a wall (the robot's front face square to it): the certificate stops short of
 // the first contact (found by sampling at 0.1 mm), and not by much: a certificate radius made
 // 10% larger would reach into the wall.
