@@ -4,12 +4,16 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <optional>
 #include <variant>
 
 #include "core/common/check.h"
 #include "core/common/rng.h"
+#include "core/grasp/fingertips.h"
 #include "core/robot/ik_analytic.h"
+#include "core/robot/kinematics.h"
 #include "core/robot/reach.h"
 
 namespace imap::grasp {
@@ -39,9 +43,20 @@ constexpr double kObstacleMargin = 0.4;
 /// A finer width buys nothing and costs a collision check per halving (1e-9 took 10 more).
 constexpr double kFingerTolerance = 1e-6;
 
+/// Fingertip placement's bisection first splits the colliding step at this distance either side
+/// of the finger value where the hand stage's fingertip is reached (ExpectedContact) [m]: the
+/// planner's tips touch within contact_tolerance (1e-6 m), so the contact is between the two
+/// splits and three more halvings reach kFingerTolerance, not eleven from the whole step.
+constexpr double kContactBracket = 4e-6;
+
 /// Pre-shapes tried when the open hand collides at a grasp: the fingers at k / kPreshapeLevels
 /// of their way from open to closed, k = 1 .. kPreshapeLevels - 1.
 constexpr int kPreshapeLevels = 8;
+
+/// A whole-robot grasp is kept only if each planned fingertip centre has a robot fingertip
+/// centre within this distance once the fingers are closed [m]: the robot's tips then make the
+/// planned contacts (the finger closing stops within 1e-6 of touching), not others nearby.
+constexpr double kFingertipTolerance = 1e-4;
 
 }  // namespace
 
@@ -215,6 +230,10 @@ struct RobotGraspStage::Impl {
   /// touches nothing, the target included (a BarrettHand is pre-shaped so in practice).
   std::vector<double> finger_start;
   Eigen::VectorXd q_scratch;
+  /// The robot's fingertip spheres (FindRobotFingertips of the finger joints), and the link
+  /// poses they are read from once the fingers are placed.
+  std::vector<RobotFingertip> fingertips;
+  robot::RobotData tip_data;
   int attempts = 0;
   std::vector<RobotGrasp> grasps;
   RobotGraspStats stats;
@@ -231,7 +250,8 @@ struct RobotGraspStage::Impl {
         hand(MakeHandModel(model)),
         without_target(state_in),
         cdata(scene_in),
-        rdata(model) {
+        rdata(model),
+        tip_data(model) {
     // The target is checked by the hand filter; the arm and base must avoid everything else.
     without_target.X_WO[static_cast<std::size_t>(target.object)].translation() += Vector3d(1e6, 1e6, 1e6);
     const robot::EndEffectorDescription& ee = model.description().end_effector;
@@ -321,6 +341,9 @@ struct RobotGraspStage::Impl {
     q_scratch = state.q[static_cast<std::size_t>(robot)];
     finger_start.resize(fingers.size());
     attempts = options.robot_attempts > 0 ? options.robot_attempts : std::max(4 * options.max_grasps, 16);
+    std::vector<int> finger_q;
+    for (const HandJoint& f : fingers) finger_q.push_back(f.q);
+    fingertips = FindRobotFingertips(model, finger_q);
   }
 
   /// Sets the fingers of q to this grasp's starting values (finger_start).
@@ -341,6 +364,48 @@ struct RobotGraspStage::Impl {
       }
     }
     return false;
+  }
+
+  /// For a finger whose links slide on prismatic joints (gripper3): the finger value, from
+  /// `start` towards f.closed, at which the first of its links' tip spheres reaches one of the
+  /// hand stage's fingertip centres (grasp.fingertips, in O), projected on the sphere's line of
+  /// motion; nullopt for other fingers or without fingertips. `rd` holds the robot's link and
+  /// joint poses with the finger at `start`. Only a hint for where the bisection splits first:
+  /// the placement checks every value it keeps.
+  std::optional<double> ExpectedContact(const Grasp& grasp, const HandJoint& f, double start,
+                                        const std::vector<int>& links, const robot::RobotData& rd) const {
+    if (grasp.fingertips.empty() || links.empty()) return std::nullopt;
+    const double dir = f.closed < start ? -1.0 : 1.0;  // closing direction in joint values
+    std::optional<double> first;
+    for (const int l : links) {
+      const robot::Link& link = model.links()[static_cast<std::size_t>(l)];
+      if (link.parent_joint < 0) return std::nullopt;
+      const robot::Joint& j = model.joints()[static_cast<std::size_t>(link.parent_joint)];
+      double gain = 0.0;  // d(joint value) / d(finger value)
+      if (j.q_index == f.q) gain = 1.0;
+      if (j.mimic_q_index == f.q) gain = j.mimic_multiplier;
+      if (j.type != robot::JointType::kPrismatic || gain == 0.0) return std::nullopt;
+      const Vector3d u_W = rd.X_WJ[static_cast<std::size_t>(link.parent_joint)].linear() * j.axis_J * gain;
+      if (u_W.squaredNorm() == 0.0) return std::nullopt;
+      for (const robot::CollisionShape& c : link.collisions) {
+        if (c.type != robot::ShapeType::kSphere) continue;
+        const Vector3d p_W = rd.X_WL[static_cast<std::size_t>(l)] * c.X_LG.translation();
+        Vector3d tip_W = Vector3d::Zero();  // the nearest fingertip centre
+        double best = std::numeric_limits<double>::infinity();
+        for (const Vector3d& t_O : grasp.fingertips) {
+          const Vector3d t = target.X_WO * t_O;
+          if ((t - p_W).squaredNorm() < best) {
+            best = (t - p_W).squaredNorm();
+            tip_W = t;
+          }
+        }
+        if (!std::isfinite(best)) continue;
+        const double v = start + (tip_W - p_W).dot(u_W) / u_W.squaredNorm();
+        if ((v - start) * dir < 0.0 || (v - f.closed) * dir > 0.0) continue;  // behind the start or past closed
+        if (!first || (v - *first) * dir < 0.0) first = v;  // reached first when closing
+      }
+    }
+    return first;
   }
 
   FilterVerdict Try(const Grasp& grasp) {
@@ -422,6 +487,9 @@ struct RobotGraspStage::Impl {
       const HandJoint& f = fingers[i];
       const scene::CollisionFilter& finger_filter = finger_filters[i];
       const double start = finger_start[i];
+      // The link poses of the last query, at q with this finger at its start value.
+      const std::optional<double> expected =
+          ExpectedContact(*g, f, start, finger_link_ids[i], cdata.robot_data(robot));
       double free_value = start;
       for (int k = 1; k <= kCloseSteps; ++k) {
         const double v = start + (f.closed - start) * k / kCloseSteps;
@@ -431,6 +499,17 @@ struct RobotGraspStage::Impl {
           continue;
         }
         double lo = free_value, hi = v;  // lo free, hi in collision
+        // Split first just before and just past the expected contact: the same bisection
+        // invariant (lo checked free, hi checked in collision), a much narrower interval when
+        // the hand stage's tips are where the robot's touch; two checks lost when not.
+        if (expected) {
+          const double dir = hi < lo ? -1.0 : 1.0;  // closing direction
+          for (const double split : {*expected - dir * kContactBracket, *expected + dir * kContactBracket}) {
+            if ((split - lo) * dir <= 0.0 || (hi - split) * dir <= 0.0) continue;  // not strictly inside
+            q[f.q] = split;
+            if (scene::IsInCollision(scene, state, robot, q, cdata, finger_filter)) hi = split; else lo = split;
+          }
+        }
         while (std::abs(hi - lo) > kFingerTolerance) {
           const double mid = 0.5 * (lo + hi);
           q[f.q] = mid;
@@ -441,10 +520,24 @@ struct RobotGraspStage::Impl {
       }
       q[f.q] = free_value;
     }
+    // The fingers must have closed onto the planned contacts: a finger whose other parts (a
+    // finger plate, a link) touched something first stopped short, and the grasp's contacts and
+    // quality would describe a grasp this configuration does not make. For gripper3 the hand
+    // model is the robot's fingertips, and such grasps are rejected. The multi-finger models do
+    // not place their fingers where the robots' are (jido2: its palm frame is the wrist flange,
+    // 75 mm behind the BH8's finger joints, and its tips end ~5 cm from the model's; human: up to
+    // 7 mm): their gap is reported with each grasp, not filtered.
+    robot::CalcForwardKinematics(model, q, tip_data, inst.X_WM);
+    const double gap = CalcFingertipGap(model, fingertips, tip_data.X_WL, X_WO, g->fingertips);
+    if (hand.type == EndEffectorType::kGripper3 && !(gap <= kFingertipTolerance)) {
+      ++stats.fingers_short;
+      return FilterVerdict::kReject;
+    }
     RobotGrasp rg;
     rg.grasp = *g;
     rg.q = q;
     rg.X_WT = X_WT;
+    rg.fingertip_gap = gap;
     rg.base_samples = reach.base_samples;
     rg.ik_solutions = reach.ik_solutions;
     grasps.push_back(std::move(rg));
@@ -513,10 +606,11 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
                         ? hand_result.reason
                         : fmt::format("{} hand grasps tried, none reachable by robot '{}' without collision ({} "
                                       "unreachable, {} of them with the robot's open hand colliding, {} with its "
-                                      "wrist colliding; {} finger collisions)",
+                                      "wrist colliding; {} finger collisions; {} with a finger stopped short of "
+                                      "its contact)",
                                       result.robot_stats.hand_grasps, inst.name, result.robot_stats.unreachable,
                                       result.robot_stats.hand_blocked, result.robot_stats.wrist_blocked,
-                                      result.robot_stats.finger_collision);
+                                      result.robot_stats.finger_collision, result.robot_stats.fingers_short);
   }
   return result;
 }

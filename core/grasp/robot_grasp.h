@@ -31,6 +31,11 @@ struct RobotGrasp {
   Grasp grasp;                 ///< in the object frame O
   Eigen::VectorXd q;           ///< full configuration (base, arm, hand) in the model's order
   Eigen::Isometry3d X_WT;      ///< tool pose in the world
+  /// Largest distance from a planned fingertip centre (grasp.fingertips) to the nearest of the
+  /// robot's fingertip centres at q [m] (CalcFingertipGap): <= 1e-4 for gripper3 hands, whose
+  /// grasps are rejected otherwise; for multi-finger hands, how far the robot's fingers are from
+  /// realising the model hand's contacts.
+  double fingertip_gap = 0.0;
   int base_samples = 0;
   int ik_solutions = 0;
 };
@@ -44,6 +49,9 @@ struct RobotGraspStats {
   /// the wrist housing, the flange) collides at the grasp, so no configuration reaches it.
   int wrist_blocked = 0;
   int preshaped = 0;         ///< grasps tried with the fingers pre-shaped, the open hand colliding (thesis 3.6)
+  /// Reached, but a finger stopped short of its planned contact once closed (another of its
+  /// parts touched first): the robot's fingertips would not be at the grasp's contacts.
+  int fingers_short = 0;
   double ms_hand = 0, ms_robot = 0;
 };
 

@@ -9,8 +9,14 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <array>
+#include <cstdint>
+#include <cstring>
 #include <optional>
 #include <tuple>
+#include <typeinfo>
 
 #include "core/common/check.h"
 #include "core/scene/collision_geometry.h"
@@ -29,6 +35,31 @@ struct CollisionData::Impl {
   std::vector<int> object_owner;                        // per object: attachment index or -1
   std::vector<Eigen::VectorXd> posed_q;                 // per robot: configuration its objects are at
   std::vector<bool> posed;                              // per robot: posed_q valid
+  // Where each link's and object's shapes were last placed (placed_* valid): a query whose
+  // FK gives a link bit for bit the same pose leaves its shapes as they are (placement is a
+  // pure function of the pose, so nothing changes but the time), e.g. all but the fingers
+  // while they close, all but the arm between a base test and the arm IK's checks.
+  std::vector<std::vector<Eigen::Isometry3d>> link_X_WL;  // [robot][link]
+  std::vector<std::vector<char>> link_placed;             // [robot][link]
+  std::vector<Eigen::Isometry3d> object_X_WO;             // [object]
+  std::vector<char> object_placed;                        // [object]
+  // Links placed at the robot's posed configuration (a query with CollisionFilter::links places
+  // only the links it tests and their self-pair partners), and whether that is all of them.
+  std::vector<std::vector<char>> link_current;            // [robot][link]
+  std::vector<char> all_current;                          // [robot]
+  std::vector<char> need;                                 // scratch: links a query needs placed
+  std::vector<char> tested;                               // scratch: links a query tests
+  // What the last forward kinematics of a robot's RobotData was computed from, so the next
+  // recomputes only the joints whose value or parent pose changed (see UpdateKinematics).
+  struct FkMemo {
+    bool valid = false;
+    bool supported = true;               // every joint fixed, revolute, continuous or prismatic
+    std::array<double, 3> base{};        // q[0..2] of a mobile base
+    std::vector<double> value;           // [joint]: value the joint's child pose was computed at
+    std::vector<Eigen::Matrix3d> R_JC;   // [joint]: revolute rotation at that value
+    std::vector<char> moved;             // [link]: scratch
+  };
+  std::vector<FkMemo> fk;                                 // [robot]
   // The environment's objects (static), by body index, and their world boxes, for a flat scan
   // per robot part instead of a broad-phase tree query per shape; env_near is scratch.
   std::vector<const Object*> env;
@@ -88,8 +119,10 @@ std::optional<bool> CollideMeshPrimitive(const Object& mesh_object, const Object
   if (g->getObjectType() != fcl::OT_BVH) return std::nullopt;
   const fcl::NODE_TYPE t = other.collisionGeometry()->getNodeType();
   if (t != fcl::GEOM_SPHERE && t != fcl::GEOM_BOX) return std::nullopt;
-  const auto* mesh = dynamic_cast<const MeshGeometry*>(g);
-  if (mesh == nullptr) return std::nullopt;
+  // Every BVH made by MakeMeshGeometry is exactly a MeshGeometry: typeid is one comparison,
+  // dynamic_cast a library call per shape pair.
+  if (typeid(*g) != typeid(MeshGeometry)) return std::nullopt;
+  const auto* mesh = static_cast<const MeshGeometry*>(g);
   const Eigen::Isometry3d X_MP = mesh_object.getTransform().inverse(Eigen::Isometry) * other.getTransform();
   if (t == fcl::GEOM_SPHERE) {
     const auto& sphere = static_cast<const fcl::Sphered&>(*other.collisionGeometry());
@@ -99,10 +132,50 @@ std::optional<bool> CollideMeshPrimitive(const Object& mesh_object, const Object
   return mesh->collider().HitsBox(X_MP, 0.5 * box.side);
 }
 
+/// Whether two boxes intersect (touching counts), by the separating-axis test on their 15
+/// candidate axes (Gottschalk et al., "OBBTree", 1996: the 3 + 3 face normals and the 9 edge-edge
+/// cross products). |R| is padded by 10 eps of the larger extent (at least 1), as FCL pads it, so
+/// that nearly parallel edges, whose cross product is a rounding artefact, never separate. FCL's
+/// own box-box test then computes contact points we never use (~4k instructions and an
+/// allocation per colliding pair); FCL stays the oracle (collision_checker_test compares the
+/// two on jido's base boxes across the scene). side*: full extents; R*, T*: box frames in W.
+template <typename DerivedA, typename DerivedB>
+bool CollideBoxes(const Eigen::Vector3d& side1, const Eigen::MatrixBase<DerivedA>& R1,
+                  const Eigen::MatrixBase<DerivedB>& T1, const Eigen::Vector3d& side2,
+                  const Eigen::MatrixBase<DerivedA>& R2, const Eigen::MatrixBase<DerivedB>& T2) {
+  const Eigen::Vector3d a = 0.5 * side1, b = 0.5 * side2;  // half extents
+  const Eigen::Matrix3d R = R1.transpose() * R2;             // box 2's axes in box 1's frame
+  const Eigen::Vector3d t = R1.transpose() * (T2 - T1);      // box 2's centre in box 1's frame
+  Eigen::Matrix3d abs_r = R.cwiseAbs();
+  for (int i = 0; i < 3; ++i) {  // box 1's face normals
+    if (std::abs(t[i]) > a[i] + abs_r.row(i).dot(b)) return false;
+  }
+  for (int j = 0; j < 3; ++j) {  // box 2's face normals
+    if (std::abs(R.col(j).dot(t)) > b[j] + abs_r.col(j).dot(a)) return false;
+  }
+  abs_r.array() += std::max({a.maxCoeff(), b.maxCoeff(), 1.0}) * 10.0 * std::numeric_limits<double>::epsilon();
+  for (int i = 0; i < 3; ++i) {  // edge i of box 1 x edge j of box 2
+    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+    for (int j = 0; j < 3; ++j) {
+      const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+      const double dist = std::abs(t[i2] * R(i1, j) - t[i1] * R(i2, j));
+      const double reach = a[i1] * abs_r(i2, j) + a[i2] * abs_r(i1, j) + b[j1] * abs_r(i, j2) + b[j2] * abs_r(i, j1);
+      if (dist > reach) return false;
+    }
+  }
+  return true;
+}
+
 bool Collide(const Object& a, const Object& b) {
   if (!Overlap(Box(a), Box(b))) return false;
   if (const std::optional<bool> hit = CollideMeshPrimitive(a, b)) return *hit;
   if (const std::optional<bool> hit = CollideMeshPrimitive(b, a)) return *hit;
+  if (a.collisionGeometry()->getNodeType() == fcl::GEOM_BOX && b.collisionGeometry()->getNodeType() == fcl::GEOM_BOX) {
+    const Eigen::Isometry3d& X_WA = a.getTransform();
+    const Eigen::Isometry3d& X_WB = b.getTransform();
+    return CollideBoxes(static_cast<const fcl::Boxd&>(*a.collisionGeometry()).side, X_WA.linear(), X_WA.translation(),
+                        static_cast<const fcl::Boxd&>(*b.collisionGeometry()).side, X_WB.linear(), X_WB.translation());
+  }
   static const fcl::CollisionRequestd kRequest;  // one contact, no penetration data (immutable)
   fcl::CollisionResultd result;
   return fcl::collide(&a, &b, kRequest, result) > 0;
@@ -147,28 +220,147 @@ void PlaceShapes(std::vector<Object>& shapes, const std::vector<PlacedGeometry>&
   }
 }
 
-/// FK of robot r at q and its link objects placed; returns the robot's AABB.
-void PoseRobot(const SceneModel& scene, CollisionData& data, int r, const Eigen::VectorXd& q) {
+/// Bit-for-bit equal poses (not ==, which takes -0.0 for 0.0); the rotation and translation
+/// columns only (an isometry's last row is constant).
+inline bool SamePose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  bool same = true;
+  for (int k = 0; k < 16; ++k) {
+    if ((k & 3) == 3) continue;
+    std::uint64_t x, y;
+    std::memcpy(&x, a.data() + k, sizeof x);
+    std::memcpy(&y, b.data() + k, sizeof y);
+    same &= x == y;
+  }
+  return same;
+}
+
+/// Bit-for-bit equal doubles.
+inline bool SameBits(double a, double b) {
+  std::uint64_t x, y;
+  std::memcpy(&x, &a, sizeof x);
+  std::memcpy(&y, &b, sizeof y);
+  return x == y;
+}
+
+/// robot::CalcForwardKinematics(model, q, rd, X_WM), bit for bit, recomputing only what changed
+/// since the memo's last call (memo.moved: the links whose pose was recomputed): a joint's child pose when its value or its parent link's pose
+/// changed, a revolute joint's rotation (sine, cosine) only when its value changed. The
+/// per-joint arithmetic is kinematics.cpp's, expression for expression (collision_checker_test
+/// compares the two on random configuration sequences). Robots with planar or floating joints
+/// take the full computation.
+void UpdateKinematics(const robot::RobotModel& model, const Eigen::VectorXd& q, robot::RobotData& rd,
+                      const Eigen::Isometry3d& X_WM, CollisionData::Impl::FkMemo& memo) {
+  const std::vector<robot::Joint>& joints = model.joints();
+  if (memo.value.empty() && !joints.empty()) {
+    memo.value.resize(joints.size());
+    memo.R_JC.resize(joints.size(), Eigen::Matrix3d::Identity());
+    memo.moved.resize(static_cast<std::size_t>(model.num_links()));
+    for (const robot::Joint& j : joints) {
+      memo.supported = memo.supported && (j.type == robot::JointType::kFixed || j.type == robot::JointType::kRevolute ||
+                                          j.type == robot::JointType::kContinuous ||
+                                          j.type == robot::JointType::kPrismatic);
+    }
+  }
+  if (!memo.supported) {
+    robot::CalcForwardKinematics(model, q, rd, X_WM);
+    std::fill(memo.moved.begin(), memo.moved.end(), 1);
+    return;
+  }
+  const bool all = !memo.valid || !SamePose(rd.X_WM, X_WM);
+  std::fill(memo.moved.begin(), memo.moved.end(), 0);
+  const bool mobile = model.num_base_q() == 3;
+  if (all || (mobile && !(SameBits(memo.base[0], q[0]) && SameBits(memo.base[1], q[1]) && SameBits(memo.base[2], q[2])))) {
+    rd.X_WM = X_WM;
+    rd.X_WL[0] = mobile ? X_WM * robot::PlanarPose(q[0], q[1], q[2]) : X_WM;
+    if (mobile) memo.base = {q[0], q[1], q[2]};
+    memo.moved[0] = 1;
+  }
+  for (std::size_t j = 0; j < joints.size(); ++j) {
+    const robot::Joint& joint = joints[j];
+    double value = 0.0;
+    if (joint.q_index >= 0) value = q[joint.q_index];
+    if (joint.mimic_q_index >= 0) value = joint.mimic_multiplier * q[joint.mimic_q_index] + joint.mimic_offset;
+    const bool value_changed = all || !SameBits(value, memo.value[j]);
+    const bool parent_moved = memo.moved[static_cast<std::size_t>(joint.parent_link)] != 0;
+    if (!value_changed && !parent_moved) continue;
+    Eigen::Isometry3d& X_WJ = rd.X_WJ[j];
+    if (parent_moved) X_WJ = rd.X_WL[static_cast<std::size_t>(joint.parent_link)] * joint.X_PJ;
+    Eigen::Isometry3d& X_WC = rd.X_WL[static_cast<std::size_t>(joint.child_link)];
+    rd.joint_value[j] = value;
+    memo.value[j] = value;
+    switch (joint.type) {
+      case robot::JointType::kFixed:
+        X_WC = X_WJ;
+        break;
+      case robot::JointType::kRevolute:
+      case robot::JointType::kContinuous:
+        if (value_changed) memo.R_JC[j] = Eigen::AngleAxisd(value, joint.axis_J).toRotationMatrix();
+        X_WC.translation() = X_WJ.translation();
+        X_WC.linear() = X_WJ.linear() * memo.R_JC[j];
+        break;
+      case robot::JointType::kPrismatic:
+        X_WC.linear() = X_WJ.linear();
+        X_WC.translation() = X_WJ.translation() + X_WJ.linear() * (joint.axis_J * value);
+        break;
+      default:
+        IMAP_DEMAND(false);  // ruled out by memo.supported
+    }
+    memo.moved[static_cast<std::size_t>(joint.child_link)] = 1;
+  }
+  memo.valid = true;
+}
+
+/// FK of robot r at q (unless q is the configuration it was last posed at) and the shapes of
+/// the links `need` selects (null: all) placed at their poses; shapes already placed at the same
+/// pose are left alone. The robot's AABB is the union of the boxes of the links placed at q:
+/// all of them after a call with `need` null.
+void PoseRobot(const SceneModel& scene, CollisionData& data, int r, const Eigen::VectorXd& q,
+               const std::vector<char>* need = nullptr) {
   const RobotInstance& inst = scene.robots()[static_cast<std::size_t>(r)];
   CollisionData::Impl& impl = data.impl();
   const std::size_t ri = static_cast<std::size_t>(r);
-  if (impl.posed[ri] && impl.posed_q[ri] == q) return;  // other robots rarely move between queries
   robot::RobotData& rd = data.robot_data(r);
-  robot::CalcForwardKinematics(inst.model(), q, rd, inst.X_WM);
-  impl.posed_q[ri] = q;
-  impl.posed[ri] = true;
-  auto& links = impl.links[static_cast<std::size_t>(r)];
-  bool first = true;
-  fcl::AABBd& total = impl.robot_aabb[static_cast<std::size_t>(r)];
+  std::vector<char>& current = impl.link_current[ri];
+  bool reposed = false;
+  if (!impl.posed[ri] || impl.posed_q[ri] != q) {  // other robots rarely move between queries
+    UpdateKinematics(inst.model(), q, rd, inst.X_WM, impl.fk[ri]);
+    impl.posed_q[ri] = q;
+    impl.posed[ri] = true;
+    const std::vector<char>& moved = impl.fk[ri].moved;
+    for (std::size_t l = 0; l < current.size(); ++l) {
+      if (moved[l]) current[l] = 0;
+    }
+    impl.all_current[ri] = 0;
+    reposed = true;
+  }
+  if (impl.all_current[ri]) return;
+  auto& links = impl.links[ri];
+  bool added = false, all = true;
   for (std::size_t l = 0; l < links.size(); ++l) {
-    if (links[l].empty()) continue;
-    fcl::AABBd& box = impl.link_aabb[ri][l];
-    PlaceShapes(links[l], inst.collision->link_geometry[l], rd.X_WL[l], box);
+    if (links[l].empty() || current[l]) continue;
+    if (need != nullptr && !(*need)[l]) {
+      all = false;
+      continue;
+    }
+    if (!impl.link_placed[ri][l] || !SamePose(impl.link_X_WL[ri][l], rd.X_WL[l])) {
+      PlaceShapes(links[l], inst.collision->link_geometry[l], rd.X_WL[l], impl.link_aabb[ri][l]);
+      impl.link_X_WL[ri][l] = rd.X_WL[l];
+      impl.link_placed[ri][l] = 1;
+    }
+    current[l] = 1;
+    added = true;
+  }
+  impl.all_current[ri] = all ? 1 : 0;
+  if (!added && !reposed) return;
+  bool first = true;
+  fcl::AABBd& total = impl.robot_aabb[ri];
+  for (std::size_t l = 0; l < links.size(); ++l) {
+    if (!current[l]) continue;
     if (first) {
-      total = box;
+      total = impl.link_aabb[ri][l];
       first = false;
     } else {
-      Merge(total, box);
+      Merge(total, impl.link_aabb[ri][l]);
     }
   }
 }
@@ -178,16 +370,29 @@ void PoseRobot(const SceneModel& scene, CollisionData& data, int r, const Eigen:
 void PoseObjects(const SceneModel& scene, const SceneState& state, CollisionData& data) {
   CollisionData::Impl& impl = data.impl();
   std::fill(impl.object_owner.begin(), impl.object_owner.end(), -1);
+  // Nothing attached and every object placed at its state pose already (the usual case: one
+  // memcmp instead of a pose comparison per object).
+  if (state.attachments.empty() && !state.X_WO.empty() &&
+      std::all_of(impl.object_placed.begin(), impl.object_placed.end(), [](char c) { return c != 0; }) &&
+      std::memcmp(state.X_WO.data(), impl.object_X_WO.data(), state.X_WO.size() * sizeof(Eigen::Isometry3d)) == 0) {
+    return;
+  }
   for (std::size_t a = 0; a < state.attachments.size(); ++a) {
     impl.object_owner[static_cast<std::size_t>(state.attachments[a].object)] = static_cast<int>(a);
   }
+  auto place = [&](std::size_t o, const Eigen::Isometry3d& X_WO) {
+    if (impl.object_placed[o] && SamePose(impl.object_X_WO[o], X_WO)) return;
+    PlaceShapes(impl.objects[o], scene.objects()[o].shapes, X_WO, impl.object_aabb[o]);
+    impl.object_X_WO[o] = X_WO;
+    impl.object_placed[o] = 1;
+  };
   for (std::size_t o = 0; o < scene.objects().size(); ++o) {
-    Eigen::Isometry3d X_WO = state.X_WO[o];
     if (const int a = impl.object_owner[o]; a >= 0) {
       const Attachment& at = state.attachments[static_cast<std::size_t>(a)];
-      X_WO = data.robot_data(at.robot).X_WL[static_cast<std::size_t>(at.link)] * at.X_LO;
+      place(o, data.robot_data(at.robot).X_WL[static_cast<std::size_t>(at.link)] * at.X_LO);
+    } else {
+      place(o, state.X_WO[o]);
     }
-    PlaceShapes(impl.objects[o], scene.objects()[o].shapes, X_WO, impl.object_aabb[o]);
   }
 }
 
@@ -223,16 +428,37 @@ bool Run(const SceneModel& scene, const SceneState& state, int r, const Eigen::V
   if (q.size() != inst.model().num_q() || !q.allFinite())
     inst.model().CheckConfiguration(q, fmt::format("collision query for robot '{}'", inst.name));
   CollisionData::Impl& impl = data.impl();
-  PoseRobot(scene, data, r, q);
+  const auto& links = impl.links[static_cast<std::size_t>(r)];
+  const auto& link_boxes = impl.link_aabb[static_cast<std::size_t>(r)];
+  // The links filter.links selects, as a mask (scratch sized once per robot size: no allocation
+  // after the first query).
+  if (!filter.links.empty()) {
+    impl.tested.assign(links.size(), 0);
+    for (const int l : filter.links) {
+      if (l >= 0 && l < static_cast<int>(links.size())) impl.tested[static_cast<std::size_t>(l)] = 1;
+    }
+  }
+  auto tested = [&](int l) { return filter.links.empty() || impl.tested[static_cast<std::size_t>(l)] != 0; };
+  // With a link filter only the tested links and their self-pair partners need their shapes
+  // placed (attached objects against our own links need them all).
+  const std::vector<char>* need = nullptr;
+  const bool attached_vs_self =
+      filter.attached && filter.self &&
+      std::any_of(state.attachments.begin(), state.attachments.end(), [&](const Attachment& a) { return a.robot == r; });
+  if (!filter.links.empty() && !attached_vs_self) {
+    impl.need = impl.tested;
+    if (filter.self) {
+      for (const auto& [a, b] : inst.collision->self_pairs) {
+        if (tested(a) || tested(b)) impl.need[static_cast<std::size_t>(a)] = impl.need[static_cast<std::size_t>(b)] = 1;
+      }
+    }
+    need = &impl.need;
+  }
+  PoseRobot(scene, data, r, q, need);
   for (int o = 0; o < static_cast<int>(scene.robots().size()); ++o) {
     if (o != r) PoseRobot(scene, data, o, state.q[static_cast<std::size_t>(o)]);
   }
   PoseObjects(scene, state, data);
-  const auto& links = impl.links[static_cast<std::size_t>(r)];
-  const auto& link_boxes = impl.link_aabb[static_cast<std::size_t>(r)];
-  auto tested = [&](int l) {
-    return filter.links.empty() || std::find(filter.links.begin(), filter.links.end(), l) != filter.links.end();
-  };
 
   // Self collision over the checked pairs of the allowed-collision matrix.
   if (filter.self) {
@@ -412,6 +638,15 @@ CollisionData::CollisionData(const SceneModel& scene) : impl_(std::make_unique<I
   impl_->object_owner.assign(scene.objects().size(), -1);
   impl_->posed_q.resize(scene.robots().size());
   impl_->posed.assign(scene.robots().size(), false);
+  for (const auto& links : impl_->links) {
+    impl_->link_X_WL.emplace_back(links.size(), Eigen::Isometry3d::Identity());
+    impl_->link_placed.emplace_back(links.size(), 0);
+    impl_->link_current.emplace_back(links.size(), 0);
+  }
+  impl_->fk.resize(scene.robots().size());
+  impl_->all_current.assign(scene.robots().size(), 0);
+  impl_->object_X_WO.assign(scene.objects().size(), Eigen::Isometry3d::Identity());
+  impl_->object_placed.assign(scene.objects().size(), 0);
   std::vector<fcl::CollisionObjectd*> env;
   scene.environment_manager().getObjects(env);
   // The manager's order is not deterministic: by body, then box.
@@ -569,6 +804,7 @@ bool IsObjectInCollision(const SceneModel& scene, const SceneState& state, int o
   std::vector<Object>& shapes = impl.objects[static_cast<std::size_t>(object)];
   fcl::AABBd box;
   PlaceShapes(shapes, scene.objects()[static_cast<std::size_t>(object)].shapes, X_WO, box);
+  impl.object_placed[static_cast<std::size_t>(object)] = 0;  // moved from its state pose
   for (Object& s : shapes) {
     std::vector<int> bodies;
     EnvQuery eq;

@@ -61,6 +61,11 @@ struct CollisionFilter {
 };
 
 /// Per-thread FCL objects and FK scratch for one SceneModel. Not thread-safe; one per thread.
+/// It remembers what the last queries computed, so that a query only redoes what changed:
+/// forward kinematics of the joints whose value (or parent link's pose) changed, revolute
+/// rotations only at new values, shapes only of links and objects whose pose changed, and, for a
+/// query with CollisionFilter::links, shapes only of the tested links and their self-pair
+/// partners. Answers are those of a fresh CollisionData.
 class CollisionData {
  public:
   explicit CollisionData(const SceneModel& scene);
@@ -68,7 +73,9 @@ class CollisionData {
   CollisionData(const CollisionData&) = delete;
   CollisionData& operator=(const CollisionData&) = delete;
 
-  /// FK scratch of robot r (valid after a query: link poses at the queried configuration).
+  /// FK scratch of robot r (valid after a query: link and joint poses at the queried
+  /// configuration, as robot::CalcForwardKinematics gives them). Read it, never write it: the
+  /// next query's forward kinematics continues from it.
   robot::RobotData& robot_data(int r) { return robot_data_[static_cast<std::size_t>(r)]; }
 
   struct Impl;

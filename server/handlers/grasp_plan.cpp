@@ -264,6 +264,10 @@ json HandleGraspPlan(RequestContext& ctx) {
     stats["robot"] = {{"hand_grasps", res.robot_stats.hand_grasps},
                       {"unreachable", res.robot_stats.unreachable},
                       {"finger_collision", res.robot_stats.finger_collision},
+                      {"fingers_short", res.robot_stats.fingers_short},
+                      {"wrist_blocked", res.robot_stats.wrist_blocked},
+                      {"hand_blocked", res.robot_stats.hand_blocked},
+                      {"preshaped", res.robot_stats.preshaped},
                       {"hand_ms", res.robot_stats.ms_hand},
                       {"robot_ms", res.robot_stats.ms_robot}};
     if (res.grasps.empty()) {
@@ -286,6 +290,7 @@ json HandleGraspPlan(RequestContext& ctx) {
       for (int i = 0; i < static_cast<int>(g.q.size()); ++i) q[rm.q_names()[static_cast<std::size_t>(i)]] = g.q[i];
       j["robot_configuration"] = q;
       j["tool_pose"] = PoseJson(g.X_WT);
+      j["fingertip_gap"] = g.fingertip_gap;
       grasps.push_back(std::move(j));
     }
     result["grasps"] = grasps;

@@ -220,3 +220,47 @@ void BM_FingerCollisionCheck(benchmark::State& state) {
 BENCHMARK(BM_FingerCollisionCheck)->ArgsProduct({{2, 3, 5}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
 }  // namespace
 }  // namespace imap::grasp
+
+namespace imap::grasp {
+namespace {
+// The robot stage's query pattern while a finger closes: at each whole-robot grasp jido finds
+// on an object, the finger collision check at 24 finger values from open to the grasp's value,
+// one after the other on the same CollisionData (only the finger joint changes between
+// checks, as in fingertip placement; BM_FingerCollisionCheck jumps between grasps instead).
+// Time per check.
+void BM_FingerClosingChecks(benchmark::State& state) {
+  static const auto scene = DefaultScene();
+  static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
+  const int o = scene->GetObject(kObjects[state.range(0)]);
+  const int r = scene->GetRobot("jido");
+  const scene::SceneState st(*scene);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 30;
+  const auto target = PrepareSceneGraspTarget(*scene, st, o);
+  const auto res = PlanRobotGrasps(*scene, st, r, *target, opt);
+  const auto& model = scene->robots()[r].model();
+  const int finger = *model.FindQ("gripper_joint");
+  const double open = model.q_upper()[finger];
+  const std::vector<int> fl = {model.GetLink("gripper_finger_left", "finger"),
+                               model.GetLink("gripper_finger_right", "finger")};
+  scene::CollisionFilter f;
+  f.links = fl;
+  scene::CollisionData cd(*scene);
+  int hits = 0;
+  std::size_t k = 0;
+  Eigen::VectorXd q;
+  for (auto _ : state) {
+    const RobotGrasp& g = res.grasps[(k / 24) % res.grasps.size()];
+    if (k % 24 == 0) q = g.q;
+    q[finger] = open + (g.q[finger] - open) * static_cast<double>(k % 24 + 1) / 24.0;
+    hits += scene::IsInCollision(*scene, st, r, q, cd, f);
+    ++k;
+  }
+  // Checks in collision: 0 where the grasp's fingers closed from open; grasps whose fingers
+  // started pre-shaped (the open hand collides, e.g. the banana in its bowl) give some.
+  state.counters["hits"] = hits;
+  state.SetLabel(kObjects[state.range(0)]);
+}
+BENCHMARK(BM_FingerClosingChecks)->DenseRange(0, 5)->Unit(benchmark::kMicrosecond);
+}  // namespace
+}  // namespace imap::grasp

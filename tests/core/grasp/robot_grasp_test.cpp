@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <limits>
+#include <variant>
+
 #include "core/grasp/quality.h"
 #include "core/robot/kinematics.h"
 #include "core/scene/scene_file.h"
@@ -33,6 +37,32 @@ void ExpectValidRobotGrasp(const scene::SceneModel& scene, const scene::SceneSta
   // Joint limits.
   EXPECT_TRUE((g.q.array() >= model.q_lower().array() - 1e-12).all());
   EXPECT_TRUE((g.q.array() <= model.q_upper().array() + 1e-12).all());
+  // The reported fingertip gap, recomputed: every planned tip centre's distance to the nearest
+  // sphere of the links the fingers move. gripper3 robots must realise the planned contacts.
+  {
+    const auto target = PrepareSceneGraspTarget(scene, state, o);
+    double gap = 0.0;
+    for (const Vector3d& t_O : g.grasp.fingertips) {
+      const Vector3d t_W = target->X_WO * t_O;
+      double best = std::numeric_limits<double>::infinity();
+      for (int l = 0; l < model.num_links(); ++l) {
+        const std::string& name = model.links()[static_cast<std::size_t>(l)].name;
+        const bool hand_link = std::find(model.description().end_effector.links.begin(),
+                                         model.description().end_effector.links.end(),
+                                         name) != model.description().end_effector.links.end();
+        if (!hand_link) continue;
+        for (const robot::CollisionShape& c : model.links()[static_cast<std::size_t>(l)].collisions) {
+          if (c.type != robot::ShapeType::kSphere) continue;
+          best = std::min(best, ((data.X_WL[static_cast<std::size_t>(l)] * c.X_LG).translation() - t_W).norm());
+        }
+      }
+      gap = std::max(gap, best);
+    }
+    EXPECT_NEAR(g.fingertip_gap, gap, 1e-9) << "candidate " << g.grasp.candidate;
+    if (std::holds_alternative<robot::Gripper3Params>(model.description().end_effector.params)) {
+      EXPECT_LE(g.fingertip_gap, 1e-4) << "candidate " << g.grasp.candidate;
+    }
+  }
   // Contacts on the object's surface (in the object frame O), within 1e-6 of the object's size.
   const auto target = PrepareSceneGraspTarget(scene, state, o);
   const GraspObject& object = *target->grasp_object;
@@ -174,6 +204,56 @@ TEST(RobotGraspTest, HumanGraspsAreDeterministic) {
   ASSERT_EQ(a.status, GraspPlanStatus::kOk) << a.reason;
   ASSERT_EQ(b.grasps.size(), a.grasps.size());
   EXPECT_EQ(a.grasps[0].q, b.grasps[0].q);
+}
+
+// Fingertip placement splits the colliding step first either side of where the hand stage's
+// fingertips are reached: jido's fingers must end where the plain closing (24 steps from open,
+// then halving the colliding step to 1e-6) ends them, within the 1e-6 tolerance, free of
+// collision and touching (a little more than 1e-6 further closed, the robot collides), on every
+// object of the default scene.
+TEST(RobotGraspTest, JidoFingersEndWherePlainClosingEndsThem) {
+  const auto scene = DefaultScene();
+  const scene::SceneState state(*scene);
+  const int r = scene->GetRobot("jido");
+  const robot::RobotModel& model = scene->robots()[r].model();
+  const int finger = *model.FindQ("gripper_joint");
+  const double open = model.q_upper()[finger], closed = model.q_lower()[finger];
+  scene::CollisionData cd(*scene);
+  int compared = 0;
+  for (const char* name : {"box", "bottle", "mug", "glass", "book", "banana"}) {
+    const int o = scene->GetObject(name);
+    GraspPlannerOptions opt;
+    opt.max_grasps = 30;
+    const RobotGraspResult res = PlanRobotGrasps(*scene, state, r, o, opt);
+    ASSERT_EQ(res.status, GraspPlanStatus::kOk) << name << ": " << res.reason;
+    for (const RobotGrasp& g : res.grasps) {
+      Eigen::VectorXd q = g.q;
+      EXPECT_FALSE(scene::IsInCollision(*scene, state, r, q, cd)) << name << " candidate " << g.grasp.candidate;
+      q[finger] = g.q[finger] - 1.01e-6;
+      EXPECT_TRUE(scene::IsInCollision(*scene, state, r, q, cd)) << name << " candidate " << g.grasp.candidate;
+      q[finger] = open;
+      if (scene::IsInCollision(*scene, state, r, q, cd)) continue;  // pre-shaped: closing started elsewhere
+      // The plain closing, the rest of the robot fixed (and free of collision at q).
+      double lo = open, hi = open;
+      for (int k = 1; k <= 24; ++k) {
+        q[finger] = open + (closed - open) * k / 24;
+        if (!scene::IsInCollision(*scene, state, r, q, cd)) {
+          lo = q[finger];
+          continue;
+        }
+        hi = q[finger];
+        break;
+      }
+      ASSERT_NE(hi, open) << name << " candidate " << g.grasp.candidate;
+      while (std::abs(hi - lo) > 1e-6) {
+        q[finger] = 0.5 * (lo + hi);
+        (scene::IsInCollision(*scene, state, r, q, cd) ? hi : lo) = q[finger];
+      }
+      EXPECT_NEAR(g.q[finger], lo, 1e-6) << name << " candidate " << g.grasp.candidate;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 100);
 }
 
 }  // namespace

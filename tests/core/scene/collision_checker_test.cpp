@@ -3,12 +3,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 
+#include <cmath>
+#include <cstring>
 #include <limits>
 #include <thread>
 
@@ -356,6 +359,183 @@ TEST(CollisionCheckerTest, MeshObjectsAgainstLinkShapesAnswerAsFcl) {
   EXPECT_GT(hits, compared / 10);
   EXPECT_LT(hits, 9 * compared / 10);
   EXPECT_GT(sphere_decided, 50);
+}
+
+}  // namespace
+}  // namespace imap::scene
+
+namespace imap::scene {
+namespace {
+
+// A random configuration of robot r near its start: the base within 1 m of it, every joint in
+// its range.
+Eigen::VectorXd RandomNear(const SceneModel& scene, int r, Rng& rng) {
+  const RobotInstance& inst = scene.robots()[static_cast<std::size_t>(r)];
+  const robot::RobotModel& m = inst.model();
+  Eigen::VectorXd q = inst.q_start;
+  for (int k = 0; k < m.num_base_q(); ++k) q[k] += rng.Uniform(-1.0, 1.0);
+  for (int k = m.num_base_q(); k < m.num_q(); ++k) {
+    const double lo = std::isfinite(m.q_lower()[k]) ? m.q_lower()[k] : -M_PI;
+    const double hi = std::isfinite(m.q_upper()[k]) ? m.q_upper()[k] : M_PI;
+    q[k] = rng.Uniform(lo, hi);
+  }
+  return q;
+}
+
+// The next configuration of a query sequence: as the robot grasp stage and the planners make
+// them, one entry changed (a finger closing), the base only, the arm only, or all of them.
+Eigen::VectorXd NextConfiguration(const SceneModel& scene, int r, const Eigen::VectorXd& q, Rng& rng) {
+  const robot::RobotModel& m = scene.robots()[static_cast<std::size_t>(r)].model();
+  const Eigen::VectorXd fresh = RandomNear(scene, r, rng);
+  Eigen::VectorXd next = q;
+  switch (rng.UniformIndex(5)) {
+    case 0: {
+      const int k = static_cast<int>(rng.UniformIndex(static_cast<std::uint64_t>(m.num_q())));
+      next[k] = fresh[k];
+      break;
+    }
+    case 1:
+      for (int k = 0; k < m.num_base_q(); ++k) next[k] = fresh[k];
+      break;
+    case 2:
+      for (int k = m.num_base_q(); k < m.num_q(); ++k) next[k] = fresh[k];
+      break;
+    case 3:
+      break;  // the same configuration again
+    default:
+      next = fresh;
+  }
+  return next;
+}
+
+bool SameBitsAs(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return std::memcmp(a.data(), b.data(), sizeof(double) * 16) == 0;
+}
+
+// The checker recomputes only the joints a configuration change moves, and reuses revolute
+// rotations at unchanged values: its link and joint poses must be those of a full forward
+// kinematics, bit for bit, whatever the sequence of queries.
+TEST(CollisionCheckerTest, IncrementalKinematicsIsFullForwardKinematicsBitForBit) {
+  const auto scene = DefaultScene();
+  const SceneState state(*scene);
+  CollisionData data(*scene);
+  Rng rng(11);
+  for (int r = 0; r < static_cast<int>(scene->robots().size()); ++r) {
+    const RobotInstance& inst = scene->robots()[static_cast<std::size_t>(r)];
+    robot::RobotData full(inst.model());
+    Eigen::VectorXd q = inst.q_start;
+    for (int i = 0; i < 600; ++i) {
+      q = NextConfiguration(*scene, r, q, rng);
+      IsInCollision(*scene, state, r, q, data);
+      robot::CalcForwardKinematics(inst.model(), q, full, inst.X_WM);
+      const robot::RobotData& got = data.robot_data(r);
+      for (std::size_t l = 0; l < full.X_WL.size(); ++l) {
+        ASSERT_TRUE(SameBitsAs(got.X_WL[l], full.X_WL[l])) << inst.name << " link " << l << " query " << i;
+      }
+      for (std::size_t j = 0; j < full.X_WJ.size(); ++j) {
+        ASSERT_TRUE(SameBitsAs(got.X_WJ[j], full.X_WJ[j])) << inst.name << " joint " << j << " query " << i;
+        ASSERT_EQ(std::memcmp(&got.joint_value[j], &full.joint_value[j], sizeof(double)), 0);
+      }
+    }
+  }
+}
+
+// The checker keeps shapes where they were placed when their link's pose has not changed and,
+// for a query with a link filter, places only the links it needs: one CollisionData answering a
+// long mixed sequence of queries (filters with and without links, self pairs on and off,
+// object placement tests in between) must answer each as a fresh CollisionData does.
+TEST(CollisionCheckerTest, ReusedDataAnswersAsFreshDataOnMixedQueries) {
+  const auto scene = DefaultScene();
+  const SceneState state(*scene);
+  CollisionData reused(*scene);
+  Rng rng(12);
+  int hits = 0, queries = 0;
+  for (int r = 0; r < static_cast<int>(scene->robots().size()); ++r) {
+    const RobotInstance& inst = scene->robots()[static_cast<std::size_t>(r)];
+    const int num_links = inst.model().num_links();
+    Eigen::VectorXd q = inst.q_start;
+    for (int i = 0; i < 400; ++i) {
+      q = NextConfiguration(*scene, r, q, rng);
+      CollisionFilter filter;
+      std::vector<int> links;
+      if (rng.UniformIndex(2) == 0) {
+        for (int l = 0; l < num_links; ++l) {
+          if (rng.UniformIndex(3) == 0) links.push_back(l);
+        }
+        filter.links = links;
+      }
+      filter.self = rng.UniformIndex(3) != 0;
+      filter.environment = rng.UniformIndex(4) != 0;
+      filter.objects = rng.UniformIndex(4) != 0;
+      if (rng.UniformIndex(8) == 0) {  // an object placement test moves the object's shapes
+        const int o = static_cast<int>(rng.UniformIndex(scene->objects().size()));
+        Eigen::Isometry3d X_WO = state.X_WO[static_cast<std::size_t>(o)];
+        X_WO.translation() += Eigen::Vector3d(rng.Uniform(-0.2, 0.2), rng.Uniform(-0.2, 0.2), 0.0);
+        IsObjectInCollision(*scene, state, o, X_WO, reused);
+      }
+      CollisionData fresh(*scene);
+      const bool expected = IsInCollision(*scene, state, r, q, fresh, filter);
+      ASSERT_EQ(IsInCollision(*scene, state, r, q, reused, filter), expected) << inst.name << " query " << i;
+      // The other robots' queries see this robot fully placed.
+      const int other = (r + 1) % static_cast<int>(scene->robots().size());
+      const Eigen::VectorXd& q_other = state.q[static_cast<std::size_t>(other)];
+      SceneState moved = state;
+      moved.q[static_cast<std::size_t>(r)] = q;
+      CollisionData fresh_other(*scene);
+      ASSERT_EQ(IsInCollision(*scene, moved, other, q_other, reused),
+                IsInCollision(*scene, moved, other, q_other, fresh_other)) << inst.name << " query " << i;
+      hits += expected;
+      ++queries;
+    }
+  }
+  EXPECT_GT(hits, queries / 10);
+  EXPECT_LT(hits, queries - queries / 10);
+}
+
+// Box pairs separated on one of FCL's box-box axes are answered without FCL (the narrow phase
+// only computes contact points after its axis tests): jido's base links (two boxes and a
+// cylinder) at random poses across the flat, many of them touching walls, table legs, the
+// counter, the shelf, against FCL deciding every shape pair directly, with no box prefilter.
+TEST(CollisionCheckerTest, BaseLinksAgainstTheEnvironmentAnswerAsFcl) {
+  const auto scene = DefaultScene();
+  const int jido = scene->GetRobot("jido");
+  const RobotInstance& inst = scene->robots()[static_cast<std::size_t>(jido)];
+  const robot::RobotModel& model = inst.model();
+  const SceneState state(*scene);
+  CollisionData data(*scene);
+  robot::RobotData rd(model);
+  std::vector<fcl::CollisionObjectd*> env;
+  scene->environment_manager().getObjects(env);
+  const std::vector<int> links = {model.GetLink("base_link", "base"), model.GetLink("arm_base", "base")};
+  CollisionFilter filter;
+  filter.links = links;
+  filter.self = filter.objects = filter.other_robots = filter.attached = false;
+  Rng rng(21);
+  int hits = 0;
+  const int n = 6000;
+  for (int i = 0; i < n; ++i) {
+    Eigen::VectorXd q = inst.q_start;
+    q[0] = rng.Uniform(0.0, 9.0);
+    q[1] = rng.Uniform(0.0, 4.0);
+    q[2] = rng.Uniform(-M_PI, M_PI);
+    robot::CalcForwardKinematics(model, q, rd, inst.X_WM);
+    bool expected = false;
+    for (const int l : links) {
+      for (const PlacedGeometry& g : inst.collision->link_geometry[static_cast<std::size_t>(l)]) {
+        fcl::CollisionObjectd shape(std::const_pointer_cast<fcl::CollisionGeometryd>(g.geometry),
+                                    rd.X_WL[static_cast<std::size_t>(l)] * g.X_BG);
+        for (fcl::CollisionObjectd* e : env) {
+          fcl::CollisionRequestd request;
+          fcl::CollisionResultd result;
+          expected = expected || fcl::collide(&shape, e, request, result) > 0;
+        }
+      }
+    }
+    ASSERT_EQ(IsInCollision(*scene, state, jido, q, data, filter), expected) << "sample " << i;
+    hits += expected;
+  }
+  EXPECT_GT(hits, n / 10);
+  EXPECT_LT(hits, n - n / 10);
 }
 
 }  // namespace
