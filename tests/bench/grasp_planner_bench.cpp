@@ -184,6 +184,31 @@ BENCHMARK(BM_PlanGraspsWholeRobot)
 #include "core/scene/collision_checker.h"
 namespace imap::grasp {
 namespace {
+/// jido's 30 whole-robot grasps on table-5.1 object `index` (as BM_PlanGraspsTable51Jido) and a
+/// filter testing its two finger links: what the finger-check benchmarks replay.
+struct JidoFingerGrasps {
+  std::shared_ptr<const scene::SceneModel> scene;
+  int robot = -1;
+  RobotGraspResult grasps;
+  std::vector<int> finger_links;
+  scene::CollisionFilter fingers;  ///< links: finger_links (its buffer survives moves)
+};
+JidoFingerGrasps MakeJidoFingerGrasps(int index) {
+  static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
+  JidoFingerGrasps out;
+  out.scene = DefaultScene();
+  out.robot = out.scene->GetRobot("jido");
+  const scene::SceneState st(*out.scene);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 30;
+  const auto target = PrepareSceneGraspTarget(*out.scene, st, out.scene->GetObject(kObjects[index]));
+  out.grasps = PlanRobotGrasps(*out.scene, st, out.robot, *target, opt);
+  const auto& model = out.scene->robots()[out.robot].model();
+  out.finger_links = {model.GetLink("gripper_finger_left", "finger"), model.GetLink("gripper_finger_right", "finger")};
+  out.fingers.links = out.finger_links;
+  return out;
+}
+
 // One finger collision check at the whole-robot grasps jido finds on an object (fingers closed
 // until they touch: the costliest case, every fingertip on the surface), as the robot stage's
 // fingertip placement makes them ~20 times per grasp. arg 1: 0 = the finger links against
@@ -191,19 +216,13 @@ namespace {
 // FCL's mesh-shape collision took 69-111 us per check here (objects 2, 3, 5; arg 1 0), our
 // MeshCollider (collision_geometry.h) 3.5 us.
 void BM_FingerCollisionCheck(benchmark::State& state) {
-  static const auto scene = DefaultScene();
   static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
-  const int o = scene->GetObject(kObjects[state.range(0)]);
-  const int r = scene->GetRobot("jido");
+  const JidoFingerGrasps setup = MakeJidoFingerGrasps(static_cast<int>(state.range(0)));
+  const auto& scene = setup.scene;
+  const int r = setup.robot;
   const scene::SceneState st(*scene);
-  GraspPlannerOptions opt;
-  opt.max_grasps = 30;
-  const auto target = PrepareSceneGraspTarget(*scene, st, o);
-  auto res = PlanRobotGrasps(*scene, st, r, *target, opt);
-  const auto& model = scene->robots()[r].model();
-  const std::vector<int> fl = {model.GetLink("gripper_finger_left", "finger"), model.GetLink("gripper_finger_right", "finger")};
-  scene::CollisionFilter f;
-  f.links = fl;
+  const RobotGraspResult& res = setup.grasps;
+  scene::CollisionFilter f = setup.fingers;
   const int mode = static_cast<int>(state.range(1));
   if (mode == 1) { f.environment = false; f.self = false; f.other_robots = false; }
   if (mode == 2) { f.objects = false; }
@@ -229,22 +248,16 @@ namespace {
 // checks, as in fingertip placement; BM_FingerCollisionCheck jumps between grasps instead).
 // Time per check.
 void BM_FingerClosingChecks(benchmark::State& state) {
-  static const auto scene = DefaultScene();
   static const char* kObjects[] = {"box", "bottle", "mug", "glass", "book", "banana"};
-  const int o = scene->GetObject(kObjects[state.range(0)]);
-  const int r = scene->GetRobot("jido");
+  const JidoFingerGrasps setup = MakeJidoFingerGrasps(static_cast<int>(state.range(0)));
+  const auto& scene = setup.scene;
+  const int r = setup.robot;
   const scene::SceneState st(*scene);
-  GraspPlannerOptions opt;
-  opt.max_grasps = 30;
-  const auto target = PrepareSceneGraspTarget(*scene, st, o);
-  const auto res = PlanRobotGrasps(*scene, st, r, *target, opt);
+  const RobotGraspResult& res = setup.grasps;
+  const scene::CollisionFilter& f = setup.fingers;
   const auto& model = scene->robots()[r].model();
   const int finger = *model.FindQ("gripper_joint");
   const double open = model.q_upper()[finger];
-  const std::vector<int> fl = {model.GetLink("gripper_finger_left", "finger"),
-                               model.GetLink("gripper_finger_right", "finger")};
-  scene::CollisionFilter f;
-  f.links = fl;
   scene::CollisionData cd(*scene);
   int hits = 0;
   std::size_t k = 0;

@@ -89,40 +89,10 @@ TEST(Gripper3Test, ContactIsExactlyTheClosestPointOfItsTip) {
   hand.tip_radius = 0.008;
   hand.tip_spacing = 0.02;
   hand.max_opening = 0.2;
-  for (const geometry::Mesh& mesh : {geometry::MakeCylinder(0.03, 0.12, 64), geometry::MakeBox(0.06, 0.08, 0.10)}) {
-    const geometry::RayCaster caster(mesh);
-    const ObjectGeometry object{caster, 1.0};
-    GraspFrameOptions fo;
-    fo.tilt_steps = 2;
-    fo.roll_steps = 6;
-    int ok = 0;
-    for (const GraspFrame& f : GenerateGraspFrames(mesh, geometry::CalcMassProperties(mesh), fo)) {
-      Gripper3Contacts out;
-      if (CalcGripper3Contacts(hand, object, f.X_OG, out) != Gripper3Reject::kNone) continue;
-      ++ok;
-      for (int i = 0; i < 3; ++i) {
-        const geometry::ClosestPointResult cp = caster.ClosestPoint(out.tips[i]);
-        EXPECT_EQ(out.contacts[i].point, cp.point);
-        EXPECT_EQ(out.contacts[i].face, cp.face);
-      }
-    }
-    EXPECT_GT(ok, 20) << mesh.num_triangles();
-  }
-}
-
-// The planner skips the fingertips in its hand collision filter on this promise
-// (GraspCollisionWorld::HitsObject, tips_certified): no tip reaches deeper into the
-// object than Gripper3TraceTolerance, and every tip touches.
-TEST(Gripper3Test, TipsReachNoDeeperThanTheTraceTolerance) {
-  Gripper3Model hand;
-  hand.tip_radius = 0.008;
-  hand.tip_spacing = 0.03;
-  hand.max_opening = 0.2;
   for (const geometry::Mesh& mesh : {geometry::MakeCylinder(0.03, 0.12, 64), geometry::MakeBox(0.06, 0.08, 0.10),
                                      geometry::MakeCylinder(0.05, 0.02, 7)}) {
     const geometry::RayCaster caster(mesh);
-    const double extent = 1.5 * mesh.CalcBoundingBox().diagonal();
-    const ObjectGeometry object{caster, extent};
+    const ObjectGeometry object{caster, 1.0};
     GraspFrameOptions fo;
     fo.tilt_steps = 3;
     fo.roll_steps = 8;
@@ -132,9 +102,13 @@ TEST(Gripper3Test, TipsReachNoDeeperThanTheTraceTolerance) {
       if (CalcGripper3Contacts(hand, object, f.X_OG, out) != Gripper3Reject::kNone) continue;
       ++ok;
       for (int i = 0; i < 3; ++i) {
-        const double d = caster.ClosestPoint(out.tips[i]).distance;
-        EXPECT_GE(d, hand.tip_radius - Gripper3TraceTolerance(extent)) << i;
-        EXPECT_LE(d, hand.tip_radius + 1e-9) << i;
+        const geometry::ClosestPointResult cp = caster.ClosestPoint(out.tips[i]);
+        EXPECT_EQ(out.contacts[i].point, cp.point);
+        EXPECT_EQ(out.contacts[i].face, cp.face);
+        // Every tip touches, reaching no deeper than the trace tolerance: the planner's hand
+        // collision filter relies on it to skip the tips (HitsObject, tips_certified).
+        EXPECT_GE(cp.distance, hand.tip_radius - Gripper3TraceTolerance(object.extent)) << i;
+        EXPECT_LE(cp.distance, hand.tip_radius + 1e-9) << i;
       }
     }
     EXPECT_GT(ok, 20) << mesh.num_triangles();
