@@ -131,6 +131,56 @@ TEST(RobotGraspTest, JidoFindsThirtyBottleGraspsGivingUpThoseWhoseWristHitsTheSh
   EXPECT_EQ(res3.robot_stats.wrist_blocked, res.robot_stats.wrist_blocked);
 }
 
+// The human hand model is the human robot's fingers: for any finger value, the model's
+// fingertip centre (CalcFingertip in the palm frame H, placed on the robot by X_HT) is the
+// centre of the robot's tip sphere (forward kinematics of human.urdf: three-link fingers, the
+// middle joint mimicking the first, the distal two thirds of the middle), the model's
+// open..closed range mapping linearly onto the joint's (open: the limit nearest zero, as the
+// robot stage opens the fingers).
+TEST(RobotGraspTest, HumanHandModelFingertipsAreTheRobotsFingertips) {
+  const auto scene = DefaultScene();
+  struct Finger {
+    const char* model_name;
+    const char* joint;
+    const char* tip_link;
+  };
+  const Finger fingers[] = {{"thumb", "r_thumb_flex1", "r_thumb_3"},
+                            {"index", "r_index_flex1", "r_index_3"},
+                            {"middle", "r_middle_flex1", "r_middle_3"}};
+  const robot::RobotModel& model = scene->robots()[scene->GetRobot("human")].model();
+  const HandModel hand = MakeHandModel(model);
+  ASSERT_EQ(hand.multi.fingers.size(), 3u);
+  robot::RobotData data(model);
+  for (const Finger& fd : fingers) {
+    const auto it = std::find_if(hand.multi.fingers.begin(), hand.multi.fingers.end(),
+                                 [&](const CoupledFinger& f) { return f.name == fd.model_name; });
+    ASSERT_NE(it, hand.multi.fingers.end()) << fd.model_name;
+    const CoupledFinger& f = *it;
+    const int qi = *model.FindQ(fd.joint);
+    const double lo = model.q_lower()[qi], hi = model.q_upper()[qi];
+    const double open = std::abs(lo) <= std::abs(hi) ? lo : hi;
+    const double closed = std::abs(lo) <= std::abs(hi) ? hi : lo;
+    const int tip_link = model.GetLink(fd.tip_link, "test");
+    const robot::CollisionShape* sphere = nullptr;
+    for (const robot::CollisionShape& c : model.links()[static_cast<std::size_t>(tip_link)].collisions) {
+      if (c.type == robot::ShapeType::kSphere) sphere = &c;
+    }
+    ASSERT_NE(sphere, nullptr) << fd.tip_link;
+    EXPECT_NEAR(f.tip_radius, sphere->size.x(), 1e-12) << fd.model_name;
+    for (const double a : {0.0, 0.1, 0.37, 0.5, 0.81, 1.0}) {
+      Eigen::VectorXd q = model.NeutralConfiguration();
+      q[qi] = open + a * (closed - open);
+      robot::CalcForwardKinematics(model, q, data);
+      const Isometry3d X_TW = robot::CalcToolPose(model, data).inverse();
+      const Vector3d p_T = X_TW * (data.X_WL[static_cast<std::size_t>(tip_link)] * sphere->X_LG).translation();
+      const double theta = f.theta_open + a * (f.theta_closed - f.theta_open);
+      const Vector3d m_T = hand.X_HT.inverse() * CalcFingertip(f, theta, 0.0);
+      EXPECT_LT((m_T - p_T).norm(), 1e-9) << fd.model_name << " a " << a << ": model " << m_T.transpose()
+                                          << " robot " << p_T.transpose();
+    }
+  }
+}
+
 TEST(RobotGraspTest, JidoBarrettGraspsTheMug) {
   const auto scene = DefaultScene();
   const scene::SceneState state(*scene);
