@@ -9,6 +9,8 @@
 #include <fstream>
 #include <thread>
 
+#include <unistd.h>
+
 #include "core/common/rng.h"
 #include "core/planning/roadmap_cache.h"
 #include "planning_test_util.h"
@@ -43,11 +45,28 @@ PathRequest Transit(std::shared_ptr<Roadmap> roadmap) {
   return r;
 }
 
-/// A fresh copy of one Visibility-PRM roadmap of the default scene, built once per test binary
+/// A directory of this test process only, removed when it exits: ctest runs the tests of this
+/// binary as parallel processes, which must not remove or fill each other's caches.
+std::filesystem::path ProcessDir(const std::string& name) {
+  struct Cleanup {
+    std::vector<std::filesystem::path> dirs;
+    ~Cleanup() {
+      std::error_code ec;
+      for (const auto& d : dirs) std::filesystem::remove_all(d, ec);
+    }
+  };
+  static Cleanup cleanup;
+  auto dir = std::filesystem::temp_directory_path() /
+             ("imap-planning-tests-" + name + "-" + std::to_string(::getpid()));
+  if (std::find(cleanup.dirs.begin(), cleanup.dirs.end(), dir) == cleanup.dirs.end()) cleanup.dirs.push_back(dir);
+  return dir;
+}
+
+/// A fresh copy of one Visibility-PRM roadmap of the default scene, built once per test process
 /// and loaded from a cache (tests change roadmaps by feeding queries back).
 std::shared_ptr<Roadmap> FreshDefaultRoadmap() {
   static const std::filesystem::path dir = [] {
-    const auto d = std::filesystem::temp_directory_path() / "imap-planning-tests-shared";
+    const auto d = ProcessDir("shared");
     std::filesystem::remove_all(d);
     Roadmap built(DefaultScene(), 0, DefaultOptions());
     EXPECT_EQ(LoadOrBuildRoadmap(built, d).status, CacheStatus::kBuilt);
@@ -59,7 +78,7 @@ std::shared_ptr<Roadmap> FreshDefaultRoadmap() {
 }
 
 std::filesystem::path FreshDir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("imap-planning-tests-" + name);
+  const auto dir = ProcessDir(name);
   std::filesystem::remove_all(dir);
   return dir;
 }
