@@ -171,8 +171,13 @@ Roadmap::Roadmap(std::shared_ptr<const scene::SceneModel> scene, int robot, cons
       sweep_shapes_.push_back({l, slot[static_cast<std::size_t>(l)], c, r});
     }
   }
-  for (const scene::Body& body : scene_->objects())
+  for (const scene::Body& body : scene_->objects()) {
     object_radius_.push_back(body.mesh ? CalcMeshRadius(body.mesh.get()) : std::numeric_limits<double>::infinity());
+    Eigen::AlignedBox3d box;
+    if (body.mesh)
+      for (const Eigen::Vector3d& v : body.mesh->vertices) box.extend(v);
+    object_local_box_.push_back(box);
+  }
   Fnv1a h;
   h.U64(space_->hash());
   h.U64(HashStaticScene(*scene_, robot));
@@ -187,6 +192,7 @@ GrowStats Roadmap::Build(const StopToken& stop, const ProgressCallback& progress
   graph_->Clear();
   edge_sweeps_.clear();
   node_sweeps_.clear();
+  node_extents_.clear();
   worlds_.clear();
   added_nodes_ = 0;
   SeededStateSampler sampler(*space_, options_.seed);
@@ -222,6 +228,7 @@ void Roadmap::ReplaceGraph(std::unique_ptr<RoadmapGraph> graph) {
   graph_ = std::move(graph);
   edge_sweeps_.clear();
   node_sweeps_.clear();
+  node_extents_.clear();
   worlds_.clear();
 }
 
@@ -284,13 +291,20 @@ void Roadmap::ComputeSweep(const ob::State* a, const ob::State* b, Sweep& out) c
   out.t.resize(static_cast<std::size_t>(chunks) + 1);
   for (int c = 0; c <= chunks; ++c) out.t[static_cast<std::size_t>(c)] = n == 0 ? 0.0 : std::min(1.0, static_cast<double>(c * kSweepChunk) / n);
   out.t.back() = n == 0 ? 0.0 : 1.0;
-  ob::State* s = space_->space()->allocState();
-  Eigen::VectorXd q = space_->q_template();
-  robot::RobotData data(ri.model());
+  // A node's sweep is its own state (no interpolated states to allocate); the FK scratch is
+  // kept across calls (callers hold mutex_ exclusively).
+  ob::State* s = n == 0 ? nullptr : space_->space()->allocState();
+  if (!sweep_data_) sweep_data_ = std::make_unique<robot::RobotData>(ri.model());
+  robot::RobotData& data = *sweep_data_;
+  Eigen::VectorXd& q = sweep_q_;
+  q = space_->q_template();
   for (int i = 0; i <= n; ++i) {
-    const double t = n == 0 ? 0.0 : static_cast<double>(i) / n;
-    space_->space()->interpolate(a, b, t, s);
-    space_->FromState(s, q);
+    if (n == 0) {
+      space_->FromState(a, q);
+    } else {
+      space_->space()->interpolate(a, b, static_cast<double>(i) / n, s);
+      space_->FromState(s, q);
+    }
     robot::CalcForwardKinematics(ri.model(), q, data, ri.X_WM);
     // State i belongs to chunk i / K and, on a boundary, to the chunk before too; the last
     // state of a path of exactly chunks * K intervals belongs to the last chunk only (it used
@@ -307,7 +321,7 @@ void Roadmap::ComputeSweep(const ob::State* a, const ob::State* b, Sweep& out) c
       }
     }
   }
-  space_->space()->freeState(s);
+  if (s != nullptr) space_->space()->freeState(s);
   // Between two checked states no robot point moves more than the resolution (validity.h).
   for (Eigen::AlignedBox3d& box : out.boxes) {
     if (box.isEmpty()) continue;
@@ -467,19 +481,22 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
                                                         : Eigen::Vector2d(other_data.X_WL[0].translation().head<2>());
       memo.cylinders.push_back({c, std::min(robot_radius_[k], extent.horizontal_radius)});
     }
-    // The same, as 3-D boxes for the swept link boxes (Sweep): objects' mesh boxes, other
-    // robots' link boxes, with the cylinders' 1 cm margin.
+    // The same, as 3-D boxes for the swept link boxes (Sweep): objects' mesh boxes (the world
+    // box of the local one: it contains every posed vertex), other robots' link boxes, with the
+    // cylinders' 1 cm margin.
     for (std::size_t o = 0; o < scene_->objects().size(); ++o) {
       const bool attached = std::any_of(world.attachments.begin(), world.attachments.end(),
                                         [o](const scene::Attachment& at) { return at.object == static_cast<int>(o); });
       if (attached) continue;
-      const scene::Body& body = scene_->objects()[o];
+      const Eigen::AlignedBox3d& local = object_local_box_[o];
       Eigen::AlignedBox3d box;
-      if (body.mesh) {
-        for (const Eigen::Vector3d& v : body.mesh->vertices) box.extend(world.X_WO[o] * v);
-      } else {
+      if (scene_->objects()[o].mesh == nullptr) {
         box = Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity()),
                                   Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()));
+      } else if (!local.isEmpty()) {
+        const Eigen::Vector3d c = world.X_WO[o] * local.center();
+        const Eigen::Vector3d e = world.X_WO[o].linear().cwiseAbs() * (0.5 * local.sizes());
+        box = Eigen::AlignedBox3d(c - e, c + e);
       }
       memo.boxes.push_back(box);
     }
@@ -524,6 +541,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     }
     return Eigen::Vector2d(X_WR.translation().head<2>());
   };
+  double base_only_rho = -1.0;  // the robot's extent when only the base is planned (< 0: unknown)
   auto far_from_dynamic = [&](int a, int b) {
     if (dynamic.empty()) return true;
     space_->ToReals(g.state(a), reals_a.data());
@@ -538,11 +556,18 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
                             ? std::remainder(delta, 2.0 * M_PI)
                             : delta);
     }
-    space_->FromState(g.state(a), q_a);
-    const double radius =
-        std::min(robot_radius_[static_cast<std::size_t>(robot_)],
-                 CalcRobotExtent(self.model(), shape_radii_[static_cast<std::size_t>(robot_)], q_a, self.X_WM,
-                                 self_data).horizontal_radius + swept);
+    // The extent at node a, computed once per node (it depends on the node alone); with only
+    // the base planned the robot is rigid and it is the same at every node (a rigid motion in
+    // the mount's plane): computed once per query.
+    if (node_extents_.size() < static_cast<std::size_t>(g.num_nodes()))
+      node_extents_.resize(static_cast<std::size_t>(g.num_nodes()), -1.0);
+    double& extent = first_joint == space_->dimension() ? base_only_rho : node_extents_[static_cast<std::size_t>(a)];
+    if (extent < 0.0) {
+      space_->FromState(g.state(a), q_a);
+      extent = CalcRobotExtent(self.model(), shape_radii_[static_cast<std::size_t>(robot_)], q_a, self.X_WM, self_data)
+                   .horizontal_radius;
+    }
+    const double radius = std::min(robot_radius_[static_cast<std::size_t>(robot_)], extent + swept);
     const double len2 = d.squaredNorm();
     for (const DynamicCylinder& cyl : dynamic) {
       const double t = len2 > 0.0 ? std::clamp((cyl.c - p).dot(d) / len2, 0.0, 1.0) : 0.0;
@@ -846,6 +871,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   // Sweeps of the edges (and, without keep, nodes) renumbered or removed above.
   edge_sweeps_.resize(std::min(edge_sweeps_.size(), static_cast<std::size_t>(mark_edges)));
   node_sweeps_.resize(std::min(node_sweeps_.size(), static_cast<std::size_t>(g.num_nodes())));
+  node_extents_.resize(std::min(node_extents_.size(), static_cast<std::size_t>(g.num_nodes())));
   revalidated_ += out.revalidated_edges;
   invalidated_ += out.invalidated_edges;
   return out;

@@ -259,10 +259,19 @@ class Roadmap {
   int sweep_links_ = 0;
   std::vector<Sweep> edge_sweeps_;  // per edge (empty boxes: not computed yet)
   std::vector<Sweep> node_sweeps_;  // per node
+  mutable std::unique_ptr<robot::RobotData> sweep_data_;  // ComputeSweep's FK scratch (under mutex_)
+  mutable Eigen::VectorXd sweep_q_;                       // and its configuration
+  // Per node: the robot's horizontal extent there (CalcRobotExtent at the roadmap's fixed
+  // entries) for the far-from-dynamic test; < 0 until computed (lazily, guarded by mutex_).
+  std::vector<double> node_extents_;
   // Bounds for the far-from-everything test of a re-validated edge [m].
   std::vector<double> robot_radius_;   // per scene robot, about its root origin
   std::vector<std::vector<double>> shape_radii_;  // per scene robot, CalcShapeRadii
   std::vector<double> object_radius_;  // per movable object, about its frame origin (inf: unknown)
+  // Per movable object: the box of its mesh's vertices in its own frame (empty: no mesh). A
+  // world's box of the object is this box's, posed (WorldMemo::boxes): a bound without a pass
+  // over the vertices per world.
+  std::vector<Eigen::AlignedBox3d> object_local_box_;
 };
 
 /// True when worlds `a` and `b` give robot `robot` the same collision verdicts because they are

@@ -135,13 +135,34 @@ int RoadmapGraph::num_guards() const {
 void RoadmapGraph::FindNearest(const ob::State* s, int k, std::vector<int>& out,
                                std::vector<std::pair<double, int>>& scratch) const {
   scratch.clear();
+  out.clear();
   double q[kMaxDim];
   space_.ToReals(s, q);
-  for (int i = 0; i < num_nodes(); ++i) scratch.emplace_back(space_.RealsDistance(q, reals(i)), i);
-  const std::size_t m = std::min<std::size_t>(static_cast<std::size_t>(std::max(k, 0)), scratch.size());
-  std::partial_sort(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(m), scratch.end());
-  out.clear();
-  for (std::size_t j = 0; j < m; ++j) out.push_back(scratch[j].second);
+  const std::size_t m = std::min<std::size_t>(static_cast<std::size_t>(std::max(k, 0)), states_.size());
+  if (m == 0) return;
+  // The m smallest (distance, index) pairs so far, as a max-heap: nodes come in index order, so
+  // a node displaces the largest only when strictly nearer (ties keep the smaller index). With
+  // the base planned, a node's distance is at least max(|dx|, |dy|) (RealsDistance's first
+  // term is the xy distance, the others are >= 0): a node whose bound exceeds the m-th
+  // distance, beyond rounding, cannot enter and its distance is not computed.
+  const bool base = !space_.kinds().empty() && space_.kinds()[0] == EntryKind::kBaseX;
+  for (int i = 0; i < num_nodes(); ++i) {
+    const double* r = reals(i);
+    if (base && scratch.size() == m &&
+        std::max(std::abs(q[0] - r[0]), std::abs(q[1] - r[1])) * (1.0 - 1e-12) > scratch.front().first)
+      continue;
+    const double d = space_.RealsDistance(q, r);
+    if (scratch.size() < m) {
+      scratch.emplace_back(d, i);
+      std::push_heap(scratch.begin(), scratch.end());
+    } else if (d < scratch.front().first) {
+      std::pop_heap(scratch.begin(), scratch.end());
+      scratch.back() = {d, i};
+      std::push_heap(scratch.begin(), scratch.end());
+    }
+  }
+  std::sort_heap(scratch.begin(), scratch.end());
+  for (const auto& [d, i] : scratch) out.push_back(i);
 }
 
 namespace {
@@ -413,22 +434,31 @@ std::vector<int> GraphSearch::Find(int from, const std::vector<char>& blocked) {
   };
   g_[static_cast<std::size_t>(from)] = 0.0;
   push(h(from), from);
+  // The loop's arrays and bounds in locals: the heap's writes could otherwise alias them, and
+  // every neighbour would reload them.
+  double* const g = g_.data();
+  int* const prev = prev_.data();
+  char* const closed = closed_.data();
+  const char* const is_blocked = blocked.data();
+  const int num_edges = num_edges_;
+  const int first_factor = factor_ != nullptr ? first_factor_edge_ : num_edges;
+  const double* const factor = factor_ != nullptr ? factor_->data() : nullptr;
   while (!open_.empty()) {
     std::pop_heap(open_.begin(), open_.end(), std::greater<Item>());
     const int u = open_.back().second;
     open_.pop_back();
-    if (closed_[static_cast<std::size_t>(u)]) continue;
-    closed_[static_cast<std::size_t>(u)] = 1;
+    if (closed[u]) continue;
+    closed[u] = 1;
     if (u == to_) break;
-    const double gu = g_[static_cast<std::size_t>(u)];
+    const double gu = g[u];
     for (const auto& [v, e] : graph_.neighbours(u)) {
-      if (e >= num_edges_ || closed_[static_cast<std::size_t>(v)] || blocked[static_cast<std::size_t>(e)]) continue;
+      if (e >= num_edges || closed[v] || is_blocked[e]) continue;
       double cost = graph_.edge(e).length;
-      if (factor_ != nullptr && e >= first_factor_edge_) cost *= (*factor_)[static_cast<std::size_t>(e - first_factor_edge_)];
+      if (e >= first_factor) cost *= factor[e - first_factor];
       const double gv = gu + cost;
-      if (gv < g_[static_cast<std::size_t>(v)]) {
-        g_[static_cast<std::size_t>(v)] = gv;
-        prev_[static_cast<std::size_t>(v)] = u;
+      if (gv < g[v]) {
+        g[v] = gv;
+        prev[v] = u;
         push(gv + h(v), v);
       }
     }

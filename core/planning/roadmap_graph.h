@@ -78,7 +78,9 @@ class RoadmapGraph {
   /// Representative of i's component (no path compression: safe for concurrent readers).
   int Component(int i) const;
   /// Up to k node indices nearest to `s` in the space's metric, nearest first, ties by index
-  /// (linear scan over the flat node vectors).
+  /// (linear scan over the flat node vectors; with the base planned, nodes farther in x or y
+  /// than the k-th nearest so far are skipped unmeasured). `scratch` receives their (distance,
+  /// index) pairs in the same order.
   void FindNearest(const ompl::base::State* s, int k, std::vector<int>& out,
                    std::vector<std::pair<double, int>>& scratch) const;
 

@@ -247,6 +247,7 @@ struct RobotValidity::Scratch {
   ShapePose pose[3];  // CheckMotionCertifiedImpl: s1, s2, the state checked last
   std::vector<const Eigen::AlignedBox3d*> near;
   std::vector<std::pair<int, int>> gaps;
+  std::vector<int> upright_near;  // ProvesBlocked: indices of the upright boxes near the path
   std::vector<double> link_d, pair_d, dq;  // Motion's per-link and per-pair bounds, |dq| per entry
 };
 
@@ -446,6 +447,8 @@ namespace {
 
 /// Certificates are worth their cost from this many intervals of a local path on.
 constexpr int kMinCertifiedSteps = 4;
+/// States ProvesBlocked tests besides the middle one (about evenly spread).
+constexpr int kBlockedProbes = 8;
 /// Safety margin on certified clearances [m] (rounding in interpolation and box arithmetic).
 constexpr double kCertMargin = 1e-9;
 
@@ -604,6 +607,9 @@ void RobotValidity::BuildCertificateData() const {
     robot::RobotData data(model);
     robot::CalcForwardKinematics(model, space_.q_template(), data, self.X_WM);
     if (!data.X_WL.empty()) {
+      // The links' poses in the root frame, for PoseShapes without FK.
+      const Eigen::Isometry3d X_RW = data.X_WL[0].inverse();
+      for (const Eigen::Isometry3d& X_WL : data.X_WL) X_RL_rigid_.push_back(X_RW * X_WL);
       const Eigen::Vector3d p_WR = data.X_WL[0].translation();
       const bool upright = std::abs(data.X_WL[0].linear()(2, 2) - 1.0) < 1e-12;  // as CalcRobotExtent's
       for (int l = 0; l < model.num_links(); ++l) {
@@ -623,9 +629,10 @@ void RobotValidity::BuildCertificateData() const {
   // move it (the joints above c move both rigidly together).
   const auto& pairs = self.collision->self_pairs;
   pair_coef_.assign(pairs.size() * static_cast<std::size_t>(dim), 0.0);
+  std::vector<char> above_a(static_cast<std::size_t>(model.num_links()), 0);
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const auto [a, b] = pairs[p];
-    std::vector<char> above_a(static_cast<std::size_t>(model.num_links()), 0);
+    std::fill(above_a.begin(), above_a.end(), 0);
     for (int c = a; c >= 0; c = model.links()[static_cast<std::size_t>(c)].parent_link) above_a[static_cast<std::size_t>(c)] = 1;
     int common = b;
     while (common >= 0 && !above_a[static_cast<std::size_t>(common)]) common = model.links()[static_cast<std::size_t>(common)].parent_link;
@@ -728,8 +735,18 @@ RobotValidity::Motion RobotValidity::CalcMotion(const ob::State* s1, const ob::S
 }
 
 void RobotValidity::PoseShapes(const ob::State* s, Scratch& sc, ShapePose& out) const {
+  const Eigen::Isometry3d& X_WM = scene_->robots()[static_cast<std::size_t>(robot_)].X_WM;
+  if (!X_RL_rigid_.empty()) {
+    // Only the base planned: the root's pose carries the rigid rest (FK's result, rounding aside).
+    double r[3];
+    space_.ToReals(s, r);
+    const Eigen::Isometry3d X_WR = X_WM * robot::PlanarPose(r[0], r[1], r[2]);
+    for (std::size_t l = 0; l < X_RL_rigid_.size(); ++l) sc.fk.X_WL[l] = X_WR * X_RL_rigid_[l];
+    PoseShapesAt(sc.fk.X_WL, out);
+    return;
+  }
   space_.FromState(s, sc.q);
-  robot::CalcForwardKinematics(space_.robot(), sc.q, sc.fk, scene_->robots()[static_cast<std::size_t>(robot_)].X_WM);
+  robot::CalcForwardKinematics(space_.robot(), sc.q, sc.fk, X_WM);
   PoseShapesAt(sc.fk.X_WL, out);
 }
 
@@ -790,8 +807,11 @@ double RobotValidity::Certify(const Motion& m, const scene::CollisionFilter& fil
       double gap = 0.0;
       if (level) {
         if (b.min().z() > o->max().z() || b.max().z() < o->min().z()) continue;
-        gap = std::max(BoxDistanceXy(b, *o), FootprintGap(static_cast<int>(cert_shapes_[i].footprint), cert_shapes_[i].c_G,
-                                                             cert_shapes_[i].e_G, p.X_WG[i], *o));
+        // The footprint's gap only matters when the box's does not already allow tau.
+        gap = BoxDistanceXy(b, *o);
+        if ((gap - kCertMargin) / bound >= tau) continue;
+        gap = std::max(gap, FootprintGap(static_cast<int>(cert_shapes_[i].footprint), cert_shapes_[i].c_G,
+                                         cert_shapes_[i].e_G, p.X_WG[i], *o));
       } else {
         gap = BoxDistance(b, *o);
       }
@@ -837,45 +857,79 @@ bool RobotValidity::ProvesBlocked(const ob::State* s1, const ob::State* s2) cons
   Scratch& sc = scratch();
   const int n = CalcSteps(s1, s2, resolution_);
   if (n < 2) return false;
-  space_.space()->interpolate(s1, s2, static_cast<double>(n / 2) / n, sc.a);
   double r[64];
   IMAP_DEMAND(space_.dimension() <= 64);
-  space_.ToReals(sc.a, r);
-  const Eigen::Isometry3d X_WR = scene_->robots()[static_cast<std::size_t>(robot_)].X_WM * robot::PlanarPose(r[0], r[1], r[2]);
+  const Eigen::Isometry3d& X_WM = scene_->robots()[static_cast<std::size_t>(robot_)].X_WM;
+  // Broad phase: x and y interpolate linearly, so the root's origin moves on the segment
+  // between the ends' (the mount is upright), and its upright shapes' footprints stay within
+  // `reach` of it: only the upright boxes meeting that segment's box grown by `reach` can hold
+  // them at any state of the path.
+  double reach = 0.0;
   for (const int i : upright_root_shapes_) {
     const CertShape& sh = cert_shapes_[static_cast<std::size_t>(i)];
-    const Eigen::Isometry3d X_WG = X_WR * sh.X_LG;
-    if (std::abs(X_WG.linear()(2, 2) - 1.0) > 1e-12) continue;
-    const Eigen::AlignedBox3d b = WorldBox(X_WG, sh.c_G, sh.e_G);
-    const Eigen::Vector2d c = (X_WG * sh.c_G).head<2>();
-    const Eigen::Vector2d u = X_WG.linear().col(0).head<2>().normalized();
-    const Eigen::Vector2d v(-u.y(), u.x());
-    for (const UprightBox& o : upright_env_) {
-      if (!b.intersects(o.box)) continue;
-      if (std::min(b.max().z(), o.z1) - std::max(b.min().z(), o.z0) <= kDepth) continue;
-      const Eigen::Vector2d ov(-o.u.y(), o.u.x());
-      bool inside = true;
-      if (sh.footprint == CertShape::Footprint::kCylinder) {
-        // Disc of radius e_G.x about c against the rectangle: the centre's distance to it.
-        const Eigen::Vector2d d = c - o.c;
-        const Eigen::Vector2d local(d.dot(o.u), d.dot(ov));
-        const double dist = (local.cwiseAbs() - o.e).cwiseMax(0.0).norm();
-        inside = dist < sh.e_G.x() - kDepth;
-      } else {
-        // Two rectangles overlap by more than kDepth along each of their four axes (SAT: then
-        // they intersect, and every separating direction is among those axes).
-        for (const Eigen::Vector2d& a : {u, v, o.u, ov}) {
-          const double r_shape = sh.e_G.x() * std::abs(u.dot(a)) + sh.e_G.y() * std::abs(v.dot(a));
-          const double r_box = o.e.x() * std::abs(o.u.dot(a)) + o.e.y() * std::abs(ov.dot(a));
-          if (std::abs((c - o.c).dot(a)) > r_shape + r_box - kDepth) {
-            inside = false;
-            break;
+    reach = std::max(reach, (sh.X_LG * sh.c_G).head<2>().norm() + sh.e_G.head<2>().norm());
+  }
+  space_.ToReals(s1, r);
+  const Eigen::Vector2d p1 = (X_WM * robot::PlanarPose(r[0], r[1], r[2])).translation().head<2>();
+  space_.ToReals(s2, r);
+  const Eigen::Vector2d p2 = (X_WM * robot::PlanarPose(r[0], r[1], r[2])).translation().head<2>();
+  const Eigen::Vector2d lo = p1.cwiseMin(p2).array() - reach - 1e-6, hi = p1.cwiseMax(p2).array() + reach + 1e-6;
+  sc.upright_near.clear();
+  for (std::size_t k = 0; k < upright_env_.size(); ++k) {
+    const Eigen::AlignedBox3d& box = upright_env_[k].box;
+    if (box.min().x() <= hi.x() && box.max().x() >= lo.x() && box.min().y() <= hi.y() && box.max().y() >= lo.y())
+      sc.upright_near.push_back(static_cast<int>(k));
+  }
+  if (sc.upright_near.empty()) return false;
+  // True when an upright shape of the root overlaps a near upright box by more than kDepth at
+  // the path's state j / n (one CheckMotion checks, so it rejects the path).
+  auto blocked_at = [&](int j) {
+    space_.space()->interpolate(s1, s2, static_cast<double>(j) / n, sc.a);
+    space_.ToReals(sc.a, r);
+    const Eigen::Isometry3d X_WR = X_WM * robot::PlanarPose(r[0], r[1], r[2]);
+    for (const int i : upright_root_shapes_) {
+      const CertShape& sh = cert_shapes_[static_cast<std::size_t>(i)];
+      const Eigen::Isometry3d X_WG = X_WR * sh.X_LG;
+      if (std::abs(X_WG.linear()(2, 2) - 1.0) > 1e-12) continue;
+      const Eigen::AlignedBox3d b = WorldBox(X_WG, sh.c_G, sh.e_G);
+      const Eigen::Vector2d c = (X_WG * sh.c_G).head<2>();
+      const Eigen::Vector2d u = X_WG.linear().col(0).head<2>().normalized();
+      const Eigen::Vector2d v(-u.y(), u.x());
+      for (const int k : sc.upright_near) {
+        const UprightBox& o = upright_env_[static_cast<std::size_t>(k)];
+        if (!b.intersects(o.box)) continue;
+        if (std::min(b.max().z(), o.z1) - std::max(b.min().z(), o.z0) <= kDepth) continue;
+        const Eigen::Vector2d ov(-o.u.y(), o.u.x());
+        bool inside = true;
+        if (sh.footprint == CertShape::Footprint::kCylinder) {
+          // Disc of radius e_G.x about c against the rectangle: the centre's distance to it.
+          const Eigen::Vector2d d = c - o.c;
+          const Eigen::Vector2d local(d.dot(o.u), d.dot(ov));
+          const double dist = (local.cwiseAbs() - o.e).cwiseMax(0.0).norm();
+          inside = dist < sh.e_G.x() - kDepth;
+        } else {
+          // Two rectangles overlap by more than kDepth along each of their four axes (SAT: then
+          // they intersect, and every separating direction is among those axes).
+          for (const Eigen::Vector2d& a : {u, v, o.u, ov}) {
+            const double r_shape = sh.e_G.x() * std::abs(u.dot(a)) + sh.e_G.y() * std::abs(v.dot(a));
+            const double r_box = o.e.x() * std::abs(o.u.dot(a)) + o.e.y() * std::abs(ov.dot(a));
+            if (std::abs((c - o.c).dot(a)) > r_shape + r_box - kDepth) {
+              inside = false;
+              break;
+            }
           }
         }
+        if (inside) return true;
       }
-      if (inside) return true;
     }
-  }
+    return false;
+  };
+  // The middle state first (CheckMotionCertified's first), then kBlockedProbes more evenly
+  // spread: a shortcut across a wall away from its middle is proven too.
+  if (blocked_at(n / 2)) return true;
+  const int stride = std::max(1, n / kBlockedProbes);
+  for (int j = stride; j < n; j += stride)
+    if (j != n / 2 && blocked_at(j)) return true;
   return false;
 }
 
@@ -950,12 +1004,20 @@ bool RobotValidity::CheckMotionCertifiedImpl(const ob::State* s1, const ob::Stat
   }
   if (n <= 1) return true;
   if (!certified) return BisectMotion(s1, s2, n, sc, filter);
-  // The middle state first, before any certificate: a blocked local path is most often
-  // blocked there (a shortcut across an obstacle), and then costs one query.
   const int first = n / 2;
-  space_.space()->interpolate(s1, s2, static_cast<double>(first) / n, sc.a);
-  if (!IsValidScratch(sc.a, sc, filter)) return false;
-  PoseShapesAt(CheckedLinkPoses(sc), p);
+  auto check_middle = [&] {
+    space_.space()->interpolate(s1, s2, static_cast<double>(first) / n, sc.a);
+    if (!IsValidScratch(sc.a, sc, filter)) return false;
+    PoseShapesAt(CheckedLinkPoses(sc), p);
+    return true;
+  };
+  // The middle state first, before any certificate: a blocked local path is most often
+  // blocked there (a shortcut across an obstacle), and then costs one query. Except for a
+  // path checked against the movable objects and other robots alone between two states known
+  // free of them (a roadmap edge re-validated in a world): those few small obstacles rarely
+  // block it, and the ends' certificates often cover it whole, with no query at all.
+  const bool ends_first = s2_valid && !filter.environment && !filter.self;
+  if (!ends_first && !check_middle()) return false;
   const Motion m = CalcMotion(s1, s2, sc);
   const double tau_min = 1.0 / n;  // a certificate below one interval certifies nothing
   if (s2_valid) PoseShapes(s2, sc, p2);
@@ -970,6 +1032,8 @@ bool RobotValidity::CheckMotionCertifiedImpl(const ob::State* s1, const ob::Stat
   const int k1 = CoveredSteps(Certify(m, filter, tau_min, 1.0, p1, ends, sc), n);
   const int k2 =
       k1 >= n - 1 ? 0 : CoveredSteps(Certify(m, filter, tau_min, static_cast<double>(n - 1 - k1) / n, p2, p2.robot_box, sc), n);
+  // (The middle state, when certified, needs no query: the gaps below skip it either way.)
+  if (ends_first && first > k1 && first < n - k2 && !check_middle()) return false;
   auto longer = [](const std::pair<int, int>& x, const std::pair<int, int>& y) {
     return x.second - x.first < y.second - y.first || (x.second - x.first == y.second - y.first && x.first > y.first);
   };

@@ -122,7 +122,10 @@ class RobotValidity {
   /// checked; the other states are checked largest-gap first (bisection-like), each one
   /// certifying its own neighbourhood. Falls back to CheckMotion's order for filters it cannot
   /// certify (a link subset, or the robot's own attachments included). `s2_valid`: s2 is
-  /// known valid under the filter too (both ends verified by the caller), so not re-checked.
+  /// known valid under the filter too (both ends verified by the caller), so not re-checked;
+  /// then, for a filter without self and environment (re-validating a static roadmap's edge
+  /// against the movable objects and other robots), the ends' certificates come first, and a
+  /// path they cover whole costs no collision query.
   bool CheckMotionCertified(const ompl::base::State* s1, const ompl::base::State* s2, bool s2_valid = false) const;
   bool CheckMotionCertifiedWith(const ompl::base::State* s1, const ompl::base::State* s2,
                                 const scene::CollisionFilter& filter, bool s2_valid = false) const;
@@ -148,9 +151,10 @@ class RobotValidity {
                                   std::vector<double>& link_d, std::vector<double>& pair_d) const;
 
   /// True when the local path s1 -> s2 is certainly blocked by the environment, proven without
-  /// a collision query: at its middle state (the one CheckMotionCertified checks first) an
-  /// upright box or cylinder of the robot's root link overlaps an upright box of the
-  /// environment by more than 1 mm in every direction (exact box and disc tests), so
+  /// a collision query: at one of the states CheckMotion checks — the middle one (checked
+  /// first, as CheckMotionCertified does), then about 8 more evenly spread — an upright box or
+  /// cylinder of the robot's root link overlaps an upright box of the environment near the
+  /// root's path by more than 1 mm in every direction (exact box and disc tests), so
   /// CheckMotion rejects the path too. False when it cannot tell (or the filter leaves the
   /// environment out, or the base is not planned or its mount not upright). A cheap pre-test
   /// for candidates that are often blocked (shortcuts across walls); costs no collision query.
@@ -214,6 +218,9 @@ class RobotValidity {
   };
   mutable std::vector<UprightBox> upright_env_;
   mutable std::vector<int> upright_root_shapes_;
+  // Only the base planned (the rest rigid at the template): each link's pose in the root
+  // frame (PoseShapes composes them with the root's pose instead of running FK); else empty.
+  mutable std::vector<Eigen::Isometry3d> X_RL_rigid_;
   mutable std::vector<int> link_shapes_;  // link l's shapes are cert_shapes_[link_shapes_[l], link_shapes_[l + 1])
   // Lower bound on the distance between links a and b at pose p from their shapes [m].
   double ShapePairGap(int a, int b, const ShapePose& p, double enough) const;

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
 #include <ompl/base/ScopedState.h>
 
@@ -37,6 +38,56 @@ Problem MakeProblem(double gap) {
   p.start = WithBase(*p.scene, 0, 2.0, 0.8, 0.0);
   p.goal = WithBase(*p.scene, 0, 8.0, 3.2, M_PI / 2);
   return p;
+}
+
+// FindNearest is the k smallest (distance, index) pairs of a full scan, nearest first, ties by
+// index, with or without the base planned (its x / y bound skips nodes unmeasured): checked
+// against a brute-force sort on random nodes, duplicated nodes (exact ties) and a node equal
+// to the query (distance 0), for k from 1 to more than the nodes.
+TEST(RoadmapGraphTest, FindNearestIsTheBruteForceKNearestWithTiesByIndex) {
+  const auto scene = SceneFromText(NarrowPassageScene(1.0));
+  const auto& ri = scene->robots()[0];
+  for (const bool arm : {false, true}) {
+    SpaceOptions o;
+    o.plan_arm = arm;
+    o.base_region = Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(10, 4));
+    RobotSpace space(ri.collision->robot, ri.q_start, o);
+    RoadmapGraph g(space);
+    SeededStateSampler sampler(space, 21);
+    ompl::base::ScopedState<> x(space.space());
+    for (int i = 0; i < 300; ++i) {
+      sampler.sampleUniform(x.get());
+      g.AddNode(x.get());
+      if (i % 7 == 0) g.AddNode(x.get());  // an exact tie with the node before
+    }
+    std::vector<int> near;
+    std::vector<std::pair<double, int>> scratch;
+    std::vector<double> q(static_cast<std::size_t>(space.dimension()));
+    for (int trial = 0; trial < 40; ++trial) {
+      if (trial % 4 == 0) {
+        space.FromReals(g.reals(trial), x.get());  // a node itself: distance 0 first
+      } else {
+        sampler.sampleUniform(x.get());
+      }
+      space.ToReals(x.get(), q.data());
+      std::vector<std::pair<double, int>> all;
+      for (int i = 0; i < g.num_nodes(); ++i) all.emplace_back(space.RealsDistance(q.data(), g.reals(i)), i);
+      std::sort(all.begin(), all.end());
+      for (const int k : {1, 5, 12, 50, g.num_nodes() + 3}) {
+        g.FindNearest(x.get(), k, near, scratch);
+        const std::size_t m = std::min<std::size_t>(static_cast<std::size_t>(k), all.size());
+        ASSERT_EQ(near.size(), m) << arm << " k " << k;
+        ASSERT_EQ(scratch.size(), m) << arm << " k " << k;
+        for (std::size_t j = 0; j < m; ++j) {
+          ASSERT_EQ(near[j], all[j].second) << arm << " trial " << trial << " k " << k << " rank " << j;
+          ASSERT_EQ(scratch[j], all[j]) << arm << " trial " << trial << " k " << k << " rank " << j;
+        }
+      }
+      if (trial % 4 == 0) {
+        EXPECT_EQ(scratch.front().first, 0.0);
+      }
+    }
+  }
 }
 
 /// Grows a roadmap holding start (node 0) and goal (node 1) until they are connected.

@@ -235,6 +235,44 @@ TEST(ValidityTest, CertifiedMotionCheckGivesCheckMotionsVerdictWithFewerQueries)
   }
 }
 
+// A path checked against the movable objects and other robots alone between two states free
+// of them (a roadmap edge re-validated in a world) starts from its ends' certificates: the
+// verdict is still CheckMotionWith's, paths they cover whole cost no collision query, and each
+// of those is free of them at a tenth of the resolution too.
+TEST(ValidityTest, DynamicCheckBetweenFreeEndsCertifiesFromTheEndsFirst) {
+  const auto scene = DefaultScene();
+  const auto& ri = scene->robots()[0];
+  const scene::CollisionFilter dyn = DynamicFilter();
+  for (const bool arm : {true, false}) {
+    SpaceOptions o;
+    o.plan_arm = arm;
+    o.base_region = CalcEnvironmentRegion(*scene);
+    RobotSpace space(ri.collision->robot, ri.q_start, o);
+    RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
+    RobotValidity fine(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.002);
+    ompl::base::ScopedState<> a(space.space()), b(space.space());
+    int blocked = 0, without_query = 0;
+    const auto motions = RandomMotions(space, v, 300, arm ? 11 : 12, arm ? 1.5 : 3.0);
+    for (std::size_t i = 0; i < motions.size(); ++i) {
+      space.FromReals(motions[i].first.data(), a.get());
+      space.FromReals(motions[i].second.data(), b.get());
+      if (!v.IsValidWith(b.get(), dyn)) continue;  // a is valid (RandomMotions)
+      const bool plain = v.CheckMotionWith(a.get(), b.get(), dyn);
+      const long c0 = v.num_checks();
+      ASSERT_EQ(v.CheckMotionCertifiedWith(a.get(), b.get(), dyn, /*s2_valid=*/true), plain)
+          << (arm ? "base+arm" : "base only") << " motion " << i;
+      blocked += plain ? 0 : 1;
+      if (plain && v.num_checks() == c0) {
+        ++without_query;
+        EXPECT_TRUE(fine.CheckMotionWith(a.get(), b.get(), dyn)) << (arm ? "base+arm" : "base only") << " motion " << i;
+      }
+    }
+    // Measured 32 and 66 paths without a query, 12 and 25 blocked (base+arm, base only).
+    EXPECT_GT(without_query, arm ? 20 : 40) << arm;
+    EXPECT_GT(blocked, 5) << arm;
+  }
+}
+
 // Every state a certificate covers is free, checked at a tenth of the resolution, about both
 // ends of random motions in the default scene (walls, furniture, objects, other robots, self
 // pairs while the arm moves); and certificates are not vacuous.
@@ -440,12 +478,18 @@ TEST(ValidityTest, ProvesBlockedOnlyMotionsCheckMotionRejects) {
       if (!proves) continue;
       ++proven;
       ASSERT_FALSE(plain) << (arm ? "base+arm" : "base only") << " motion " << i;
+      // ... at one of the states CheckMotion checks (not only at the end).
       const int n = v.CalcSteps(a.get(), b.get(), 0.02);
-      space.space()->interpolate(a.get(), b.get(), static_cast<double>(n / 2) / n, mid.get());
-      EXPECT_FALSE(v.IsValid(mid.get())) << i;
+      bool state_blocked = false;
+      for (int k = 1; k < n && !state_blocked; ++k) {
+        space.space()->interpolate(a.get(), b.get(), static_cast<double>(k) / n, mid.get());
+        state_blocked = !v.IsValid(mid.get());
+      }
+      EXPECT_TRUE(state_blocked) << i;
     }
     EXPECT_GT(blocked, 100) << arm;
-    EXPECT_GT(proven, blocked / 4) << arm << " " << blocked;  // measured 169 of 343, 140 of 294
+    // Measured 265 of 343 and 245 of 294 (the middle state alone: 169 and 140).
+    EXPECT_GT(3 * proven, 2 * blocked) << arm << " " << proven << " of " << blocked;
   }
 }
 
