@@ -1,9 +1,46 @@
 #include "core/grasp/fingertips.h"
 
 #include <algorithm>
+#include <cmath>
+#include <variant>
 #include <limits>
 
 namespace imap::grasp {
+
+RobotHandJoints FindRobotHandJoints(const robot::RobotModel& model) {
+  RobotHandJoints out;
+  const robot::EndEffectorDescription& ee = model.description().end_effector;
+  auto joint_of_q = [&](int q) {
+    for (int j = 0; j < static_cast<int>(model.joints().size()); ++j) {
+      if (model.joints()[static_cast<std::size_t>(j)].q_index == q) return j;
+    }
+    return -1;
+  };
+  if (const auto* gp = std::get_if<robot::Gripper3Params>(&ee.params)) {
+    if (!gp->opening_joint.empty()) {
+      if (const auto qi = model.FindQ(gp->opening_joint)) {
+        out.fingers.push_back({joint_of_q(*qi), *qi, model.q_upper()[*qi], model.q_lower()[*qi]});
+      }
+    }
+    return out;
+  }
+  const std::vector<int> tool_q = model.QIndicesMoving(model.GetLink(model.description().tool.link, "tool_frame.link"));
+  for (int ji = 0; ji < static_cast<int>(model.joints().size()); ++ji) {
+    const robot::Joint& j = model.joints()[static_cast<std::size_t>(ji)];
+    if (j.q_index < 0 || j.num_q != 1 || j.mimic_q_index >= 0) continue;
+    if (std::find(tool_q.begin(), tool_q.end(), j.q_index) != tool_q.end()) continue;
+    const std::string& child = model.links()[static_cast<std::size_t>(j.child_link)].name;
+    if (std::find(ee.links.begin(), ee.links.end(), child) == ee.links.end()) continue;
+    if (j.name.find("spread") != std::string::npos) {
+      out.spread_joint = ji;
+      out.spread_q = j.q_index;
+      continue;
+    }
+    const bool lower_is_open = std::abs(j.lower) <= std::abs(j.upper);
+    out.fingers.push_back({ji, j.q_index, lower_is_open ? j.lower : j.upper, lower_is_open ? j.upper : j.lower});
+  }
+  return out;
+}
 
 std::vector<RobotFingertip> FindRobotFingertips(const robot::RobotModel& model, std::span<const int> finger_q) {
   std::vector<RobotFingertip> out;

@@ -15,6 +15,24 @@
 
 namespace imap::grasp {
 
+/// A finger joint of a robot's hand, as the robot stage closes it (thesis 3.6: from open).
+struct RobotFingerJoint {
+  int joint = -1;  ///< index into RobotModel::joints()
+  int q = -1;      ///< configuration index
+  double open = 0.0, closed = 0.0;
+};
+
+/// The joints of a robot's end-effector. gripper3: the sidecar's opening joint, open at its
+/// upper limit. Multi-finger hands: every single-DOF, non-mimic joint that moves an
+/// end-effector link and not the tool link (a wrist joint carrying a hand link is the arm's),
+/// open at the limit nearest zero (straight fingers); a joint named "*spread*" is the spread.
+struct RobotHandJoints {
+  std::vector<RobotFingerJoint> fingers;
+  int spread_joint = -1;
+  int spread_q = -1;
+};
+RobotHandJoints FindRobotHandJoints(const robot::RobotModel& model);
+
 /// One fingertip of a robot: sphere collision shape `shape` of link `link`.
 struct RobotFingertip {
   int link = -1;

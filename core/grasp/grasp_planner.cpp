@@ -250,10 +250,11 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
   const bool spreads = hand.type == EndEffectorType::kBarrett && hand.multi.spread_max > hand.multi.spread_min;
   const int n_spread = spreads ? options.spread_steps : 1;
   const bool multi = hand.type != EndEffectorType::kGripper3;
-  const int n_standoff = multi ? options.standoff_steps : 1;
+  const int n_standoff = multi ? options.standoff_steps + 1 : 1;
+  // The fingers' reach in front of the palm plane (their knuckles may stand above it).
   double finger_length = 0.0;
   for (const CoupledFinger& f : hand.multi.fingers) {
-    double l = 0.0;
+    double l = std::max(0.0, f.p_HB.z());
     for (int k = 0; k < f.num_links; ++k) l += f.length[k];
     finger_length = std::max(finger_length, l);
   }
@@ -264,7 +265,7 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
         const double spread = n_spread == 1 ? hand.multi.spread_min
                                             : hand.multi.spread_min + (hand.multi.spread_max - hand.multi.spread_min) *
                                                                           k / (n_spread - 1);
-        candidates.push_back({f, spread, finger_length * j / n_standoff});
+        candidates.push_back({f, spread, finger_length * j / options.standoff_steps});
       }
     }
   }

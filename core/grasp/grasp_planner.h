@@ -69,7 +69,7 @@ struct HandModel {
 struct GraspPlannerOptions {
   GraspFrameOptions frames;
   int spread_steps = 3;          ///< Barrett spread samples in [spread_min, spread_max]
-  int standoff_steps = 4;        ///< multi-finger palm standoffs: k / steps of the finger length, k < steps
+  int standoff_steps = 4;        ///< multi-finger palm standoffs: k / steps of the fingers' reach, k <= steps
   int max_grasps = 10;           ///< stop once this many grasps are accepted, >= 1
   double friction = 0.5;         ///< Coulomb mu > 0
   int cone_edges = 8;            ///< m, 3..64

@@ -56,6 +56,14 @@ struct ObjectGeometry {
 /// ends with an exact closest-point query of the tip centre over the whole mesh.
 inline double Gripper3TraceTolerance(double extent) { return 1e-12 * extent; }
 
+/// The robot tool frame T of a gripper3 grasp in its grasp frame G: the same origin, Z_T = Z_G
+/// (approach), Y_T = X_G (the fingers close along it), X_T = -Y_G.
+inline Eigen::Matrix3d Gripper3ToolAxesInGrasp() {
+  Eigen::Matrix3d R;
+  R << -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ();
+  return R;
+}
+
 /// Thesis algorithm 9. `X_OG` is the candidate grasp frame in the object frame O
 /// (see grasp_frames.h for the axes). Contacts carry the inward unit normal and
 /// a tangent t1 = normalise(Z_G x n). Returns kNone and fills `out`, or the

@@ -56,11 +56,37 @@ HandPrimitive Box(const Isometry3d& X_OP, const Vector3d& size) {
   return p;
 }
 
+/// Adds hand shape `s` posed at X_OS.
+void AddShape(const HandShape& s, const Isometry3d& X_OS, HandBody& out) {
+  switch (s.kind) {
+    case HandShape::Kind::kSphere: out.Add(Sphere(X_OS.translation(), s.radius, false)); break;
+    case HandShape::Kind::kCapsule: {
+      const Vector3d half = 0.5 * s.length * X_OS.linear().col(2);
+      out.Add(Capsule(X_OS.translation() - half, X_OS.translation() + half, s.radius));
+      break;
+    }
+    case HandShape::Kind::kBox: out.Add(Box(X_OS, s.size)); break;
+  }
+}
+
 }  // namespace
 
 void BuildGripper3Body(const Gripper3Model& hand, const Gripper3BodyModel& body,
                        const Gripper3Contacts& grasp, HandBody& out) {
   out.count = 0;
+  if (!body.shapes.empty()) {
+    // A robot's gripper: its own shapes, each finger's placed by its planned tips.
+    for (int i = 0; i < 3; ++i) out.Add(Sphere(grasp.tips[i], hand.tip_radius, true));
+    Isometry3d X_OA = Isometry3d::Identity();
+    X_OA.linear() = grasp.X_OG.linear() * Gripper3ToolAxesInGrasp();
+    for (const HandShape& s : body.shapes) {
+      X_OA.translation() = s.finger == 0   ? Vector3d(0.5 * (grasp.tips[0] + grasp.tips[1]))
+                           : s.finger == 2 ? grasp.tips[2]
+                                           : grasp.X_OG.translation();
+      AddShape(s, X_OA * s.X_HS_open, out);
+    }
+    return;
+  }
   const Eigen::Matrix3d R = grasp.X_OG.linear();
   const Vector3d x = R.col(0), z = R.col(2);
   const Vector3d back = -body.finger_length * z;
@@ -84,6 +110,17 @@ void BuildGripper3Body(const Gripper3Model& hand, const Gripper3BodyModel& body,
 void BuildMultiFingerBody(const MultiFingerHandModel& hand, const MultiFingerContacts& grasp,
                           double palm_size, double palm_thickness, HandBody& out) {
   out.count = 0;
+  if (!hand.shapes.empty()) {
+    // A hand fitted to a robot: the robot's own shapes where its kinematics put them.
+    for (const HandShape& s : hand.shapes) {
+      const double theta = s.finger >= 0 ? grasp.theta[static_cast<std::size_t>(s.finger)] : 0.0;
+      AddShape(s, grasp.X_OH * CalcHandShapePose(hand, s, theta, grasp.spread), out);
+    }
+    for (int i = 0; i < grasp.num_fingers; ++i) {
+      out.Add(Sphere(grasp.tips[static_cast<std::size_t>(i)], hand.fingers[static_cast<std::size_t>(i)].tip_radius, true));
+    }
+    return;
+  }
   for (int i = 0; i < grasp.num_fingers; ++i) {
     const CoupledFinger& f = hand.fingers[i];
     // Joint positions along the chain at the contact angle.

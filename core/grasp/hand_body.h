@@ -44,6 +44,12 @@ struct Gripper3BodyModel {
   /// join the fingers. A robot's hand model takes them from its palm link (MakeHandModel).
   double palm_size_x = 0.0;
   double palm_size_y = 0.0;
+  /// A robot's hand shapes (FitGripper3Shapes), fingertip spheres excluded; when not empty,
+  /// the body is these shapes and the tip spheres, and the dimensions above are not used.
+  /// HandShape::finger 0: on the double finger, X_HS_open its pose in the frame with the tool
+  /// frame's axes at the midpoint of tips 0 and 1; 2: on the single finger, likewise at tip 2;
+  /// -1: on the palm, its pose in the tool frame.
+  std::vector<HandShape> shapes;
 };
 
 /// Body of a gripper3 grasp: three tip spheres, a capsule from each tip back to

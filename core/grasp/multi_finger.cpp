@@ -69,6 +69,37 @@ Vector3d CalcFingertip(const CoupledFinger& finger, double theta, double spread)
   return ChainTip(finger, p, d, theta);
 }
 
+Isometry3d CalcHandShapePose(const MultiFingerHandModel& hand, const HandShape& shape, double theta, double spread) {
+  Isometry3d X = shape.X_HS_open;
+  int sign = shape.spread_sign;
+  Vector3d pivot = shape.p_HS;
+  if (shape.finger >= 0) {
+    const CoupledFinger& f = hand.fingers[static_cast<std::size_t>(shape.finger)];
+    // The chain at zero spread: joint `link` moves from its open position to its position at
+    // theta, and the link turns about the joint axis n = Z x d by gain * (theta - theta_open),
+    // which takes Z towards d as the link angles phi grow (ChainTip).
+    const Vector3d d(std::cos(f.closing_angle), std::sin(f.closing_angle), 0.0);
+    Vector3d p_open = f.p_HB, p = f.p_HB;
+    for (int k = 0; k < shape.link; ++k) {
+      const double phi_open = f.offset[k] + f.gain[k] * f.theta_open, phi = f.offset[k] + f.gain[k] * theta;
+      p_open += f.length[k] * (std::sin(phi_open) * d + std::cos(phi_open) * Vector3d::UnitZ());
+      p += f.length[k] * (std::sin(phi) * d + std::cos(phi) * Vector3d::UnitZ());
+    }
+    const double turn = f.gain[shape.link] * (theta - f.theta_open);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(turn, Vector3d::UnitZ().cross(d)).toRotationMatrix();
+    X.linear() = R * X.linear();
+    X.translation() = p + R * (X.translation() - p_open);
+    sign = f.spread_sign;
+    pivot = f.p_HS;
+  }
+  if (sign != 0) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(sign * spread, Vector3d::UnitZ()).toRotationMatrix();
+    X.linear() = R * X.linear();
+    X.translation() = pivot + R * (X.translation() - pivot);
+  }
+  return X;
+}
+
 MultiFingerReject CalcMultiFingerContacts(const MultiFingerHandModel& hand, const ObjectGeometry& object,
                                           const Isometry3d& X_OG, double spread,
                                           MultiFingerContacts& out, double standoff, MultiFingerMemo* memo) {

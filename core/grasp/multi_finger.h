@@ -41,6 +41,26 @@ struct CoupledFinger {
   double tip_radius = 0.008;   ///< the fingertip is a sphere of this radius at the chain's end [m]
 };
 
+/// A collision shape of a robot's hand, kept by a hand model fitted to the robot
+/// (FitMultiFingerHand): the hand body is then the robot's own shapes, placed by the model's
+/// kinematics, instead of capsules round the chain.
+struct HandShape {
+  enum class Kind : std::uint8_t { kSphere, kCapsule, kBox };
+  Kind kind = Kind::kBox;
+  /// The finger (index into MultiFingerHandModel::fingers) whose chain link `link` carries the
+  /// shape, or -1 for the palm: rigid in H, or turned about Z_H by `spread_sign` * spread round
+  /// `p_HS` (the BH8's finger knuckles).
+  int finger = -1;
+  int link = 0;
+  int spread_sign = 0;
+  Eigen::Vector3d p_HS = Eigen::Vector3d::Zero();
+  /// Pose in H with the finger at theta_open and the spread at 0 (capsules: axis along Z).
+  Eigen::Isometry3d X_HS_open = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< box full extents [m]
+  double radius = 0.0;                              ///< sphere, capsule [m]
+  double length = 0.0;                              ///< capsule segment [m]
+};
+
 /// Immutable hand description for the generator.
 struct MultiFingerHandModel {
   std::string type;                   ///< "barrett" or "human_hand"
@@ -50,6 +70,9 @@ struct MultiFingerHandModel {
   double palm_clearance = 0.005;      ///< gap kept between palm and object along Z_H [m]
   double default_standoff = 0.05;     ///< palm-to-grasp-origin distance when the approach ray misses [m]
   int closing_steps = 48;             ///< samples of theta when sweeping a fingertip
+  /// The robot's hand shapes, fingertip spheres excluded (fitted models only; empty: the hand
+  /// body is capsules round each finger's chain and a palm box).
+  std::vector<HandShape> shapes;
 };
 
 /// Why a candidate gave no contacts.
@@ -101,6 +124,10 @@ void CalcFingerBase(const CoupledFinger& finger, double spread, Eigen::Vector3d&
 
 /// Fingertip centre of `finger` in the hand frame for actuated angle `theta` and `spread`.
 Eigen::Vector3d CalcFingertip(const CoupledFinger& finger, double theta, double spread);
+
+/// Pose in H of hand shape `shape` with its finger at `theta` and the hand's spread at `spread`.
+Eigen::Isometry3d CalcHandShapePose(const MultiFingerHandModel& hand, const HandShape& shape, double theta,
+                                    double spread);
 
 /// Thesis algorithm 10 generalised to any coupled planar finger: places the
 /// palm on the approach axis of `X_OG` (at the object surface minus the

@@ -12,6 +12,7 @@
 #include "core/common/check.h"
 #include "core/common/rng.h"
 #include "core/grasp/fingertips.h"
+#include "core/grasp/hand_fit.h"
 #include "core/robot/ik_analytic.h"
 #include "core/robot/kinematics.h"
 #include "core/robot/reach.h"
@@ -93,12 +94,14 @@ HandModel MakeHandModel(const robot::RobotModel& robot) {
       hand.gripper3_body.palm_size_x = box_T.max().y() - box_T.min().y();
       hand.gripper3_body.palm_size_y = box_T.max().x() - box_T.min().x();
     }
+    // With an opening joint, the body is the robot's own shapes (its finger plates included:
+    // a plate touching first would stop the finger short of its planned contact).
+    if (!g->opening_joint.empty()) hand.gripper3_body.shapes = FitGripper3Shapes(robot);
   } else if (const auto* b = std::get_if<robot::BarrettParams>(&ee.params)) {
     hand.type = EndEffectorType::kBarrett;
-    hand.multi = MakeBarrettHand(b->inner_link_length, b->outer_link_length, b->coupling, b->inner_max,
-                                 b->spread_max, b->finger_radius);
-    hand.multi.spread_min = b->spread_min;
-    hand.X_HT = X_LT;
+    // The sidecar's dimensions give the palm and sweep settings; the fingers are the URDF's.
+    hand.multi = FitMultiFingerHand(robot, MakeBarrettHand(b->inner_link_length, b->outer_link_length, b->coupling,
+                                                           b->inner_max, b->spread_max, b->finger_radius));
   } else if (const auto* h = std::get_if<robot::HumanHandParams>(&ee.params)) {
     hand.type = EndEffectorType::kHumanHand;
     std::array<double, 3> thumb{}, index{}, middle{};
@@ -113,8 +116,7 @@ HandModel MakeHandModel(const robot::RobotModel& robot) {
       if (f.name == "middle") { middle = l; have_m = true; }
     }
     IMAP_CHECK_ARG(have_t && have_i && have_m, "human_hand needs fingers named thumb, index and middle (thesis 3.7.1)");
-    hand.multi = MakeHumanHand(index, middle, thumb, tau);
-    hand.X_HT = X_LT;
+    hand.multi = FitMultiFingerHand(robot, MakeHumanHand(index, middle, thumb, tau));
   }
   return hand;
 }
@@ -122,7 +124,7 @@ HandModel MakeHandModel(const robot::RobotModel& robot) {
 Isometry3d CalcToolInGrasp(const HandModel& hand, const Grasp& grasp) {
   if (hand.type == EndEffectorType::kGripper3) {
     Isometry3d X_GT = Isometry3d::Identity();
-    X_GT.linear() << -Vector3d::UnitY(), Vector3d::UnitX(), Vector3d::UnitZ();
+    X_GT.linear() = Gripper3ToolAxesInGrasp();
     return X_GT;
   }
   return grasp.X_OG.inverse() * grasp.X_OH * hand.X_HT;
@@ -191,15 +193,9 @@ struct RobotGraspStage::Impl {
   scene::SceneState without_target;
   scene::CollisionData cdata;
   robot::RobotData rdata;
-  /// Hand joints, each with its open and closed value (thesis 3.6: fingers close from the
-  /// open state). gripper3: the opening joint, open at its upper limit. Multi-finger hands:
-  /// every non-mimic joint moving an end-effector link, open at the limit nearest zero
-  /// (straight fingers), the spread set to the plan's.
-  struct HandJoint {
-    int q;
-    double open, closed;
-  };
-  std::vector<HandJoint> fingers;
+  /// Finger joints (FindRobotHandJoints), each closed from its open value (thesis 3.6); the
+  /// spread is set to the plan's.
+  std::vector<RobotFingerJoint> fingers;
   std::optional<int> spread_q;
   std::vector<int> ee_link_ids;
   /// Per finger (as `fingers`): the end-effector links its joint moves (mimic links included),
@@ -255,29 +251,9 @@ struct RobotGraspStage::Impl {
     // The target is checked by the hand filter; the arm and base must avoid everything else.
     without_target.X_WO[static_cast<std::size_t>(target.object)].translation() += Vector3d(1e6, 1e6, 1e6);
     const robot::EndEffectorDescription& ee = model.description().end_effector;
-    if (const auto* gp = std::get_if<robot::Gripper3Params>(&ee.params)) {
-      if (!gp->opening_joint.empty()) {
-        if (const auto qi = model.FindQ(gp->opening_joint)) {
-          fingers.push_back({*qi, model.q_upper()[*qi], model.q_lower()[*qi]});
-        }
-      }
-    } else {
-      // An end-effector link may hang on an arm joint (the human's r_hand on the wrist): joints
-      // that move the tool link are the arm's, never fingers.
-      const std::vector<int> tool_q = model.QIndicesMoving(model.GetLink(model.description().tool.link, "tool_frame.link"));
-      for (const robot::Joint& j : model.joints()) {
-        if (j.q_index < 0 || j.num_q != 1 || j.mimic_q_index >= 0) continue;
-        if (std::find(tool_q.begin(), tool_q.end(), j.q_index) != tool_q.end()) continue;
-        const std::string& child = model.links()[static_cast<std::size_t>(j.child_link)].name;
-        if (std::find(ee.links.begin(), ee.links.end(), child) == ee.links.end()) continue;
-        if (j.name.find("spread") != std::string::npos) {
-          spread_q = j.q_index;
-          continue;
-        }
-        const bool lower_is_open = std::abs(j.lower) <= std::abs(j.upper);
-        fingers.push_back({j.q_index, lower_is_open ? j.lower : j.upper, lower_is_open ? j.upper : j.lower});
-      }
-    }
+    const RobotHandJoints hand_joints = FindRobotHandJoints(model);
+    fingers = hand_joints.fingers;
+    if (hand_joints.spread_q >= 0) spread_q = hand_joints.spread_q;
     // While a finger closes only the end-effector links its joint moves change pose: only they
     // are tested.
     for (const std::string& name : ee.links) ee_link_ids.push_back(model.GetLink(name, "end_effector.links"));
@@ -342,7 +318,7 @@ struct RobotGraspStage::Impl {
     finger_start.resize(fingers.size());
     attempts = options.robot_attempts > 0 ? options.robot_attempts : std::max(4 * options.max_grasps, 16);
     std::vector<int> finger_q;
-    for (const HandJoint& f : fingers) finger_q.push_back(f.q);
+    for (const RobotFingerJoint& f : fingers) finger_q.push_back(f.q);
     fingertips = FindRobotFingertips(model, finger_q);
   }
 
@@ -357,7 +333,7 @@ struct RobotGraspStage::Impl {
   bool FindPreshape(Eigen::VectorXd& q) {
     for (int k = 1; k < kPreshapeLevels; ++k) {
       const double a = static_cast<double>(k) / kPreshapeLevels;
-      for (const HandJoint& f : fingers) q[f.q] = f.open + a * (f.closed - f.open);
+      for (const RobotFingerJoint& f : fingers) q[f.q] = f.open + a * (f.closed - f.open);
       if (!scene::IsInCollision(scene, state, robot, q, cdata, hand_filter)) {
         for (std::size_t i = 0; i < fingers.size(); ++i) finger_start[i] = q[fingers[i].q];
         return true;
@@ -372,7 +348,7 @@ struct RobotGraspStage::Impl {
   /// motion; nullopt for other fingers or without fingertips. `rd` holds the robot's link and
   /// joint poses with the finger at `start`. Only a hint for where the bisection splits first:
   /// the placement checks every value it keeps.
-  std::optional<double> ExpectedContact(const Grasp& grasp, const HandJoint& f, double start,
+  std::optional<double> ExpectedContact(const Grasp& grasp, const RobotFingerJoint& f, double start,
                                         const std::vector<int>& links, const robot::RobotData& rd) const {
     if (grasp.fingertips.empty() || links.empty()) return std::nullopt;
     const double dir = f.closed < start ? -1.0 : 1.0;  // closing direction in joint values
@@ -484,7 +460,7 @@ struct RobotGraspStage::Impl {
     }
     constexpr int kCloseSteps = 24;
     for (std::size_t i = 0; i < fingers.size(); ++i) {
-      const HandJoint& f = fingers[i];
+      const RobotFingerJoint& f = fingers[i];
       const scene::CollisionFilter& finger_filter = finger_filters[i];
       const double start = finger_start[i];
       // The link poses of the last query, at q with this finger at its start value.
@@ -522,14 +498,12 @@ struct RobotGraspStage::Impl {
     }
     // The fingers must have closed onto the planned contacts: a finger whose other parts (a
     // finger plate, a link) touched something first stopped short, and the grasp's contacts and
-    // quality would describe a grasp this configuration does not make. For gripper3 the hand
-    // model is the robot's fingertips, and such grasps are rejected. The multi-finger models do
-    // not place their fingers where the robots' are (jido2: its palm frame is the wrist flange,
-    // 75 mm behind the BH8's finger joints, and its tips end ~5 cm from the model's; human: up to
-    // 7 mm): their gap is reported with each grasp, not filtered.
+    // quality would describe a grasp this configuration does not make. The hand models are the
+    // robots' fingers (gripper3: its tips; multi-finger hands: FitMultiFingerHand), so the
+    // robot's tips end on the planned ones unless a finger stopped short.
     robot::CalcForwardKinematics(model, q, tip_data, inst.X_WM);
     const double gap = CalcFingertipGap(model, fingertips, tip_data.X_WL, X_WO, g->fingertips);
-    if (hand.type == EndEffectorType::kGripper3 && !(gap <= kFingertipTolerance)) {
+    if (!(gap <= kFingertipTolerance)) {
       ++stats.fingers_short;
       return FilterVerdict::kReject;
     }

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <optional>
 
 #include "core/common/check.h"
 #include "core/common/rng.h"
@@ -73,6 +74,11 @@ struct Context {
   Eigen::VectorXd q_pick;             ///< the giver holding the object at its start pose
   Eigen::VectorXd q_lift;
   PlaceTarget fallback_place;
+  /// Placements near the receiver (sampled once, nearest first), and the next one to try: when
+  /// the giver cannot take the object to one, the next is tried.
+  std::optional<std::vector<Placement>> fallback_candidates;
+  std::size_t fallback_next = 0;
+  int fallback_tried = 0;
   bool expired() const { return stop.stop_requested() || Clock::now() >= deadline; }
   const std::string& object_name() const { return scene->objects()[static_cast<std::size_t>(object)].name; }
   const std::string& robot_name(int r) const { return scene->robots()[static_cast<std::size_t>(r)].name; }
@@ -250,34 +256,38 @@ State NextExchange(Context& c) {
 OperatorStatus RunFallbackPlace(Context& c) {
   // Placements on the supports, nearest to the receiver first, where the receiver can grasp
   // the object.
-  const Vector2d base = BaseXy(*c.scene, c.start, c.receiver);
-  const geometry::Mesh& mesh = *c.scene->objects()[static_cast<std::size_t>(c.object)].mesh;
-  const std::vector<RestingPose> poses = CalcRestingPoses(mesh);
-  const int current = FindRestingPose(poses, c.start.X_WO[static_cast<std::size_t>(c.object)]);
-  scene::CollisionData cd(*c.scene);
-  std::vector<Placement> candidates;
-  for (std::size_t s = 0; s < c.scene->supports().size() && !poses.empty(); ++s) {
-    PlacementOptions po;
-    po.count = 2;
-    po.max_samples = 100;
-    po.seed = Rng::Derive(c.options.seed, 50 + s);
-    if (current >= 0) po.resting = {current};
-    // Sample within 1 m of the receiver's base where the support comes that close.
-    const PlacementResult r = SamplePlacements(*c.scene, c.start, c.object, static_cast<int>(s), poses, po, cd);
-    candidates.insert(candidates.end(), r.placements.begin(), r.placements.end());
+  if (!c.fallback_candidates) {
+    const Vector2d base = BaseXy(*c.scene, c.start, c.receiver);
+    const geometry::Mesh& mesh = *c.scene->objects()[static_cast<std::size_t>(c.object)].mesh;
+    const std::vector<RestingPose> poses = CalcRestingPoses(mesh);
+    const int current = FindRestingPose(poses, c.start.X_WO[static_cast<std::size_t>(c.object)]);
+    scene::CollisionData cd(*c.scene);
+    std::vector<Placement> candidates;
+    for (std::size_t s = 0; s < c.scene->supports().size() && !poses.empty(); ++s) {
+      PlacementOptions po;
+      po.count = 2;
+      po.max_samples = 100;
+      po.seed = Rng::Derive(c.options.seed, 50 + s);
+      if (current >= 0) po.resting = {current};
+      // Sample within 1 m of the receiver's base where the support comes that close.
+      const PlacementResult r = SamplePlacements(*c.scene, c.start, c.object, static_cast<int>(s), poses, po, cd);
+      candidates.insert(candidates.end(), r.placements.begin(), r.placements.end());
+    }
+    std::stable_sort(candidates.begin(), candidates.end(), [&](const Placement& a, const Placement& b) {
+      return (a.X_WO.translation().head<2>() - base).norm() < (b.X_WO.translation().head<2>() - base).norm();
+    });
+    c.fallback_candidates = std::move(candidates);
   }
-  std::stable_sort(candidates.begin(), candidates.end(), [&](const Placement& a, const Placement& b) {
-    return (a.X_WO.translation().head<2>() - base).norm() < (b.X_WO.translation().head<2>() - base).norm();
-  });
-  int tried = 0;
-  for (const Placement& p : candidates) {
-    if (tried >= c.options.fallback_candidates || c.expired()) break;
-    ++tried;
+  const std::vector<Placement>& candidates = *c.fallback_candidates;
+  for (; c.fallback_next < candidates.size(); ++c.fallback_next) {
+    if (c.fallback_tried >= c.options.fallback_candidates || c.expired()) break;
+    const Placement& p = candidates[c.fallback_next];
+    ++c.fallback_tried;
     scene::SceneState at = c.start;
     at.X_WO[static_cast<std::size_t>(c.object)] = p.X_WO;
     grasp::GraspPlannerOptions go = c.options.double_grasp.grasp;
     go.max_grasps = 1;
-    go.seed = Rng::Derive(c.options.seed, 60 + static_cast<std::uint64_t>(tried));
+    go.seed = Rng::Derive(c.options.seed, 60 + static_cast<std::uint64_t>(c.fallback_tried));
     const grasp::RobotGraspResult g = grasp::PlanRobotGrasps(*c.scene, at, c.receiver, c.object, go, c.stop);
     if (g.grasps.empty()) continue;
     c.plan.receiver_grasp =
@@ -286,10 +296,13 @@ OperatorStatus RunFallbackPlace(Context& c) {
     c.fallback_place.kind = PlaceTarget::Kind::kPose;
     c.fallback_place.X_WO = p.X_WO;
     c.fallback_place.support = p.support;
+    ++c.fallback_next;
     return {};
   }
-  return {Flag::kNoSolution, fmt::format("no placement near '{}' where it can grasp '{}' ({} of {} tried)",
-                                         c.robot_name(c.receiver), c.object_name(), tried, candidates.size())};
+  return {Flag::kNoSolution, fmt::format("no placement near '{}' where it can grasp '{}' and '{}' can put it ({} of {} "
+                                         "tried)",
+                                         c.robot_name(c.receiver), c.object_name(), c.robot_name(c.giver),
+                                         c.fallback_tried, candidates.size())};
 }
 
 OperatorStatus RunFallbackPickPlace(Context& c) {
@@ -374,8 +387,12 @@ HandOverPlan PlanHandOver(std::shared_ptr<const scene::SceneModel> scene, const 
              after_motion(State::kDone));
   m.AddState(State::kFallbackPlace, "fallback_placement", OperatorKind::kStablePlacements, TimeLimited(RunFallbackPlace),
              {{Flag::kSuccess, State::kFallbackPickPlace}}, State::kFailed);
+  // A placement the giver cannot reach: the next one near the receiver.
   m.AddState(State::kFallbackPickPlace, "fallback_pick_place", OperatorKind::kPathPlanner, TimeLimited(RunFallbackPickPlace),
-             {{Flag::kSuccess, State::kDone}}, State::kFailed);
+             [](Flag f, const Context&) {
+               if (f == Flag::kSuccess) return State::kDone;
+               return f == Flag::kStopped ? State::kFailed : State::kFallbackPlace;
+             });
   const MachineResult run = m.Run(State::kDecompose, c, plan.trace, stop, 64);
   if (run.succeeded) {
     plan.status = {};

@@ -141,14 +141,42 @@ def jido(name="jido"):
         out.write("\n")
 
 
+# The Barrett palm's face above its mount (the tool frame) [m].
+PALM_FACE = 0.062
+
+
+def rpy_of(m):
+    """Roll, pitch, yaw of a rotation matrix (rows), URDF's fixed-axis X-Y-Z convention."""
+    pitch = math.asin(max(-1.0, min(1.0, -m[2][0])))
+    return (math.atan2(m[2][1], m[2][2]), pitch, math.atan2(m[1][0], m[0][0]))
+
+
+def matrix_of(rpy):
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr]]
+
+
+def matmul(a, b):
+    return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+
+
 def barrett_hand(u, flange):
-    """BH8-280 joints from bhand_model.URDF; primitive links of our own."""
-    u.link("bh_palm", [("box", (0.089, 0.11, 0.084), (0, -0.010, 0.042), Z)])
+    """BH8-280 joints from bhand_model.URDF; primitive links of our own. The fingers are straight
+    (along the palm normal) at zero and close to 2.44 rad; their knuckle axes lie 13.4 mm above the
+    palm face (the tool frame), so that the links clear the palm when straight and as they close."""
+    u.link("bh_palm", [("box", (0.089, 0.11, PALM_FACE), (0, -0.010, PALM_FACE / 2), Z)])
     u.joint("bh_mount", "fixed", flange, "bh_palm")
     med_len, dist_len = 0.069936, 0.0593
+    # The links run along -X of the medial frames: a quarter turn about the knuckle axis makes
+    # -X the palm normal at zero.
+    straight = matrix_of((0, 0, -math.pi / 2))
     for k in (1, 2):
         sx = 0.025 if k == 1 else -0.025
-        u.link(f"bh_finger_{k}_prox", [("cylinder", (0.012, 0.03), (-0.025, 0, 0.02), Z)])
+        knuckle = PALM_FACE - 0.0415  # the knuckle housing from its spread joint up to the palm face
+        u.link(f"bh_finger_{k}_prox", [("cylinder", (0.012, knuckle), (-0.025, 0, knuckle / 2), Z)])
         if k == 2:
             u.joint("bh_spread", "revolute", "bh_palm", "bh_finger_2_prox", xyz=(sx, 0, 0.0415),
                     rpy=(0, 0, -math.pi / 2), limits=(0.0, 3.141))
@@ -159,10 +187,12 @@ def barrett_hand(u, flange):
                                 (2, "bh_finger_2_prox", (-0.05, 0, 0.0339), (math.pi / 2, 0, 0)),
                                 (3, "bh_palm", (0, -0.05, 0.0754), (math.pi / 2, 0, math.pi / 2))):
         u.link(f"bh_finger_{k}_med", [("box", (0.062, 0.022, 0.02), (-0.037, 0.0, 0), Z)])
-        u.joint(f"bh_finger_{k}_med_joint", "revolute", parent, f"bh_finger_{k}_med", xyz=xyz, rpy=rpy,
-                limits=(-2.44, 0.0))
-        u.link(f"bh_finger_{k}_dist", [("box", (0.04, 0.02, 0.02), (-0.022, 0.008, 0), Z),
-                                       ("sphere", (0.01,), (-0.040, 0.026, 0), Z)])
+        u.joint(f"bh_finger_{k}_med_joint", "revolute", parent, f"bh_finger_{k}_med", xyz=xyz,
+                rpy=rpy_of(matmul(matrix_of(rpy), straight)), limits=(-2.44, 0.0))
+        # The fingertip sphere ends the distal link (dist_len from its joint to the tip's end),
+        # the link box inside its silhouette (a 12 mm square section) so that the tip makes the contacts.
+        u.link(f"bh_finger_{k}_dist", [("box", (0.04, 0.012, 0.012), (-0.022, 0, 0), Z),
+                                       ("sphere", (0.01,), (-(dist_len - 0.01), 0, 0), Z)])
         u.joint(f"bh_finger_{k}_dist_joint", "revolute", f"bh_finger_{k}_med", f"bh_finger_{k}_dist",
                 xyz=(-med_len, 0.003, 0), limits=(-0.785, 0.0), mimic=(f"bh_finger_{k}_med_joint", 0.785 / 2.44))
     return {"type": "barrett",
@@ -179,7 +209,7 @@ def jido_barrett(name="jido_barrett"):
     ee = barrett_hand(u, flange)
     u.write(os.path.join(HERE, f"{name}.urdf"))
     side = {"name": name, "urdf": f"{name}.urdf", "base": BASE_SIDECAR, "arm": ARM_SIDECAR,
-            "tool_frame": {"link": "bh_palm", "xyz": [0, 0, 0.084], "rpy": [0, 0, 0]}, "end_effector": ee}
+            "tool_frame": {"link": "bh_palm", "xyz": [0, 0, PALM_FACE], "rpy": [0, 0, 0]}, "end_effector": ee}
     with open(os.path.join(HERE, f"{name}.json"), "w") as out:
         json.dump(side, out, indent=2)
         out.write("\n")
@@ -234,7 +264,9 @@ def human():
         parent, xyz = "r_palm", (x, y, 0.0)
         for i, length in enumerate(lengths):
             child = f"r_{fname}_{i + 1}"
-            shapes = [("box", (0.016, 0.016, length), (0, 0, length / 2), Z)]
+            # The distal phalanx is slimmer than its tip sphere, which makes the contacts.
+            width = 0.016 if i < 2 else 0.010
+            shapes = [("box", (width, width, length), (0, 0, length / 2), Z)]
             if i == 2:
                 shapes.append(("sphere", (tip_radius,), (0, 0, length), Z))
             u.link(child, shapes)

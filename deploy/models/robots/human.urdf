@@ -104,7 +104,7 @@
     <mimic joint="r_thumb_flex1" multiplier="1" offset="0"/>
   </joint>
   <link name="r_thumb_3">
-    <collision><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.025"/></geometry></collision>
+    <collision><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><box size="0.01 0.01 0.025"/></geometry></collision>
     <collision><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><sphere radius="0.008"/></geometry></collision>
   </link>
   <joint name="r_thumb_flex3" type="revolute">
@@ -137,7 +137,7 @@
     <mimic joint="r_index_flex1" multiplier="1" offset="0"/>
   </joint>
   <link name="r_index_3">
-    <collision><origin xyz="0 0 0.01" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.02"/></geometry></collision>
+    <collision><origin xyz="0 0 0.01" rpy="0 0 0"/><geometry><box size="0.01 0.01 0.02"/></geometry></collision>
     <collision><origin xyz="0 0 0.02" rpy="0 0 0"/><geometry><sphere radius="0.008"/></geometry></collision>
   </link>
   <joint name="r_index_flex3" type="revolute">
@@ -170,7 +170,7 @@
     <mimic joint="r_middle_flex1" multiplier="1" offset="0"/>
   </joint>
   <link name="r_middle_3">
-    <collision><origin xyz="0 0 0.011" rpy="0 0 0"/><geometry><box size="0.016 0.016 0.022"/></geometry></collision>
+    <collision><origin xyz="0 0 0.011" rpy="0 0 0"/><geometry><box size="0.01 0.01 0.022"/></geometry></collision>
     <collision><origin xyz="0 0 0.022" rpy="0 0 0"/><geometry><sphere radius="0.008"/></geometry></collision>
   </link>
   <joint name="r_middle_flex3" type="revolute">

@@ -75,7 +75,7 @@
     <limit lower="-4.450589593" upper="4.450589593" effort="100" velocity="1"/>
   </joint>
   <link name="bh_palm">
-    <collision><origin xyz="0 -0.01 0.042" rpy="0 0 0"/><geometry><box size="0.089 0.11 0.084"/></geometry></collision>
+    <collision><origin xyz="0 -0.01 0.031" rpy="0 0 0"/><geometry><box size="0.089 0.11 0.062"/></geometry></collision>
   </link>
   <joint name="bh_mount" type="fixed">
     <parent link="arm_link6"/>
@@ -83,7 +83,7 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
   </joint>
   <link name="bh_finger_1_prox">
-    <collision><origin xyz="-0.025 0 0.02" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry></collision>
+    <collision><origin xyz="-0.025 0 0.01025" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0205"/></geometry></collision>
   </link>
   <joint name="bh_finger_1_prox_joint" type="revolute">
     <parent link="bh_palm"/>
@@ -94,7 +94,7 @@
     <mimic joint="bh_spread" multiplier="-1" offset="0"/>
   </joint>
   <link name="bh_finger_2_prox">
-    <collision><origin xyz="-0.025 0 0.02" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.03"/></geometry></collision>
+    <collision><origin xyz="-0.025 0 0.01025" rpy="0 0 0"/><geometry><cylinder radius="0.012" length="0.0205"/></geometry></collision>
   </link>
   <joint name="bh_spread" type="revolute">
     <parent link="bh_palm"/>
@@ -109,13 +109,13 @@
   <joint name="bh_finger_1_med_joint" type="revolute">
     <parent link="bh_finger_1_prox"/>
     <child link="bh_finger_1_med"/>
-    <origin xyz="-0.05 0 0.0339" rpy="1.570796327 0 0"/>
+    <origin xyz="-0.05 0 0.0339" rpy="0.7853981634 1.570796327 -0.7853981634"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.44" upper="0" effort="100" velocity="1"/>
   </joint>
   <link name="bh_finger_1_dist">
-    <collision><origin xyz="-0.022 0.008 0" rpy="0 0 0"/><geometry><box size="0.04 0.02 0.02"/></geometry></collision>
-    <collision><origin xyz="-0.04 0.026 0" rpy="0 0 0"/><geometry><sphere radius="0.01"/></geometry></collision>
+    <collision><origin xyz="-0.022 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.012 0.012"/></geometry></collision>
+    <collision><origin xyz="-0.0493 0 0" rpy="0 0 0"/><geometry><sphere radius="0.01"/></geometry></collision>
   </link>
   <joint name="bh_finger_1_dist_joint" type="revolute">
     <parent link="bh_finger_1_med"/>
@@ -131,13 +131,13 @@
   <joint name="bh_finger_2_med_joint" type="revolute">
     <parent link="bh_finger_2_prox"/>
     <child link="bh_finger_2_med"/>
-    <origin xyz="-0.05 0 0.0339" rpy="1.570796327 0 0"/>
+    <origin xyz="-0.05 0 0.0339" rpy="0.7853981634 1.570796327 -0.7853981634"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.44" upper="0" effort="100" velocity="1"/>
   </joint>
   <link name="bh_finger_2_dist">
-    <collision><origin xyz="-0.022 0.008 0" rpy="0 0 0"/><geometry><box size="0.04 0.02 0.02"/></geometry></collision>
-    <collision><origin xyz="-0.04 0.026 0" rpy="0 0 0"/><geometry><sphere radius="0.01"/></geometry></collision>
+    <collision><origin xyz="-0.022 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.012 0.012"/></geometry></collision>
+    <collision><origin xyz="-0.0493 0 0" rpy="0 0 0"/><geometry><sphere radius="0.01"/></geometry></collision>
   </link>
   <joint name="bh_finger_2_dist_joint" type="revolute">
     <parent link="bh_finger_2_med"/>
@@ -153,13 +153,13 @@
   <joint name="bh_finger_3_med_joint" type="revolute">
     <parent link="bh_palm"/>
     <child link="bh_finger_3_med"/>
-    <origin xyz="0 -0.05 0.0754" rpy="1.570796327 0 1.570796327"/>
+    <origin xyz="0 -0.05 0.0754" rpy="0.7853981634 1.570796327 0.7853981634"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.44" upper="0" effort="100" velocity="1"/>
   </joint>
   <link name="bh_finger_3_dist">
-    <collision><origin xyz="-0.022 0.008 0" rpy="0 0 0"/><geometry><box size="0.04 0.02 0.02"/></geometry></collision>
-    <collision><origin xyz="-0.04 0.026 0" rpy="0 0 0"/><geometry><sphere radius="0.01"/></geometry></collision>
+    <collision><origin xyz="-0.022 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.012 0.012"/></geometry></collision>
+    <collision><origin xyz="-0.0493 0 0" rpy="0 0 0"/><geometry><sphere radius="0.01"/></geometry></collision>
   </link>
   <joint name="bh_finger_3_dist_joint" type="revolute">
     <parent link="bh_finger_3_med"/>

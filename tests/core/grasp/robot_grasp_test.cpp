@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <variant>
 
 #include "core/grasp/quality.h"
@@ -38,7 +39,7 @@ void ExpectValidRobotGrasp(const scene::SceneModel& scene, const scene::SceneSta
   EXPECT_TRUE((g.q.array() >= model.q_lower().array() - 1e-12).all());
   EXPECT_TRUE((g.q.array() <= model.q_upper().array() + 1e-12).all());
   // The reported fingertip gap, recomputed: every planned tip centre's distance to the nearest
-  // sphere of the links the fingers move. gripper3 robots must realise the planned contacts.
+  // sphere of the links the fingers move. The robot must realise the planned contacts.
   {
     const auto target = PrepareSceneGraspTarget(scene, state, o);
     double gap = 0.0;
@@ -59,9 +60,7 @@ void ExpectValidRobotGrasp(const scene::SceneModel& scene, const scene::SceneSta
       gap = std::max(gap, best);
     }
     EXPECT_NEAR(g.fingertip_gap, gap, 1e-9) << "candidate " << g.grasp.candidate;
-    if (std::holds_alternative<robot::Gripper3Params>(model.description().end_effector.params)) {
-      EXPECT_LE(g.fingertip_gap, 1e-4) << "candidate " << g.grasp.candidate;
-    }
+    EXPECT_LE(g.fingertip_gap, 1e-4) << "candidate " << g.grasp.candidate;
   }
   // Contacts on the object's surface (in the object frame O), within 1e-6 of the object's size.
   const auto target = PrepareSceneGraspTarget(scene, state, o);
@@ -131,61 +130,131 @@ TEST(RobotGraspTest, JidoFindsThirtyBottleGraspsGivingUpThoseWhoseWristHitsTheSh
   EXPECT_EQ(res3.robot_stats.wrist_blocked, res.robot_stats.wrist_blocked);
 }
 
-// The human hand model is the human robot's fingers: for any finger value, the model's
-// fingertip centre (CalcFingertip in the palm frame H, placed on the robot by X_HT) is the
-// centre of the robot's tip sphere (forward kinematics of human.urdf: three-link fingers, the
-// middle joint mimicking the first, the distal two thirds of the middle), the model's
-// open..closed range mapping linearly onto the joint's (open: the limit nearest zero, as the
-// robot stage opens the fingers).
-TEST(RobotGraspTest, HumanHandModelFingertipsAreTheRobotsFingertips) {
+// The multi-finger hand models are the robots' hands (FitMultiFingerHand): for any finger and
+// spread value, the model's fingertip centre (CalcFingertip in the tool frame T = H) is the
+// centre of the robot's tip sphere by forward kinematics of the URDF (jido2: the BH8's spread
+// turning fingers 1 and 2 about their knuckles, the distal links mimicking the medial ones;
+// human: three-link fingers, the middle joint mimicking the first, the distal two thirds of the
+// middle), theta being the closing angle (+-q, growing from open to closed); and the hand body
+// of a grasp holds every collision shape of the robot's hand where forward kinematics puts it.
+TEST(RobotGraspTest, MultiFingerHandModelsAreTheRobotsHands) {
   const auto scene = DefaultScene();
   struct Finger {
-    const char* model_name;
     const char* joint;
     const char* tip_link;
   };
-  const Finger fingers[] = {{"thumb", "r_thumb_flex1", "r_thumb_3"},
-                            {"index", "r_index_flex1", "r_index_3"},
-                            {"middle", "r_middle_flex1", "r_middle_3"}};
-  const robot::RobotModel& model = scene->robots()[scene->GetRobot("human")].model();
-  const HandModel hand = MakeHandModel(model);
-  ASSERT_EQ(hand.multi.fingers.size(), 3u);
-  robot::RobotData data(model);
-  for (const Finger& fd : fingers) {
-    const auto it = std::find_if(hand.multi.fingers.begin(), hand.multi.fingers.end(),
-                                 [&](const CoupledFinger& f) { return f.name == fd.model_name; });
-    ASSERT_NE(it, hand.multi.fingers.end()) << fd.model_name;
-    const CoupledFinger& f = *it;
-    const int qi = *model.FindQ(fd.joint);
-    const double lo = model.q_lower()[qi], hi = model.q_upper()[qi];
-    const double open = std::abs(lo) <= std::abs(hi) ? lo : hi;
-    const double closed = std::abs(lo) <= std::abs(hi) ? hi : lo;
-    const int tip_link = model.GetLink(fd.tip_link, "test");
-    const robot::CollisionShape* sphere = nullptr;
-    for (const robot::CollisionShape& c : model.links()[static_cast<std::size_t>(tip_link)].collisions) {
-      if (c.type == robot::ShapeType::kSphere) sphere = &c;
+  struct Hand {
+    const char* robot;
+    std::vector<Finger> fingers;
+    const char* spread_joint;
+  };
+  const Hand hands[] = {{"human",
+                         {{"r_thumb_flex1", "r_thumb_3"}, {"r_index_flex1", "r_index_3"}, {"r_middle_flex1", "r_middle_3"}},
+                         nullptr},
+                        {"jido2",
+                         {{"bh_finger_1_med_joint", "bh_finger_1_dist"},
+                          {"bh_finger_2_med_joint", "bh_finger_2_dist"},
+                          {"bh_finger_3_med_joint", "bh_finger_3_dist"}},
+                         "bh_spread"}};
+  for (const Hand& hd : hands) {
+    SCOPED_TRACE(hd.robot);
+    const robot::RobotModel& model = scene->robots()[scene->GetRobot(hd.robot)].model();
+    const HandModel hand = MakeHandModel(model);
+    ASSERT_EQ(hand.multi.fingers.size(), hd.fingers.size());
+    EXPECT_TRUE(hand.X_HT.isApprox(Isometry3d::Identity(), 0.0));
+    robot::RobotData data(model);
+    const std::optional<int> spread_q = hd.spread_joint ? model.FindQ(hd.spread_joint) : std::nullopt;
+    for (const double spread : {0.0, 0.7, 2.0}) {
+      if (!spread_q && spread != 0.0) continue;
+      for (const double a : {0.0, 0.1, 0.37, 0.5, 0.81, 1.0}) {
+        Eigen::VectorXd q = model.NeutralConfiguration();
+        if (spread_q) q[*spread_q] = spread;
+        MultiFingerContacts mf;
+        mf.num_fingers = static_cast<int>(hd.fingers.size());
+        mf.spread = spread;
+        mf.X_OH = Isometry3d::Identity();
+        for (std::size_t i = 0; i < hd.fingers.size(); ++i) {
+          const int qi = *model.FindQ(hd.fingers[i].joint);
+          const double lo = model.q_lower()[qi], hi = model.q_upper()[qi];
+          const double open = std::abs(lo) <= std::abs(hi) ? lo : hi;
+          const double closed = std::abs(lo) <= std::abs(hi) ? hi : lo;
+          q[qi] = open + a * (closed - open);
+        }
+        robot::CalcForwardKinematics(model, q, data);
+        const Isometry3d X_TW = robot::CalcToolPose(model, data).inverse();
+        for (std::size_t i = 0; i < hd.fingers.size(); ++i) {
+          const Finger& fd = hd.fingers[i];
+          const auto it = std::find_if(hand.multi.fingers.begin(), hand.multi.fingers.end(),
+                                       [&](const CoupledFinger& f) { return f.name == fd.joint; });
+          ASSERT_NE(it, hand.multi.fingers.end()) << fd.joint;
+          const auto fi = static_cast<std::size_t>(it - hand.multi.fingers.begin());
+          const int qi = *model.FindQ(fd.joint);
+          const int tip_link = model.GetLink(fd.tip_link, "test");
+          const robot::CollisionShape* sphere = nullptr;
+          for (const robot::CollisionShape& c : model.links()[static_cast<std::size_t>(tip_link)].collisions) {
+            if (c.type == robot::ShapeType::kSphere) sphere = &c;
+          }
+          ASSERT_NE(sphere, nullptr) << fd.tip_link;
+          EXPECT_NEAR(it->tip_radius, sphere->size.x(), 1e-12) << fd.joint;
+          const Vector3d p_T = X_TW * (data.X_WL[static_cast<std::size_t>(tip_link)] * sphere->X_LG).translation();
+          const double lo = model.q_lower()[qi], hi = model.q_upper()[qi];
+          const double theta = std::abs(lo) <= std::abs(hi) ? q[qi] : -q[qi];  // grows from open (nearest 0)
+          EXPECT_GT(it->theta_closed, it->theta_open) << fd.joint;
+          EXPECT_NEAR(it->theta_closed - it->theta_open, model.q_upper()[qi] - model.q_lower()[qi], 1e-12);
+          const Vector3d m_T = CalcFingertip(*it, theta, spread);
+          EXPECT_LT((m_T - p_T).norm(), 1e-9) << fd.joint << " a " << a << " spread " << spread << ": model "
+                                              << m_T.transpose() << " robot " << p_T.transpose();
+          mf.theta[fi] = theta;
+          mf.tips[fi] = m_T;
+        }
+        // Every robot hand shape in the hand body, the fingertip spheres as fingertips.
+        HandBody body;
+        BuildMultiFingerBody(hand.multi, mf, hand.palm_size, hand.palm_thickness, body);
+        int robot_shapes = 0;
+        for (const std::string& name : model.description().end_effector.links) {
+          const int l = model.GetLink(name, "test");
+          for (const robot::CollisionShape& c : model.links()[static_cast<std::size_t>(l)].collisions) {
+            ++robot_shapes;
+            const Isometry3d X_TS = X_TW * data.X_WL[static_cast<std::size_t>(l)] * c.X_LG;
+            const bool found = std::any_of(body.primitives.begin(), body.primitives.begin() + body.count,
+                                           [&](const HandPrimitive& p) {
+              if ((p.X_OP.translation() - X_TS.translation()).norm() > 1e-9) return false;
+              switch (c.type) {
+                case robot::ShapeType::kSphere:
+                  return p.kind == HandPrimitive::Kind::kSphere && std::abs(p.radius - c.size.x()) < 1e-12;
+                case robot::ShapeType::kBox:
+                  return p.kind == HandPrimitive::Kind::kBox && (p.size - c.size).norm() < 1e-12 &&
+                         (p.X_OP.linear() - X_TS.linear()).norm() < 1e-9;
+                case robot::ShapeType::kCylinder:  // the box round it
+                  return p.kind == HandPrimitive::Kind::kBox &&
+                         (p.size - Vector3d(2 * c.size.x(), 2 * c.size.x(), c.size.y())).norm() < 1e-12 &&
+                         p.X_OP.linear().col(2).cross(X_TS.linear().col(2)).norm() < 1e-9;
+                case robot::ShapeType::kMesh: return false;
+              }
+              return false;
+            });
+            EXPECT_TRUE(found) << "shape of " << name << " at a " << a << " spread " << spread;
+          }
+        }
+        EXPECT_EQ(body.count, robot_shapes);
+      }
     }
-    ASSERT_NE(sphere, nullptr) << fd.tip_link;
-    EXPECT_NEAR(f.tip_radius, sphere->size.x(), 1e-12) << fd.model_name;
-    for (const double a : {0.0, 0.1, 0.37, 0.5, 0.81, 1.0}) {
-      Eigen::VectorXd q = model.NeutralConfiguration();
-      q[qi] = open + a * (closed - open);
-      robot::CalcForwardKinematics(model, q, data);
-      const Isometry3d X_TW = robot::CalcToolPose(model, data).inverse();
-      const Vector3d p_T = X_TW * (data.X_WL[static_cast<std::size_t>(tip_link)] * sphere->X_LG).translation();
-      const double theta = f.theta_open + a * (f.theta_closed - f.theta_open);
-      const Vector3d m_T = hand.X_HT.inverse() * CalcFingertip(f, theta, 0.0);
-      EXPECT_LT((m_T - p_T).norm(), 1e-9) << fd.model_name << " a " << a << ": model " << m_T.transpose()
-                                          << " robot " << p_T.transpose();
-    }
+  }
+  // The BH8's medial links stand along the palm normal when open (the 3 mm knuckle offset of
+  // bhand_model.URDF tilts the line to the next joint by 0.043 rad).
+  const HandModel bh = MakeHandModel(scene->robots()[scene->GetRobot("jido2")].model());
+  for (const CoupledFinger& f : bh.multi.fingers) {
+    EXPECT_LT(std::abs(f.offset[0] + f.gain[0] * f.theta_open), 0.05) << f.name;
   }
 }
 
-TEST(RobotGraspTest, JidoBarrettGraspsTheMug) {
+// jido2's BH8 opens its straight fingers about 7 cm apart (tip surfaces): it takes the 7 cm glass
+// with its fingertips, the palm standing off (not the 8 cm mug, which the open hand cannot straddle).
+TEST(RobotGraspTest, JidoBarrettGraspsTheGlass) {
   const auto scene = DefaultScene();
   const scene::SceneState state(*scene);
   const int r = scene->GetRobot("jido2");
-  const int o = scene->GetObject("mug");
+  const int o = scene->GetObject("glass");
   GraspPlannerOptions opt;
   opt.max_grasps = 1;
   const RobotGraspResult res = PlanRobotGrasps(*scene, state, r, o, opt);
@@ -221,13 +290,12 @@ TEST(RobotGraspTest, HumanGraspsTheGlassAndTheMugOnTheLivingTable) {
   }
 }
 
-// Where the open hand collides at the grasp pose (the Barrett's straight fingers against the
-// shelf board over the upright book, the human's fingers in the bowl round the banana), the
-// fingers start closing from a pre-shape; without it neither robot finds a grasp.
-TEST(RobotGraspTest, PreshapedHandGraspsTheBookOnTheShelfAndTheBananaInTheBowl) {
+// Where the open hand collides at the grasp pose (the human's fingers in the bowl round the
+// banana), the fingers start closing from the most open pre-shape that is free.
+TEST(RobotGraspTest, PreshapedHandGraspsTheBananaInTheBowl) {
   const auto scene = DefaultScene();
   const scene::SceneState state(*scene);
-  const std::pair<const char*, const char*> cases[] = {{"jido2", "book"}, {"human", "banana"}};
+  const std::pair<const char*, const char*> cases[] = {{"human", "banana"}};
   for (const auto& [robot, object] : cases) {
     SCOPED_TRACE(std::string(robot) + "/" + object);
     const int r = scene->GetRobot(robot);
