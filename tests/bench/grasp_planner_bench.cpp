@@ -150,6 +150,8 @@ void BM_PlanGraspsTable51Jido(benchmark::State& state) {
   state.counters["hand_tried"] = res.robot_stats.hand_grasps;
   state.counters["unreachable"] = res.robot_stats.unreachable;
   state.counters["finger_collision"] = res.robot_stats.finger_collision;
+  state.counters["fingers_short"] = res.robot_stats.fingers_short;
+  for (const auto& [reason, count] : res.hand_stats.rejected) state.counters["hand_" + reason] = count;
   state.SetLabel(std::string(kObjects[state.range(0)]) + "/jido");
 }
 BENCHMARK(BM_PlanGraspsTable51Jido)->DenseRange(0, 5)->ArgName("object")->Unit(benchmark::kMillisecond);
