@@ -731,6 +731,21 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     factor[static_cast<std::size_t>(e - mark_edges)] =
         kUncheckedCostFactor * std::max(1.0, edge.length > 0.0 ? bound / edge.length : 1.0);
   }
+  // The direct motion first, when the path would be shortcut: it is the first shortcut the
+  // shortcuts would try on any path found (the pair saving the most), and when it is free it
+  // is the path (the shortest there is: no search, no connection checks, nothing to shortcut).
+  // Found blocked, its verdict is memoised and the search skips it.
+  if (s != t && options.shortcut_attempts > 0 && verdict(s, t) == 0 && !stop.stop_requested()) {
+    bool checked = false;
+    const bool ok = motion_ok(s, t, &checked);
+    out.revalidated_edges += checked ? 1 : 0;
+    if (ok) {
+      nodes = {s, t};
+    } else {
+      out.invalidated_edges += checked ? 1 : 0;
+      blocked[static_cast<std::size_t>(g.FindEdge(s, t))] = 1;
+    }
+  }
   std::vector<std::pair<double, std::size_t>> order;
   GraphSearch search(g, t, &factor, mark_edges);
   while (nodes.empty() && !stop.stop_requested()) {

@@ -151,7 +151,9 @@ void RoadmapGraph::FindNearest(const ob::State* s, int k, std::vector<int>& out,
     if (base && scratch.size() == m &&
         std::max(std::abs(q[0] - r[0]), std::abs(q[1] - r[1])) * (1.0 - 1e-12) > scratch.front().first)
       continue;
-    const double d = space_.RealsDistance(q, r);
+    // Full: the exact distance; else a node not strictly nearer than the m-th is skipped
+    // without summing all its entries.
+    const double d = scratch.size() < m ? space_.RealsDistance(q, r) : space_.RealsDistanceBelow(q, r, scratch.front().first);
     if (scratch.size() < m) {
       scratch.emplace_back(d, i);
       std::push_heap(scratch.begin(), scratch.end());
@@ -416,11 +418,13 @@ std::vector<int> GraphSearch::Find(int from, const std::vector<char>& blocked) {
   const int n = static_cast<int>(h_.size());
   IMAP_DEMAND(from >= 0 && from < n && blocked.size() == static_cast<std::size_t>(num_edges_));
   if (graph_.Component(from) != graph_.Component(to_)) return {};
+  if (searches_++ == 2) SettleTowardsGoal(from, blocked.data());
   const RobotSpace& space = graph_.space();
   const double* goal = graph_.reals(to_);
+  const double radius = radius_;
   auto h = [&](int v) {
     double& x = h_[static_cast<std::size_t>(v)];
-    if (x < 0.0) x = space.RealsDistance(graph_.reals(v), goal);
+    if (x < 0.0) x = std::max(radius, space.RealsDistance(graph_.reals(v), goal));
     return x;
   };
   std::fill(g_.begin(), g_.end(), std::numeric_limits<double>::infinity());
@@ -449,6 +453,7 @@ std::vector<int> GraphSearch::Find(int from, const std::vector<char>& blocked) {
     open_.pop_back();
     if (closed[u]) continue;
     closed[u] = 1;
+    ++expanded_;
     if (u == to_) break;
     const double gu = g[u];
     for (const auto& [v, e] : graph_.neighbours(u)) {
@@ -468,6 +473,48 @@ std::vector<int> GraphSearch::Find(int from, const std::vector<char>& blocked) {
   for (int v = to_; v != -1; v = prev_[static_cast<std::size_t>(v)]) path.push_back(v);
   std::reverse(path.begin(), path.end());
   return path;
+}
+
+void GraphSearch::SettleTowardsGoal(int from, const char* is_blocked) {
+  // Dijkstra from the goal over the edges not blocked now, with the searches' costs, until
+  // `from` is settled: every node settled has its exact cost to the goal, every other one a
+  // cost of at least the last settled (the radius).
+  std::fill(g_.begin(), g_.end(), std::numeric_limits<double>::infinity());
+  std::fill(closed_.begin(), closed_.end(), 0);
+  std::fill(h_.begin(), h_.end(), -1.0);
+  using Item = std::pair<double, int>;
+  open_.clear();
+  double* const g = g_.data();
+  char* const closed = closed_.data();
+  const int num_edges = num_edges_;
+  const int first_factor = factor_ != nullptr ? first_factor_edge_ : num_edges;
+  const double* const factor = factor_ != nullptr ? factor_->data() : nullptr;
+  g[to_] = 0.0;
+  open_.emplace_back(0.0, to_);
+  double radius = 0.0;
+  while (!open_.empty()) {
+    std::pop_heap(open_.begin(), open_.end(), std::greater<Item>());
+    const auto [d, u] = open_.back();
+    open_.pop_back();
+    if (closed[u]) continue;
+    closed[u] = 1;
+    ++expanded_;
+    h_[static_cast<std::size_t>(u)] = d;
+    radius = d;
+    if (u == from) break;
+    for (const auto& [v, e] : graph_.neighbours(u)) {
+      if (e >= num_edges || closed[v] || is_blocked[e]) continue;
+      double cost = graph_.edge(e).length;
+      if (e >= first_factor) cost *= factor[e - first_factor];
+      const double gv = d + cost;
+      if (gv < g[v]) {
+        g[v] = gv;
+        open_.emplace_back(gv, v);
+        std::push_heap(open_.begin(), open_.end(), std::greater<Item>());
+      }
+    }
+  }
+  radius_ = radius;
 }
 
 }  // namespace imap::planning

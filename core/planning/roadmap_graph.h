@@ -185,17 +185,26 @@ std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, cons
                                const std::vector<double>* cost_factor = nullptr);
 
 /// Repeated A* searches over one graph whose edges do not change between the searches, only
-/// which are blocked (Lazy PRM's search / check / block loop): the heuristic (distance to the
-/// goal node, on the flat node vectors) is computed once per node for all searches, and the
-/// search arrays are reused. Reads the graph's adjacency directly (no copy).
+/// which are blocked, and only more of them from one search to the next (Lazy PRM's search /
+/// check / block loop). The first search's heuristic is the distance to the goal node (on the
+/// flat node vectors, computed once per node for all searches). From the second search on it
+/// is the exact cost to the goal over the edges not blocked at that search, for the nodes a
+/// backward Dijkstra from the goal settles before it reaches the start node, and the larger of
+/// that Dijkstra's radius and the distance for the others: a lower bound of the cost in every
+/// later search (blocking only raises costs) and consistent (each term is, and so is their
+/// mix: a settled node's cost is at most its radius), so a search after a blocked edge expands
+/// little beyond the detour it finds. Reads the graph's adjacency directly (no copy).
 class GraphSearch {
  public:
   /// Searches of `graph` towards node `to`. `cost_factor` (null: 1): the factor of edge e is
   /// (*cost_factor)[e - first_factor_edge] for e >= first_factor_edge, 1 below (factors >= 1).
   GraphSearch(const RoadmapGraph& graph, int to, const std::vector<double>* cost_factor, int first_factor_edge = 0);
   /// A* from `from` to the goal skipping edges with blocked[e] != 0 (size num_edges() at
-  /// construction). Returns from..to or empty when not connected.
+  /// construction; an edge blocked in a search stays blocked in the later ones of this
+  /// GraphSearch, and `from` is the same in all). Returns from..to or empty when not connected.
   std::vector<int> Find(int from, const std::vector<char>& blocked);
+  /// Nodes popped (expanded) by the searches so far, the backward Dijkstra's included.
+  long expanded() const { return expanded_; }
 
  private:
   const RoadmapGraph& graph_;
@@ -203,7 +212,13 @@ class GraphSearch {
   int num_edges_;
   const std::vector<double>* factor_;
   int first_factor_edge_;
+  // The backward Dijkstra from the goal (second search on): settles nodes into h_ exactly, the
+  // others get max(radius_, distance) lazily.
+  void SettleTowardsGoal(int from, const char* is_blocked);
   std::vector<double> h_;     // heuristic, < 0 until computed
+  double radius_ = 0.0;       // the backward Dijkstra's radius (0 before it)
+  int searches_ = 0;
+  long expanded_ = 0;
   std::vector<double> g_;
   std::vector<int> prev_;
   std::vector<char> closed_;

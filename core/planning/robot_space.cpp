@@ -261,6 +261,42 @@ double RobotSpace::RealsDistance(const double* a, const double* b) const {
   return dist;
 }
 
+double RobotSpace::RealsDistanceBelow(const double* a, const double* b, double bound) const {
+  // RealsDistance's sums in its order: every partial result is at most the full one (the terms
+  // are >= 0 and rounding is monotone), so a partial result >= bound proves the full one is.
+  auto so2 = [](double x, double y) {
+    const double d = std::fabs(x - y);
+    return d > M_PI ? 2.0 * M_PI - d : d;
+  };
+  double dist = 0.0;
+  int k = 0;
+  if (base_component_ >= 0) {
+    const double dx = a[0] - b[0], dy = a[1] - b[1];
+    double se2 = 0.0;
+    se2 += 1.0 * std::sqrt(dx * dx + dy * dy);
+    se2 += 0.5 * so2(a[2], b[2]);
+    dist += 1.0 * se2;
+    if (dist >= bound) return dist;
+    k = 3;
+  }
+  if (num_bounded_ > 0) {
+    // sqrt(sq) >= bound - dist once sq exceeds its square by far more than the rounding of
+    // either side (relative 1e-12): then the full sum's root does too.
+    const double rest = bound - dist;
+    const double stop = rest * rest * (1.0 + 1e-12);
+    double sq = 0.0;
+    for (int j = 0; j < num_bounded_; ++j) {
+      const double d = a[k + j] - b[k + j];
+      sq += d * d;
+      if (sq > stop) return bound;
+    }
+    dist += 1.0 * std::sqrt(sq);
+    k += num_bounded_;
+  }
+  for (int j = 0; j < num_continuous_; ++j) dist += 1.0 * so2(a[k + j], b[k + j]);
+  return dist;
+}
+
 void RobotSpace::FromReals(const double* reals, ob::State* state) const {
   auto* c = state->as<ob::CompoundState>();
   int k = 0;

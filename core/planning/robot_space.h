@@ -77,6 +77,9 @@ class RobotSpace {
   /// distance() (SE(2): |dxy| + 0.5 |dyaw|; bounded entries: Euclidean; each continuous joint:
   /// its angle), without the virtual calls, for scans over many states.
   double RealsDistance(const double* a, const double* b) const;
+  /// RealsDistance(a, b) when it is below `bound`; otherwise some value >= bound, found without
+  /// summing every entry once the partial sums (a lower bound) reach it (nearest-node scans).
+  double RealsDistanceBelow(const double* a, const double* b, double bound) const;
 
   /// Stable hash of the robot model, the planned entries, the template's fixed entries, the
   /// base region and the options (keys roadmap caches).

@@ -8,6 +8,8 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <ompl/util/Console.h>
@@ -63,6 +65,14 @@ const std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>>& Problems() {
   return problems;
 }
 
+/// With IMAP_BENCH_VERBOSE set, one line per query on stderr (problem, ms, checks).
+void Trace(const char* name, std::size_t k, const PathResult& res) {
+  static const bool verbose = std::getenv("IMAP_BENCH_VERBOSE") != nullptr;
+  if (verbose)
+    std::fprintf(stderr, "%s k=%zu ms=%.4f checks=%ld length=%.3f\n", name, k, res.planning_time * 1e3,
+                 res.collision_checks, res.length);
+}
+
 /// Median of per-query wall times [ms].
 double MedianMs(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -116,6 +126,7 @@ void BM_ColdRrtConnect(benchmark::State& state) {
     times.push_back(res.planning_time);
     checks += static_cast<double>(res.collision_checks);
     length += res.length;
+    Trace("cold", k % problems.size(), res);
     ++k;
   }
   state.counters["failures"] = failures;
@@ -155,6 +166,7 @@ void BM_WarmRoadmapFirstQuery(benchmark::State& state) {
     checks += static_cast<double>(res.collision_checks);
     length += res.length;
     times.push_back(res.planning_time);
+    Trace("warm", k % problems.size(), res);
     ++k;
   }
   state.counters["fallbacks"] = fallbacks;
@@ -202,6 +214,44 @@ void BM_WarmRoadmapRepeatQuery(benchmark::State& state) {
   state.SetLabel(which == 0 ? "base+arm" : "base only");
 }
 BENCHMARK(BM_WarmRoadmapRepeatQuery)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->Iterations(150);
+
+/// The daemon's steady state on the transit problems: one warm roadmap, pre-validated in the
+/// scene's start world (as the daemon does before it serves it), asked each problem in turn
+/// without feeding anything back (feed_back = false: no query leaves nodes, edges or
+/// verdicts for the next, so each pays its own connections, search and shortcuts; a problem
+/// asked again is not memoised). The queries run one after another on a roadmap in memory, as
+/// in a daemon that serves them, where BM_WarmRoadmapFirstQuery loads a fresh copy per query.
+void BM_WarmRoadmapTransit(benchmark::State& state) {
+  const auto& problems = Problems();
+  const int which = static_cast<int>(state.range(0));
+  const auto roadmap = LoadWarm(which);
+  PrevalidateRoadmap(*roadmap);
+  std::size_t k = 0;
+  int fallbacks = 0, failures = 0;
+  double checks = 0, length = 0;
+  std::vector<double> times;
+  for (auto _ : state) {
+    PathRequest r = Request(problems[k % problems.size()], PlannerType::kRoadmap, k, which);
+    r.roadmap = roadmap;
+    r.feed_back = false;
+    const PathResult res = PlanPath(r);
+    failures += !res.ok();
+    fallbacks += res.solved_by != PlannerType::kRoadmap;
+    checks += static_cast<double>(res.collision_checks);
+    length += res.length;
+    times.push_back(res.planning_time);
+    Trace("transit", k % problems.size(), res);
+    ++k;
+  }
+  state.counters["fallbacks"] = fallbacks;
+  state.counters["failures"] = failures;
+  state.counters["checks_per_query"] = checks / static_cast<double>(k);
+  state.counters["mean_length"] = length / static_cast<double>(k);
+  state.counters["median_ms"] = MedianMs(times);
+  state.counters["nodes"] = roadmap->stats().nodes;
+  state.SetLabel(which == 0 ? "base+arm" : "base only");
+}
+BENCHMARK(BM_WarmRoadmapTransit)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(150);
 
 /// Random valid configurations of jido in the default scene (base uniform over the flat,
 /// planned arm uniform within limits, or at the travel pose for arg 1), for chained queries.

@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <ompl/base/ScopedState.h>
 
 #include "core/common/check.h"
+#include "core/common/rng.h"
 #include "planning_test_util.h"
 
 namespace imap::planning {
@@ -119,6 +121,95 @@ int NodesToConnect(const Problem& p, RoadmapKind kind, std::uint64_t seed) {
   for (std::size_t i = 0; i + 1 < path.size(); ++i)
     EXPECT_TRUE(p.validity->CheckMotion(g.state(path[i]), g.state(path[i + 1]), 0.002));
   return g.num_nodes();
+}
+
+// Lazy PRM's loop on one GraphSearch (search, block an edge of the path, search again): every
+// path is a shortest one over the edges not blocked, as an independent Dijkstra (a plain O(V^2)
+// scan) computes it, with the same costs (lengths times random factors >= 1 on the later
+// edges); and the searches after the first, guided by the backward Dijkstra's exact costs,
+// expand far fewer nodes than as many plain A* searches.
+TEST(RoadmapGraphTest, RepeatedSearchesAreShortestPathsAndExpandLess) {
+  const auto scene = SceneFromText(NarrowPassageScene(1.0));
+  const auto& ri = scene->robots()[0];
+  SpaceOptions o;
+  o.plan_arm = false;
+  o.base_region = Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(10, 4));
+  RobotSpace space(ri.collision->robot, ri.q_start, o);
+  RoadmapGraph g(space);
+  SeededStateSampler sampler(space, 5);
+  ompl::base::ScopedState<> x(space.space());
+  for (int i = 0; i < 400; ++i) {
+    sampler.sampleUniform(x.get());
+    g.AddNode(x.get());
+  }
+  std::vector<int> near;
+  std::vector<std::pair<double, int>> scratch;
+  for (int i = 0; i < g.num_nodes(); ++i) {
+    g.FindNearest(g.state(i), 7, near, scratch);
+    for (int n : near)
+      if (n != i && g.FindEdge(i, n) < 0) g.AddEdge(i, n);
+  }
+  const int first_factor = g.num_edges() / 2;
+  std::vector<double> factor(static_cast<std::size_t>(g.num_edges() - first_factor));
+  Rng rng(9);
+  for (double& f : factor) f = rng.Uniform(1.0, 3.0);
+  auto cost = [&](int e) { return g.edge(e).length * (e >= first_factor ? factor[static_cast<std::size_t>(e - first_factor)] : 1.0); };
+  auto dijkstra = [&](int from, int to, const std::vector<char>& blocked) {
+    const int n = g.num_nodes();
+    std::vector<double> d(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
+    std::vector<char> done(static_cast<std::size_t>(n), 0);
+    d[static_cast<std::size_t>(from)] = 0.0;
+    for (;;) {
+      int u = -1;
+      for (int v = 0; v < n; ++v)
+        if (!done[static_cast<std::size_t>(v)] && std::isfinite(d[static_cast<std::size_t>(v)]) &&
+            (u < 0 || d[static_cast<std::size_t>(v)] < d[static_cast<std::size_t>(u)]))
+          u = v;
+      if (u < 0 || u == to) break;
+      done[static_cast<std::size_t>(u)] = 1;
+      for (const auto& [v, e] : g.neighbours(u))
+        if (!blocked[static_cast<std::size_t>(e)])
+          d[static_cast<std::size_t>(v)] = std::min(d[static_cast<std::size_t>(v)], d[static_cast<std::size_t>(u)] + cost(e));
+    }
+    return d[static_cast<std::size_t>(to)];
+  };
+  int pairs = 0;
+  long focused = 0, plain = 0;
+  for (const auto& [s, t] : {std::pair{3, 250}, std::pair{17, 321}, std::pair{40, 99}}) {
+    std::vector<char> blocked(static_cast<std::size_t>(g.num_edges()), 0);
+    GraphSearch search(g, t, &factor, first_factor);
+    for (int k = 0; k < 25; ++k) {
+      const std::vector<int> path = search.Find(s, blocked);
+      GraphSearch fresh(g, t, &factor, first_factor);
+      const std::vector<int> reference = fresh.Find(s, blocked);
+      const double best = dijkstra(s, t, blocked);
+      if (!std::isfinite(best)) {
+        EXPECT_TRUE(path.empty());
+        break;
+      }
+      ASSERT_GE(path.size(), 2u);
+      EXPECT_EQ(path.front(), s);
+      EXPECT_EQ(path.back(), t);
+      double length = 0.0;
+      std::vector<int> edges;
+      for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+        const int e = g.FindEdge(path[i], path[i + 1]);
+        ASSERT_GE(e, 0);
+        EXPECT_FALSE(blocked[static_cast<std::size_t>(e)]);
+        length += cost(e);
+        edges.push_back(e);
+      }
+      EXPECT_NEAR(length, best, 1e-9 * best) << "search " << k;
+      if (k > 0) plain += fresh.expanded();
+      ++pairs;
+      blocked[static_cast<std::size_t>(edges[edges.size() / 2])] = 1;
+      if (k == 0) focused -= search.expanded();  // count the searches after the first
+    }
+    focused += search.expanded();
+  }
+  EXPECT_GE(pairs, 40);
+  // The later searches, the backward Dijkstra included, against as many plain A* searches.
+  EXPECT_LT(focused, plain / 2) << "focused " << focused << " plain " << plain;
 }
 
 TEST(RoadmapGraphTest, VisibilityPrmNeedsFarFewerNodesThanPrmForTheSameSuccess) {

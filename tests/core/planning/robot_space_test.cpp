@@ -151,8 +151,17 @@ TEST(RobotSpaceTest, RealsDistanceIsTheSpaceDistance) {
       if (i % 7 == 0) space.space()->copyState(b.get(), a.get());  // zero distances too
       space.ToReals(a.get(), ra.data());
       space.ToReals(b.get(), rb.data());
-      ASSERT_EQ(space.RealsDistance(ra.data(), rb.data()), space.space()->distance(a.get(), b.get()))
+      const double d = space.RealsDistance(ra.data(), rb.data());
+      ASSERT_EQ(d, space.space()->distance(a.get(), b.get()))
           << "dimension " << space.dimension() << ", sample " << i;
+      // The bounded scan's variant: exact below the bound (just above it too), >= the bound
+      // otherwise (at it, and far below).
+      for (const double bound : {d * (1.0 + 1e-15) + 1e-300, d + 1e-9, 2.0 * d + 1.0}) {
+        ASSERT_EQ(space.RealsDistanceBelow(ra.data(), rb.data(), bound), d) << "bound " << bound << ", sample " << i;
+      }
+      for (const double bound : {d, 0.5 * d, 0.01 * d, 0.0}) {
+        ASSERT_GE(space.RealsDistanceBelow(ra.data(), rb.data(), bound), bound) << "bound " << bound << ", sample " << i;
+      }
     }
   }
 }
