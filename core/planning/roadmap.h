@@ -25,7 +25,11 @@
 /// (validate_all); a query's edge whose sweep is not computed yet is checked whole against
 /// them instead (one certified check, cheaper than its sweep). The path is then shortcut on
 /// its nodes, the largest length saving first; a candidate motion proven blocked by the
-/// environment without a collision query (RobotValidity::ProvesBlocked) is not checked.
+/// environment without a collision query (RobotValidity::ProvesBlocked) is not checked. The
+/// largest saving is always the direct start-goal motion, so when the path is to be shortcut
+/// that motion is checked before the search: free, it is the path (no search, connection or
+/// shortcut), blocked, its memoised verdict keeps the search and the shortcuts off it. The
+/// searches after a blocked edge are guided by exact costs to the goal (GraphSearch).
 ///
 /// Every local path a query uses — connections, re-validated edges, shortcuts — is checked
 /// at the roadmap's resolution in the query's world (RobotValidity::CheckMotionCertified: the

@@ -114,6 +114,31 @@ TEST(RoadmapTest, WarmQueryIsSoundAndRepeatingItRechecksNothing) {
   EXPECT_GE(roadmap->stats().nodes, built.nodes + 2);  // start and goal kept
 }
 
+// A query whose direct motion is free gets that motion as its path (the shortest there is; the
+// first shortcut any roadmap path would be given), with shortcuts on; without them it gets the
+// roadmap's path, no shorter. Both re-checked at 10x finer resolution.
+TEST(RoadmapTest, FreeDirectMotionIsThePath) {
+  PathRequest r = Transit(FreshDefaultRoadmap());
+  r.goal = WithBase(*r.scene, r.robot, 2.3, 0.8, 0.3);
+  const scene::SceneState world(*r.scene);
+  ASSERT_EQ(FirstInvalidSegment(r.scene, world, r.robot, {r.start, r.goal}, r.resolution / 10), -1)
+      << "the test's direct motion must be free";
+  const PathResult direct = PlanPath(r);
+  ASSERT_TRUE(direct.ok()) << direct.reason;
+  EXPECT_EQ(direct.solved_by, PlannerType::kRoadmap);
+  ASSERT_EQ(direct.waypoints.size(), 2u);
+  EXPECT_EQ(direct.waypoints.front(), r.start);
+  EXPECT_EQ(direct.waypoints.back(), r.goal);
+  PathRequest raw = r;
+  raw.roadmap = FreshDefaultRoadmap();
+  raw.simplify = false;
+  const PathResult graph = PlanPath(raw);
+  ASSERT_TRUE(graph.ok()) << graph.reason;
+  EXPECT_GE(graph.waypoints.size(), 3u);
+  EXPECT_GT(graph.length, direct.length);
+  EXPECT_EQ(FirstInvalidSegment(r.scene, world, r.robot, graph.waypoints, r.resolution / 10), -1);
+}
+
 // Start and goal verified by the caller (PlanPath) are not checked again: the same path, two
 // collision queries fewer.
 TEST(RoadmapTest, CallerVerifiedEndpointsAreNotCheckedAgain) {
