@@ -735,12 +735,14 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   // shortcuts would try on any path found (the pair saving the most), and when it is free it
   // is the path (the shortest there is: no search, no connection checks, nothing to shortcut).
   // Found blocked, its verdict is memoised and the search skips it.
+  bool direct_path = false;  // the path is the direct motion, checked first
   if (s != t && options.shortcut_attempts > 0 && verdict(s, t) == 0 && !stop.stop_requested()) {
     bool checked = false;
     const bool ok = motion_ok(s, t, &checked);
     out.revalidated_edges += checked ? 1 : 0;
     if (ok) {
       nodes = {s, t};
+      direct_path = true;
     } else {
       out.invalidated_edges += checked ? 1 : 0;
       blocked[static_cast<std::size_t>(g.FindEdge(s, t))] = 1;
@@ -866,8 +868,11 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
                             "attached objects)"
                           : "start and goal are not connected in the roadmap";
   }
-  if (!keep) {
-    // Not valid against the static roadmap world: forget the query's nodes and their verdicts.
+  // Nor is a direct path (its new ends would be joined to the roadmap through each other only:
+  // a later query starting or ending there would have to go round by the other end).
+  if (!keep || direct_path) {
+    // Not valid against the static roadmap world (or a direct path): forget the query's nodes
+    // and their verdicts.
     g.Truncate(mark_nodes, mark_edges, &saved_components_);
     // (Only this world's memo can hold them: every query forgets its own.)
     for (const std::uint64_t k : query_keys) memo.verdicts.erase(k);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <queue>
+#include <ompl/base/spaces/SE2StateSpace.h>
 
 #include "core/common/check.h"
 
@@ -21,12 +22,33 @@ constexpr std::size_t kMaxDim = 64;  // planned entries (as RobotValidity's boun
 RoadmapGraph::RoadmapGraph(const RobotSpace& space)
     : space_(space), dim_(static_cast<std::size_t>(space.dimension())) {
   IMAP_DEMAND(dim_ <= kMaxDim);
+  if (!space.kinds().empty() && space.kinds()[0] == EntryKind::kBaseX) {
+    const auto& b = space.space()->as<ob::CompoundStateSpace>()->getSubspace(0)->as<ob::SE2StateSpace>()->getBounds();
+    const double w = b.high[0] - b.low[0], h = b.high[1] - b.low[1];
+    if (std::isfinite(w) && std::isfinite(h) && w > 0.0 && h > 0.0) {
+      // About 32 cells along the longer side: a few nodes per cell for roadmaps of hundreds.
+      grid_ = true;
+      grid_x0_ = b.low[0];
+      grid_y0_ = b.low[1];
+      grid_cell_ = std::max(w, h) / 32.0;
+      grid_nx_ = std::max(1, static_cast<int>(std::ceil(w / grid_cell_)));
+      grid_ny_ = std::max(1, static_cast<int>(std::ceil(h / grid_cell_)));
+      cells_.resize(static_cast<std::size_t>(grid_nx_) * static_cast<std::size_t>(grid_ny_));
+    }
+  }
+}
+
+int RoadmapGraph::CellOf(const double* reals) const {
+  const int x = std::clamp(static_cast<int>(std::floor((reals[0] - grid_x0_) / grid_cell_)), 0, grid_nx_ - 1);
+  const int y = std::clamp(static_cast<int>(std::floor((reals[1] - grid_y0_) / grid_cell_)), 0, grid_ny_ - 1);
+  return y * grid_nx_ + x;
 }
 
 RoadmapGraph::~RoadmapGraph() { Clear(); }
 
 void RoadmapGraph::Clear() {
   for (ob::State* s : states_) space_.space()->freeState(s);
+  for (std::vector<int>& cell : cells_) cell.clear();
   states_.clear();
   reals_.clear();
   guard_.clear();
@@ -59,6 +81,14 @@ void RoadmapGraph::Truncate(int num_nodes, int num_edges, const Components* save
     }
   }
   edges_.resize(static_cast<std::size_t>(num_edges));
+  // Cells list their nodes in index order: the removed ones are the tails, last first.
+  if (grid_) {
+    for (int i = this->num_nodes(); i-- > num_nodes;) {
+      std::vector<int>& cell = cells_[static_cast<std::size_t>(CellOf(reals(i)))];
+      IMAP_DEMAND(!cell.empty() && cell.back() == i);
+      cell.pop_back();
+    }
+  }
   for (std::size_t i = static_cast<std::size_t>(num_nodes); i < states_.size(); ++i) space_.space()->freeState(states_[i]);
   states_.resize(static_cast<std::size_t>(num_nodes));
   reals_.resize(static_cast<std::size_t>(num_nodes) * dim_);
@@ -105,6 +135,7 @@ int RoadmapGraph::AddNode(const ob::State* state, bool guard) {
   states_.push_back(s);
   reals_.resize(reals_.size() + dim_);
   space_.ToReals(s, reals_.data() + reals_.size() - dim_);
+  if (grid_) cells_[static_cast<std::size_t>(CellOf(reals_.data() + reals_.size() - dim_))].push_back(num_nodes() - 1);
   guard_.push_back(guard ? 1 : 0);
   adjacency_.emplace_back();
   parent_.push_back(num_nodes() - 1);
@@ -140,27 +171,53 @@ void RoadmapGraph::FindNearest(const ob::State* s, int k, std::vector<int>& out,
   space_.ToReals(s, q);
   const std::size_t m = std::min<std::size_t>(static_cast<std::size_t>(std::max(k, 0)), states_.size());
   if (m == 0) return;
-  // The m smallest (distance, index) pairs so far, as a max-heap: nodes come in index order, so
-  // a node displaces the largest only when strictly nearer (ties keep the smaller index). With
-  // the base planned, a node's distance is at least max(|dx|, |dy|) (RealsDistance's first
-  // term is the xy distance, the others are >= 0): a node whose bound exceeds the m-th
-  // distance, beyond rounding, cannot enter and its distance is not computed.
+  // The m smallest (distance, index) pairs so far, as a max-heap (lexicographic: the result
+  // does not depend on the order nodes are visited in). With the base planned, a node's
+  // distance is at least max(|dx|, |dy|) (RealsDistance's first term is the xy distance, the
+  // others are >= 0): a node whose bound exceeds the m-th distance, beyond rounding, cannot
+  // enter and its distance is not computed; nor is the rest of its sum once it exceeds it.
   const bool base = !space_.kinds().empty() && space_.kinds()[0] == EntryKind::kBaseX;
-  for (int i = 0; i < num_nodes(); ++i) {
+  auto consider = [&](int i) {
     const double* r = reals(i);
-    if (base && scratch.size() == m &&
-        std::max(std::abs(q[0] - r[0]), std::abs(q[1] - r[1])) * (1.0 - 1e-12) > scratch.front().first)
-      continue;
-    // Full: the exact distance; else a node not strictly nearer than the m-th is skipped
-    // without summing all its entries.
-    const double d = scratch.size() < m ? space_.RealsDistance(q, r) : space_.RealsDistanceBelow(q, r, scratch.front().first);
     if (scratch.size() < m) {
-      scratch.emplace_back(d, i);
+      scratch.emplace_back(space_.RealsDistance(q, r), i);
       std::push_heap(scratch.begin(), scratch.end());
-    } else if (d < scratch.front().first) {
+      return;
+    }
+    const auto [worst, worst_i] = scratch.front();
+    if (base && std::max(std::abs(q[0] - r[0]), std::abs(q[1] - r[1])) * (1.0 - 1e-12) > worst) return;
+    const double d = space_.RealsDistanceBelow(q, r, std::nextafter(worst, std::numeric_limits<double>::infinity()));
+    if (d < worst || (d == worst && i < worst_i)) {
       std::pop_heap(scratch.begin(), scratch.end());
       scratch.back() = {d, i};
       std::push_heap(scratch.begin(), scratch.end());
+    }
+  };
+  if (!grid_) {
+    for (int i = 0; i < num_nodes(); ++i) consider(i);
+  } else {
+    // Rings of cells about q's: a node in ring r is more than (r - 1) cells away in x or y.
+    const int c = CellOf(q);
+    const int cx = c % grid_nx_, cy = c / grid_nx_;
+    const int last = std::max(std::max(cx, grid_nx_ - 1 - cx), std::max(cy, grid_ny_ - 1 - cy));
+    auto visit = [&](int x, int y) {
+      if (x < 0 || y < 0 || x >= grid_nx_ || y >= grid_ny_) return;
+      for (const int i : cells_[static_cast<std::size_t>(y * grid_nx_ + x)]) consider(i);
+    };
+    for (int r = 0; r <= last; ++r) {
+      if (scratch.size() == m && (r - 1) * grid_cell_ * (1.0 - 1e-12) > scratch.front().first) break;
+      if (r == 0) {
+        visit(cx, cy);
+        continue;
+      }
+      for (int x = cx - r; x <= cx + r; ++x) {
+        visit(x, cy - r);
+        visit(x, cy + r);
+      }
+      for (int y = cy - r + 1; y <= cy + r - 1; ++y) {
+        visit(cx - r, y);
+        visit(cx + r, y);
+      }
     }
   }
   std::sort_heap(scratch.begin(), scratch.end());

@@ -78,14 +78,17 @@ class RoadmapGraph {
   /// Representative of i's component (no path compression: safe for concurrent readers).
   int Component(int i) const;
   /// Up to k node indices nearest to `s` in the space's metric, nearest first, ties by index
-  /// (linear scan over the flat node vectors; with the base planned, nodes farther in x or y
-  /// than the k-th nearest so far are skipped unmeasured). `scratch` receives their (distance,
-  /// index) pairs in the same order.
+  /// (the k smallest (distance, index) pairs). With the base planned the nodes are binned in a
+  /// grid over the base region's xy and the cells are visited in rings about s's, until a ring
+  /// lies farther in x or y than the k-th nearest so far (a node's distance is at least its xy
+  /// distance); nodes farther than that are skipped unmeasured. Without the base, a linear scan
+  /// over the flat node vectors. `scratch` receives their (distance, index) pairs in order.
   void FindNearest(const ompl::base::State* s, int k, std::vector<int>& out,
                    std::vector<std::pair<double, int>>& scratch) const;
 
  private:
   void Union(int a, int b);
+  int CellOf(const double* reals) const;  // grid cell of a node's base xy (clamped)
 
   const RobotSpace& space_;
   std::vector<ompl::base::State*> states_;
@@ -97,6 +100,12 @@ class RoadmapGraph {
   std::vector<int> parent_;
   std::vector<int> size_;
   int num_components_ = 0;
+  // Grid over the base region's xy (the base planned only): cells_[y * grid_nx_ + x] lists
+  // its nodes in index order.
+  bool grid_ = false;
+  double grid_x0_ = 0.0, grid_y0_ = 0.0, grid_cell_ = 1.0;
+  int grid_nx_ = 1, grid_ny_ = 1;
+  std::vector<std::vector<int>> cells_;
 };
 
 /// Basic PRM parameters (algorithm 1).

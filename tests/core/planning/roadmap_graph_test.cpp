@@ -43,15 +43,18 @@ Problem MakeProblem(double gap) {
 }
 
 // FindNearest is the k smallest (distance, index) pairs of a full scan, nearest first, ties by
-// index, with or without the base planned (its x / y bound skips nodes unmeasured): checked
-// against a brute-force sort on random nodes, duplicated nodes (exact ties) and a node equal
-// to the query (distance 0), for k from 1 to more than the nodes.
+// index, with or without the arm planned (the base grid's rings and its x / y bound skip nodes
+// unmeasured): checked against a brute-force sort on random nodes, duplicated nodes (exact
+// ties) and a node equal to the query (distance 0), for k from 1 to more than the nodes, before
+// and after truncating the graph; and on an arm-only space (the linear scan).
 TEST(RoadmapGraphTest, FindNearestIsTheBruteForceKNearestWithTiesByIndex) {
   const auto scene = SceneFromText(NarrowPassageScene(1.0));
   const auto& ri = scene->robots()[0];
-  for (const bool arm : {false, true}) {
+  for (const int variant : {0, 1, 2}) {  // base only, base + arm, arm only
+    const bool arm = variant != 0;
     SpaceOptions o;
     o.plan_arm = arm;
+    o.plan_base = variant != 2;
     o.base_region = Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(10, 4));
     RobotSpace space(ri.collision->robot, ri.q_start, o);
     RoadmapGraph g(space);
@@ -65,7 +68,9 @@ TEST(RoadmapGraphTest, FindNearestIsTheBruteForceKNearestWithTiesByIndex) {
     std::vector<int> near;
     std::vector<std::pair<double, int>> scratch;
     std::vector<double> q(static_cast<std::size_t>(space.dimension()));
-    for (int trial = 0; trial < 40; ++trial) {
+    for (int trial = 0; trial < 80; ++trial) {
+      // The second half after truncating a third of the nodes (the grid's cells drop them).
+      if (trial == 40) g.Truncate(g.num_nodes() * 2 / 3, 0);
       if (trial % 4 == 0) {
         space.FromReals(g.reals(trial), x.get());  // a node itself: distance 0 first
       } else {
