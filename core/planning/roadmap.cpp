@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <queue>
 
 #include "core/common/check.h"
@@ -531,7 +532,7 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   const int first_joint = base_planned ? 3 : 0;
   std::vector<double> reals_a(static_cast<std::size_t>(space_->dimension())), reals_b(reals_a.size());
   Eigen::VectorXd q_a = space_->q_template();
-  robot::RobotData self_data(self.model());
+  std::optional<robot::RobotData> self_data;  // CalcRobotExtent's FK scratch, made when first needed
   auto root_origin = [&](const double* reals) {
     Eigen::Isometry3d X_WR = self.X_WM;
     if (self.model().num_base_q() == 3) {
@@ -564,7 +565,8 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     double& extent = first_joint == space_->dimension() ? base_only_rho : node_extents_[static_cast<std::size_t>(a)];
     if (extent < 0.0) {
       space_->FromState(g.state(a), q_a);
-      extent = CalcRobotExtent(self.model(), shape_radii_[static_cast<std::size_t>(robot_)], q_a, self.X_WM, self_data)
+      if (!self_data) self_data.emplace(self.model());
+      extent = CalcRobotExtent(self.model(), shape_radii_[static_cast<std::size_t>(robot_)], q_a, self.X_WM, *self_data)
                    .horizontal_radius;
     }
     const double radius = std::min(robot_radius_[static_cast<std::size_t>(robot_)], extent + swept);
@@ -720,17 +722,6 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   // The query's candidate edges may join pairs already found blocked in this world.
   for (int e = mark_edges; e < g.num_edges(); ++e)
     if (verdict(g.edge(e).a, g.edge(e).b) == 2) blocked[static_cast<std::size_t>(e)] = 1;
-  // Unchecked candidate motions cost more than roadmap edges in the search (their check is a
-  // full one at the resolution, D / resolution states): a slightly longer path over known
-  // edges, and candidates whose displacement bound D (validity.h) is small, are preferred.
-  std::vector<double> factor(static_cast<std::size_t>(g.num_edges() - mark_edges), 1.0);
-  for (int e = mark_edges; e < g.num_edges(); ++e) {
-    const RoadmapGraph::Edge& edge = g.edge(e);
-    if (verdict(edge.a, edge.b) == 1) continue;
-    const double bound = validity.CalcDisplacementBound(g.state(edge.a), g.state(edge.b));
-    factor[static_cast<std::size_t>(e - mark_edges)] =
-        kUncheckedCostFactor * std::max(1.0, edge.length > 0.0 ? bound / edge.length : 1.0);
-  }
   // The direct motion first, when the path would be shortcut: it is the first shortcut the
   // shortcuts would try on any path found (the pair saving the most), and when it is free it
   // is the path (the shortest there is: no search, no connection checks, nothing to shortcut).
@@ -749,9 +740,25 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     }
   }
   std::vector<std::pair<double, std::size_t>> order;
-  GraphSearch search(g, t, &factor, mark_edges);
+  std::vector<double> factor;
+  std::optional<GraphSearch> search;  // made for the first search (none after a free direct motion)
   while (nodes.empty() && !stop.stop_requested()) {
-    std::vector<int> candidate = search.Find(s, blocked);
+    if (!search) {
+      // Unchecked candidate motions cost more than roadmap edges in the search (their check
+      // is a full one at the resolution, D / resolution states): a slightly longer path over
+      // known edges, and candidates whose displacement bound D (validity.h) is small, are
+      // preferred.
+      factor.assign(static_cast<std::size_t>(g.num_edges() - mark_edges), 1.0);
+      for (int e = mark_edges; e < g.num_edges(); ++e) {
+        const RoadmapGraph::Edge& edge = g.edge(e);
+        if (verdict(edge.a, edge.b) == 1) continue;
+        const double bound = validity.CalcDisplacementBound(g.state(edge.a), g.state(edge.b));
+        factor[static_cast<std::size_t>(e - mark_edges)] =
+            kUncheckedCostFactor * std::max(1.0, edge.length > 0.0 ? bound / edge.length : 1.0);
+      }
+      search.emplace(g, t, &factor, mark_edges);
+    }
+    std::vector<int> candidate = search->Find(s, blocked);
     if (candidate.empty()) break;
     // The path's nodes first (one check each at most): a node in collision blocks all its edges.
     bool nodes_valid = true;
