@@ -277,14 +277,17 @@ std::vector<Eigen::VectorXd> RandomGoals(int which, int count) {
 /// distinct queries (each from the previous goal to a new random valid configuration, asked
 /// once), keeping what earlier queries verified. Every query connects a new goal; the first
 /// ones also pay the re-validation of the roadmap edges near the movable objects and other
-/// robots, later ones mostly reuse those verdicts. arg 0 as WarmOptions; arg 1 as in
-/// BM_WarmRoadmapFirstQuery (shortcuts or not).
+/// robots, later ones mostly reuse those verdicts. arg 0 as WarmOptions; args 1 and 2 as in
+/// BM_WarmRoadmapFirstQuery (shortcuts or not; pre-validated first, as the daemon does before
+/// it serves a roadmap, or not).
 void BM_WarmRoadmapNewQueries(benchmark::State& state) {
   const int which = static_cast<int>(state.range(0));
   const bool simplify = state.range(1) != 0;
   constexpr int kQueries = 200;
   static std::vector<Eigen::VectorXd> goals[2] = {RandomGoals(0, kQueries + 1), RandomGoals(1, kQueries + 1)};
   const auto roadmap = LoadWarm(which);
+  const bool prevalidate = state.range(2) != 0;
+  if (prevalidate) PrevalidateRoadmap(*roadmap);
   std::size_t k = 0;
   int fallbacks = 0, failures = 0;
   double checks = 0, length = 0;
@@ -300,6 +303,7 @@ void BM_WarmRoadmapNewQueries(benchmark::State& state) {
     checks += static_cast<double>(res.collision_checks);
     length += res.length;
     times.push_back(res.planning_time);
+    Trace("chain", k, res);
     ++k;
   }
   state.counters["fallbacks"] = fallbacks;
@@ -309,13 +313,16 @@ void BM_WarmRoadmapNewQueries(benchmark::State& state) {
   state.counters["median_ms"] = MedianMs(times);
   std::sort(times.begin(), times.end());
   state.counters["p90_ms"] = times[times.size() * 9 / 10] * 1e3;
-  state.SetLabel(std::string(which == 0 ? "base+arm" : "base only") + (simplify ? "" : ", no shortcuts"));
+  state.SetLabel(std::string(which == 0 ? "base+arm" : "base only") + (simplify ? "" : ", no shortcuts") +
+                 (prevalidate ? ", pre-validated" : ""));
 }
 BENCHMARK(BM_WarmRoadmapNewQueries)
-    ->Args({0, 1})
-    ->Args({1, 1})
-    ->Args({0, 0})
-    ->Args({1, 0})
+    ->Args({0, 1, 0})
+    ->Args({1, 1, 0})
+    ->Args({0, 0, 0})
+    ->Args({1, 0, 0})
+    ->Args({0, 1, 1})
+    ->Args({1, 1, 1})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(200);
 
