@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <ompl/base/spaces/RealVectorStateProjections.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/base/spaces/SE2StateSpace.h>
@@ -232,38 +233,14 @@ void RobotSpace::ToReals(const ob::State* state, double* reals) const {
 }
 
 double RobotSpace::RealsDistance(const double* a, const double* b) const {
-  // As ompl::base::CompoundStateSpace::distance: weighted sum of the components' distances, in
-  // component order (SO2StateSpace: |d| folded into [0, pi]; SE2: R2 weight 1, SO2 weight 0.5).
-  auto so2 = [](double x, double y) {
-    const double d = std::fabs(x - y);
-    return d > M_PI ? 2.0 * M_PI - d : d;
-  };
-  double dist = 0.0;
-  int k = 0;
-  if (base_component_ >= 0) {
-    const double dx = a[0] - b[0], dy = a[1] - b[1];
-    double se2 = 0.0;
-    se2 += 1.0 * std::sqrt(dx * dx + dy * dy);
-    se2 += 0.5 * so2(a[2], b[2]);
-    dist += 1.0 * se2;
-    k = 3;
-  }
-  if (num_bounded_ > 0) {
-    double sq = 0.0;
-    for (int j = 0; j < num_bounded_; ++j) {
-      const double d = a[k + j] - b[k + j];
-      sq += d * d;
-    }
-    dist += 1.0 * std::sqrt(sq);
-    k += num_bounded_;
-  }
-  for (int j = 0; j < num_continuous_; ++j) dist += 1.0 * so2(a[k + j], b[k + j]);
-  return dist;
+  return RealsDistanceBelow(a, b, std::numeric_limits<double>::infinity());
 }
 
 double RobotSpace::RealsDistanceBelow(const double* a, const double* b, double bound) const {
-  // RealsDistance's sums in its order: every partial result is at most the full one (the terms
-  // are >= 0 and rounding is monotone), so a partial result >= bound proves the full one is.
+  // As ompl::base::CompoundStateSpace::distance: weighted sum of the components' distances, in
+  // component order (SO2StateSpace: |d| folded into [0, pi]; SE2: R2 weight 1, SO2 weight 0.5).
+  // Every partial result is at most the full one (the terms are >= 0 and rounding is
+  // monotone), so a partial result >= bound proves the full one is (an infinite bound: never).
   auto so2 = [](double x, double y) {
     const double d = std::fabs(x - y);
     return d > M_PI ? 2.0 * M_PI - d : d;

@@ -80,6 +80,33 @@ double MedianMs(std::vector<double> v) {
   return v[v.size() / 2] * 1e3;
 }
 
+/// The counters of a series of queries: failures, roadmap fallbacks, collision checks and path
+/// length per query, median planning time; each query traced (Trace) as `name`.
+struct QueryTally {
+  QueryTally(const char* trace_name, bool report_fallbacks) : name(trace_name), roadmap(report_fallbacks) {}
+  const char* name;
+  bool roadmap;  // report the fallbacks to RRT-Connect
+  int failures = 0, fallbacks = 0;
+  double checks = 0, length = 0;
+  std::vector<double> times;
+  void Add(std::size_t k, const PathResult& res) {
+    failures += !res.ok();
+    fallbacks += res.ok() && res.solved_by != PlannerType::kRoadmap;
+    checks += static_cast<double>(res.collision_checks);
+    length += res.length;
+    times.push_back(res.planning_time);
+    Trace(name, k, res);
+  }
+  void Report(benchmark::State& state) const {
+    const double n = static_cast<double>(std::max<std::size_t>(times.size(), 1));
+    if (roadmap) state.counters["fallbacks"] = fallbacks;
+    state.counters["failures"] = failures;
+    state.counters["checks_per_query"] = checks / n;
+    state.counters["mean_length"] = length / n;
+    state.counters["median_ms"] = MedianMs(times);
+  }
+};
+
 /// arg 0: whole-robot roadmap (base + arm, 9-D); arg 1: base-only roadmap with the arm in its
 /// travel pose (the start configuration's), for transit between travel poses.
 RoadmapOptions WarmOptions(int which = 0) {
@@ -117,23 +144,13 @@ void BM_ColdRrtConnect(benchmark::State& state) {
   const auto& problems = Problems();
   const int which = static_cast<int>(state.range(0));
   std::size_t k = 0;
-  int failures = 0;
-  double checks = 0, length = 0;
-  std::vector<double> times;
+  QueryTally tally("cold", false);
   for (auto _ : state) {
-    const PathResult res = PlanPath(Request(problems[k % problems.size()], PlannerType::kRrtConnect, k, which));
-    failures += !res.ok();
-    times.push_back(res.planning_time);
-    checks += static_cast<double>(res.collision_checks);
-    length += res.length;
-    Trace("cold", k % problems.size(), res);
+    tally.Add(k % problems.size(), PlanPath(Request(problems[k % problems.size()], PlannerType::kRrtConnect, k, which)));
     ++k;
   }
-  state.counters["failures"] = failures;
-  state.counters["checks_per_query"] = checks / static_cast<double>(k);
-  state.counters["mean_length"] = length / static_cast<double>(k);
+  tally.Report(state);
   state.counters["problems"] = static_cast<double>(problems.size());
-  state.counters["median_ms"] = MedianMs(times);
   state.SetLabel(which == 0 ? "base+arm" : "base only");
 }
 BENCHMARK(BM_ColdRrtConnect)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(30);
@@ -150,9 +167,8 @@ void BM_WarmRoadmapFirstQuery(benchmark::State& state) {
   const bool simplify = state.range(1) != 0;
   const bool prevalidate = state.range(2) != 0;
   std::size_t k = 0;
-  int fallbacks = 0, failures = 0;
-  double checks = 0, length = 0, pre_ms = 0;
-  std::vector<double> times;
+  double pre_ms = 0;
+  QueryTally tally("warm", true);
   for (auto _ : state) {
     state.PauseTiming();
     PathRequest r = Request(problems[k % problems.size()], PlannerType::kRoadmap, k, which);
@@ -160,20 +176,10 @@ void BM_WarmRoadmapFirstQuery(benchmark::State& state) {
     r.simplify = simplify;
     if (prevalidate) pre_ms += PrevalidateRoadmap(*r.roadmap).seconds * 1e3;
     state.ResumeTiming();
-    const PathResult res = PlanPath(r);
-    failures += !res.ok();
-    fallbacks += res.solved_by != PlannerType::kRoadmap;
-    checks += static_cast<double>(res.collision_checks);
-    length += res.length;
-    times.push_back(res.planning_time);
-    Trace("warm", k % problems.size(), res);
+    tally.Add(k % problems.size(), PlanPath(r));
     ++k;
   }
-  state.counters["fallbacks"] = fallbacks;
-  state.counters["failures"] = failures;
-  state.counters["checks_per_query"] = checks / static_cast<double>(k);
-  state.counters["mean_length"] = length / static_cast<double>(k);
-  state.counters["median_ms"] = MedianMs(times);
+  tally.Report(state);
   if (prevalidate) state.counters["prevalidation_ms"] = pre_ms / static_cast<double>(k);
   state.SetLabel(std::string(which == 0 ? "base+arm" : "base only") + (simplify ? "" : ", no shortcuts") +
                  (prevalidate ? ", pre-validated" : ""));
@@ -227,27 +233,15 @@ void BM_WarmRoadmapTransit(benchmark::State& state) {
   const auto roadmap = LoadWarm(which);
   PrevalidateRoadmap(*roadmap);
   std::size_t k = 0;
-  int fallbacks = 0, failures = 0;
-  double checks = 0, length = 0;
-  std::vector<double> times;
+  QueryTally tally("transit", true);
   for (auto _ : state) {
     PathRequest r = Request(problems[k % problems.size()], PlannerType::kRoadmap, k, which);
     r.roadmap = roadmap;
     r.feed_back = false;
-    const PathResult res = PlanPath(r);
-    failures += !res.ok();
-    fallbacks += res.solved_by != PlannerType::kRoadmap;
-    checks += static_cast<double>(res.collision_checks);
-    length += res.length;
-    times.push_back(res.planning_time);
-    Trace("transit", k % problems.size(), res);
+    tally.Add(k % problems.size(), PlanPath(r));
     ++k;
   }
-  state.counters["fallbacks"] = fallbacks;
-  state.counters["failures"] = failures;
-  state.counters["checks_per_query"] = checks / static_cast<double>(k);
-  state.counters["mean_length"] = length / static_cast<double>(k);
-  state.counters["median_ms"] = MedianMs(times);
+  tally.Report(state);
   state.counters["nodes"] = roadmap->stats().nodes;
   state.SetLabel(which == 0 ? "base+arm" : "base only");
 }
@@ -289,28 +283,17 @@ void BM_WarmRoadmapNewQueries(benchmark::State& state) {
   const bool prevalidate = state.range(2) != 0;
   if (prevalidate) PrevalidateRoadmap(*roadmap);
   std::size_t k = 0;
-  int fallbacks = 0, failures = 0;
-  double checks = 0, length = 0;
-  std::vector<double> times;
+  QueryTally tally("chain", true);
   for (auto _ : state) {
     const std::vector<Eigen::VectorXd>& gq = goals[which];
     PathRequest r = Request({gq[k % kQueries], gq[k % kQueries + 1]}, PlannerType::kRoadmap, k, which);
     r.roadmap = roadmap;
     r.simplify = simplify;
-    const PathResult res = PlanPath(r);
-    failures += !res.ok();
-    fallbacks += res.ok() && res.solved_by != PlannerType::kRoadmap;
-    checks += static_cast<double>(res.collision_checks);
-    length += res.length;
-    times.push_back(res.planning_time);
-    Trace("chain", k, res);
+    tally.Add(k, PlanPath(r));
     ++k;
   }
-  state.counters["fallbacks"] = fallbacks;
-  state.counters["failures"] = failures;
-  state.counters["checks_per_query"] = checks / static_cast<double>(k);
-  state.counters["mean_length"] = length / static_cast<double>(k);
-  state.counters["median_ms"] = MedianMs(times);
+  tally.Report(state);
+  std::vector<double> times = tally.times;
   std::sort(times.begin(), times.end());
   state.counters["p90_ms"] = times[times.size() * 9 / 10] * 1e3;
   state.SetLabel(std::string(which == 0 ? "base+arm" : "base only") + (simplify ? "" : ", no shortcuts") +
@@ -333,23 +316,13 @@ void BM_ColdRrtConnectNewQueries(benchmark::State& state) {
   constexpr int kQueries = 200;
   static std::vector<Eigen::VectorXd> goals[2] = {RandomGoals(0, kQueries + 1), RandomGoals(1, kQueries + 1)};
   std::size_t k = 0;
-  int failures = 0;
-  double checks = 0, length = 0;
-  std::vector<double> times;
+  QueryTally tally("cold chain", false);
   for (auto _ : state) {
     const std::vector<Eigen::VectorXd>& gq = goals[which];
-    const PathResult res =
-        PlanPath(Request({gq[k % kQueries], gq[k % kQueries + 1]}, PlannerType::kRrtConnect, k, which));
-    failures += !res.ok();
-    checks += static_cast<double>(res.collision_checks);
-    length += res.length;
-    times.push_back(res.planning_time);
+    tally.Add(k, PlanPath(Request({gq[k % kQueries], gq[k % kQueries + 1]}, PlannerType::kRrtConnect, k, which)));
     ++k;
   }
-  state.counters["failures"] = failures;
-  state.counters["checks_per_query"] = checks / static_cast<double>(k);
-  state.counters["mean_length"] = length / static_cast<double>(k);
-  state.counters["median_ms"] = MedianMs(times);
+  tally.Report(state);
   state.SetLabel(which == 0 ? "base+arm" : "base only");
 }
 BENCHMARK(BM_ColdRrtConnectNewQueries)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(200);
