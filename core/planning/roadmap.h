@@ -39,8 +39,10 @@
 /// memos of the 8 worlds used last are kept); when the
 /// robot is the roadmap's (same fixed entries, nothing attached) the start, the goal and the
 /// connections and shortcuts verified valid are also kept as roadmap nodes and edges (they are
-/// valid against the static environment too; unchecked candidates are dropped). Repeated
-/// queries in an unchanged world so re-check nothing, and the path of a query is made of
+/// valid against the static environment too; unchecked candidates are dropped), except after
+/// a free direct motion, whose new ends would be joined to the roadmap only through each other
+/// (nothing of such a query is kept: asked again, it checks its direct motion again). Repeated
+/// queries in an unchanged world so re-check nothing else, and the path of a query is made of
 /// motions verified in its world.
 ///
 /// Thread safety: all members may be called from several threads; queries on one roadmap are
