@@ -196,13 +196,15 @@ std::vector<int> FindGraphPath(const RoadmapGraph& graph, int from, int to, cons
 /// Repeated A* searches over one graph whose edges do not change between the searches, only
 /// which are blocked, and only more of them from one search to the next (Lazy PRM's search /
 /// check / block loop). The first search's heuristic is the distance to the goal node (on the
-/// flat node vectors, computed once per node for all searches). From the second search on it
-/// is the exact cost to the goal over the edges not blocked at that search, for the nodes a
-/// backward Dijkstra from the goal settles before it reaches the start node, and the larger of
-/// that Dijkstra's radius and the distance for the others: a lower bound of the cost in every
-/// later search (blocking only raises costs) and consistent (each term is, and so is their
-/// mix: a settled node's cost is at most its radius), so a search after a blocked edge expands
-/// little beyond the detour it finds. Reads the graph's adjacency directly (no copy).
+/// flat node vectors, computed once per node for all searches), and so is the second's (a
+/// query whose first path had one bad edge searches twice: too few searches to pay for more).
+/// From the third search on it is the exact cost to the goal over the edges not blocked at that
+/// search for the nodes a backward Dijkstra from the goal settles before it reaches the start
+/// node, and the larger of that Dijkstra's radius and the distance for the others: a lower
+/// bound of the cost in every later search (blocking only raises costs) and consistent (each
+/// term is, and so is their mix: a settled node's cost is at most the radius, an unsettled
+/// one's at least), so a search after a blocked edge expands little beyond the detour it
+/// finds. Reads the graph's adjacency directly (no copy).
 class GraphSearch {
  public:
   /// Searches of `graph` towards node `to`. `cost_factor` (null: 1): the factor of edge e is
