@@ -475,7 +475,10 @@ std::vector<int> GraphSearch::Find(int from, const std::vector<char>& blocked) {
   const int n = static_cast<int>(h_.size());
   IMAP_DEMAND(from >= 0 && from < n && blocked.size() == static_cast<std::size_t>(num_edges_));
   if (graph_.Component(from) != graph_.Component(to_)) return {};
-  if (searches_++ == 2) SettleTowardsGoal(from, blocked.data());
+  // The searches before the third keep the distance heuristic: one blocked edge (two
+  // searches) does not pay for the backward Dijkstra.
+  constexpr int kSettleAtSearch = 3;
+  if (++searches_ == kSettleAtSearch) SettleTowardsGoal(from, blocked.data());
   const RobotSpace& space = graph_.space();
   const double* goal = graph_.reals(to_);
   const double radius = radius_;

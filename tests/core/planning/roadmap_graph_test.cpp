@@ -42,6 +42,18 @@ Problem MakeProblem(double gap) {
   return p;
 }
 
+/// Adds `count` uniform samples of the graph's space (seeded) as nodes, each `tie_every`-th
+/// (> 0) twice.
+void AddRandomNodes(RoadmapGraph& g, std::uint64_t seed, int count, int tie_every) {
+  SeededStateSampler sampler(g.space(), seed);
+  ompl::base::ScopedState<> x(g.space().space());
+  for (int i = 0; i < count; ++i) {
+    sampler.sampleUniform(x.get());
+    g.AddNode(x.get());
+    if (tie_every > 0 && i % tie_every == 0) g.AddNode(x.get());
+  }
+}
+
 // FindNearest is the k smallest (distance, index) pairs of a full scan, nearest first, ties by
 // index, with or without the arm planned (the base grid's rings and its x / y bound skip nodes
 // unmeasured): checked against a brute-force sort on random nodes, duplicated nodes (exact
@@ -58,13 +70,9 @@ TEST(RoadmapGraphTest, FindNearestIsTheBruteForceKNearestWithTiesByIndex) {
     o.base_region = Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(10, 4));
     RobotSpace space(ri.collision->robot, ri.q_start, o);
     RoadmapGraph g(space);
-    SeededStateSampler sampler(space, 21);
+    AddRandomNodes(g, 21, 300, 7);  // every 7th twice: exact ties
     ompl::base::ScopedState<> x(space.space());
-    for (int i = 0; i < 300; ++i) {
-      sampler.sampleUniform(x.get());
-      g.AddNode(x.get());
-      if (i % 7 == 0) g.AddNode(x.get());  // an exact tie with the node before
-    }
+    SeededStateSampler sampler(space, 22);
     std::vector<int> near;
     std::vector<std::pair<double, int>> scratch;
     std::vector<double> q(static_cast<std::size_t>(space.dimension()));
@@ -131,8 +139,8 @@ int NodesToConnect(const Problem& p, RoadmapKind kind, std::uint64_t seed) {
 // Lazy PRM's loop on one GraphSearch (search, block an edge of the path, search again): every
 // path is a shortest one over the edges not blocked, as an independent Dijkstra (a plain O(V^2)
 // scan) computes it, with the same costs (lengths times random factors >= 1 on the later
-// edges); and the searches after the first, guided by the backward Dijkstra's exact costs,
-// expand far fewer nodes than as many plain A* searches.
+// edges); and the searches after the first (from the third on guided by the backward
+// Dijkstra's exact costs) expand far fewer nodes than as many plain A* searches.
 TEST(RoadmapGraphTest, RepeatedSearchesAreShortestPathsAndExpandLess) {
   const auto scene = SceneFromText(NarrowPassageScene(1.0));
   const auto& ri = scene->robots()[0];
@@ -141,12 +149,7 @@ TEST(RoadmapGraphTest, RepeatedSearchesAreShortestPathsAndExpandLess) {
   o.base_region = Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(10, 4));
   RobotSpace space(ri.collision->robot, ri.q_start, o);
   RoadmapGraph g(space);
-  SeededStateSampler sampler(space, 5);
-  ompl::base::ScopedState<> x(space.space());
-  for (int i = 0; i < 400; ++i) {
-    sampler.sampleUniform(x.get());
-    g.AddNode(x.get());
-  }
+  AddRandomNodes(g, 5, 400, 0);
   std::vector<int> near;
   std::vector<std::pair<double, int>> scratch;
   for (int i = 0; i < g.num_nodes(); ++i) {

@@ -168,6 +168,15 @@ TEST(ValidityTest, RobotExtentBoundsEveryShapePointAndIsTighterThanOverAllConfig
   }
 }
 
+/// Options of jido's space over the flat (the model's base allows +-20 m): base + arm, or base
+/// only with the arm at its start pose.
+SpaceOptions FlatOptions(const scene::SceneModel& scene, bool arm) {
+  SpaceOptions o;
+  o.plan_arm = arm;
+  o.base_region = CalcEnvironmentRegion(scene);
+  return o;
+}
+
 /// Valid states of `space` in `v`'s world and random motions from them of every length (up
 /// to `reach` per coordinate), deterministic for the seed.
 std::vector<std::pair<std::vector<double>, std::vector<double>>> RandomMotions(const RobotSpace& space,
@@ -196,10 +205,7 @@ TEST(ValidityTest, CertifiedMotionCheckGivesCheckMotionsVerdictWithFewerQueries)
   const auto scene = DefaultScene();
   const auto& ri = scene->robots()[0];
   for (const bool arm : {true, false}) {
-    SpaceOptions o;
-    o.plan_arm = arm;
-    o.base_region = CalcEnvironmentRegion(*scene);  // the flat (the model allows +-20 m)
-    RobotSpace space(ri.collision->robot, ri.q_start, o);
+    RobotSpace space(ri.collision->robot, ri.q_start, FlatOptions(*scene, arm));
     RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
     ompl::base::ScopedState<> a(space.space()), b(space.space());
     int valid = 0, invalid = 0;
@@ -244,10 +250,7 @@ TEST(ValidityTest, DynamicCheckBetweenFreeEndsCertifiesFromTheEndsFirst) {
   const auto& ri = scene->robots()[0];
   const scene::CollisionFilter dyn = DynamicFilter();
   for (const bool arm : {true, false}) {
-    SpaceOptions o;
-    o.plan_arm = arm;
-    o.base_region = CalcEnvironmentRegion(*scene);
-    RobotSpace space(ri.collision->robot, ri.q_start, o);
+    RobotSpace space(ri.collision->robot, ri.q_start, FlatOptions(*scene, arm));
     RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
     RobotValidity fine(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.002);
     ompl::base::ScopedState<> a(space.space()), b(space.space());
@@ -280,10 +283,7 @@ TEST(ValidityTest, CertifiedSpansAreFreeAtTenTimesTheResolution) {
   const auto scene = DefaultScene();
   const auto& ri = scene->robots()[0];
   for (const bool arm : {true, false}) {
-    SpaceOptions o;
-    o.plan_arm = arm;
-    o.base_region = CalcEnvironmentRegion(*scene);  // the flat (the model allows +-20 m)
-    RobotSpace space(ri.collision->robot, ri.q_start, o);
+    RobotSpace space(ri.collision->robot, ri.q_start, FlatOptions(*scene, arm));
     RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
     ompl::base::ScopedState<> a(space.space()), b(space.space()), c(space.space());
     int useful = 0;
@@ -415,9 +415,7 @@ TEST(ValidityTest, PerLinkAndSelfPairDisplacementBoundsHoldAndAreTighterThanTheW
 TEST(ValidityTest, SelfPairCertificatesAreFreeAtTenTimesTheResolution) {
   const auto scene = DefaultScene();
   const auto& ri = scene->robots()[0];
-  SpaceOptions o;
-  o.base_region = CalcEnvironmentRegion(*scene);
-  RobotSpace space(ri.collision->robot, ri.q_start, o);
+  RobotSpace space(ri.collision->robot, ri.q_start, FlatOptions(*scene, true));
   scene::CollisionFilter self_only;
   self_only.environment = self_only.objects = self_only.other_robots = self_only.attached = false;
   RobotValidity v(scene, scene::SceneState(*scene), 0, space, self_only, 0.02);
@@ -453,10 +451,7 @@ TEST(ValidityTest, ProvesBlockedOnlyMotionsCheckMotionRejects) {
   const auto scene = DefaultScene();
   const auto& ri = scene->robots()[0];
   for (const bool arm : {true, false}) {
-    SpaceOptions o;
-    o.plan_arm = arm;
-    o.base_region = CalcEnvironmentRegion(*scene);
-    RobotSpace space(ri.collision->robot, ri.q_start, o);
+    RobotSpace space(ri.collision->robot, ri.q_start, FlatOptions(*scene, arm));
     RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
     RobotValidity static_only(scene, scene::SceneState(*scene), 0, space, StaticFilter(), 0.02);
     scene::CollisionFilter no_env;
@@ -568,10 +563,7 @@ TEST(ValidityTest, RejectsBadArguments) {
 TEST(ValidityTest, MotionValidatorGivesCheckMotionsVerdictWithFewerQueries) {
   const auto scene = DefaultScene();
   const auto& ri = scene->robots()[0];
-  SpaceOptions o;
-  o.plan_arm = false;
-  o.base_region = CalcEnvironmentRegion(*scene);
-  RobotSpace space(ri.collision->robot, ri.q_start, o);
+  RobotSpace space(ri.collision->robot, ri.q_start, FlatOptions(*scene, false));
   RobotValidity v(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
   RobotValidity plain(scene, scene::SceneState(*scene), 0, space, scene::CollisionFilter{}, 0.02);
   const auto si = MakeSpaceInformation(v);
