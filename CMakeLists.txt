@@ -13,13 +13,21 @@ option(IMAP_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" 
 option(IMAP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(IMAP_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(IMAP_WERROR "Treat warnings in IMAP's own code as errors" ON)
+option(IMAP_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan + coverage on every target)" OFF)
 
 find_program(IMAP_CCACHE ccache)
 if(IMAP_CCACHE)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${IMAP_CCACHE})
 endif()
 
-if(IMAP_SANITIZE)
+if(IMAP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "IMAP_FUZZ needs clang (CXX=clang++): libFuzzer is part of clang")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+elseif(IMAP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()

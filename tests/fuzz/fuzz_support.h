@@ -1,0 +1,29 @@
+#pragma once
+/// @file
+/// Shared pieces of the libFuzzer targets (tests/fuzz/fuzz_*.cpp). Each target defines
+/// `LLVMFuzzerTestOneInput`; it is linked either with libFuzzer (-DIMAP_FUZZ=ON, clang:
+/// `deploy/fuzz.sh TARGET SECONDS`) or with replay_main.cpp, which runs every file of a
+/// corpus folder once (the ctest tests `fuzz.replay.<target>`).
+///
+/// Contract of every target: for any input it returns normally. The code under test may
+/// refuse the input with one of the documented exceptions (imap::IoError,
+/// imap::InvalidArgument, protocol::ParamError); anything else escaping (another exception,
+/// a crash, a sanitizer report, an allocation over libFuzzer's -rss_limit_mb) is a finding.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+namespace imap::fuzz {
+
+/// The source tree (compile definition IMAP_SOURCE_DIR): bundled models and scenes.
+inline std::filesystem::path SourceDir() { return IMAP_SOURCE_DIR; }
+
+/// The input as text.
+inline std::string_view AsText(const std::uint8_t* data, std::size_t size) {
+  return {reinterpret_cast<const char*>(data), size};
+}
+
+}  // namespace imap::fuzz
