@@ -13,8 +13,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
+
+#include "protocol/message.h"
 
 namespace imap::fuzz {
 
@@ -24,6 +27,19 @@ inline std::filesystem::path SourceDir() { return IMAP_SOURCE_DIR; }
 /// The input as text.
 inline std::string_view AsText(const std::uint8_t* data, std::size_t size) {
   return {reinterpret_cast<const char*>(data), size};
+}
+
+/// The input as the value of a request param: wrapped in a JSON-RPC request line and read by
+/// protocol::ParseLine, so it gets the server's own JSON limits (nesting depth). nullopt when
+/// the line is refused or the value is not JSON.
+inline std::optional<nlohmann::json> AsWireValue(const std::uint8_t* data, std::size_t size) {
+  const std::string line = R"({"jsonrpc":"2.0","id":1,"method":"F","params":{"v":)" +
+                           std::string(AsText(data, size)) + "}}";
+  protocol::ParsedLine parsed = protocol::ParseLine(line);
+  if (parsed.line_error || parsed.items.size() != 1) return std::nullopt;
+  auto* request = std::get_if<protocol::Request>(&parsed.items.front());
+  if (!request || !request->params.is_object() || !request->params.contains("v")) return std::nullopt;
+  return std::move(request->params["v"]);
 }
 
 }  // namespace imap::fuzz

@@ -5,7 +5,6 @@
 #include <stdexcept>
 
 #include "fuzz_support.h"
-#include "protocol/message.h"
 #include "protocol/params.h"
 #include "protocol/wire_types.h"
 
@@ -27,14 +26,9 @@ void RoundTrip(const json& value, Parse parse, bool exact) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  // Through ParseLine, so the input gets the server's own JSON limits (nesting depth).
-  const std::string line = "{\"jsonrpc\":\"2.0\",\"id\":1,\"method\":\"F\",\"params\":{\"v\":" +
-                           std::string(imap::fuzz::AsText(data, size)) + "}}";
-  p::ParsedLine parsed = p::ParseLine(line);
-  if (parsed.line_error || parsed.items.size() != 1) return 0;
-  const auto* request = std::get_if<p::Request>(&parsed.items.front());
-  if (!request || !request->params.is_object() || !request->params.contains("v")) return 0;
-  const json& v = request->params["v"];
+  const std::optional<json> value = imap::fuzz::AsWireValue(data, size);
+  if (!value) return 0;
+  const json& v = *value;
   RoundTrip(v, [](const json& j) { return p::ParseVec3(j, "params.v"); }, true);
   RoundTrip(v, [](const json& j) { return p::ParsePose(j, "params.v"); }, false);
   RoundTrip(v, [](const json& j) { return p::ParseConfiguration(j, "params.v"); }, true);
