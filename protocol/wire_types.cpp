@@ -20,13 +20,24 @@ Vec3 ParseVec3(const json& j, std::string_view field) {
   return v;
 }
 
+Vec3 ParsePoint(const json& j, std::string_view field) {
+  const Vec3 v = ParseVec3(j, field);
+  for (const double c : v) {
+    if (!(std::abs(c) <= kMaxCoordinate))
+      ThrowParamError(field, "must be [x, y, z] with |x|, |y|, |z| <= " + json(kMaxCoordinate).dump() + " m", j);
+  }
+  return v;
+}
+
 Pose ParsePose(const json& j, std::string_view field) {
   if (!j.is_object()) ThrowParamError(field, "must be an object {\"position\":[x,y,z],\"orientation\":{x,y,z,w}}", j);
+  CheckMembers(j, field, {"position", "orientation"});
   Pose pose;
-  if (const json* p = FindMember(j, "position")) pose.position = ParseVec3(*p, JoinField(field, "position"));
+  if (const json* p = FindMember(j, "position")) pose.position = ParsePoint(*p, JoinField(field, "position"));
   if (const json* o = FindMember(j, "orientation")) {
     const std::string of = JoinField(field, "orientation");
     if (!o->is_object()) ThrowParamError(of, "must be an object {\"x\",\"y\",\"z\",\"w\"}", *o);
+    CheckMembers(*o, of, {"x", "y", "z", "w"});
     Quaternion q;
     q.x = GetNumber(RequireMember(*o, of, "x"), JoinField(of, "x"));
     q.y = GetNumber(RequireMember(*o, of, "y"), JoinField(of, "y"));
@@ -43,12 +54,14 @@ Pose ParsePose(const json& j, std::string_view field) {
 Configuration ParseConfiguration(const json& j, std::string_view field) {
   if (!j.is_object()) ThrowParamError(field, "must be an object keyed by joint name", j);
   Configuration q;
-  for (const auto& [name, value] : j.items()) q[name] = GetNumber(value, JoinField(field, name));
+  for (const auto& [name, value] : j.items())
+    q[name] = GetNumberIn(value, JoinField(field, name), -kMaxJointValue, kMaxJointValue);
   return q;
 }
 
 MeshData ParseMeshData(const json& j, std::string_view field) {
   if (!j.is_object()) ThrowParamError(field, "must be an object {\"vertices\":[...],\"triangles\":[...]}", j);
+  CheckMembers(j, field, {"vertices", "triangles"});
   const std::string vf = JoinField(field, "vertices");
   const std::string tf = JoinField(field, "triangles");
   const json& vs = RequireMember(j, field, "vertices");
@@ -112,10 +125,23 @@ ObjectSpec ParseObjectSpec(const json& j, std::string_view field) {
   static constexpr const char* kKinds[] = {"scene_object", "file", "mesh", "data", "shape"};
   int found = 0;
   for (const char* k : kKinds) found += FindMember(j, k) != nullptr;
+  // No kind: a misspelt one is the likeliest cause, named before the count.
+  if (found == 0) CheckMembers(j, field, {"scene_object", "file", "mesh", "data", "format", "shape", "params", "pose", "scale"});
   if (found != 1)
     throw ParamError(std::string(field) +
                      " must have exactly one of \"scene_object\", \"file\", \"mesh\", \"data\", \"shape\" (found " +
                      std::to_string(found) + ")");
+  if (FindMember(j, "scene_object")) {
+    CheckMembers(j, field, {"scene_object", "pose", "scale"});
+  } else if (FindMember(j, "file")) {
+    CheckMembers(j, field, {"file", "pose", "scale"});
+  } else if (FindMember(j, "mesh")) {
+    CheckMembers(j, field, {"mesh", "pose", "scale"});
+  } else if (FindMember(j, "data")) {
+    CheckMembers(j, field, {"data", "format", "pose", "scale"});
+  } else {
+    CheckMembers(j, field, {"shape", "params", "pose", "scale"});
+  }
   ObjectSpec spec;
   if (const json* m = FindMember(j, "scene_object")) {
     spec.kind = ObjectSpec::Kind::kSceneObject;
@@ -147,7 +173,7 @@ ObjectSpec ParseObjectSpec(const json& j, std::string_view field) {
     if (const json* p = FindMember(j, "params")) spec.shape_params = RequireObject(*p, JoinField(field, "params"));
   }
   if (const json* p = FindMember(j, "pose")) spec.pose = ParsePose(*p, JoinField(field, "pose"));
-  spec.scale = GetPositiveNumberOr(j, field, "scale", 1.0);
+  spec.scale = GetNumberInOr(j, field, "scale", kMinScale, kMaxScale, 1.0);
   return spec;
 }
 

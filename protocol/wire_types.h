@@ -15,6 +15,21 @@
 
 namespace imap::protocol {
 
+/// The working range of request geometry (PROTOCOL.md, "Working range"): beyond it float
+/// ray casting and collision checking lose every digit, so requests outside are refused.
+/// |x|, |y|, |z| of a pose position, a point, or any object vertex after scale and pose [m].
+inline constexpr double kMaxCoordinate = 1e4;
+/// An object spec's scale is in [kMinScale, kMaxScale].
+inline constexpr double kMinScale = 1e-6;
+inline constexpr double kMaxScale = 1e6;
+/// A procedural shape's lengths are in [kMinShapeLength, kMaxCoordinate] [m].
+inline constexpr double kMinShapeLength = 1e-6;
+/// |q| of a configuration entry [m or rad]; joint limits narrow it further.
+inline constexpr double kMaxJointValue = 1e4;
+
+/// A density is in (0, kMaxDensity] [kg/m^3] (osmium: 22 590).
+inline constexpr double kMaxDensity = 1e5;
+
 /// A 3-vector on the wire: [x, y, z] (SI units, metres for points).
 using Vec3 = std::array<double, 3>;
 
@@ -56,13 +71,20 @@ struct ObjectSpec {
 
 /// Parsers; `field` is the JSON path used in error messages ("params.object").
 Vec3 ParseVec3(const nlohmann::json& j, std::string_view field);
-/// The orientation is normalised; a zero or non-finite quaternion is refused.
+/// A point [m]: ParseVec3 with every coordinate within kMaxCoordinate.
+Vec3 ParsePoint(const nlohmann::json& j, std::string_view field);
+/// The orientation is normalised; a zero or non-finite quaternion is refused; the position is
+/// a ParsePoint; unknown members are refused.
 Pose ParsePose(const nlohmann::json& j, std::string_view field);
+/// Values finite and within kMaxJointValue.
 Configuration ParseConfiguration(const nlohmann::json& j, std::string_view field);
 /// Vertices must be finite (the error names the first bad vertex index); triangle indices
 /// must be in [0, vertices).
 MeshData ParseMeshData(const nlohmann::json& j, std::string_view field);
-/// Exactly one of scene_object | file | mesh | data (+format) | shape (+params).
+/// Exactly one of scene_object | file | mesh | data (+format) | shape (+params), with
+/// optional pose and scale (in [kMinScale, kMaxScale]); unknown members are refused. Vertex
+/// magnitudes after scale and pose are the resolver's to check (files and shapes have their
+/// vertices only once loaded).
 ObjectSpec ParseObjectSpec(const nlohmann::json& j, std::string_view field);
 
 /// True when `path` is relative, non-empty and has no "." / ".." / empty components other

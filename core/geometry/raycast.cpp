@@ -81,8 +81,10 @@ std::string Format(const Vector3d& v) { return fmt::format("({}, {}, {})", v.x()
 // First ClosestPoint search radius, as a fraction of the half bbox diagonal.
 constexpr double kInitialSearchFraction = 1.0 / 32.0;
 
-// Coordinates whose float conversion is safe, relative to the BVH centre [m].
-constexpr double kMaxFloatCoordinate = 1e30;
+// Coordinates whose float conversion is safe, relative to the BVH centre [m]: below Embree's
+// FLT_LARGE (1.844e18), the bound its ray.valid() asserts on ray origins, so no ray we fill
+// can trip that assertion (which aborts the process).
+constexpr double kMaxFloatCoordinate = 1e18;
 
 }  // namespace
 

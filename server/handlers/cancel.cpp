@@ -9,6 +9,7 @@ namespace imap::server::handlers {
 
 nlohmann::json HandleCancel(RequestContext& ctx) {
   const nlohmann::json& params = protocol::RequireObject(ctx.params, "params");
+  protocol::CheckMembers(params, "params", {"id"}, "Cancel");
   const nlohmann::json& id = protocol::RequireMember(params, "params", "id");
   if (!id.is_string() && !id.is_number_integer() && !id.is_number_unsigned())
     protocol::ThrowParamError("params.id", "must be a request id (string or integer)", id);

@@ -29,6 +29,9 @@ double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::durati
 json HandleDecompose(RequestContext& ctx) {
   const auto t0 = Clock::now();
   const json& params = protocol::RequireObject(ctx.params, "params");
+  std::vector<std::string_view> known(kDecompositionOptionNames.begin(), kDecompositionOptionNames.end());
+  known.insert(known.end(), {"object", "output", "export"});
+  protocol::CheckMembers(params, "params", known, "Decompose");
   const protocol::ObjectSpec spec =
       protocol::ParseObjectSpec(protocol::RequireMember(params, "params", "object"), "params.object");
   const decomposition::DecompositionOptions options = ParseDecompositionOptions(params, "params");
@@ -37,14 +40,18 @@ json HandleDecompose(RequestContext& ctx) {
     throw protocol::ParamError(fmt::format("params.output must be \"inline\" or \"summary\", got \"{}\"", output));
   }
   std::optional<geometry::MeshFormat> export_format;
+  bool single = false;
   if (const json* ex = protocol::FindMember(params, "export")) {
     const json& e = protocol::RequireObject(*ex, "params.export");
+    protocol::CheckMembers(e, "params.export", {"format", "single_file"});
     const std::string f = protocol::GetString(protocol::RequireMember(e, "params.export", "format"), "params.export.format");
     export_format = geometry::MeshFormatFromExtension("part." + f);
     if (!export_format || f == "off") {
       throw protocol::ParamError(
           fmt::format("params.export.format must be \"obj\", \"stl\", \"ply\" or \"glb\", got \"{}\"", f));
     }
+    single = protocol::GetBoolOr(e, "params.export", "single_file", false);
+    if (single && f != "glb") throw protocol::ParamError("params.export.single_file needs format \"glb\"");
   }
   const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object");
   ThrowIfStopped(ctx.stop);
@@ -58,8 +65,6 @@ json HandleDecompose(RequestContext& ctx) {
   if (export_format) {
     json files = json::array();
     const std::string ext = protocol::GetString(params["export"]["format"], "params.export.format");
-    const bool single = protocol::GetBoolOr(params["export"], "params.export", "single_file", false);
-    if (single && ext != "glb") throw protocol::ParamError("params.export.single_file needs format \"glb\"");
     if (single) {
       decomposition::DecompositionResult posed = r;  // parts in W, like every other output
       for (decomposition::Part& p : posed.parts) p.mesh = geometry::Transformed(std::move(p.mesh), object.X_WO);

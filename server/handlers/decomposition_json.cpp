@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "protocol/params.h"
+#include "protocol/wire_types.h"
 
 namespace imap::server::handlers {
 
@@ -30,20 +31,21 @@ decomposition::DecompositionOptions ParseDecompositionOptions(const json& obj, s
         fmt::format("{}.method must be \"acd\", \"iad\" or \"exact\", got \"{}\"", field, method));
   }
   d::AcdOptions& a = opt.acd;
-  a.lambda = protocol::GetPositiveNumberOr(o, field, "lambda", a.lambda);
+  a.lambda = protocol::GetPositiveNumberAtMostOr(o, field, "lambda", protocol::kMaxCoordinate, a.lambda);
   const std::string mode = protocol::GetStringOpt(o, field, "lambda_mode").value_or("relative");
   if (mode != "relative" && mode != "absolute") {
     throw protocol::ParamError(fmt::format("{}.lambda_mode must be \"relative\" or \"absolute\", got \"{}\"", field, mode));
   }
   a.lambda_mode = mode == "absolute" ? d::LambdaMode::kAbsolute : d::LambdaMode::kRelative;
   a.max_parts = static_cast<int>(protocol::GetIntegerOr(o, field, "max_parts", 1, 4096, a.max_parts));
-  a.min_part_volume = protocol::GetNumberOr(o, field, "min_part_volume", a.min_part_volume);
-  if (!(a.min_part_volume >= 0.0)) throw protocol::ParamError(fmt::format("{}.min_part_volume must be >= 0", field));
+  // Volumes [m^3] (or a fraction of the object's volume) up to that of the working-range cube.
+  a.min_part_volume = protocol::GetNumberInOr(o, field, "min_part_volume", 0.0, 1e13, a.min_part_volume);
   a.relative_min_volume = protocol::GetBoolOr(o, field, "relative_min_volume", a.relative_min_volume);
   a.fan_steps = static_cast<int>(protocol::GetIntegerOr(o, field, "fan_steps", 0, 32, a.fan_steps));
   if (const json* iad = protocol::FindMember(o, "iad")) {
     const std::string f = protocol::JoinField(field, "iad");
     const json& i = protocol::RequireObject(*iad, f);
+    protocol::CheckMembers(i, f, {"mode", "axes", "max_depth", "max_parts"});
     const std::string imode = protocol::GetStringOpt(i, f, "mode").value_or("per_axis");
     if (imode != "per_axis" && imode != "recursive") {
       throw protocol::ParamError(fmt::format("{}.mode must be \"per_axis\" or \"recursive\", got \"{}\"", f, imode));

@@ -4,12 +4,19 @@
 /// Decompose and by GraspPlan's "decomposition" parameter.
 
 #include <Eigen/Geometry>
+#include <array>
 #include <nlohmann/json.hpp>
 #include <string_view>
 
 #include "core/decomposition/decomposition.h"
 
 namespace imap::server::handlers {
+
+/// The keys ParseDecompositionOptions reads; the caller refuses the others (with its own
+/// keys added: Decompose's object, output, export; GraspPlan's strategy, try_whole_first).
+inline constexpr std::array<std::string_view, 10> kDecompositionOptionNames = {
+    "method", "lambda", "lambda_mode", "max_parts", "min_part_volume", "relative_min_volume",
+    "fan_steps", "iad", "max_triangles", "repair"};
 
 /// Options from the object at `field` (every key optional; defaults are the core's):
 /// method "acd" | "iad" | "exact"; lambda, lambda_mode "relative" | "absolute", max_parts,

@@ -46,30 +46,49 @@ grasp::EndEffectorType ParseEndEffector(const std::string& s) {
       fmt::format("params.end_effector must be \"gripper3\", \"barrett\" or \"human_hand\", got \"{}\"", s));
 }
 
-/// The free-flying hand of a given type, with optional overrides in params.hand.
+// Hand dimensions: lengths (0, 1] m, angles (0, 2 pi] rad, couplings (0, 10].
+constexpr double kMaxHandLength = 1.0;
+constexpr double kMaxHandAngle = 2.0 * std::numbers::pi;
+constexpr double kMaxCoupling = 10.0;
+
+/// The free-flying hand of a given type, with optional overrides in params.hand (the members
+/// of that type only).
 grasp::HandModel MakeFreeHand(grasp::EndEffectorType type, const json& params) {
   grasp::HandModel hand;
   hand.type = type;
   const json empty = json::object();
-  const json& h = params.contains("hand") ? protocol::RequireObject(params["hand"], "params.hand") : empty;
+  const json* hp = protocol::FindMember(params, "hand");
+  const json& h = hp ? protocol::RequireObject(*hp, "params.hand") : empty;
+  const char* f = "params.hand";
+  auto length = [&](const char* key, double def) {
+    return protocol::GetPositiveNumberAtMostOr(h, f, key, kMaxHandLength, def);
+  };
   if (type == grasp::EndEffectorType::kGripper3) {
+    protocol::CheckMembers(h, f, {"tip_radius", "tip_spacing", "max_opening", "min_opening", "finger_length"},
+                           "params.hand (gripper3)");
     // Defaults: jido's gripper (deploy/models/robots/jido.json).
-    hand.gripper3.tip_radius = protocol::GetPositiveNumberOr(h, "params.hand", "tip_radius", 0.01);
-    hand.gripper3.tip_spacing = protocol::GetPositiveNumberOr(h, "params.hand", "tip_spacing", 0.04);
-    hand.gripper3.max_opening = protocol::GetPositiveNumberOr(h, "params.hand", "max_opening", 0.12);
-    hand.gripper3.min_opening = protocol::GetNumberOr(h, "params.hand", "min_opening", 0.0);
-    hand.gripper3_body.finger_length = protocol::GetPositiveNumberOr(h, "params.hand", "finger_length", 0.12);
+    hand.gripper3.tip_radius = length("tip_radius", 0.01);
+    hand.gripper3.tip_spacing = length("tip_spacing", 0.04);
+    hand.gripper3.max_opening = length("max_opening", 0.12);
+    hand.gripper3.min_opening = protocol::GetNumberInOr(h, f, "min_opening", 0.0, kMaxHandLength, 0.0);
+    if (!(hand.gripper3.min_opening < hand.gripper3.max_opening))
+      throw protocol::ParamError(fmt::format("params.hand.min_opening must be < max_opening = {}, got {}",
+                                             hand.gripper3.max_opening, hand.gripper3.min_opening));
+    hand.gripper3_body.finger_length = length("finger_length", 0.12);
   } else if (type == grasp::EndEffectorType::kBarrett) {
+    protocol::CheckMembers(h, f,
+                           {"inner_link_length", "outer_link_length", "coupling", "inner_max", "spread_max", "tip_radius"},
+                           "params.hand (barrett)");
     // Defaults: BH8-280 (the bhand_model URDF): links 0.0699 / 0.0593 m, tau = 0.3217.
-    hand.multi = grasp::MakeBarrettHand(protocol::GetPositiveNumberOr(h, "params.hand", "inner_link_length", 0.069936),
-                                        protocol::GetPositiveNumberOr(h, "params.hand", "outer_link_length", 0.0593),
-                                        protocol::GetPositiveNumberOr(h, "params.hand", "coupling", 0.3217213115),
-                                        protocol::GetPositiveNumberOr(h, "params.hand", "inner_max", 2.44),
-                                        protocol::GetPositiveNumberOr(h, "params.hand", "spread_max", std::numbers::pi),
-                                        protocol::GetPositiveNumberOr(h, "params.hand", "tip_radius", 0.01));
+    hand.multi = grasp::MakeBarrettHand(length("inner_link_length", 0.069936), length("outer_link_length", 0.0593),
+                                        protocol::GetPositiveNumberAtMostOr(h, f, "coupling", kMaxCoupling, 0.3217213115),
+                                        protocol::GetPositiveNumberAtMostOr(h, f, "inner_max", kMaxHandAngle, 2.44),
+                                        protocol::GetPositiveNumberAtMostOr(h, f, "spread_max", kMaxHandAngle, std::numbers::pi),
+                                        length("tip_radius", 0.01));
   } else {
+    protocol::CheckMembers(h, f, {"coupling"}, "params.hand (human_hand)");
     hand.multi = grasp::MakeHumanHand({0.045, 0.025, 0.02}, {0.05, 0.03, 0.022}, {0.04, 0.032, 0.025},
-                                      protocol::GetPositiveNumberOr(h, "params.hand", "coupling", 1.0));
+                                      protocol::GetPositiveNumberAtMostOr(h, f, "coupling", kMaxCoupling, 1.0));
   }
   return hand;
 }
@@ -79,35 +98,36 @@ grasp::GraspPlannerOptions ParseOptions(const json& p) {
   const grasp::GraspPlannerOptions d;
   grasp::GraspPlannerOptions o;
   o.max_grasps = static_cast<int>(protocol::GetIntegerOr(p, "params", "max_grasps", 1, 1000, d.max_grasps));
-  o.friction = protocol::GetPositiveNumberOr(p, "params", "friction", d.friction);
+  o.friction = protocol::GetPositiveNumberAtMostOr(p, "params", "friction", 10.0, d.friction);
   o.cone_edges = static_cast<int>(protocol::GetIntegerOr(p, "params", "cone_edges", 3, 64, d.cone_edges));
   o.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(p, "params", "seed", 0, (1LL << 53), 0));
   o.threads = static_cast<int>(protocol::GetIntegerOr(p, "params", "threads", 1, 16, d.threads));
   o.spread_steps = static_cast<int>(protocol::GetIntegerOr(p, "params", "spread_steps", 1, 64, d.spread_steps));
   o.standoff_steps = static_cast<int>(protocol::GetIntegerOr(p, "params", "standoff_steps", 1, 16, d.standoff_steps));
   o.robot_attempts = static_cast<int>(protocol::GetIntegerOr(p, "params", "robot_attempts", 0, 10000, d.robot_attempts));
-  o.clearance_weight = protocol::GetNumberOr(p, "params", "clearance_weight", d.clearance_weight);
-  if (p.contains("quality_metric")) {
-    const json& m = p["quality_metric"];
-    if (!m.is_string() || (m != "l1" && m != "linf")) {
-      throw protocol::ParamError("params.quality_metric must be \"l1\" or \"linf\"");
-    }
-    o.quality_metric = m == "linf" ? grasp::QualityMetric::kLInf : grasp::QualityMetric::kL1;
+  o.clearance_weight = protocol::GetNumberInOr(p, "params", "clearance_weight", 0.0, 1e3, d.clearance_weight);
+  if (const json* m = protocol::FindMember(p, "quality_metric")) {
+    if (!m->is_string() || (*m != "l1" && *m != "linf"))
+      protocol::ThrowParamError("params.quality_metric", "must be \"l1\" or \"linf\"", *m);
+    o.quality_metric = *m == "linf" ? grasp::QualityMetric::kLInf : grasp::QualityMetric::kL1;
   }
-  if (!(o.clearance_weight >= 0.0)) throw protocol::ParamError("params.clearance_weight must be >= 0");
-  if (p.contains("frames")) {
-    const json& f = protocol::RequireObject(p["frames"], "params.frames");
-    o.frames.tilt_steps = static_cast<int>(protocol::GetIntegerOr(f, "params.frames", "tilt_steps", 0, 10, d.frames.tilt_steps));
-    o.frames.tilt_angle = protocol::GetNumberOr(f, "params.frames", "tilt_angle", d.frames.tilt_angle);
-    o.frames.roll_steps = static_cast<int>(protocol::GetIntegerOr(f, "params.frames", "roll_steps", 1, 64, d.frames.roll_steps));
-    o.frames.displacement_steps = static_cast<int>(
-        protocol::GetIntegerOr(f, "params.frames", "displacement_steps", 0, 64, d.frames.displacement_steps));
+  if (const json* fp = protocol::FindMember(p, "frames")) {
+    const char* ff = "params.frames";
+    const json& f = protocol::RequireObject(*fp, ff);
+    protocol::CheckMembers(f, ff, {"tilt_steps", "tilt_angle", "roll_steps", "displacement_steps"});
+    o.frames.tilt_steps = static_cast<int>(protocol::GetIntegerOr(f, ff, "tilt_steps", 0, 10, d.frames.tilt_steps));
+    o.frames.tilt_angle = protocol::GetNumberInOr(f, ff, "tilt_angle", 0.0, std::numbers::pi / 2.0, d.frames.tilt_angle);
+    o.frames.roll_steps = static_cast<int>(protocol::GetIntegerOr(f, ff, "roll_steps", 1, 64, d.frames.roll_steps));
+    o.frames.displacement_steps =
+        static_cast<int>(protocol::GetIntegerOr(f, ff, "displacement_steps", 0, 64, d.frames.displacement_steps));
   }
-  if (p.contains("stability")) {
-    const json& s = protocol::RequireObject(p["stability"], "params.stability");
-    o.stability.inner = protocol::GetNumberOr(s, "params.stability", "inner", d.stability.inner);
-    o.stability.middle = protocol::GetNumberOr(s, "params.stability", "middle", d.stability.middle);
-    o.stability.outer = protocol::GetNumberOr(s, "params.stability", "outer", d.stability.outer);
+  if (const json* sp = protocol::FindMember(p, "stability")) {
+    const char* sf = "params.stability";
+    const json& s = protocol::RequireObject(*sp, sf);
+    protocol::CheckMembers(s, sf, {"inner", "middle", "outer"});
+    o.stability.inner = protocol::GetNumberInOr(s, sf, "inner", 0.0, 1.0, d.stability.inner);
+    o.stability.middle = protocol::GetNumberInOr(s, sf, "middle", 0.0, 1.0, d.stability.middle);
+    o.stability.outer = protocol::GetNumberInOr(s, sf, "outer", 0.0, 1.0, d.stability.outer);
   }
   return o;
 }
@@ -165,6 +185,9 @@ struct DecompositionRequest {
 std::optional<DecompositionRequest> ParseDecompositionRequest(const json& params) {
   const json* d = protocol::FindMember(params, "decomposition");
   if (!d) return std::nullopt;
+  std::vector<std::string_view> known(kDecompositionOptionNames.begin(), kDecompositionOptionNames.end());
+  known.insert(known.end(), {"strategy", "try_whole_first"});
+  protocol::CheckMembers(protocol::RequireObject(*d, "params.decomposition"), "params.decomposition", known);
   DecompositionRequest r;
   r.options = ParseDecompositionOptions(*d, "params.decomposition");
   const std::string strategy = protocol::GetStringOpt(*d, "params.decomposition", "strategy").value_or("iterative");
@@ -216,11 +239,16 @@ struct NonConvexRun {
 json HandleGraspPlan(RequestContext& ctx) {
   const auto t0 = Clock::now();
   const json& params = protocol::RequireObject(ctx.params, "params");
+  protocol::CheckMembers(params, "params",
+                         {"object", "end_effector", "robot", "hand", "obstacles", "max_grasps", "friction", "cone_edges",
+                          "seed", "threads", "frames", "spread_steps", "standoff_steps", "stability", "clearance_weight",
+                          "density", "quality_metric", "robot_attempts", "decomposition"},
+                         "GraspPlan");
   const protocol::ObjectSpec spec =
       protocol::ParseObjectSpec(protocol::RequireMember(params, "params", "object"), "params.object");
   const grasp::GraspPlannerOptions options = ParseOptions(params);
   const std::optional<std::string> robot_name = protocol::GetStringOpt(params, "params", "robot");
-  const double density = protocol::GetPositiveNumberOr(params, "params", "density", 1.0);
+  const double density = protocol::GetPositiveNumberAtMostOr(params, "params", "density", protocol::kMaxDensity, 1.0);
   const std::optional<DecompositionRequest> decompose = ParseDecompositionRequest(params);
   NonConvexRun non_convex;
 
@@ -234,6 +262,16 @@ json HandleGraspPlan(RequestContext& ctx) {
     if (spec.kind != protocol::ObjectSpec::Kind::kSceneObject) {
       throw protocol::ParamError("params.object must be {\"scene_object\": NAME} when params.robot is given");
     }
+    // The robot grasps the scene object where the scene has it, with its own hand.
+    for (const char* key : {"pose", "scale"}) {
+      if (protocol::FindMember(params["object"], key))
+        throw protocol::ParamError(fmt::format("params.object.{} does not apply with params.robot (the scene object "
+                                               "is grasped as the scene has it)", key));
+    }
+    for (const char* key : {"hand", "obstacles", "density"}) {
+      if (protocol::FindMember(params, key))
+        throw protocol::ParamError(fmt::format("params.{} applies to the free hand only, not with params.robot", key));
+    }
     const auto loaded = ctx.server.scene();
     if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
     const scene::SceneModel& model = *loaded->model;
@@ -242,11 +280,10 @@ json HandleGraspPlan(RequestContext& ctx) {
     const auto o = model.FindObject(spec.name);
     if (!o) throw RpcError(protocol::kNotFound, fmt::format("params.object: no object '{}' in scene '{}'", spec.name, model.name()));
     const grasp::EndEffectorType robot_hand = grasp::MakeHandModel(model.robots()[*r].model()).type;
-    if (params.contains("end_effector")) {
-      const std::string want = protocol::GetString(params["end_effector"], "params.end_effector");
-      if (ParseEndEffector(want) != robot_hand) {
+    if (const auto want = protocol::GetStringOpt(params, "params", "end_effector")) {
+      if (ParseEndEffector(*want) != robot_hand) {
         throw protocol::ParamError(fmt::format("params.end_effector \"{}\" does not match robot '{}', which has a {}",
-                                               want, *robot_name, grasp::ToString(robot_hand)));
+                                               *want, *robot_name, grasp::ToString(robot_hand)));
       }
     }
     const scene::SceneState state(model);
@@ -314,9 +351,7 @@ json HandleGraspPlan(RequestContext& ctx) {
 
   // Free-flying hand on any object spec; scene objects keep their scene neighbours as obstacles.
   const grasp::EndEffectorType type =
-      ParseEndEffector(params.contains("end_effector")
-                           ? protocol::GetString(params["end_effector"], "params.end_effector")
-                           : std::string("gripper3"));
+      ParseEndEffector(protocol::GetStringOpt(params, "params", "end_effector").value_or("gripper3"));
   const grasp::HandModel hand = MakeFreeHand(type, params);
   const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object");
   ThrowIfStopped(ctx.stop);
@@ -331,8 +366,8 @@ json HandleGraspPlan(RequestContext& ctx) {
   }
   const auto gobj = grasp::MakeGraspObject(std::move(mesh_O), exact, density);
   std::vector<geometry::Mesh> obstacles;
-  if (params.contains("obstacles")) {
-    const json& list = params["obstacles"];
+  if (const json* obstacle_specs = protocol::FindMember(params, "obstacles")) {
+    const json& list = *obstacle_specs;
     if (!list.is_array()) throw protocol::ParamError("params.obstacles must be an array of object specs");
     for (std::size_t i = 0; i < list.size(); ++i) {
       const std::string field = fmt::format("params.obstacles[{}]", i);

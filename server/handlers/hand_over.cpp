@@ -11,6 +11,7 @@
 #include "core/tasks/hand_over.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
+#include "protocol/wire_types.h"
 #include "server/handlers/task_json.h"
 #include "server/request_context.h"
 #include "server/rpc_error.h"
@@ -32,6 +33,10 @@ json Configuration(const robot::RobotModel& model, const Eigen::VectorXd& q) {
 json HandleHandOver(RequestContext& ctx) {
   const auto t0 = Clock::now();
   const json& params = protocol::RequireObject(ctx.params, "params");
+  protocol::CheckMembers(params, "params",
+                         {"giver", "receiver", "object", "planner", "time_limit", "seed", "resolution",
+                          "approach_distance", "lift_height", "object_poses", "exchange_region", "allow_fallback"},
+                         "HandOver");
   const auto loaded = ctx.server.scene();
   if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
   const std::shared_ptr<const scene::SceneModel>& model = loaded->model;
@@ -45,18 +50,20 @@ json HandleHandOver(RequestContext& ctx) {
   std::string giver_roadmap, receiver_roadmap;
   o.giver_motion = ParseMotionOptions(*loaded, giver, params, &giver_roadmap);
   o.receiver_motion = ParseMotionOptions(*loaded, receiver, params, &receiver_roadmap);
-  o.time_limit = protocol::GetPositiveNumberOr(params, "params", "time_limit", o.time_limit);
-  if (o.time_limit > 600.0) throw protocol::ParamError("params.time_limit must be <= 600 s");
+  o.time_limit = protocol::GetPositiveNumberAtMostOr(params, "params", "time_limit", 600.0, o.time_limit);
   o.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(params, "params", "seed", 0, (1LL << 53), 1));
   o.allow_fallback = protocol::GetBoolOr(params, "params", "allow_fallback", o.allow_fallback);
   o.exchange_cache = loaded->exchanges;
   if (const json* region = protocol::FindMember(params, "exchange_region")) {
     const json& r = protocol::RequireObject(*region, "params.exchange_region");
+    protocol::CheckMembers(r, "params.exchange_region", {"min", "max"});
     auto xy = [&](const char* key) {
       const json& v = protocol::RequireMember(r, "params.exchange_region", key);
       const std::string f = protocol::JoinField("params.exchange_region", key);
       if (!v.is_array() || v.size() != 2) throw protocol::ParamError(f + " must be [x, y]");
-      return Eigen::Vector2d(protocol::GetNumber(v[0], f + "[0]"), protocol::GetNumber(v[1], f + "[1]"));
+      return Eigen::Vector2d(
+          protocol::GetNumberIn(v[0], f + "[0]", -protocol::kMaxCoordinate, protocol::kMaxCoordinate),
+          protocol::GetNumberIn(v[1], f + "[1]", -protocol::kMaxCoordinate, protocol::kMaxCoordinate));
     };
     const Eigen::Vector2d lo = xy("min"), hi = xy("max");
     if (!(lo.array() < hi.array()).all())

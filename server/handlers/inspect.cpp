@@ -9,6 +9,7 @@
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/validation.h"
 #include "protocol/params.h"
+#include "protocol/wire_types.h"
 #include "server/handlers/object_resolver.h"
 #include "server/request_context.h"
 #include "server/rpc_error.h"
@@ -31,9 +32,10 @@ double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::durati
 json HandleInspect(RequestContext& ctx) {
   const auto t0 = Clock::now();
   const json& params = protocol::RequireObject(ctx.params, "params");
+  protocol::CheckMembers(params, "params", {"object", "density"}, "Inspect");
   const protocol::ObjectSpec spec =
       protocol::ParseObjectSpec(protocol::RequireMember(params, "params", "object"), "params.object");
-  const double density = protocol::GetPositiveNumberOr(params, "params", "density", 1.0);
+  const double density = protocol::GetPositiveNumberAtMostOr(params, "params", "density", protocol::kMaxDensity, 1.0);
   ThrowIfStopped(ctx.stop);
 
   const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object");

@@ -57,6 +57,23 @@ geometry::Mesh FromWire(const protocol::MeshData& data) {
   return mesh;
 }
 
+// Refuses an object with a vertex outside the working range once scaled and posed (non-finite
+// included): float ray casting and collision checking are meaningless out there. An inline
+// mesh names the vertex by its index in the request.
+void CheckWorkingRange(const geometry::Mesh& mesh_W, const ObjectSpec& spec, const std::string& field) {
+  for (std::size_t i = 0; i < mesh_W.vertices.size(); ++i) {
+    const Eigen::Vector3d& v = mesh_W.vertices[i];
+    if ((v.array().abs() <= protocol::kMaxCoordinate).all()) continue;
+    const std::string where = spec.kind == ObjectSpec::Kind::kMesh
+                                  ? protocol::IndexField(protocol::JoinField(field, "mesh.vertices"), i)
+                                  : field + " vertex " + std::to_string(i);
+    protocol::ThrowParamError(where,
+                              "must be within |x|, |y|, |z| <= " + nlohmann::json(protocol::kMaxCoordinate).dump() +
+                                  " m after scale and pose (the working range)",
+                              nlohmann::json::array({v.x(), v.y(), v.z()}));
+  }
+}
+
 }  // namespace
 
 ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, const std::string& field) {
@@ -80,6 +97,7 @@ ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, c
       if (spec.scale != 1.0) out.mesh_W.Scale(spec.scale);
       if (spec.pose) out.X_WO = ToIsometry(*spec.pose);
       out.mesh_W.Transform(out.X_WO);
+      CheckWorkingRange(out.mesh_W, spec, field);
       return out;
     }
     case ObjectSpec::Kind::kFile: {
@@ -108,6 +126,7 @@ ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, c
     out.X_WO = ToIsometry(*spec.pose);
     out.mesh_W.Transform(out.X_WO);
   }
+  CheckWorkingRange(out.mesh_W, spec, field);
   return out;
 }
 

@@ -36,20 +36,30 @@ int GetSupportIndex(const scene::SceneModel& scene, const json& obj, std::string
 tasks::PlaceTarget ParsePlace(const scene::SceneModel& scene, const json& params) {
   const json& p = protocol::RequireObject(protocol::RequireMember(params, "params", "place"), "params.place");
   tasks::PlaceTarget t;
-  const int kinds = static_cast<int>(p.contains("pose")) + static_cast<int>(p.contains("place")) +
-                    static_cast<int>(p.contains("support") && !p.contains("pose"));
+  const bool has_pose = protocol::FindMember(p, "pose") != nullptr;
+  const bool has_place = protocol::FindMember(p, "place") != nullptr;
+  const bool has_support = protocol::FindMember(p, "support") != nullptr;
+  const int kinds = static_cast<int>(has_pose) + static_cast<int>(has_place) + static_cast<int>(has_support && !has_pose);
   if (kinds != 1) {
+    // No kind at all: a misspelt member is the likeliest cause, named first.
+    if (kinds == 0) protocol::CheckMembers(p, "params.place", {"pose", "support", "region", "place", "radius"});
     throw protocol::ParamError(
         "params.place must have exactly one of \"pose\" (with an optional \"support\"), \"support\" or \"place\"");
   }
+  if (has_pose) protocol::CheckMembers(p, "params.place", {"pose", "support"}, "params.place (a pose)");
+  if (has_place) protocol::CheckMembers(p, "params.place", {"place", "radius"}, "params.place (a named place)");
+  if (has_support && !has_pose)
+    protocol::CheckMembers(p, "params.place", {"support", "region"}, "params.place (a support)");
+  // Read before any scene lookup, so a bad value is refused whatever the scene holds.
+  const double r = protocol::GetPositiveNumberAtMostOr(p, "params.place", "radius", 5.0, 0.1);
   if (const json* pose = protocol::FindMember(p, "pose")) {
     t.kind = tasks::PlaceTarget::Kind::kPose;
     t.X_WO = ToIsometry(protocol::ParsePose(*pose, "params.place.pose"));
-    if (p.contains("support")) t.support = GetSupportIndex(scene, p, "params.place");
+    if (has_support) t.support = GetSupportIndex(scene, p, "params.place");
     return t;
   }
   t.kind = tasks::PlaceTarget::Kind::kSupport;
-  if (p.contains("support")) {
+  if (has_support) {
     t.support = GetSupportIndex(scene, p, "params.place");
     if (const json* region = protocol::FindMember(p, "region")) {
       if (!region->is_array() || region->size() < 3)
@@ -58,21 +68,21 @@ tasks::PlaceTarget ParsePlace(const scene::SceneModel& scene, const json& params
         const json& v = (*region)[i];
         const std::string f = fmt::format("params.place.region[{}]", i);
         if (!v.is_array() || v.size() != 2) throw protocol::ParamError(f + " must be [x, y]");
-        t.region_W.emplace_back(protocol::GetNumber(v[0], f + "[0]"), protocol::GetNumber(v[1], f + "[1]"));
+        t.region_W.emplace_back(
+            protocol::GetNumberIn(v[0], f + "[0]", -protocol::kMaxCoordinate, protocol::kMaxCoordinate),
+            protocol::GetNumberIn(v[1], f + "[1]", -protocol::kMaxCoordinate, protocol::kMaxCoordinate));
       }
     }
     return t;
   }
   // A named place of the scene: its support, within `radius` of its (x, y).
-  const std::string name = protocol::GetString(p["place"], "params.place.place");
+  const std::string name = protocol::GetString(*protocol::FindMember(p, "place"), "params.place.place");
   const auto pl = scene.FindPlace(name);
   if (!pl) throw RpcError(protocol::kNotFound, fmt::format("params.place.place: no place '{}' in scene '{}'", name, scene.name()));
   const scene::Place& place = scene.places()[static_cast<std::size_t>(*pl)];
   const auto s = scene.FindSupport(place.support);
   if (!s) throw RpcError(protocol::kNotFound, fmt::format("place '{}' has no support", name));
   t.support = *s;
-  const double r = protocol::GetPositiveNumberOr(p, "params.place", "radius", 0.1);
-  if (r > 5.0) throw protocol::ParamError("params.place.radius must be <= 5 m");
   const Eigen::Vector2d c = place.X_WP.translation().head<2>();
   t.region_W = {c + Eigen::Vector2d(-r, -r), c + Eigen::Vector2d(r, -r), c + Eigen::Vector2d(r, r),
                 c + Eigen::Vector2d(-r, r)};
@@ -93,6 +103,10 @@ const char* RoleName(tasks::PlanPlacement::Role r) {
 json HandlePickPlace(RequestContext& ctx) {
   const auto t0 = Clock::now();
   const json& params = protocol::RequireObject(ctx.params, "params");
+  protocol::CheckMembers(params, "params",
+                         {"robot", "object", "place", "planner", "time_limit", "seed", "resolution", "approach_distance",
+                          "lift_height", "max_grasps", "place_candidates", "allow_regrasp", "object_poses"},
+                         "PickPlace");
   const auto loaded = ctx.server.scene();
   if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
   const std::shared_ptr<const scene::SceneModel>& model = loaded->model;
@@ -104,8 +118,7 @@ json HandlePickPlace(RequestContext& ctx) {
   tasks::PickPlaceOptions o;
   std::string roadmap_state;
   o.motion = ParseMotionOptions(*loaded, robot, params, &roadmap_state);
-  o.time_limit = protocol::GetPositiveNumberOr(params, "params", "time_limit", o.time_limit);
-  if (o.time_limit > 600.0) throw protocol::ParamError("params.time_limit must be <= 600 s");
+  o.time_limit = protocol::GetPositiveNumberAtMostOr(params, "params", "time_limit", 600.0, o.time_limit);
   o.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(params, "params", "seed", 0, (1LL << 53), 1));
   o.grasp.max_grasps = static_cast<int>(protocol::GetIntegerOr(params, "params", "max_grasps", 1, 100, o.grasp.max_grasps));
   o.place_candidates =

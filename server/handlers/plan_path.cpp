@@ -33,7 +33,8 @@ Eigen::VectorXd ParseConfiguration(const json& j, const std::string& field, cons
   const json& o = protocol::RequireObject(j, field);
   std::vector<std::pair<std::string, double>> named;
   for (auto it = o.begin(); it != o.end(); ++it) {
-    named.emplace_back(it.key(), protocol::GetNumber(it.value(), protocol::JoinField(field, it.key())));
+    named.emplace_back(it.key(), protocol::GetNumberIn(it.value(), protocol::JoinField(field, it.key()),
+                                                       -protocol::kMaxJointValue, protocol::kMaxJointValue));
   }
   try {
     return robot::ConfigurationFromNamed(model, named, &defaults);
@@ -41,6 +42,11 @@ Eigen::VectorXd ParseConfiguration(const json& j, const std::string& field, cons
     throw protocol::ParamError(fmt::format("{}: {}", field, e.what()));
   }
 }
+
+// The motion check step [m]: below 0.1 mm a path costs millions of checks, above 0.5 m the
+// check misses obstacles.
+constexpr double kMinResolution = 1e-4;
+constexpr double kMaxResolution = 0.5;
 
 int FailureCode(planning::PlanStatus s) {
   switch (s) {
@@ -57,6 +63,10 @@ int FailureCode(planning::PlanStatus s) {
 json HandlePlanPath(RequestContext& ctx) {
   const auto t0 = Clock::now();
   const json& params = protocol::RequireObject(ctx.params, "params");
+  protocol::CheckMembers(params, "params",
+                         {"robot", "goal", "start", "planner", "time_limit", "resolution", "seed", "simplify",
+                          "object_poses", "attach", "approach"},
+                         "PlanPath");
   const auto loaded = ctx.server.scene();
   if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
   const std::shared_ptr<const scene::SceneModel>& model = loaded->model;
@@ -73,7 +83,8 @@ json HandlePlanPath(RequestContext& ctx) {
   planning::PathRequest req;
   req.scene = model;
   req.robot = *robot;
-  req.start = params.contains("start") ? ParseConfiguration(params["start"], "params.start", rm, current) : current;
+  const json* start = protocol::FindMember(params, "start");
+  req.start = start ? ParseConfiguration(*start, "params.start", rm, current) : current;
   req.goal = ParseConfiguration(protocol::RequireMember(params, "params", "goal"), "params.goal", rm, req.start);
   state->q[static_cast<std::size_t>(*robot)] = req.start;
 
@@ -81,6 +92,7 @@ json HandlePlanPath(RequestContext& ctx) {
   std::string attached;
   if (const json* at = protocol::FindMember(params, "attach")) {
     const json& a = protocol::RequireObject(*at, "params.attach");
+    protocol::CheckMembers(a, "params.attach", {"object", "link"});
     attached = protocol::GetString(protocol::RequireMember(a, "params.attach", "object"), "params.attach.object");
     const auto obj = model->FindObject(attached);
     if (!obj) throw RpcError(protocol::kNotFound, fmt::format("params.attach.object: no object '{}'", attached));
@@ -107,30 +119,39 @@ json HandlePlanPath(RequestContext& ctx) {
       roadmap_state = "ready";
     }
   }
-  req.time_limit = protocol::GetPositiveNumberOr(params, "params", "time_limit", req.time_limit);
-  if (req.time_limit > 600.0) throw protocol::ParamError("params.time_limit must be <= 600 s");
-  req.resolution = protocol::GetPositiveNumberOr(params, "params", "resolution", req.resolution);
+  req.time_limit = protocol::GetPositiveNumberAtMostOr(params, "params", "time_limit", 600.0, req.time_limit);
+  req.resolution = protocol::GetNumberInOr(params, "params", "resolution", kMinResolution, kMaxResolution, req.resolution);
   req.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(params, "params", "seed", 0, (1LL << 53), 1));
   req.simplify = protocol::GetBoolOr(params, "params", "simplify", req.simplify);
   req.stop = ctx.stop;
 
+  // Approach: parsed in full before any planning.
+  std::optional<planning::ApproachRequest> approach;
+  if (const json* ap = protocol::FindMember(params, "approach")) {
+    const char* af = "params.approach";
+    const json& a = protocol::RequireObject(*ap, af);
+    protocol::CheckMembers(a, af, {"distance", "direction", "object"});
+    approach.emplace();
+    approach->distance = protocol::GetNumberInOr(a, af, "distance", 0.0, 1.0, approach->distance);
+    if (const json* d = protocol::FindMember(a, "direction")) {
+      const protocol::Vec3 v = protocol::ParseVec3(*d, "params.approach.direction");
+      approach->approach_T = Eigen::Vector3d(v[0], v[1], v[2]);
+      const double n = approach->approach_T.norm();
+      if (!(n > 1e-9 && n <= 1e4))
+        protocol::ThrowParamError("params.approach.direction", "must be a vector of length in (1e-9, 1e4]", *d);
+    }
+    if (const auto obj = protocol::GetStringOpt(a, af, "object")) {
+      const auto o = model->FindObject(*obj);
+      if (!o) throw RpcError(protocol::kNotFound, fmt::format("params.approach.object: no object '{}'", *obj));
+      approach->object = *o;
+    }
+  }
+
   planning::PathResult res;
   try {
-    if (const json* ap = protocol::FindMember(params, "approach")) {
-      const json& a = protocol::RequireObject(*ap, "params.approach");
-      planning::ApproachRequest areq;
-      areq.path = req;
-      areq.distance = protocol::GetNumberOr(a, "params.approach", "distance", areq.distance);
-      if (const json* d = protocol::FindMember(a, "direction")) {
-        const protocol::Vec3 v = protocol::ParseVec3(*d, "params.approach.direction");
-        areq.approach_T = Eigen::Vector3d(v[0], v[1], v[2]);
-      }
-      if (const auto obj = protocol::GetStringOpt(a, "params.approach", "object")) {
-        const auto o = model->FindObject(*obj);
-        if (!o) throw RpcError(protocol::kNotFound, fmt::format("params.approach.object: no object '{}'", *obj));
-        areq.object = *o;
-      }
-      res = planning::PlanApproach(areq);
+    if (approach) {
+      approach->path = req;
+      res = planning::PlanApproach(*approach);
     } else {
       res = planning::PlanPath(req);
     }

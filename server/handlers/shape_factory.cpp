@@ -21,7 +21,7 @@ class ShapeParams {
   ShapeParams(const json& params, std::string field) : params_(params), field_(std::move(field)) {}
   double Length(const char* key, double def) {
     used_.push_back(key);
-    return protocol::GetPositiveNumberOr(params_, field_, key, def);
+    return protocol::GetNumberInOr(params_, field_, key, protocol::kMinShapeLength, protocol::kMaxCoordinate, def);
   }
   int Count(const char* key, int def, int lo, int hi) {
     used_.push_back(key);
@@ -30,13 +30,12 @@ class ShapeParams {
   protocol::Vec3 Point(const char* key, protocol::Vec3 def) {
     used_.push_back(key);
     const json* m = protocol::FindMember(params_, key);
-    return m ? protocol::ParseVec3(*m, JoinField(field_, key)) : def;
+    return m ? protocol::ParsePoint(*m, JoinField(field_, key)) : def;
   }
-  void RefuseUnknown() const {
-    for (const auto& [key, value] : params_.items()) {
-      if (std::find(used_.begin(), used_.end(), key) == used_.end())
-        protocol::ThrowParamError(JoinField(field_, key), "is not a parameter of this shape", value);
-    }
+  /// Refuses a key no builder call read: every builder reads all of its keys.
+  void RefuseUnknown(const std::string& shape) const {
+    const std::vector<std::string_view> known(used_.begin(), used_.end());
+    protocol::CheckMembers(params_, field_, known, "shape " + shape);
   }
 
  private:
@@ -126,7 +125,7 @@ geometry::Mesh MakeShape(const std::string& name, const json& params, const std:
   }
   ShapeParams reader(params, JoinField(field, "params"));
   geometry::Mesh mesh = it->second(reader);
-  reader.RefuseUnknown();
+  reader.RefuseUnknown(name);
   return mesh;
 }
 

@@ -1,4 +1,7 @@
 // Status: version, protocol, uptime, pool and queue, the loaded scene by name, roadmaps.
+#include <span>
+#include <string_view>
+
 #include "protocol/params.h"
 #include "protocol/version.h"
 #include "server/dispatcher.h"
@@ -9,7 +12,7 @@
 namespace imap::server::handlers {
 
 nlohmann::json HandleStatus(RequestContext& ctx) {
-  protocol::RequireObject(ctx.params, "params");
+  protocol::CheckMembers(protocol::RequireObject(ctx.params, "params"), "params", std::span<const std::string_view>(), "Status");
   const ServerState& s = ctx.server;
   nlohmann::json scene{{"name", nullptr}, {"robots", nlohmann::json::array()},
                        {"objects", nlohmann::json::array()}, {"supports", nlohmann::json::array()}};

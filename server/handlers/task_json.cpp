@@ -69,13 +69,10 @@ tasks::MotionOptions ParseMotionOptions(const LoadedScene& loaded, int robot, co
       *roadmap_state = "ready";
     }
   }
-  o.resolution = protocol::GetPositiveNumberOr(params, "params", "resolution", o.resolution);
-  o.approach_distance = protocol::GetNumberOr(params, "params", "approach_distance", o.approach_distance);
-  if (!(o.approach_distance >= 0.0 && o.approach_distance <= 1.0))
-    throw protocol::ParamError("params.approach_distance must be in [0, 1] m");
-  o.lift_height = protocol::GetPositiveNumberOr(params, "params", "lift_height", o.lift_height);
-  if (o.lift_height > 0.5) throw protocol::ParamError("params.lift_height must be <= 0.5 m");
-  if (o.resolution > 0.5) throw protocol::ParamError("params.resolution must be <= 0.5 m");
+  // The motion check step: below 0.1 mm a path costs millions of checks, above 0.5 m it misses obstacles.
+  o.resolution = protocol::GetNumberInOr(params, "params", "resolution", 1e-4, 0.5, o.resolution);
+  o.approach_distance = protocol::GetNumberInOr(params, "params", "approach_distance", 0.0, 1.0, o.approach_distance);
+  o.lift_height = protocol::GetPositiveNumberAtMostOr(params, "params", "lift_height", 0.5, o.lift_height);
   return o;
 }
 
