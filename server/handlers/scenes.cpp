@@ -1,6 +1,8 @@
 // Scenes: the loaded scenes and their contents by name; LoadScene: load another scene
 // (a file of the scenes directory --scenes-dir, or an inline document) and make it the active one.
 #include <chrono>
+#include <span>
+#include <string_view>
 
 #include "core/scene/scene_model.h"
 #include "protocol/error_codes.h"
@@ -21,7 +23,8 @@ nlohmann::json Describe(const LoadedScene& s, bool active) {
 }  // namespace
 
 nlohmann::json HandleScenes(RequestContext& ctx) {
-  protocol::RequireObject(ctx.params, "params");
+  protocol::CheckMembers(protocol::RequireObject(ctx.params, "params"), "params", std::span<const std::string_view>(),
+                         "Scenes");
   const auto active = ctx.server.scene();
   nlohmann::json list = nlohmann::json::array();
   for (const auto& s : ctx.server.scenes()) list.push_back(Describe(*s, s == active));
@@ -31,6 +34,7 @@ nlohmann::json HandleScenes(RequestContext& ctx) {
 nlohmann::json HandleLoadScene(RequestContext& ctx) {
   const auto t0 = std::chrono::steady_clock::now();
   const nlohmann::json& params = protocol::RequireObject(ctx.params, "params");
+  protocol::CheckMembers(params, "params", {"file", "scene"}, "LoadScene");
   const nlohmann::json* file = protocol::FindMember(params, "file");
   const nlohmann::json* doc = protocol::FindMember(params, "scene");
   if ((file != nullptr) == (doc != nullptr))

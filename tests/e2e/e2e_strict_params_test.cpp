@@ -66,6 +66,9 @@ TEST_F(StrictParamsE2eTest, ATypoOfARealParamIsRefusedWithTheKnownName) {
   const std::string object = std::string(R"("object":)") + kBox;
   ExpectInvalid("Status", R"({"verbose":true})", "params.verbose is not a parameter of Status");
   ExpectInvalid("Cancel", R"({"idd":7})", "params.idd is not a parameter of Cancel; did you mean id?");
+  ExpectInvalid("Scenes", R"({"name":"default"})", "params.name is not a parameter of Scenes (it takes none)");
+  ExpectInvalid("LoadScene", R"({"flie":"default.json"})",
+                "params.flie is not a parameter of LoadScene; did you mean file?");
   ExpectInvalid("Inspect", With(object, R"("densty":2)"),
                 "params.densty is not a parameter of Inspect; did you mean density?");
   ExpectInvalid("GraspPlan", With(object, R"("max_grasp":3)"),

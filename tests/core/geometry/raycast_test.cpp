@@ -917,6 +917,23 @@ TEST(RayCasterTest, RejectsBadInputWithMessages) {
   EXPECT_TRUE(caster.CastRay({0.3, 0.4, -1.0}, {0, 0, 1e-300}).has_value());
 }
 
+// Embree asserts (and aborts the process) on a float ray origin beyond FLT_LARGE = 1.844e18:
+// origins and mesh extents that far are refused with InvalidArgument before any ray is filled.
+TEST(RayCasterTest, CoordinatesBeyondEmbreesFloatRangeAreRefusedNotAsserted) {
+  const RayCaster caster(MakeUnitCube());
+  for (const double far : {1.5e18, 1e25}) {
+    EXPECT_THAT([&] { caster.CastRay({far, 0.5, 0.5}, {-1, 0, 0}); },
+                ThrowsMessage<InvalidArgument>(HasSubstr("CastRay: origin must be finite and within")));
+    EXPECT_THAT([&] { caster.Occluded({0.5, far, 0.5}, {0, -1, 0}); },
+                ThrowsMessage<InvalidArgument>(HasSubstr("Occluded: origin must be finite and within")));
+    Mesh huge = MakeUnitCube();
+    for (Vector3d& v : huge.vertices) v *= far;
+    EXPECT_THAT([&] { RayCaster c(huge); }, ThrowsMessage<InvalidArgument>(HasSubstr("mesh extent must be below")));
+  }
+  // Just inside the bound the ray is cast (its float precision is the caller's concern).
+  EXPECT_NO_THROW((void)caster.CastRay({9e17, 0.5, 0.5}, {-1, 0, 0}));
+}
+
 TEST(TrianglePrimitivesTest, IntersectRayTrianglePlaneSolvesAndDetectsParallel) {
   const Vector3d a(0, 0, 0), b(2, 0, 0), c(0, 2, 0);
   double t, u, v;
