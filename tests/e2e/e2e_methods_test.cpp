@@ -205,7 +205,7 @@ TEST_F(MethodsTest, WrongTypesAndMissingFieldsNameTheField) {
   EXPECT_EQ(ErrorCode(c, "Inspect", Json::object()), pc::kInvalidParams);
   EXPECT_EQ(last_message_, "params.object is required");
   EXPECT_EQ(ErrorCode(c, "Inspect", Json::parse(R"({"object":{"shape":"box"},"density":"heavy"})")), pc::kInvalidParams);
-  EXPECT_EQ(last_message_, "params.density must be a positive number, got \"heavy\"");
+  EXPECT_EQ(last_message_, "params.density must be a number in (0, 100000], got \"heavy\"");
   EXPECT_EQ(ErrorCode(c, "Inspect", Json::parse(R"({"object":{"shape":"box","params":{"sx":-1}}})")), pc::kInvalidParams);
   EXPECT_NE(last_message_.find("params.object.params.sx"), std::string::npos);
   EXPECT_EQ(ErrorCode(c, "Inspect", Json::parse(R"({"object":{"shape":"box","params":{"radius":1}}})")), pc::kInvalidParams);
