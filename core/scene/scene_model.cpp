@@ -4,6 +4,7 @@
 #include <fcl/narrowphase/collision_object.h>
 #include <fmt/format.h>
 
+#include <cmath>
 #include <set>
 
 #include "core/common/check.h"
@@ -26,6 +27,30 @@ void CheckUnique(const std::vector<T>& items, const std::string& scene, const ch
     IMAP_CHECK_ARG(!item.name.empty(), fmt::format("scene '{}': a {} has an empty name", scene, kind));
     IMAP_CHECK_ARG(seen.insert(item.name).second,
                    fmt::format("scene '{}': duplicate {} name '{}'", scene, kind, item.name));
+  }
+}
+
+// The working range of scene geometry (protocol/PROTOCOL.md, "Working range") [m]: beyond it
+// float ray casting loses every digit and FCL's broad-phase tree breaks down (non-finite box
+// sizes), so a scene that reaches further is refused.
+constexpr double kMaxSceneCoordinate = 1e4;
+
+bool WithinRange(const Eigen::Vector3d& p) { return (p.array().abs() <= kMaxSceneCoordinate).all(); }
+
+// Every vertex of each body's surface, once posed in W, lies in the working range.
+void CheckBodiesInRange(const std::vector<Body>& bodies, const std::string& scene, const char* kind) {
+  for (const Body& b : bodies) {
+    IMAP_CHECK_ARG(WithinRange(b.X_WB.translation()),
+                   fmt::format("scene '{}': {} '{}' pose must be within |x|, |y|, |z| <= {} m (the working range)",
+                               scene, kind, b.name, kMaxSceneCoordinate));
+    if (!b.mesh) continue;
+    for (const Eigen::Vector3d& v : b.mesh->vertices) {
+      const Eigen::Vector3d v_W = b.X_WB * v;
+      IMAP_CHECK_ARG(WithinRange(v_W),
+                     fmt::format("scene '{}': {} '{}' reaches ({}, {}, {}), outside |x|, |y|, |z| <= {} m (the "
+                                 "working range)",
+                                 scene, kind, b.name, v_W.x(), v_W.y(), v_W.z(), kMaxSceneCoordinate));
+    }
   }
 }
 
@@ -64,6 +89,18 @@ SceneModel::SceneModel(std::string name, std::vector<Body> environment, std::vec
     IMAP_CHECK_ARG(s.polygon_W.size() >= 3,
                    fmt::format("scene '{}': support '{}' polygon needs >= 3 vertices, got {}", name_, s.name,
                                s.polygon_W.size()));
+    for (const Eigen::Vector2d& c : s.polygon_W) {
+      IMAP_CHECK_ARG(WithinRange(Eigen::Vector3d(c.x(), c.y(), s.height)),
+                     fmt::format("scene '{}': support '{}' must be within |x|, |y|, |z| <= {} m (the working range)",
+                                 name_, s.name, kMaxSceneCoordinate));
+    }
+  }
+  CheckBodiesInRange(environment_, name_, "environment body");
+  CheckBodiesInRange(objects_, name_, "object");
+  for (const Place& p : places_) {
+    IMAP_CHECK_ARG(WithinRange(p.X_WP.translation()),
+                   fmt::format("scene '{}': place '{}' must be within |x|, |y|, |z| <= {} m (the working range)", name_,
+                               p.name, kMaxSceneCoordinate));
   }
   for (const RobotInstance& r : robots_) {
     IMAP_CHECK_ARG(r.collision != nullptr, fmt::format("scene '{}': robot '{}' has no model", name_, r.name));
@@ -79,6 +116,10 @@ SceneModel::SceneModel(std::string name, std::vector<Body> environment, std::vec
       auto obj = std::make_unique<fcl::CollisionObject<double>>(
           std::const_pointer_cast<fcl::CollisionGeometryd>(g.geometry), environment_[i].X_WB * g.X_BG);
       obj->computeAABB();
+      IMAP_CHECK_ARG(WithinRange(obj->getAABB().min_) && WithinRange(obj->getAABB().max_),
+                     fmt::format("scene '{}': environment body '{}' must be within |x|, |y|, |z| <= {} m (the "
+                                 "working range)",
+                                 name_, environment_[i].name, kMaxSceneCoordinate));
       env_body_index_[k] = static_cast<int>(i);
       obj->setUserData(&env_body_index_[k]);
       ++k;

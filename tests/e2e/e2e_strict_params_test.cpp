@@ -217,6 +217,17 @@ TEST_F(StrictParamsE2eTest, GeometryOutsideTheWorkingRangeIsRefusedAndTheServerL
   ExpectInvalid("GraspPlan", std::string(R"({"object":)") + kBox + R"(,"obstacles":[{"shape":"cube","scale":1e6}]})",
                 "params.obstacles[0] vertex");
   ExpectServerAnswers();
+  // A scene document reaching beyond the range crashed FCL's broad phase (SIGSEGV) on LoadScene.
+  ExpectInvalid("LoadScene",
+                R"({"scene":{"name":"far","environment":[{"name":"wall","box":[1,1,1],"pose":{"xyz":[3,3,1e300]}},)"
+                R"({"name":"tab","box":[1,1,0.5],"pose":{"xyz":[0,2.2,0.25]}}],"supports":[{"name":"t","top_of":"tab"}],)"
+                R"("objects":[{"name":"c","box":[0.05,0.05,0.1],"pose":{"xyz":[0,2.2,0.55]}}],"robots":[]}})",
+                "environment body 'wall' pose must be within |x|, |y|, |z| <= 10000 m");
+  ExpectInvalid("LoadScene",
+                R"({"scene":{"name":"far2","environment":[],"objects":[{"name":"c","box":[0.1,0.1,0.1],)"
+                R"("pose":{"xyz":[0,0,9999.99]}}],"robots":[]}})",
+                "object 'c' reaches");
+  ExpectServerAnswers();
   // The edge of the range is inside it.
   std::string msg;
   EXPECT_EQ(Call("Inspect", Json::parse(R"({"object":{"shape":"cube","params":{"side":1},"pose":{"position":[9999.5,0,0]}}})"),
