@@ -2,8 +2,9 @@
 # Builds and runs one libFuzzer target (tests/fuzz/fuzz_<target>.cpp).
 #   deploy/fuzz.sh TARGET SECONDS [libFuzzer flags...]
 #   deploy/fuzz.sh list
+#   deploy/fuzz.sh build          (builds every target, runs none)
 # Targets: framing wire_types mesh_stl mesh_obj mesh_ply mesh_off mesh_glb mesh_dae scene urdf
-#          sidecar roadmap_cache
+#          sidecar roadmap_cache methods
 # Build: build-fuzz/ (clang, -DIMAP_FUZZ=ON: ASan + UBSan + coverage; IMAP_FUZZ_BUILD_DIR
 # overrides). The run starts from the checked-in seeds (tests/fuzz/corpus/TARGET) and keeps
 # what it finds in build-fuzz/corpus/TARGET; a crash, leak, timeout (> 10 s per input) or
@@ -12,16 +13,16 @@
 # (they are then replayed by ctest: fuzz.replay.TARGET).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-TARGETS=(framing wire_types mesh_stl mesh_obj mesh_ply mesh_off mesh_glb mesh_dae scene urdf sidecar roadmap_cache)
+TARGETS=(framing wire_types mesh_stl mesh_obj mesh_ply mesh_off mesh_glb mesh_dae scene urdf sidecar roadmap_cache methods)
 if [ "${1:-}" = "list" ]; then printf '%s\n' "${TARGETS[@]}"; exit 0; fi
-if [ $# -lt 2 ]; then
-  echo "usage: deploy/fuzz.sh TARGET SECONDS [libFuzzer flags...] | deploy/fuzz.sh list" >&2
+if [ $# -lt 2 ] && [ "${1:-}" != "build" ]; then
+  echo "usage: deploy/fuzz.sh TARGET SECONDS [libFuzzer flags...] | deploy/fuzz.sh list | deploy/fuzz.sh build" >&2
   exit 2
 fi
 TARGET="$1"
-SECONDS_TO_RUN="$2"
-shift 2
-if [[ ! " ${TARGETS[*]} " =~ " ${TARGET} " ]]; then
+SECONDS_TO_RUN="${2:-0}"
+if [ $# -ge 2 ]; then shift 2; else shift $#; fi
+if [ "$TARGET" != "build" ] && [[ ! " ${TARGETS[*]} " =~ " ${TARGET} " ]]; then
   echo "fuzz: unknown target '$TARGET' (deploy/fuzz.sh list)" >&2
   exit 2
 fi
@@ -35,6 +36,10 @@ BUILD_DIR="${IMAP_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
 if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
   CC=clang CXX=clang++ cmake -S "$ROOT" -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DIMAP_FUZZ=ON -DIMAP_WERROR=OFF -DIMAP_BUILD_BENCHMARKS=OFF
+fi
+if [ "$TARGET" = "build" ]; then
+  cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${TARGETS[@]/#/imap_fuzz_}"
+  exit 0
 fi
 cmake --build "$BUILD_DIR" --target "imap_fuzz_$TARGET" -j "$(nproc)"
 SEEDS="$ROOT/tests/fuzz/corpus/$TARGET"
