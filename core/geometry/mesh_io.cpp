@@ -1,12 +1,9 @@
 #include "core/geometry/mesh_io.h"
 
-#include <assimp/config.h>
-#include <assimp/scene.h>
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <array>
-#include <assimp/Importer.hpp>
 #include <bit>
 #include <cctype>
 #include <cerrno>
@@ -16,9 +13,11 @@
 #include <fstream>
 #include <limits>
 #include <system_error>
-#include <unordered_map>
 
 #include "core/common/check.h"
+#include "core/geometry/mesh_assimp.h"
+#include "core/geometry/mesh_file.h"
+#include "core/geometry/mesh_parse.h"
 
 namespace imap::geometry {
 namespace {
@@ -43,194 +42,36 @@ bool IsLoadFormat(std::string_view ext) {
   throw IoError(fmt::format("cannot load '{}': {}", name, reason));
 }
 
-/// Turns assimp's error text into a reason a person can act on; the original text follows
-/// in parentheses because it often names the offending line or element.
-std::string DescribeAssimpError(std::string_view format, const std::string& assimp_message) {
-  const std::string m = Lower(assimp_message);
-  std::string reason;
-  const auto has = [&m](std::string_view s) { return m.find(s) != std::string::npos; };
-  if (has("too small") || has("truncat") || has("unexpected end") || has("end of file") ||
-      has("eof") || has("premature") || has("out of range") || has("overflow")) {
-    reason = "file is truncated or corrupt";
-  } else if (has("contains no faces") || has("no meshes")) {
-    reason = "file contains no triangles";
-  } else if (has("no suitable reader")) {
-    reason = fmt::format("content is not a readable {} file", format);
-  } else {
-    reason = fmt::format("file is corrupt or not a valid {} file", format);
-  }
-  return fmt::format("{} (assimp: {})", reason, assimp_message.empty() ? "no message" : assimp_message);
-}
-
-/// Hash of a position's bit pattern; -0 has been normalised to +0 by the caller.
-struct PositionHash {
-  std::size_t operator()(const std::array<std::uint64_t, 3>& k) const noexcept {
-    std::uint64_t h = 0x9E3779B97F4A7C15ull;
-    for (const std::uint64_t w : k) {
-      h ^= w + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
-    }
-    return static_cast<std::size_t>(h ^ (h >> 31));
-  }
-};
-
-/// Merges vertices with equal coordinates; triangles are re-indexed, order of first
-/// occurrence kept (deterministic).
-void WeldIdentical(Mesh& mesh) {
-  std::unordered_map<std::array<std::uint64_t, 3>, int, PositionHash> index;
-  index.reserve(mesh.vertices.size());
-  std::vector<int> remap(mesh.vertices.size());
-  std::vector<Eigen::Vector3d> welded;
-  welded.reserve(mesh.vertices.size());
-  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
-    const Eigen::Vector3d p = mesh.vertices[i] + Eigen::Vector3d::Zero();  // -0 -> +0
-    const std::array<std::uint64_t, 3> key = {std::bit_cast<std::uint64_t>(p.x()),
-                                              std::bit_cast<std::uint64_t>(p.y()),
-                                              std::bit_cast<std::uint64_t>(p.z())};
-    const auto [it, inserted] = index.try_emplace(key, static_cast<int>(welded.size()));
-    if (inserted) welded.push_back(p);
-    remap[i] = it->second;
-  }
-  for (auto& t : mesh.triangles) t = Mesh::Triangle(remap[t[0]], remap[t[1]], remap[t[2]]);
-  mesh.vertices = std::move(welded);
-}
-
-Eigen::Matrix4d ToEigen(const aiMatrix4x4& m) {
-  Eigen::Matrix4d out;
-  out << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2,
-      m.d3, m.d4;
-  return out;
-}
-
-/// Counts of what ConvertScene skipped, for the "no triangles" message.
-struct SceneStats {
-  long skipped_primitives = 0;  ///< points and lines
-};
-
-/// Appends every mesh instance below `node` with its world transform X_WN applied.
-void AppendNode(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& X_WP,
-                std::string_view name, Mesh& out, SceneStats& stats) {
-  const Eigen::Matrix4d X_WN = X_WP * ToEigen(node.mTransformation);
-  const Eigen::Matrix3d A = X_WN.topLeftCorner<3, 3>();
-  const Eigen::Vector3d t = X_WN.topRightCorner<3, 1>();
-  // A mirroring transform turns counter-clockwise faces clockwise; swap two corners so
-  // that the stored orientation survives.
-  const bool mirrored = A.determinant() < 0.0;
-  if (node.mNumMeshes > 0 && node.mMeshes == nullptr) ThrowLoad(name, "file is corrupt (node without mesh list)");
-  for (unsigned k = 0; k < node.mNumMeshes; ++k) {
-    const unsigned mesh_index = node.mMeshes[k];
-    if (mesh_index >= scene.mNumMeshes || scene.mMeshes[mesh_index] == nullptr) {
-      ThrowLoad(name, fmt::format("file is corrupt (node references missing mesh {})", mesh_index));
-    }
-    const aiMesh& m = *scene.mMeshes[mesh_index];
-    if (m.mNumVertices > 0 && m.mVertices == nullptr) {
-      ThrowLoad(name, "file is corrupt (mesh without vertex positions)");
-    }
-    const long long offset = out.num_vertices();
-    if (offset + m.mNumVertices > std::numeric_limits<int>::max()) {
-      ThrowLoad(name, "file has too many vertices");
-    }
-    for (unsigned v = 0; v < m.mNumVertices; ++v) {
-      const aiVector3D& p = m.mVertices[v];
-      const Eigen::Vector3d q = A * Eigen::Vector3d(p.x, p.y, p.z) + t;
-      out.vertices.push_back(q);
-    }
-    if (m.mNumFaces > 0 && m.mFaces == nullptr) ThrowLoad(name, "file is corrupt (mesh without faces)");
-    for (unsigned f = 0; f < m.mNumFaces; ++f) {
-      const aiFace& face = m.mFaces[f];
-      if (face.mNumIndices < 3) {
-        ++stats.skipped_primitives;
-        continue;
-      }
-      if (face.mIndices == nullptr) ThrowLoad(name, fmt::format("file is corrupt (face {} without indices)", f));
-      for (unsigned c = 0; c < face.mNumIndices; ++c) {
-        if (face.mIndices[c] >= m.mNumVertices) {
-          ThrowLoad(name, fmt::format("file is corrupt (face {} has vertex index {} >= {})", f,
-                                      face.mIndices[c], m.mNumVertices));
-        }
-      }
-      // Polygons are fanned from their first corner (as SOURCES.md counts them).
-      for (unsigned c = 1; c + 1 < face.mNumIndices; ++c) {
-        Mesh::Triangle tri(static_cast<int>(offset + face.mIndices[0]),
-                           static_cast<int>(offset + face.mIndices[c]),
-                           static_cast<int>(offset + face.mIndices[c + 1]));
-        if (mirrored) std::swap(tri[1], tri[2]);
-        out.triangles.push_back(tri);
-      }
-    }
-  }
-  for (unsigned c = 0; c < node.mNumChildren; ++c) {
-    if (node.mChildren[c] != nullptr) AppendNode(scene, *node.mChildren[c], X_WN, name, out, stats);
-  }
-}
-
-Mesh ConvertScene(const aiScene& scene, std::string_view name, const MeshLoadOptions& options) {
-  Mesh mesh;
-  SceneStats stats;
-  if (scene.mRootNode != nullptr) {
-    AppendNode(scene, *scene.mRootNode, Eigen::Matrix4d::Identity(), name, mesh, stats);
-  }
-  if (mesh.triangles.empty()) {
-    ThrowLoad(name, stats.skipped_primitives > 0
-                        ? fmt::format("file contains no triangles (only {} points/lines)",
-                                      stats.skipped_primitives)
-                        : std::string("file contains no triangles"));
-  }
-  if (options.scale != 1.0) mesh.Scale(options.scale);
-  for (int v = 0; v < mesh.num_vertices(); ++v) {
-    if (!mesh.vertices[v].allFinite()) {
-      ThrowLoad(name, fmt::format("vertex {} has a non-finite coordinate ({}, {}, {})", v,
-                                  mesh.vertices[v].x(), mesh.vertices[v].y(), mesh.vertices[v].z()));
-    }
-  }
-  if (options.weld) WeldIdentical(mesh);
-  return mesh;
-}
-
 void CheckOptions(const MeshLoadOptions& options) {
   IMAP_CHECK_ARG(std::isfinite(options.scale) && options.scale > 0.0,
                  fmt::format("MeshLoadOptions.scale must be finite and > 0, got {}", options.scale));
+  IMAP_CHECK_ARG(options.max_triangles > 0 && options.max_triangles <= std::numeric_limits<int>::max() / 3,
+                 fmt::format("MeshLoadOptions.max_triangles must be in [1, {}], got {}",
+                             std::numeric_limits<int>::max() / 3, options.max_triangles));
+  IMAP_CHECK_ARG(options.max_vertices > 0 && options.max_vertices <= std::numeric_limits<int>::max() / 3,
+                 fmt::format("MeshLoadOptions.max_vertices must be in [1, {}], got {}",
+                             std::numeric_limits<int>::max() / 3, options.max_vertices));
+  IMAP_CHECK_ARG(options.max_file_bytes > 0, "MeshLoadOptions.max_file_bytes must be > 0");
 }
 
-/// Bytes of a PLY file searched for the end of the header.
-constexpr std::size_t kPlyHeaderLimit = 1 << 20;
-
-/// Checks that `head` (the first bytes of a PLY file) holds a complete header. assimp 5.2's
-/// PLY reader loops forever on a header cut short, so such input never reaches it.
-void CheckPlyHeader(std::string_view head, std::string_view name) {
-  if (head.substr(0, 3) != "ply" || head.size() < 4 || (head[3] != '\n' && head[3] != '\r')) {
-    ThrowLoad(name, "file is corrupt or not a valid ply file (does not start with 'ply')");
+/// Parses `bytes` of `format` (one of kLoadFormats) with our parsers, or assimp for dae.
+Mesh ParseBytes(std::string_view bytes, const std::string& format, const mesh_parse::ParseContext& ctx) {
+  mesh_parse::CheckStop(ctx);
+  if (format == "dae") return mesh_parse::LoadMeshWithAssimp(bytes, format, ctx);
+  mesh_parse::RawMesh raw;
+  mesh_parse::MeshBuilder b(ctx, raw);
+  if (format == "stl") {
+    mesh_parse::ParseStl(bytes, b);
+  } else if (format == "obj") {
+    mesh_parse::ParseObj(bytes, b);
+  } else if (format == "ply") {
+    mesh_parse::ParsePly(bytes, b);
+  } else if (format == "off") {
+    mesh_parse::ParseOff(bytes, b);
+  } else {
+    mesh_parse::ParseGltf(bytes, format == "glb", b);
   }
-  const std::size_t end = head.find("end_header");
-  if (end == std::string_view::npos || end + 10 >= head.size() ||
-      (head[end + 10] != '\n' && head[end + 10] != '\r')) {
-    ThrowLoad(name, "file is truncated or corrupt (PLY header has no end_header line)");
-  }
-}
-
-// No post-processing at all. Faces are kept as stored: no JoinIdenticalVertices (we weld
-// positions ourselves), no FindDegenerates, no FixInfacingNormals. No Triangulate: on
-// the inconsistent scenes a corrupt file yields, assimp 5.2 (Debian builds keep ai_assert)
-// aborts the process, so polygons are fanned in AppendNode. No ValidateDataStructure: it
-// rejects a whole file for one empty mesh; AppendNode checks every pointer and index it
-// follows instead.
-constexpr unsigned kImportFlags = 0;
-
-void ConfigureImporter(Assimp::Importer& importer) {
-  // Robotics convention (ROS, URDF): keep COLLADA Z-up geometry as stored instead of
-  // rotating it to assimp's Y-up. <unit meter=…> is still applied.
-  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-}
-
-const aiScene* RunImporter(Assimp::Importer& importer, std::string_view name,
-                           std::string_view format, const auto& read) {
-  const aiScene* scene = nullptr;
-  try {
-    scene = read();
-  } catch (const std::exception& e) {
-    ThrowLoad(name, DescribeAssimpError(format, e.what()));
-  }
-  if (scene == nullptr) ThrowLoad(name, DescribeAssimpError(format, importer.GetErrorString()));
-  return scene;
+  return mesh_parse::FinishMesh(std::move(raw), ctx);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -363,11 +204,8 @@ std::string WriteGlb(const Mesh& mesh) {
 Mesh LoadMesh(const fs::path& file, const MeshLoadOptions& options) {
   CheckOptions(options);
   const std::string name = file.string();
-  std::error_code ec;
-  const fs::file_status status = fs::status(file, ec);
-  if (!fs::exists(status)) ThrowLoad(name, "file does not exist");
-  if (fs::is_directory(status)) ThrowLoad(name, "is a directory, not a mesh file");
-  if (!fs::is_regular_file(status)) ThrowLoad(name, "is not a regular file");
+  mesh_parse::FileBytes data = mesh_parse::ReadRegularFile(file, options.max_file_bytes);
+  if (!data.ok()) ThrowLoad(name, data.error);
   const std::string ext = Lower(file.extension().string());
   const std::string format = ext.empty() ? std::string() : ext.substr(1);
   if (!IsLoadFormat(format)) {
@@ -375,28 +213,23 @@ Mesh LoadMesh(const fs::path& file, const MeshLoadOptions& options) {
                                 ".gltf .glb)",
                                 file.extension().string()));
   }
-  const auto size = fs::file_size(file, ec);
-  if (ec) ThrowLoad(name, fmt::format("cannot read file ({})", ec.message()));
-  if (size == 0) ThrowLoad(name, "file is empty");
-  {
-    std::ifstream probe(file, std::ios::binary);
-    if (!probe) ThrowLoad(name, "cannot open file for reading");
-  }
+  if (data.bytes.empty()) ThrowLoad(name, "file is empty");
 
-  if (format == "ply") {
-    std::string head(std::min<std::uintmax_t>(size, kPlyHeaderLimit), '\0');
-    std::ifstream in(file, std::ios::binary);
-    in.read(head.data(), static_cast<std::streamsize>(head.size()));
-    head.resize(static_cast<std::size_t>(std::max<std::streamsize>(in.gcount(), 0)));
-    CheckPlyHeader(head, name);
-  }
-
-  Assimp::Importer importer;
-  ConfigureImporter(importer);
-  const aiScene* scene = RunImporter(importer, name, format, [&] {
-    return importer.ReadFile(file.string(), kImportFlags);
-  });
-  return ConvertScene(*scene, name, options);
+  // Files a glTF references: confined, regular, and within the byte budget left.
+  std::uintmax_t budget = options.max_file_bytes - data.bytes.size();
+  mesh_parse::ParseContext ctx{name, &options, {}};
+  ctx.resolve = [&](std::string_view uri, std::string_view what, bool read) -> std::string {
+    std::string error;
+    const fs::path target = mesh_parse::ResolveConfinedUri(file, options.confine_root, uri, error);
+    const std::string shown = uri.size() <= 200 ? std::string(uri) : std::string(uri.substr(0, 200)) + "...";
+    if (!error.empty()) ThrowLoad(name, fmt::format("{} uri '{}' {}", what, shown, error));
+    if (!read) return {};
+    mesh_parse::FileBytes ref = mesh_parse::ReadRegularFile(target, budget);
+    if (!ref.ok()) ThrowLoad(name, fmt::format("{} uri '{}': {}", what, shown, ref.error));
+    budget -= ref.bytes.size();
+    return std::move(ref.bytes);
+  };
+  return ParseBytes(data.bytes, format, ctx);
 }
 
 Mesh LoadMeshFromMemory(const void* data, std::size_t size, std::string_view format,
@@ -404,20 +237,14 @@ Mesh LoadMeshFromMemory(const void* data, std::size_t size, std::string_view for
   CheckOptions(options);
   const std::string fmt_lower = Lower(format);
   const std::string name = fmt::format("<memory>.{}", fmt_lower);
-  if (!IsLoadFormat(fmt_lower)) {
-    ThrowLoad(name, fmt::format("unsupported format '{}' (supported: stl obj ply off dae gltf glb)",
+  if (!IsLoadFormat(fmt_lower) || fmt_lower == "dae") {
+    ThrowLoad(name, fmt::format("unsupported format '{}' (supported: stl obj ply off gltf glb; COLLADA only "
+                                "from files)",
                                 format));
   }
   if (data == nullptr || size == 0) ThrowLoad(name, "buffer is empty");
-  if (fmt_lower == "ply") {
-    CheckPlyHeader(std::string_view(static_cast<const char*>(data), std::min(size, kPlyHeaderLimit)), name);
-  }
-  Assimp::Importer importer;
-  ConfigureImporter(importer);
-  const aiScene* scene = RunImporter(importer, name, fmt_lower, [&] {
-    return importer.ReadFileFromMemory(data, size, kImportFlags, fmt_lower.c_str());
-  });
-  return ConvertScene(*scene, name, options);
+  const mesh_parse::ParseContext ctx{name, &options, {}};  // no resolver: nothing outside the data
+  return ParseBytes(std::string_view(static_cast<const char*>(data), size), fmt_lower, ctx);
 }
 
 std::optional<MeshFormat> MeshFormatFromExtension(const fs::path& file) {
