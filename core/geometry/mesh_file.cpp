@@ -1,26 +1,17 @@
 #include "core/geometry/mesh_file.h"
 
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
-#include <cerrno>
-#include <cstring>
+#include <limits>
 #include <system_error>
+
+#include "core/common/check.h"
+#include "core/common/confined_file.h"
 
 namespace imap::geometry::mesh_parse {
 namespace {
 
 namespace fs = std::filesystem;
-
-/// Closes a descriptor on scope exit.
-struct Fd {
-  int fd;
-  ~Fd() {
-    if (fd >= 0) ::close(fd);
-  }
-};
 
 int HexValue(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -29,66 +20,8 @@ int HexValue(char c) {
   return -1;
 }
 
-/// True when `p` equals `root` or lies below it (both canonical).
-bool IsInside(const fs::path& p, const fs::path& root) {
-  auto r = root.begin();
-  auto q = p.begin();
-  for (; r != root.end(); ++r, ++q) {
-    if (r->empty()) continue;  // a trailing separator
-    if (q == p.end() || *q != *r) return false;
-  }
-  return true;
-}
-
-}  // namespace
-
-FileBytes ReadRegularFile(const fs::path& path, std::uintmax_t max_bytes) {
-  FileBytes out;
-  const Fd fd{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY)};
-  if (fd.fd < 0) {
-    const int e = errno;
-    out.error = e == ENOENT || e == ENOTDIR ? "file does not exist"
-                                            : fmt::format("cannot open file for reading ({})", std::strerror(e));
-    return out;
-  }
-  struct stat st {};
-  if (::fstat(fd.fd, &st) != 0) {
-    out.error = fmt::format("cannot read file ({})", std::strerror(errno));
-    return out;
-  }
-  if (S_ISDIR(st.st_mode)) {
-    out.error = "is a directory, not a mesh file";
-    return out;
-  }
-  if (!S_ISREG(st.st_mode)) {
-    out.error = "is not a regular file";
-    return out;
-  }
-  const auto size = static_cast<std::uintmax_t>(st.st_size);
-  if (size > max_bytes) {
-    out.error = fmt::format("file has {} bytes, more than the limit of {} (MeshLoadOptions::max_file_bytes)", size,
-                            max_bytes);
-    return out;
-  }
-  out.bytes.resize(static_cast<std::size_t>(size));
-  std::size_t got = 0;
-  while (got < out.bytes.size()) {
-    const ssize_t n = ::read(fd.fd, out.bytes.data() + got, out.bytes.size() - got);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      out.error = fmt::format("cannot read file ({})", std::strerror(errno));
-      return out;
-    }
-    if (n == 0) break;  // shrank while reading: keep what is there
-    got += static_cast<std::size_t>(n);
-  }
-  out.bytes.resize(got);
-  return out;
-}
-
-fs::path ResolveConfinedUri(const fs::path& mesh_file, const fs::path& root, std::string_view uri,
-                            std::string& error) {
-  error.clear();
+/// `uri` with its %XX escapes decoded.
+std::string PercentDecode(std::string_view uri) {
   std::string decoded;
   for (std::size_t i = 0; i < uri.size(); ++i) {
     if (uri[i] == '%' && i + 2 < uri.size() && HexValue(uri[i + 1]) >= 0 && HexValue(uri[i + 2]) >= 0) {
@@ -98,37 +31,39 @@ fs::path ResolveConfinedUri(const fs::path& mesh_file, const fs::path& root, std
       decoded.push_back(uri[i]);
     }
   }
+  return decoded;
+}
+
+}  // namespace
+
+std::string ReadReferencedFile(const fs::path& mesh_file, const fs::path& root, std::string_view uri,
+                               const std::string& field, bool read, std::uintmax_t max_bytes) {
+  const std::string shown = uri.size() <= 200 ? std::string(uri) : std::string(uri.substr(0, 200)) + "...";
+  const std::string decoded = PercentDecode(uri);
   if (decoded.empty() || decoded.find('\0') != std::string::npos || decoded.find('\\') != std::string::npos) {
-    error = "is not a relative file reference";
-    return {};
+    throw InvalidArgument(fmt::format("{}: \"{}\" is not a relative file reference", field, shown));
   }
   const std::size_t colon = decoded.find(':');
   if (colon != std::string::npos && decoded.find('/') > colon) {
-    error = "names a uri scheme; only relative file references and data: uris are read";
-    return {};
+    throw InvalidArgument(
+        fmt::format("{}: \"{}\" names a uri scheme; only relative file references and data: uris are read",
+                    field, shown));
   }
   if (decoded.front() == '/') {
-    error = "is an absolute path; only paths relative to the mesh file are read";
-    return {};
+    throw InvalidArgument(fmt::format("{}: \"{}\" is an absolute path; only paths relative to the mesh file are read",
+                                      field, shown));
   }
-  std::error_code ec;
   const fs::path base = mesh_file.parent_path().empty() ? fs::path(".") : mesh_file.parent_path();
-  const fs::path confine = fs::canonical(root.empty() ? base : root, ec);
-  if (ec) {
-    error = fmt::format("cannot be checked: the confinement root '{}' cannot be resolved ({})",
-                        (root.empty() ? base : root).string(), ec.message());
+  const fs::path target = base / decoded;
+  if (!read) {
+    std::error_code ec;
+    if (!fs::exists(fs::symlink_status(target, ec)) || !fs::exists(target, ec)) return {};
+    ConfineResolvedPath(root.empty() ? base : root, target, shown, field,
+                        std::numeric_limits<std::uintmax_t>::max());
     return {};
   }
-  const fs::path target = fs::canonical(base / decoded, ec);
-  if (ec) {
-    error = "does not exist";
-    return {};
-  }
-  if (!IsInside(target, confine)) {
-    error = fmt::format("escapes the confinement root '{}'", confine.string());
-    return {};
-  }
-  return target;
+  const fs::path resolved = ConfineResolvedPath(root.empty() ? base : root, target, shown, field, max_bytes);
+  return ReadRegularFile(resolved, field, max_bytes);
 }
 
 }  // namespace imap::geometry::mesh_parse

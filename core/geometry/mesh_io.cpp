@@ -15,6 +15,7 @@
 #include <system_error>
 
 #include "core/common/check.h"
+#include "core/common/confined_file.h"
 #include "core/geometry/mesh_assimp.h"
 #include "core/geometry/mesh_file.h"
 #include "core/geometry/mesh_parse.h"
@@ -204,8 +205,13 @@ std::string WriteGlb(const Mesh& mesh) {
 Mesh LoadMesh(const fs::path& file, const MeshLoadOptions& options) {
   CheckOptions(options);
   const std::string name = file.string();
-  mesh_parse::FileBytes data = mesh_parse::ReadRegularFile(file, options.max_file_bytes);
-  if (!data.ok()) ThrowLoad(name, data.error);
+  // A first look for the common mistakes' plain messages; what is read is checked again on
+  // the open descriptor by ReadRegularFile.
+  std::error_code ec;
+  const fs::file_status status = fs::status(file, ec);
+  if (!fs::exists(status)) ThrowLoad(name, "file does not exist");
+  if (fs::is_directory(status)) ThrowLoad(name, "is a directory, not a mesh file");
+  if (!fs::is_regular_file(status)) ThrowLoad(name, "is not a regular file (a FIFO, device or socket is never read)");
   const std::string ext = Lower(file.extension().string());
   const std::string format = ext.empty() ? std::string() : ext.substr(1);
   if (!IsLoadFormat(format)) {
@@ -213,23 +219,33 @@ Mesh LoadMesh(const fs::path& file, const MeshLoadOptions& options) {
                                 ".gltf .glb)",
                                 file.extension().string()));
   }
-  if (data.bytes.empty()) ThrowLoad(name, "file is empty");
+  std::string bytes;
+  try {
+    bytes = ReadRegularFile(file, "mesh file", options.max_file_bytes);
+  } catch (const IoError& e) {
+    ThrowLoad(name, e.what());
+  } catch (const InvalidArgument& e) {
+    ThrowLoad(name, e.what());
+  }
+  if (bytes.empty()) ThrowLoad(name, "file is empty");
 
   // Files a glTF references: confined, regular, and within the byte budget left.
-  std::uintmax_t budget = options.max_file_bytes - data.bytes.size();
+  std::uintmax_t budget = options.max_file_bytes - bytes.size();
   mesh_parse::ParseContext ctx{name, &options, {}};
   ctx.resolve = [&](std::string_view uri, std::string_view what, bool read) -> std::string {
-    std::string error;
-    const fs::path target = mesh_parse::ResolveConfinedUri(file, options.confine_root, uri, error);
-    const std::string shown = uri.size() <= 200 ? std::string(uri) : std::string(uri.substr(0, 200)) + "...";
-    if (!error.empty()) ThrowLoad(name, fmt::format("{} uri '{}' {}", what, shown, error));
-    if (!read) return {};
-    mesh_parse::FileBytes ref = mesh_parse::ReadRegularFile(target, budget);
-    if (!ref.ok()) ThrowLoad(name, fmt::format("{} uri '{}': {}", what, shown, ref.error));
-    budget -= ref.bytes.size();
-    return std::move(ref.bytes);
+    mesh_parse::CheckStop(ctx);
+    try {
+      std::string ref = mesh_parse::ReadReferencedFile(file, options.confine_root, uri, std::string(what) + " uri",
+                                                       read, budget);
+      budget -= std::min<std::uintmax_t>(budget, ref.size());
+      return ref;
+    } catch (const IoError& e) {
+      ThrowLoad(name, e.what());
+    } catch (const InvalidArgument& e) {
+      ThrowLoad(name, e.what());
+    }
   };
-  return ParseBytes(data.bytes, format, ctx);
+  return ParseBytes(bytes, format, ctx);
 }
 
 Mesh LoadMeshFromMemory(const void* data, std::size_t size, std::string_view format,
@@ -237,12 +253,14 @@ Mesh LoadMeshFromMemory(const void* data, std::size_t size, std::string_view for
   CheckOptions(options);
   const std::string fmt_lower = Lower(format);
   const std::string name = fmt::format("<memory>.{}", fmt_lower);
-  if (!IsLoadFormat(fmt_lower) || fmt_lower == "dae") {
-    ThrowLoad(name, fmt::format("unsupported format '{}' (supported: stl obj ply off gltf glb; COLLADA only "
-                                "from files)",
-                                format));
+  if (!IsLoadFormat(fmt_lower)) {
+    ThrowLoad(name, fmt::format("unsupported format '{}' (supported: stl obj ply off dae gltf glb)", format));
   }
   if (data == nullptr || size == 0) ThrowLoad(name, "buffer is empty");
+  if (size > options.max_file_bytes) {
+    ThrowLoad(name, fmt::format("buffer has {} bytes, more than the limit of {} (MeshLoadOptions::max_file_bytes)",
+                                size, options.max_file_bytes));
+  }
   const mesh_parse::ParseContext ctx{name, &options, {}};  // no resolver: nothing outside the data
   return ParseBytes(std::string_view(static_cast<const char*>(data), size), fmt_lower, ctx);
 }

@@ -5,8 +5,8 @@
 /// STL, OBJ, PLY, OFF and glTF 2.0 / GLB are read by our own bounds-checked parsers
 /// (mesh_parse.h): every count a file declares is checked against the bytes present and
 /// against the limits below before anything is allocated, so no input crashes, hangs or
-/// exhausts memory. COLLADA (.dae) is read through assimp, from files only, with every file
-/// other than the mesh itself refused (mesh_assimp.h).
+/// exhausts memory. COLLADA (.dae) is read through assimp, which is given the mesh's bytes and
+/// nothing else: every other file it asks for is refused (mesh_assimp.h).
 ///
 /// Loading flattens the scene graph (every node transform is applied), merges all
 /// meshes of a scene into one Mesh, fans polygons into triangles from their first corner and,
@@ -22,11 +22,13 @@
 /// ("cannot load 'NAME': reason").
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
 
+#include "core/common/confined_file.h"
 #include "core/common/stop_token.h"
 #include "core/geometry/mesh.h"
 
@@ -45,8 +47,9 @@ struct MeshLoadOptions {
   /// checked against it (confining that path is the caller's job). Unused by
   /// LoadMeshFromMemory, whose data may reference nothing outside itself.
   std::filesystem::path confine_root{};
-  /// Largest mesh file, and largest total of the files it references, that is read [bytes].
-  std::uintmax_t max_file_bytes = std::uintmax_t{256} << 20;
+  /// Largest mesh file or buffer, and largest total of a file and the files it references,
+  /// that is read [bytes].
+  std::uintmax_t max_file_bytes = kMaxModelFileBytes;
   /// Most triangles the result may have, counted after polygons are fanned and glTF node
   /// instances expanded. Declared face counts above it are refused before reading them.
   long long max_triangles = 2'000'000;
@@ -65,7 +68,8 @@ struct MeshLoadOptions {
 /// vertices some triangle uses are kept.
 /// Only a regular file is read (a FIFO or device is refused without blocking), whole, up to
 /// `options.max_file_bytes`. A glTF's external buffers are read under the same rules and must
-/// lie inside `options.confine_root`; its image uris are checked the same way but never read.
+/// lie inside `options.confine_root`; its image uris are checked the same way but never read
+/// (an image file that does not exist is ignored).
 /// An OBJ's `mtllib` is never opened.
 /// Throws imap::IoError naming the file when it is missing, a directory, not a regular
 /// file, empty, too big, of an unsupported extension, unreadable or corrupt, over a limit,
@@ -74,10 +78,11 @@ struct MeshLoadOptions {
 Mesh LoadMesh(const std::filesystem::path& file, const MeshLoadOptions& options = {});
 
 /// Loads a mesh from `size` bytes at `data`; `format` is the file extension without the dot
-/// ("stl", "obj", "ply", "off", "gltf", "glb"; case-insensitive). Nothing outside the data
-/// is read: a glTF buffer or image whose uri is not a `data:` URI is refused (IoError naming
-/// the uri), an OBJ's `mtllib` is ignored. COLLADA ("dae") is refused: it is loaded from
-/// files only. Errors as LoadMesh, the message naming "<memory>.<format>".
+/// ("stl", "obj", "ply", "off", "dae", "gltf", "glb"; case-insensitive), at most
+/// `options.max_file_bytes`. Nothing outside the data is read: a glTF buffer or image whose
+/// uri is not a `data:` URI is refused (IoError naming the uri), an OBJ's `mtllib` is
+/// ignored, a COLLADA reference to another file fails the load. Errors as LoadMesh, the
+/// message naming "<memory>.<format>".
 Mesh LoadMeshFromMemory(const void* data, std::size_t size, std::string_view format,
                         const MeshLoadOptions& options = {});
 

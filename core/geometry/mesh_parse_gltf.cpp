@@ -249,7 +249,8 @@ Gltf::View Gltf::Accessor(std::uint64_t index, std::uint64_t max_count, std::uin
   if (a.value("normalized", false) == true && component_type == nullptr) Fail(ctx_, where + " is normalized, which is not supported");
   const std::uint64_t count = Index(a, "count", where);
   if (count > max_count) {
-    Fail(ctx_, fmt::format("{} declares {} elements, more than the limit of {} (MeshLoadOptions)", where, count, max_count));
+    Fail(ctx_, fmt::format("{} declares {} elements, more than the limit of {} ({})", where, count, max_count,
+                           component_type == nullptr ? "MeshLoadOptions::max_vertices" : "MeshLoadOptions::max_triangles"));
   }
   const std::uint64_t offset = Index(a, "byteOffset", where, 0);
   const std::uint64_t view_index = Index(a, "bufferView", where);
@@ -296,6 +297,9 @@ const Gltf::Primitive& Gltf::DecodePrimitive(std::uint64_t mesh, std::uint64_t p
       Index(*attributes, "POSITION", where), static_cast<std::uint64_t>(o.max_vertices), 12,
       [](const Json& a) { return a["type"] == "VEC3" && a["componentType"] == 5126; }, "a FLOAT VEC3 accessor (POSITION)",
       nullptr);
+  // Checked against what the mesh holds so far before decoding: a primitive that cannot fit
+  // is refused before its copy is made.
+  b_.ExpectVertices(static_cast<long long>(pos.count), false);
   out.positions.reserve(pos.count);
   for (std::uint64_t i = 0; i < pos.count; ++i) {
     float v[3];
@@ -337,6 +341,9 @@ const Gltf::Primitive& Gltf::DecodePrimitive(std::uint64_t mesh, std::uint64_t p
     for (std::uint64_t i = 0; i < pos.count; ++i) idx[i] = static_cast<std::uint32_t>(i);
   }
   const std::size_t n = idx.size();
+  const std::size_t triangles = mode == 4 ? n / 3 : n >= 3 ? n - 2 : 0;
+  b_.ExpectTriangles(static_cast<long long>(triangles), false);
+  out.triangles.reserve(triangles);
   if (mode == 4) {
     for (std::size_t i = 0; i + 2 < n; i += 3) out.triangles.push_back({idx[i], idx[i + 1], idx[i + 2]});
   } else if (mode == 5) {  // strip: p_i = (v_i, v_{i+1+i%2}, v_{i+2-i%2})
@@ -437,7 +444,7 @@ void Gltf::Load() {
   primitives_.resize(meshes.size());
   const Json& nodes = Array("nodes");
   // Nodes form disjoint strict trees (spec 3.5.3): every node has at most one parent, so
-  // the walk below visits each node at most once per scene root it is listed in.
+  // the walk below visits each node at most once.
   std::vector<std::int64_t> parent(nodes.size(), -1);
   for (std::uint64_t n = 0; n < nodes.size(); ++n) {
     const Json& node = Object(nodes, n, "node");
@@ -460,10 +467,16 @@ void Gltf::Load() {
     const Json& scene = Object(scenes, Index(doc_, "scene", "glTF", 0), "scene");
     if (const auto list = scene.find("nodes"); list != scene.end()) {
       if (!list->is_array()) Corrupt("scene nodes is not an array");
+      // Roots are unique (spec: scene.nodes has unique items), so every node is visited at
+      // most once and the walk is linear in the number of nodes.
+      std::vector<bool> listed(nodes.size(), false);
       for (const Json& r : *list) {
         if (!r.is_number_unsigned() || r.get<std::uint64_t>() >= nodes.size()) Corrupt("a scene root is not a node");
-        if (parent[r.get<std::uint64_t>()] >= 0) Corrupt(fmt::format("scene root node {} has a parent", r.get<std::uint64_t>()));
-        roots.push_back(r.get<std::uint64_t>());
+        const std::uint64_t root = r.get<std::uint64_t>();
+        if (parent[root] >= 0) Corrupt(fmt::format("scene root node {} has a parent", root));
+        if (listed[root]) Corrupt(fmt::format("scene lists root node {} more than once", root));
+        listed[root] = true;
+        roots.push_back(root);
       }
     }
   } else {

@@ -84,6 +84,7 @@ ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, c
     }
     case ObjectSpec::Kind::kFile: {
       const fs::path path = ResolveModelPath(state.config().models_root, spec.file, field + ".file");
+      load.confine_root = state.config().models_root;  // for the files a glTF references
       out.mesh_W = geometry::LoadMesh(path, load);
       out.source = "file:" + spec.file;
       scaled = true;

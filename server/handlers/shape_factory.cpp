@@ -27,6 +27,9 @@ class ShapeParams {
     used_.push_back(key);
     return static_cast<int>(protocol::GetIntegerOr(params_, field_, key, lo, hi, def));
   }
+  /// Refuses a shape of more than kMaxShapeTriangles triangles, `triangles` counted from its
+  /// params before it is built; names `key`, the count that most often is too large.
+  void CheckTriangles(const char* key, long long triangles) const;
   protocol::Vec3 Point(const char* key, protocol::Vec3 def) {
     used_.push_back(key);
     const json* m = protocol::FindMember(params_, key);
@@ -47,6 +50,18 @@ class ShapeParams {
 
 constexpr int kMaxSegments = 2048;
 constexpr int kMaxSubdivisions = 8;  // 20 * 4^8 = 1.3 M triangles
+/// Most triangles a procedural shape may have (as MeshLoadOptions::max_triangles for files).
+constexpr long long kMaxShapeTriangles = 2'000'000;
+
+void ShapeParams::CheckTriangles(const char* key, long long triangles) const {
+  if (triangles > kMaxShapeTriangles) {
+    const json* value = protocol::FindMember(params_, key);
+    protocol::ThrowParamError(JoinField(field_, key),
+                              "gives a shape of " + std::to_string(triangles) + " triangles, more than the limit of " +
+                                  std::to_string(kMaxShapeTriangles),
+                              value != nullptr ? *value : json());
+  }
+}
 
 Eigen::Vector3d E(const protocol::Vec3& v) { return {v[0], v[1], v[2]}; }
 
@@ -72,9 +87,12 @@ const std::map<std::string, Builder>& Builders() {
        }},
       {"torus",
        [](ShapeParams& p) {
-         return geometry::MakeTorus(p.Length("major_radius", 0.05), p.Length("minor_radius", 0.015),
-                                    p.Count("major_segments", 32, 3, kMaxSegments),
-                                    p.Count("minor_segments", 16, 3, kMaxSegments));
+         const double major_radius = p.Length("major_radius", 0.05);
+         const double minor_radius = p.Length("minor_radius", 0.015);
+         const int major_segments = p.Count("major_segments", 32, 3, kMaxSegments);
+         const int minor_segments = p.Count("minor_segments", 16, 3, kMaxSegments);
+         p.CheckTriangles("major_segments", 2LL * major_segments * minor_segments);
+         return geometry::MakeTorus(major_radius, minor_radius, major_segments, minor_segments);
        }},
       {"bottle",
        [](ShapeParams& p) {
@@ -98,8 +116,12 @@ const std::map<std::string, Builder>& Builders() {
        }},
       {"banana",
        [](ShapeParams& p) {
-         return geometry::MakeBanana(p.Length("length", 0.18), p.Length("radius", 0.018),
-                                     p.Count("segments", 24, 3, kMaxSegments), p.Count("rings", 32, 2, kMaxSegments));
+         const double length = p.Length("length", 0.18);
+         const double radius = p.Length("radius", 0.018);
+         const int segments = p.Count("segments", 24, 3, kMaxSegments);
+         const int rings = p.Count("rings", 32, 2, kMaxSegments);
+         p.CheckTriangles("rings", 2LL * segments * rings);
+         return geometry::MakeBanana(length, radius, segments, rings);
        }},
       {"lshape",
        [](ShapeParams& p) {

@@ -348,7 +348,7 @@ TEST_F(MeshIoTest, UnsupportedExtensionThrows) {
 }
 
 TEST_F(MeshIoTest, TextFileNamedStlThrows) {
-  ExpectLoadError(Write("notes.stl", "These are my notes, not a mesh.\nSecond line.\n"), "assimp");
+  ExpectLoadError(Write("notes.stl", "These are my notes, not a mesh.\nSecond line.\n"), "not an ASCII STL");
 }
 
 TEST_F(MeshIoTest, TruncatedBinaryStlThrows) {
