@@ -46,7 +46,7 @@ json HandleDecompose(RequestContext& ctx) {
           fmt::format("params.export.format must be \"obj\", \"stl\", \"ply\" or \"glb\", got \"{}\"", f));
     }
   }
-  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object");
+  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object", &ctx.stop);
   ThrowIfStopped(ctx.stop);
   // Decompose in the object frame O (parts posed back into W on output).
   const geometry::Mesh mesh_O = geometry::Transformed(object.mesh_W, object.X_WO.inverse());

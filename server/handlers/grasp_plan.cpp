@@ -318,7 +318,7 @@ json HandleGraspPlan(RequestContext& ctx) {
                            ? protocol::GetString(params["end_effector"], "params.end_effector")
                            : std::string("gripper3"));
   const grasp::HandModel hand = MakeFreeHand(type, params);
-  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object");
+  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object", &ctx.stop);
   ThrowIfStopped(ctx.stop);
   // Plan in the object frame: the mesh back in O (the pose is reapplied on output).
   const Isometry3d X_WO = object.X_WO;
@@ -336,7 +336,7 @@ json HandleGraspPlan(RequestContext& ctx) {
     if (!list.is_array()) throw protocol::ParamError("params.obstacles must be an array of object specs");
     for (std::size_t i = 0; i < list.size(); ++i) {
       const std::string field = fmt::format("params.obstacles[{}]", i);
-      const ResolvedObject ob = ResolveObject(protocol::ParseObjectSpec(list[i], field), ctx.server, field);
+      const ResolvedObject ob = ResolveObject(protocol::ParseObjectSpec(list[i], field), ctx.server, field, &ctx.stop);
       obstacles.push_back(geometry::Transformed(ob.mesh_W, X_WO.inverse()));
     }
   }

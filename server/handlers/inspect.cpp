@@ -36,7 +36,7 @@ json HandleInspect(RequestContext& ctx) {
   const double density = protocol::GetPositiveNumberOr(params, "params", "density", 1.0);
   ThrowIfStopped(ctx.stop);
 
-  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object");
+  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object", &ctx.stop);
   const geometry::Mesh& mesh = object.mesh_W;
   const auto t_load = Clock::now();
   ThrowIfStopped(ctx.stop);

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <system_error>
 
+#include "core/common/check.h"
 #include "core/geometry/mesh_io.h"
 #include "core/scene/scene_model.h"
 #include "protocol/error_codes.h"
@@ -59,10 +60,12 @@ geometry::Mesh FromWire(const protocol::MeshData& data) {
 
 }  // namespace
 
-ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, const std::string& field) {
+ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, const std::string& field,
+                             const StopToken* stop) {
   ResolvedObject out;
   geometry::MeshLoadOptions load;
   load.scale = spec.scale;
+  load.stop = stop;
   bool scaled = false;
   switch (spec.kind) {
     case ObjectSpec::Kind::kSceneObject: {
@@ -85,7 +88,12 @@ ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, c
     case ObjectSpec::Kind::kFile: {
       const fs::path path = ResolveModelPath(state.config().models_root, spec.file, field + ".file");
       load.confine_root = state.config().models_root;  // for the files a glTF references
-      out.mesh_W = geometry::LoadMesh(path, load);
+      try {
+        out.mesh_W = geometry::LoadMesh(path, load);
+      } catch (const IoError&) {
+        if (stop != nullptr) ThrowIfStopped(*stop);  // a stopped load answers as stopped
+        throw;
+      }
       out.source = "file:" + spec.file;
       scaled = true;
       break;
@@ -95,7 +103,12 @@ ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, c
       out.source = "mesh";
       break;
     case ObjectSpec::Kind::kData:
-      out.mesh_W = geometry::LoadMeshFromMemory(spec.data.data(), spec.data.size(), spec.format, load);
+      try {
+        out.mesh_W = geometry::LoadMeshFromMemory(spec.data.data(), spec.data.size(), spec.format, load);
+      } catch (const IoError&) {
+        if (stop != nullptr) ThrowIfStopped(*stop);
+        throw;
+      }
       out.source = "data:" + spec.format;
       scaled = true;
       break;

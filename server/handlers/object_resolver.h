@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "core/common/stop_token.h"
 #include "core/geometry/mesh.h"
 #include "protocol/wire_types.h"
 
@@ -24,8 +25,10 @@ struct ResolvedObject {
 
 /// Resolves `spec` (parsed at `field`). Throws RpcError kNotFound for an unknown scene
 /// object or a missing file, ParamError for a path escaping the models root or bad shape
-/// params, IoError for an unreadable mesh.
-ResolvedObject ResolveObject(const protocol::ObjectSpec& spec, const ServerState& state, const std::string& field);
+/// params, IoError for an unreadable mesh. A mesh being loaded polls `stop` (when not null)
+/// and ends with the RpcError of ThrowIfStopped once it fires.
+ResolvedObject ResolveObject(const protocol::ObjectSpec& spec, const ServerState& state, const std::string& field,
+                             const StopToken* stop = nullptr);
 
 /// X_WO from a wire pose.
 Eigen::Isometry3d ToIsometry(const protocol::Pose& pose);
