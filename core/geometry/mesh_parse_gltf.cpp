@@ -26,18 +26,20 @@ using Json = nlohmann::json;
 constexpr int kMaxJsonDepth = 64;
 
 /// SAX pass that only checks the nesting depth, so that no DOM deeper than kMaxJsonDepth
-/// is ever built (building or destroying one recurses once per level).
+/// is ever built (building or destroying one recurses once per level); polls the stop token
+/// every 65536 values.
 class DepthCheck : public nlohmann::json_sax<Json> {
  public:
-  bool null() override { return true; }
-  bool boolean(bool) override { return true; }
-  bool number_integer(number_integer_t) override { return true; }
-  bool number_unsigned(number_unsigned_t) override { return true; }
-  bool number_float(number_float_t, const string_t&) override { return true; }
-  bool string(string_t&) override { return true; }
-  bool binary(binary_t&) override { return true; }
+  explicit DepthCheck(const ParseContext& ctx) : ctx_(ctx) {}
+  bool null() override { return Tick(); }
+  bool boolean(bool) override { return Tick(); }
+  bool number_integer(number_integer_t) override { return Tick(); }
+  bool number_unsigned(number_unsigned_t) override { return Tick(); }
+  bool number_float(number_float_t, const string_t&) override { return Tick(); }
+  bool string(string_t&) override { return Tick(); }
+  bool binary(binary_t&) override { return Tick(); }
   bool start_object(std::size_t) override { return ++depth_ <= kMaxJsonDepth || (too_deep_ = true, false); }
-  bool key(string_t&) override { return true; }
+  bool key(string_t&) override { return Tick(); }
   bool end_object() override { return --depth_, true; }
   bool start_array(std::size_t) override { return ++depth_ <= kMaxJsonDepth || (too_deep_ = true, false); }
   bool end_array() override { return --depth_, true; }
@@ -49,19 +51,32 @@ class DepthCheck : public nlohmann::json_sax<Json> {
   std::size_t error_at() const { return error_at_; }
 
  private:
+  bool Tick() {
+    if ((++values_ & 0xFFFF) == 0) CheckStop(ctx_);
+    return true;
+  }
+
+  const ParseContext& ctx_;
   int depth_ = 0;
   bool too_deep_ = false;
   std::size_t error_at_ = 0;
+  unsigned values_ = 0;
 };
 
 Json ParseJson(std::string_view text, const ParseContext& ctx) {
-  DepthCheck check;
+  DepthCheck check(ctx);
   if (!Json::sax_parse(text.begin(), text.end(), &check)) {
     if (check.too_deep()) Fail(ctx, fmt::format("file is corrupt (glTF JSON nests deeper than {} levels)", kMaxJsonDepth));
     Fail(ctx, fmt::format("file is corrupt (glTF JSON is invalid at byte {})", check.error_at()));
   }
   try {
-    return Json::parse(text.begin(), text.end());
+    // Polls the stop token every 65536 parse events (a large glTF takes seconds to parse).
+    unsigned events = 0;
+    const auto poll = [&ctx, &events](int, nlohmann::json::parse_event_t, Json&) {
+      if ((++events & 0xFFFF) == 0) CheckStop(ctx);
+      return true;
+    };
+    return Json::parse(text.begin(), text.end(), poll);
   } catch (const Json::exception&) {
     Fail(ctx, "file is corrupt (glTF JSON is invalid)");
   }

@@ -300,38 +300,57 @@ TEST_F(MeshHardeningTest, StopTokenStopsTheLoad) {
   ExpectIoError([&] { LoadMeshFromMemory(obj.data(), obj.size(), "obj", options); }, "stopped (");
 }
 
+TEST_F(MeshHardeningTest, ADeadlineStopsALoadInProgressPromptly) {
+  std::string obj;
+  for (int i = 0; i < 1'900'000; ++i) obj += "v 0 0 " + std::to_string(i) + "\n";
+  obj += "f 1 2 3\n";
+  std::string gltf = R"({"asset":{"version":"2.0"},"extras":[)";
+  for (int i = 0; i < 3'000'000; ++i) gltf += i > 0 ? ",1" : "1";
+  gltf += "]}";
+  for (const auto& [format, bytes] : {std::pair{"obj", &obj}, std::pair{"gltf", &gltf}}) {
+    SCOPED_TRACE(format);
+    const auto start = Clock::now();
+    StopSource source(start + std::chrono::milliseconds(20));
+    const StopToken token = source.token();
+    MeshLoadOptions options;
+    options.stop = &token;
+    ExpectIoError([&] { LoadMeshFromMemory(bytes->data(), bytes->size(), format, options); }, "stopped (deadline)");
+    EXPECT_LT(Clock::now() - start, std::chrono::milliseconds(20 + 100 * static_cast<int>(::imap::testing::kTimeScale)));
+  }
+}
+
 // ---- defect 7: declared counts and limits ------------------------------------------------
 
 TEST_F(MeshHardeningTest, DeclaredCountBombsAreRefusedWithoutAllocating) {
-  std::vector<std::pair<std::string, std::string>> bombs;
-  bombs.reserve(16);
-  bombs.emplace_back("ply", "ply\nformat binary_little_endian 1.0\nelement vertex 50000000\nproperty float x\n"
-                            "property float y\nproperty float z\nelement face 50000000\n"
-                            "property list uchar int vertex_indices\nend_header\n");
-  bombs.emplace_back("ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                            "property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n"
-                            "0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n");
-  bombs.emplace_back("ply", "ply\nformat ascii 1.0\nelement face 50000000\nend_header\n");
-  bombs.emplace_back("ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                            "property float z\nelement junk 2000000000\nproperty list uint float data\nend_header\n"
-                            "0 0 0\n1 0 0\n0 1 0\n");
-  bombs.emplace_back("off", "OFF\n50000000 50000000 0\n0 0 0\n");
-  bombs.emplace_back("off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2000000000 0 1 2\n");
   std::string stl(80, ' ');
   Append(stl, std::uint32_t{0xFFFFFFFF});
   stl += std::string(50, '\0');
-  bombs.emplace_back("stl", stl);
   const std::string big_accessor =
       R"({"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}],)"
       R"("buffers":[{"byteLength":36}],"bufferViews":[{"buffer":0,"byteLength":36}],)"
       R"("accessors":[{"bufferView":0,"componentType":5126,"count":1000000000,"type":"VEC3"}]})";
-  bombs.emplace_back("glb", Glb(big_accessor, TriangleBin()));
   const std::string big_buffer =
       R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":4000000000,"uri":"data:;base64,AAAA"}],)"
       R"("meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}],)"
       R"("bufferViews":[{"buffer":0,"byteLength":36}],)"
       R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}]})";
-  bombs.emplace_back("gltf", big_buffer);
+  const std::vector<std::pair<std::string, std::string>> bombs = {
+      {"ply", "ply\nformat binary_little_endian 1.0\nelement vertex 50000000\nproperty float x\n"
+              "property float y\nproperty float z\nelement face 50000000\n"
+              "property list uchar int vertex_indices\nend_header\n"},
+      {"ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+              "property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n"
+              "0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n"},
+      {"ply", "ply\nformat ascii 1.0\nelement face 50000000\nend_header\n"},
+      {"ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+              "property float z\nelement junk 2000000000\nproperty list uint float data\nend_header\n"
+              "0 0 0\n1 0 0\n0 1 0\n"},
+      {"off", "OFF\n50000000 50000000 0\n0 0 0\n"},
+      {"off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2000000000 0 1 2\n"},
+      {"stl", stl},
+      {"glb", Glb(big_accessor, TriangleBin())},
+      {"gltf", big_buffer},
+  };
   const long long before = PeakRss();
   for (int repeat = 0; repeat < 20; ++repeat) {
     for (const auto& [format, bytes] : bombs) {
