@@ -130,6 +130,7 @@ constexpr unsigned kImportFlags = 0;
 Mesh LoadMeshWithAssimp(std::string_view bytes, std::string_view format, const ParseContext& ctx) {
   const std::string fmt_lower = Lower(format);
   const std::string file = "mesh." + fmt_lower;
+  if (fmt_lower == "dae") CheckColladaForAssimp(bytes, ctx);
   Assimp::Importer importer;
   // Robotics convention (ROS, URDF): keep COLLADA Z-up geometry as stored instead of
   // rotating it to assimp's Y-up. <unit meter=…> is still applied.

@@ -18,4 +18,10 @@ namespace imap::geometry::mesh_parse {
 /// Throws IoError as LoadMesh does; assimp's own message follows in parentheses.
 Mesh LoadMeshWithAssimp(std::string_view bytes, std::string_view format, const ParseContext& ctx);
 
+/// Refuses (IoError) a COLLADA document whose declared counts assimp would trust past the
+/// data: malformed markup, a count/stride/offset/set attribute that is not a plain number, an
+/// array holding fewer values than its count, an accessor reading past its array.
+/// LoadMeshWithAssimp runs it on every "dae".
+void CheckColladaForAssimp(std::string_view xml, const ParseContext& ctx);
+
 }  // namespace imap::geometry::mesh_parse

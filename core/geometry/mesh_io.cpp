@@ -253,8 +253,13 @@ Mesh LoadMeshFromMemory(const void* data, std::size_t size, std::string_view for
   CheckOptions(options);
   const std::string fmt_lower = Lower(format);
   const std::string name = fmt::format("<memory>.{}", fmt_lower);
-  if (!IsLoadFormat(fmt_lower)) {
-    ThrowLoad(name, fmt::format("unsupported format '{}' (supported: stl obj ply off dae gltf glb)", format));
+  // COLLADA is read by assimp, which is not hardened against hostile input (a mutated file
+  // can crash it): it is read from files under a trusted root only, never from a request's
+  // bytes.
+  if (!IsLoadFormat(fmt_lower) || fmt_lower == "dae") {
+    ThrowLoad(name, fmt::format("unsupported format '{}' (supported: stl obj ply off gltf glb; COLLADA only "
+                                "from files)",
+                                format));
   }
   if (data == nullptr || size == 0) ThrowLoad(name, "buffer is empty");
   if (size > options.max_file_bytes) {

@@ -5,8 +5,10 @@
 /// STL, OBJ, PLY, OFF and glTF 2.0 / GLB are read by our own bounds-checked parsers
 /// (mesh_parse.h): every count a file declares is checked against the bytes present and
 /// against the limits below before anything is allocated, so no input crashes, hangs or
-/// exhausts memory. COLLADA (.dae) is read through assimp, which is given the mesh's bytes and
-/// nothing else: every other file it asks for is refused (mesh_assimp.h).
+/// exhausts memory. COLLADA (.dae) is read through assimp, from files only (assimp is not
+/// hardened against hostile bytes; a models root is trusted), after a scan that refuses the
+/// malformed counts known to crash it; assimp is given the file's bytes and nothing else:
+/// every other file it asks for is refused (mesh_assimp.h).
 ///
 /// Loading flattens the scene graph (every node transform is applied), merges all
 /// meshes of a scene into one Mesh, fans polygons into triangles from their first corner and,
@@ -78,11 +80,11 @@ struct MeshLoadOptions {
 Mesh LoadMesh(const std::filesystem::path& file, const MeshLoadOptions& options = {});
 
 /// Loads a mesh from `size` bytes at `data`; `format` is the file extension without the dot
-/// ("stl", "obj", "ply", "off", "dae", "gltf", "glb"; case-insensitive), at most
+/// ("stl", "obj", "ply", "off", "gltf", "glb"; case-insensitive), at most
 /// `options.max_file_bytes`. Nothing outside the data is read: a glTF buffer or image whose
 /// uri is not a `data:` URI is refused (IoError naming the uri), an OBJ's `mtllib` is
-/// ignored, a COLLADA reference to another file fails the load. Errors as LoadMesh, the
-/// message naming "<memory>.<format>".
+/// ignored. COLLADA ("dae") is refused: assimp reads it, and it is loaded only from files
+/// under a trusted root. Errors as LoadMesh, the message naming "<memory>.<format>".
 Mesh LoadMeshFromMemory(const void* data, std::size_t size, std::string_view format,
                         const MeshLoadOptions& options = {});
 

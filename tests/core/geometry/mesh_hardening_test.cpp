@@ -97,8 +97,8 @@ void ExpectIoError(const std::function<void()>& load, const std::string& part) {
   }
 }
 
-/// Loads `bytes` as `format` from memory: either IoError, or a mesh with finite vertices and
-/// indices in range. Returns false (and records a failure) otherwise.
+/// Expects loading `bytes` as `format` from memory to throw IoError naming "<memory>.format"
+/// or to return a non-empty mesh with finite vertices and indices in range.
 void ExpectCleanResult(const std::string& bytes, const std::string& format, const MeshLoadOptions& options = {}) {
   try {
     const Mesh m = LoadMeshFromMemory(bytes.data(), bytes.size(), format, options);
@@ -240,6 +240,49 @@ TEST_F(MeshHardeningTest, ColladaReferencesAreNotRead) {
       EXPECT_THAT(e.what(), HasSubstr("cannot load"));
     }
   });
+}
+
+/// A COLLADA tetrahedron, the seed the mutations below start from.
+constexpr const char* kTetraDae = R"(<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+<asset><unit meter="1"/><up_axis>Z_UP</up_axis></asset>
+<library_geometries><geometry id="g"><mesh>
+<source id="p"><float_array id="pa" count="12">0 0 0 1 0 0 0 1 0 0 0 1</float_array>
+<technique_common><accessor source="#pa" count="4" stride="3"><param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+<vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+<triangles count="4"><input semantic="VERTEX" source="#v" offset="0"/><p>0 2 1 0 1 3 0 3 2 1 2 3</p></triangles>
+</mesh></geometry></library_geometries>
+<library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#g"/></node></visual_scene></library_visual_scenes>
+<scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>
+)";
+
+TEST_F(MeshHardeningTest, ColladaIsNotReadFromMemory) {
+  const std::string dae = kTetraDae;
+  ExpectIoError([&] { LoadMeshFromMemory(dae.data(), dae.size(), "dae"); }, "COLLADA only from files");
+  EXPECT_EQ(LoadMesh(Write("root/tetra.dae", dae)).num_triangles(), 4);
+}
+
+TEST_F(MeshHardeningTest, ColladaCountsAssimpWouldTrustPastTheDataAreRefused) {
+  // Each crashed (SIGSEGV) or hung assimp 5.2; they are refused before assimp reads them.
+  const std::vector<std::pair<std::string, std::string>> mutations = {
+      {R"(count="12")", R"(count="!1")"},             // array count not a number
+      {"<p>0 2 1 ", "<p>0 2*1 "},                     // index list not numbers (hang)
+      {R"(accessor source="#pa" count="4")", R"(accessor source="#pa" count="9")"},  // past the array
+      {"0 0 0 1 0 0 0 1 0 0 0 1<", "0 0 0 1 0 0<"},   // array shorter than its count
+      {R"(source="#pa")", R"(source="#nope")"},       // accessor of no array
+      {"0 0 1</float", "0 0 x</float"},               // a value that is not a number
+  };
+  for (const auto& [from, to] : mutations) {
+    SCOPED_TRACE(to);
+    std::string dae = kTetraDae;
+    ASSERT_NE(dae.find(from), std::string::npos);
+    dae.replace(dae.find(from), from.size(), to);
+    const fs::path p = Write("root/m.dae", dae);
+    const auto start = Clock::now();
+    ExpectIoError([&] { LoadMesh(p); }, "file is ");
+    EXPECT_LT(Clock::now() - start, std::chrono::seconds(1));
+  }
 }
 
 // ---- defect 3: only regular files, bounded in size ---------------------------------------
