@@ -11,6 +11,24 @@ bool IsBlank(std::string_view s) {
 }
 }  // namespace
 
+bool LooksLikeHttp(std::string_view line) {
+  static constexpr std::string_view kMethods[] = {"GET ",    "POST ",  "PUT ",     "OPTIONS ", "HEAD ",
+                                                  "DELETE ", "PATCH ", "CONNECT ", "TRACE "};
+  for (const std::string_view method : kMethods)
+    if (line.substr(0, method.size()) == method) return true;
+  std::size_t i = 0;
+  while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+  static constexpr std::string_view kHost = "host";
+  if (line.size() - i < kHost.size()) return false;
+  for (std::size_t k = 0; k < kHost.size(); ++k) {
+    const char c = line[i + k];
+    if ((c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c) != kHost[k]) return false;
+  }
+  i += kHost.size();
+  while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+  return i < line.size() && line[i] == ':';
+}
+
 LineFramer::LineFramer(std::size_t max_line_bytes) : max_line_bytes_(max_line_bytes) {
   if (max_line_bytes == 0) throw std::invalid_argument("max_line_bytes must be > 0, got 0");
 }

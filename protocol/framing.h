@@ -41,4 +41,14 @@ class LineFramer {
   bool discarding_ = false;
 };
 
+/// True when `line` (one framed line, without its newline) is HTTP rather than JSON-RPC:
+/// a request line starting with an HTTP method and a space (GET, POST, PUT, OPTIONS, HEAD,
+/// DELETE, PATCH, CONNECT, TRACE; case-sensitive, as RFC 9110 defines methods), or a
+/// `Host:` header line (field name case-insensitive, spaces before the colon tolerated).
+/// A browser's cross-origin request always starts with such a request line and always
+/// carries Host, so a server that refuses these lines refuses every request a web page
+/// can send it. No JSON text starts with a letter other than t/f/n, and a JSON string
+/// value containing "Host:" is not a line starting with it.
+bool LooksLikeHttp(std::string_view line);
+
 }  // namespace imap::protocol

@@ -76,8 +76,51 @@ Incoming ParseRequest(const Json& message) {
   return req;
 }
 
+std::size_t JsonNestingDepth(std::string_view text, std::size_t limit) {
+  std::size_t depth = 0;
+  std::size_t deepest = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;  // the escaped character, whatever it is, cannot end the string
+      } else if (c == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    switch (c) {
+      case '"':
+        in_string = true;
+        break;
+      case '[':
+      case '{':
+        if (++depth > deepest) {
+          deepest = depth;
+          if (deepest > limit) return limit + 1;
+        }
+        break;
+      case ']':
+      case '}':
+        if (depth > 0) --depth;
+        break;
+      default:
+        break;
+    }
+  }
+  return deepest;
+}
+
 ParsedLine ParseLine(std::string_view line) {
   ParsedLine out;
+  if (JsonNestingDepth(line, kMaxJsonDepth) > kMaxJsonDepth) {
+    out.line_error = MakeError(nullptr, kInvalidRequest,
+                               "invalid request: JSON nested deeper than " + std::to_string(kMaxJsonDepth) +
+                                   " levels",
+                               Json{{"max_depth", kMaxJsonDepth}});
+    return out;
+  }
   Json message = Json::parse(line.begin(), line.end(), nullptr, /*allow_exceptions=*/false);
   if (message.is_discarded()) {
     out.line_error = MakeError(nullptr, kParseError, "parse error: the line is not valid JSON");

@@ -44,6 +44,17 @@ struct Response {
 /// server must send for a malformed element.
 using Incoming = std::variant<Request, Json>;
 
+/// Deepest nesting of arrays and objects a line may have (the top-level value is depth 1).
+/// Deeper lines are refused before any DOM is built, so parsing, copying and destroying an
+/// accepted document (all recursive in nlohmann::json) stay within a bounded stack.
+inline constexpr std::size_t kMaxJsonDepth = 256;
+
+/// The nesting depth of arrays and objects in `text`, counted by a linear scan that skips
+/// string contents (escapes included); stops counting once it exceeds `limit` and returns
+/// limit + 1. Meaningful for valid JSON; for invalid text it is an upper bound of what a
+/// parser would reach before failing.
+std::size_t JsonNestingDepth(std::string_view text, std::size_t limit = kMaxJsonDepth);
+
 /// The parsed content of one line.
 struct ParsedLine {
   bool is_batch = false;
@@ -53,7 +64,8 @@ struct ParsedLine {
   std::optional<Json> line_error;
 };
 
-/// Parses one line (without its newline). Never throws.
+/// Parses one line (without its newline). Never throws. A line nested deeper than
+/// kMaxJsonDepth is refused whole (-32600) before it is parsed.
 ParsedLine ParseLine(std::string_view line);
 
 /// Validates one JSON value as a request. Never throws: returns the error response

@@ -1,6 +1,7 @@
 #include "server/config.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <iostream>
 #include <stdexcept>
 #include <thread>
@@ -31,6 +32,10 @@ std::pair<std::string, uint16_t> ParseListenAddress(const std::string& text) {
   return {host, static_cast<uint16_t>(port)};
 }
 
+int ReservedConnections(const ServerConfig& config) {
+  return std::min(config.reserved_connections, config.max_connections / 4);
+}
+
 bool IsLoopback(const std::string& host) {
   return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
 }
@@ -44,7 +49,20 @@ void ValidateConfig(const ServerConfig& c) {
   need(c.workers >= 0, "--workers must be >= 0, got " + std::to_string(c.workers));
   need(c.io_threads >= 1, "--io-threads must be >= 1, got " + std::to_string(c.io_threads));
   need(c.max_connections >= 1, "--max-connections must be >= 1, got " + std::to_string(c.max_connections));
+  need(c.max_connections_per_ip >= 1,
+       "--max-connections-per-ip must be >= 1, got " + std::to_string(c.max_connections_per_ip));
+  need(c.reserved_connections >= 0,
+       "--reserved-connections must be >= 0, got " + std::to_string(c.reserved_connections));
   need(c.max_request_bytes >= 64, "--max-request-bytes must be >= 64, got " + std::to_string(c.max_request_bytes));
+  need(c.max_buffered_bytes >= c.max_request_bytes,
+       "--max-buffered-bytes must be >= --max-request-bytes (" + std::to_string(c.max_request_bytes) + "), got " +
+           std::to_string(c.max_buffered_bytes));
+  need(c.max_write_queue_bytes >= 1,
+       "--max-write-queue-bytes must be >= 1, got " + std::to_string(c.max_write_queue_bytes));
+  need(c.line_timeout_ms >= 1, "--line-timeout-ms must be >= 1, got " + std::to_string(c.line_timeout_ms));
+  need(c.max_auth_failures >= 1, "--max-auth-failures must be >= 1, got " + std::to_string(c.max_auth_failures));
+  need(c.auth_failures_per_minute >= 1,
+       "--auth-failures-per-minute must be >= 1, got " + std::to_string(c.auth_failures_per_minute));
   need(c.request_timeout_ms >= 1, "--request-timeout-ms must be >= 1, got " + std::to_string(c.request_timeout_ms));
   need(c.queue_limit >= 1, "--queue-limit must be >= 1, got " + std::to_string(c.queue_limit));
   need(c.max_inflight_per_connection >= 1,
@@ -77,7 +95,23 @@ std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
   app.add_option("--workers", c.workers, "Planning worker threads (0 = number of cores)")->capture_default_str();
   app.add_option("--io-threads", c.io_threads, "Asio I/O threads")->capture_default_str();
   app.add_option("--max-connections", c.max_connections, "Maximum simultaneous connections")->capture_default_str();
+  app.add_option("--max-connections-per-ip", c.max_connections_per_ip,
+                 "Maximum simultaneous connections from one peer address")
+      ->capture_default_str();
+  app.add_option("--reserved-connections", c.reserved_connections,
+                 "Connections of --max-connections kept for addresses that hold none yet (at most a quarter)")
+      ->capture_default_str();
   app.add_option("--max-request-bytes", c.max_request_bytes, "Longest accepted request line [bytes]")
+      ->capture_default_str();
+  app.add_option("--max-buffered-bytes", c.max_buffered_bytes,
+                 "Bytes held for clients across all connections (partial lines, requests in flight, unsent "
+                 "replies); past it a connection gets 'busy' and is closed [bytes]")
+      ->capture_default_str();
+  app.add_option("--max-write-queue-bytes", c.max_write_queue_bytes,
+                 "Unsent reply bytes on one connection above which reading pauses [bytes]")
+      ->capture_default_str();
+  app.add_option("--line-timeout-ms", c.line_timeout_ms,
+                 "A request line must end within this long of its first byte, or the connection is closed [ms]")
       ->capture_default_str();
   app.add_option("--request-timeout-ms", c.request_timeout_ms, "Default request deadline [ms]")->capture_default_str();
   app.add_option("--max-timeout-ms", c.max_timeout_ms, "Largest timeout_ms a request may ask for [ms]")
@@ -85,11 +119,21 @@ std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
   app.add_option("--queue-limit", c.queue_limit, "Queued planning requests before 'busy'")->capture_default_str();
   app.add_option("--max-inflight", c.max_inflight_per_connection, "Requests in flight per connection")
       ->capture_default_str();
-  app.add_option("--idle-timeout-ms", c.idle_timeout_ms, "Close connections idle this long [ms]")
+  app.add_option("--idle-timeout-ms", c.idle_timeout_ms,
+                 "Close connections with nothing in flight and no complete line for this long [ms]")
       ->capture_default_str();
   app.add_option("--shutdown-grace-ms", c.shutdown_grace_ms, "SIGTERM grace period for in-flight requests [ms]")
       ->capture_default_str();
-  app.add_option("--token", c.token, "Shared secret every request must carry as \"auth\" (required off loopback)");
+  app.add_option("--token", c.token,
+                 "Shared secret every request must carry as \"auth\" (required off loopback; compared in constant "
+                 "time)");
+  app.add_option("--max-auth-failures", c.max_auth_failures,
+                 "Wrong or missing tokens after which a connection is closed")
+      ->capture_default_str();
+  app.add_option("--auth-failures-per-minute", c.auth_failures_per_minute,
+                 "Wrong or missing tokens one peer address may send per minute; past it its requests are "
+                 "refused unchecked")
+      ->capture_default_str();
   app.add_option("--log-level", c.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
   app.add_option("--roadmap", c.roadmap, "Warm roadmap per robot of a loaded scene (PlanPath)")
       ->check(CLI::IsMember({"visibility_prm", "prm", "none"}))

@@ -29,7 +29,21 @@ struct ServerConfig {
   int workers = 0;                       ///< planning threads; 0 = hardware cores
   int io_threads = 2;                    ///< Asio I/O threads (I/O only, never planning)
   int max_connections = 256;             ///< further connections are closed at once
+  /// Connections one peer address may hold; further ones from it are closed at once.
+  int max_connections_per_ip = 32;
+  /// The last this-many of max_connections (at most a quarter of them: see
+  /// ReservedConnections) go only to addresses holding no connection yet, so a new client
+  /// is served while other addresses fill the rest.
+  int reserved_connections = 16;
   std::size_t max_request_bytes = 64u << 20;  ///< longest accepted line [bytes]
+  /// Budget of bytes held for clients across all connections: incomplete lines, lines of
+  /// requests in flight, replies not yet written. A connection that would exceed it gets
+  /// `busy` and is closed [bytes].
+  std::size_t max_buffered_bytes = 256u << 20;
+  /// Replies waiting to be written on one connection above which reading pauses [bytes].
+  std::size_t max_write_queue_bytes = 16u << 20;
+  /// A line must end within this long of its first byte, or the connection is closed [ms].
+  int line_timeout_ms = 30000;
   int request_timeout_ms = 60000;        ///< default deadline when a request gives none [ms]
   int max_timeout_ms = 3600000;          ///< upper bound of a request's own timeout_ms [ms]
   int queue_limit = 1024;                ///< queued planning requests before `busy`
@@ -37,10 +51,18 @@ struct ServerConfig {
   int idle_timeout_ms = 300000;          ///< a connection with nothing in flight and no input for this long is closed [ms]
   int shutdown_grace_ms = 10000;         ///< SIGTERM: time given to in-flight requests [ms]
   std::string token;                     ///< when set, every request must carry "auth"
+  /// Wrong or missing tokens after which a connection is closed (with a token set).
+  int max_auth_failures = 3;
+  /// Wrong or missing tokens one peer address may send per minute; past it, its requests
+  /// are refused unchecked until the minute's window has room again.
+  int auth_failures_per_minute = 30;
   std::string log_level = "info";        ///< trace|debug|info|warn|error|off
   /// Warm roadmap per robot of a loaded scene: "visibility_prm", "prm" or "none".
   std::string roadmap = "visibility_prm";
 };
+
+/// The connections kept for new addresses: min(reserved_connections, max_connections / 4).
+int ReservedConnections(const ServerConfig& config);
 
 /// The source tree's deploy/models (compile definition), the default models root.
 std::filesystem::path DefaultModelsRoot();
