@@ -16,6 +16,11 @@ bool LooksLikeHttp(std::string_view line) {
                                                   "DELETE ", "PATCH ", "CONNECT ", "TRACE "};
   for (const std::string_view method : kMethods)
     if (line.substr(0, method.size()) == method) return true;
+  // Any request line ("METHOD TARGET HTTP/1.1"); no JSON text ends this way.
+  static constexpr std::string_view kVersion = " HTTP/1.";
+  if (line.size() >= kVersion.size() + 1 &&
+      line.substr(line.size() - kVersion.size() - 1, kVersion.size()) == kVersion)
+    return true;
   std::size_t i = 0;
   while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
   static constexpr std::string_view kHost = "host";

@@ -43,7 +43,8 @@ class LineFramer {
 
 /// True when `line` (one framed line, without its newline) is HTTP rather than JSON-RPC:
 /// a request line starting with an HTTP method and a space (GET, POST, PUT, OPTIONS, HEAD,
-/// DELETE, PATCH, CONNECT, TRACE; case-sensitive, as RFC 9110 defines methods), or a
+/// DELETE, PATCH, CONNECT, TRACE; case-sensitive, as RFC 9110 defines methods), any line
+/// ending in " HTTP/1.x" (a request line with another method), or a
 /// `Host:` header line (field name case-insensitive, spaces before the colon tolerated).
 /// A browser's cross-origin request always starts with such a request line and always
 /// carries Host, so a server that refuses these lines refuses every request a web page

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <variant>
 
 namespace imap::server {
@@ -30,7 +31,7 @@ struct ServerConfig {
   int io_threads = 2;                    ///< Asio I/O threads (I/O only, never planning)
   int max_connections = 256;             ///< further connections are closed at once
   /// Connections one peer address may hold; further ones from it are closed at once.
-  int max_connections_per_ip = 32;
+  int max_connections_per_ip = 64;
   /// The last this-many of max_connections (at most a quarter of them: see
   /// ReservedConnections) go only to addresses holding no connection yet, so a new client
   /// is served while other addresses fill the rest.
@@ -63,6 +64,10 @@ struct ServerConfig {
 
 /// The connections kept for new addresses: min(reserved_connections, max_connections / 4).
 int ReservedConnections(const ServerConfig& config);
+
+/// True when `a` equals `b`. Takes time that depends on the lengths only, never on where
+/// the first difference is, so timing a wrong token tells nothing about the right one.
+bool ConstantTimeEquals(std::string_view a, std::string_view b);
 
 /// The source tree's deploy/models (compile definition), the default models root.
 std::filesystem::path DefaultModelsRoot();

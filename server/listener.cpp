@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <boost/asio/post.hpp>
 #include <boost/asio/strand.hpp>
 #include <boost/asio/write.hpp>
@@ -13,9 +14,33 @@
 namespace imap::server {
 
 namespace asio = boost::asio;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+constexpr auto kFirstBackoff = std::chrono::milliseconds(50);
+constexpr auto kMaxBackoff = std::chrono::milliseconds(1000);
+constexpr auto kLogInterval = std::chrono::seconds(10);
+
+// The peer's IP as the per-address limits key it (an IPv4-mapped IPv6 address as IPv4).
+std::string AddressOf(const asio::ip::tcp::socket& socket) {
+  boost::system::error_code ec;
+  const auto ep = socket.remote_endpoint(ec);
+  if (ec) return "unknown";
+  auto addr = ep.address();
+  if (addr.is_v6() && addr.to_v6().is_v4_mapped())
+    addr = asio::ip::make_address_v4(asio::ip::v4_mapped, addr.to_v6());
+  return addr.to_string();
+}
+}  // namespace
 
 Listener::Listener(asio::io_context& io, const asio::ip::tcp::endpoint& endpoint, SessionServices services)
-    : io_(io), acceptor_(asio::make_strand(io)), services_(services) {
+    : io_(io),
+      acceptor_(asio::make_strand(io)),
+      services_(services),
+      peers_(std::make_shared<PeerRegistry>(services.state.config())),
+      backoff_timer_(acceptor_.get_executor()) {
+  services_.peers = peers_;
+  services_.budget = std::make_shared<ByteBudget>(services.state.config().max_buffered_bytes);
   acceptor_.open(endpoint.protocol());
   acceptor_.set_option(asio::socket_base::reuse_address(true));
   acceptor_.bind(endpoint);
@@ -29,6 +54,7 @@ void Listener::Stop() {
   asio::post(acceptor_.get_executor(), [self = shared_from_this()] {
     boost::system::error_code ignored;
     self->acceptor_.close(ignored);
+    self->backoff_timer_.cancel();
   });
 }
 
@@ -40,25 +66,58 @@ std::vector<std::shared_ptr<Session>> Listener::sessions() {
   return live;
 }
 
+void Listener::OnAcceptError(const boost::system::error_code& ec) {
+  ++errors_since_log_;
+  const auto now = Clock::now();
+  if (now - last_error_log_ >= kLogInterval) {
+    spdlog::warn("accept failed: {} ({} failure(s) in the last {} s; retrying with back-off)", ec.message(),
+                 errors_since_log_, std::chrono::duration_cast<std::chrono::seconds>(kLogInterval).count());
+    last_error_log_ = now;
+    errors_since_log_ = 0;
+  }
+  backoff_ = backoff_.count() == 0 ? kFirstBackoff : std::min(backoff_ * 2, kMaxBackoff);
+  backoff_timer_.expires_after(backoff_);
+  backoff_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& wait_ec) {
+    if (wait_ec || !self->acceptor_.is_open()) return;
+    self->DoAccept();
+  });
+}
+
+void Listener::Refuse(asio::ip::tcp::socket& socket, const std::string& why) {
+  ++refusals_since_log_;
+  const auto now = Clock::now();
+  if (now - last_refusal_log_ >= kLogInterval) {
+    spdlog::warn("refusing connection: {} ({} refused in the last {} s)", why, refusals_since_log_,
+                 std::chrono::duration_cast<std::chrono::seconds>(kLogInterval).count());
+    last_refusal_log_ = now;
+    refusals_since_log_ = 0;
+  }
+  const std::string line =
+      protocol::ToLine(protocol::MakeError(nullptr, protocol::kBusy, "busy: too many connections; retry later"));
+  boost::system::error_code ignored;
+  socket.non_blocking(true, ignored);  // never wait for a peer that does not read
+  asio::write(socket, asio::buffer(line), ignored);
+  socket.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
+  socket.close(ignored);
+}
+
 void Listener::DoAccept() {
   acceptor_.async_accept(asio::make_strand(io_), [self = shared_from_this()](const boost::system::error_code& ec,
                                                                             asio::ip::tcp::socket socket) {
     if (ec == asio::error::operation_aborted || !self->acceptor_.is_open()) return;
     if (ec) {
-      spdlog::warn("accept failed: {}", ec.message());
-    } else if (self->services_.state.connections.load() >= self->services_.state.config().max_connections) {
-      spdlog::warn("refusing connection: {} connections open (--max-connections)",
-                   self->services_.state.connections.load());
-      const std::string line = protocol::ToLine(
-          protocol::MakeError(nullptr, protocol::kBusy, "busy: too many connections; retry later"));
-      boost::system::error_code ignored;
-      asio::write(socket, asio::buffer(line), ignored);
-      socket.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
-      socket.close(ignored);
+      self->OnAcceptError(ec);
+      return;
+    }
+    self->backoff_ = std::chrono::milliseconds(0);
+    std::string why;
+    PeerRegistry::Slot slot = self->peers_->TryAdmit(AddressOf(socket), &why);
+    if (!slot) {
+      self->Refuse(socket, why);
     } else {
       boost::system::error_code ignored;
       socket.set_option(asio::ip::tcp::no_delay(true), ignored);
-      auto session = std::make_shared<Session>(std::move(socket), self->services_);
+      auto session = std::make_shared<Session>(std::move(socket), self->services_, std::move(slot));
       {
         std::lock_guard lock(self->mutex_);
         std::erase_if(self->sessions_, [](const std::weak_ptr<Session>& w) { return w.expired(); });

@@ -15,11 +15,12 @@ WorkerPool::WorkerPool(int threads, std::size_t queue_limit)
 
 WorkerPool::~WorkerPool() { Shutdown(); }
 
-bool WorkerPool::TrySubmit(Job job) {
+bool WorkerPool::TrySubmit(Job job, Owner owner) {
   {
     std::lock_guard lock(mutex_);
-    if (stopping_ || queue_.size() >= queue_limit_) return false;
-    queue_.push_back(std::move(job));
+    if (stopping_ || queued_ >= queue_limit_) return false;
+    queues_[owner].push_back(std::move(job));
+    ++queued_;
   }
   cv_.notify_one();
   return true;
@@ -39,7 +40,7 @@ void WorkerPool::Shutdown() {
 
 std::size_t WorkerPool::queued() const {
   std::lock_guard lock(mutex_);
-  return queue_.size();
+  return queued_;
 }
 
 int WorkerPool::active() const {
@@ -47,18 +48,30 @@ int WorkerPool::active() const {
   return active_;
 }
 
+WorkerPool::Job WorkerPool::PopNext() {
+  auto it = served_any_ ? queues_.upper_bound(last_served_) : queues_.begin();
+  if (it == queues_.end()) it = queues_.begin();
+  last_served_ = it->first;
+  served_any_ = true;
+  Job job = std::move(it->second.front());
+  it->second.pop_front();
+  if (it->second.empty()) queues_.erase(it);
+  --queued_;
+  return job;
+}
+
 void WorkerPool::Run() {
   for (;;) {
     Job job;
     {
       std::unique_lock lock(mutex_);
-      cv_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
-      if (queue_.empty()) return;  // stopping and drained
-      job = std::move(queue_.front());
-      queue_.pop_front();
+      cv_.wait(lock, [this] { return stopping_ || queued_ > 0; });
+      if (queued_ == 0) return;  // stopping and drained
+      job = PopNext();
       ++active_;
     }
     job();
+    job = nullptr;  // release what the job holds before it counts as done
     std::lock_guard lock(mutex_);
     --active_;
   }

@@ -72,6 +72,55 @@ TEST(ParseLineTest, BatchKeepsOrderAndFlagsBadElements) {
   EXPECT_EQ(std::get<Json>(p.items[3])["id"], "x");  // the id is echoed when readable
 }
 
+TEST(LooksLikeHttpTest, RequestLinesAndHostHeadersAreHttp) {
+  for (const char* line : {"GET / HTTP/1.1", "POST /rpc HTTP/1.1", "PUT /x HTTP/1.0", "OPTIONS * HTTP/1.1",
+                           "HEAD / HTTP/1.1", "DELETE /a HTTP/1.1", "PROPFIND /dav HTTP/1.1", "Host: 127.0.0.1:7070",
+                           "host:localhost", "  HOST : example.org"})
+    EXPECT_TRUE(LooksLikeHttp(line)) << line;
+}
+
+TEST(LooksLikeHttpTest, JsonRpcLinesAreNotHttp) {
+  for (const char* line : {R"({"jsonrpc":"2.0","id":1,"method":"Status"})",
+                           R"({"jsonrpc":"2.0","id":"Host: x","method":"GET / HTTP/1.1"})",
+                           R"([{"jsonrpc":"2.0","method":"Status"}])", "{not json", "GET", "Hostname: x", "Host"})
+    EXPECT_FALSE(LooksLikeHttp(line)) << line;
+}
+
+TEST(JsonDepthTest, CountsNestingAndSkipsStrings) {
+  EXPECT_EQ(JsonNestingDepth("1"), 0u);
+  EXPECT_EQ(JsonNestingDepth("[]"), 1u);
+  EXPECT_EQ(JsonNestingDepth(R"({"a":[1,{"b":[]}]})"), 4u);
+  EXPECT_EQ(JsonNestingDepth(R"(["[[[[\"[[[", "]]]"])"), 1u);  // brackets in strings, escaped quote
+  EXPECT_EQ(JsonNestingDepth(std::string(1000, '['), 10), 11u);  // stops once past the limit
+}
+
+TEST(JsonDepthTest, DeepLineIsInvalidRequestAndNeverParsed) {
+  // 200k levels: parsing (or destroying) a DOM this deep recursively would overflow the stack.
+  const std::string deep = std::string(200000, '[') + std::string(200000, ']');
+  const ParsedLine p = ParseLine(deep);
+  ASSERT_TRUE(p.line_error);
+  EXPECT_EQ((*p.line_error)["error"]["code"], kInvalidRequest);
+  EXPECT_EQ((*p.line_error)["error"]["data"]["max_depth"], kMaxJsonDepth);
+  // The same inside params of a notification.
+  const std::string note = R"({"jsonrpc":"2.0","method":"Inspect","params":{"a":)" + std::string(100000, '[') +
+                           std::string(100000, ']') + "}}";
+  const ParsedLine n = ParseLine(note);
+  ASSERT_TRUE(n.line_error);
+  EXPECT_EQ((*n.line_error)["error"]["code"], kInvalidRequest);
+}
+
+TEST(JsonDepthTest, NestingUpToTheLimitIsAccepted) {
+  // params object (depth 2) holding arrays up to depth kMaxJsonDepth in total.
+  const std::size_t arrays = kMaxJsonDepth - 2;
+  const std::string line = R"({"jsonrpc":"2.0","id":1,"method":"M","params":{"a":)" + std::string(arrays, '[') +
+                           std::string(arrays, ']') + "}}";
+  const ParsedLine ok = ParseLine(line);
+  EXPECT_FALSE(ok.line_error);
+  const std::string over = R"({"jsonrpc":"2.0","id":1,"method":"M","params":{"a":)" + std::string(arrays + 1, '[') +
+                           std::string(arrays + 1, ']') + "}}";
+  EXPECT_TRUE(ParseLine(over).line_error);
+}
+
 TEST(ParseRequestTest, RejectsBadIdsAndParams) {
   EXPECT_TRUE(std::holds_alternative<Json>(ParseRequest(Json::parse(R"({"jsonrpc":"2.0","id":[1],"method":"A"})"))));
   EXPECT_TRUE(std::holds_alternative<Json>(ParseRequest(Json::parse(R"({"jsonrpc":"2.0","id":1.5,"method":"A"})"))));

@@ -49,5 +49,55 @@ TEST(ConfigTest, CommandLineFlagsAndErrors) {
   EXPECT_NE(std::get<int>(refused), 0);
 }
 
+TEST(ConfigTest, ConstantTimeEqualsComparesWholeStrings) {
+  EXPECT_TRUE(ConstantTimeEquals("s3cret", "s3cret"));
+  EXPECT_TRUE(ConstantTimeEquals("", ""));
+  EXPECT_FALSE(ConstantTimeEquals("s3cret", "s3cre"));   // a prefix
+  EXPECT_FALSE(ConstantTimeEquals("s3cre", "s3cret"));
+  EXPECT_FALSE(ConstantTimeEquals("s3cret", "S3cret"));  // first byte
+  EXPECT_FALSE(ConstantTimeEquals("s3cret", "s3crex"));  // last byte
+  EXPECT_FALSE(ConstantTimeEquals(std::string("a\0b", 3), std::string("a\0c", 3)));
+  EXPECT_FALSE(ConstantTimeEquals("", "x"));
+}
+
+TEST(ConfigTest, NetworkLimitFlagsAreParsedAndChecked) {
+  const char* argv[] = {"imapd",
+                        "--listen", "127.0.0.1:0",
+                        "--max-connections-per-ip", "4",
+                        "--reserved-connections", "2",
+                        "--max-buffered-bytes", "1000000",
+                        "--max-request-bytes", "4096",
+                        "--max-write-queue-bytes", "8192",
+                        "--line-timeout-ms", "500",
+                        "--max-auth-failures", "2",
+                        "--auth-failures-per-minute", "7"};
+  auto parsed = ParseCommandLine(static_cast<int>(std::size(argv)), const_cast<char**>(argv));
+  ASSERT_TRUE(std::holds_alternative<ServerConfig>(parsed));
+  const auto& c = std::get<ServerConfig>(parsed);
+  EXPECT_EQ(c.max_connections_per_ip, 4);
+  EXPECT_EQ(c.reserved_connections, 2);
+  EXPECT_EQ(c.max_buffered_bytes, 1000000u);
+  EXPECT_EQ(c.max_write_queue_bytes, 8192u);
+  EXPECT_EQ(c.line_timeout_ms, 500);
+  EXPECT_EQ(c.max_auth_failures, 2);
+  EXPECT_EQ(c.auth_failures_per_minute, 7);
+
+  ServerConfig bad;
+  bad.workers = 1;
+  bad.max_buffered_bytes = bad.max_request_bytes - 1;
+  EXPECT_THROW(ValidateConfig(bad), std::invalid_argument);
+  bad = ServerConfig{};
+  bad.line_timeout_ms = 0;
+  EXPECT_THROW(ValidateConfig(bad), std::invalid_argument);
+  bad = ServerConfig{};
+  bad.max_auth_failures = 0;
+  EXPECT_THROW(ValidateConfig(bad), std::invalid_argument);
+  // The reserve is at most a quarter of the connections.
+  ServerConfig small;
+  small.max_connections = 8;
+  small.reserved_connections = 16;
+  EXPECT_EQ(ReservedConnections(small), 2);
+}
+
 }  // namespace
 }  // namespace imap::server

@@ -4,6 +4,8 @@
 
 #include <atomic>
 #include <future>
+#include <mutex>
+#include <vector>
 
 namespace imap::server {
 namespace {
@@ -32,6 +34,36 @@ TEST(WorkerPoolTest, ShutdownRunsQueuedJobs) {
     EXPECT_FALSE(pool.TrySubmit([] {}));
   }
   EXPECT_EQ(done.load(), 50);
+}
+
+TEST(WorkerPoolTest, OwnersTakeTurnsInsteadOfFirstComeFirstServed) {
+  WorkerPool pool(1, 100);
+  std::promise<void> release;
+  std::shared_future<void> gate = release.get_future().share();
+  std::atomic<int> started{0};
+  ASSERT_TRUE(pool.TrySubmit([&] { ++started; gate.wait(); }, 1));
+  while (started.load() == 0) std::this_thread::yield();
+  std::mutex mutex;
+  std::vector<int> order;
+  auto record = [&](int tag) {
+    return [&, tag] {
+      std::lock_guard lock(mutex);
+      order.push_back(tag);
+    };
+  };
+  // Owner 1 queues a long batch first; owners 2 and 3 one job each afterwards.
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(pool.TrySubmit(record(100 + i), 1));
+  ASSERT_TRUE(pool.TrySubmit(record(200), 2));
+  ASSERT_TRUE(pool.TrySubmit(record(300), 3));
+  release.set_value();
+  pool.Shutdown();
+  ASSERT_EQ(order.size(), 12u);
+  // Owner 1 was served last (the blocking job): owners 2 and 3 come before its next job.
+  EXPECT_EQ(order[0], 200);
+  EXPECT_EQ(order[1], 300);
+  EXPECT_EQ(order[2], 100);
+  // One owner's jobs keep their order.
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(order[2 + i], 100 + i);
 }
 
 TEST(WorkerPoolTest, BadSizesAreRefused) {
