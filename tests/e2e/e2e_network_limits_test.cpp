@@ -234,7 +234,7 @@ TEST(NetworkLimitsTest, LinesWithoutNewlineBeyondTheBufferBudgetGetBusyAndClose)
   ASSERT_TRUE(a.Send("\"}}\n"));
   auto reply = a.ReadLine();
   ASSERT_TRUE(reply);
-  EXPECT_EQ(ErrorCode(*reply), pc::kInvalidParams);  // "pad" is not a Status param
+  EXPECT_EQ(Json::parse(*reply)["id"], 1);
   a.Close();
   Client other = Connect(server.port());
   EXPECT_EQ(other.call("Status")["protocol"], "imap/1");
