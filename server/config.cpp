@@ -116,8 +116,8 @@ std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
   app.add_option("--max-request-bytes", c.max_request_bytes, "Longest accepted request line [bytes]")
       ->capture_default_str();
   app.add_option("--max-buffered-bytes", c.max_buffered_bytes,
-                 "Bytes held for clients across all connections (partial lines, requests in flight, unsent "
-                 "replies); past it a connection gets 'busy' and is closed [bytes]")
+                 "Bytes held for clients across all connections (partial lines, lines in flight, unsent "
+                 "replies); a line past it gets 'busy', a partial line past it 'busy' and a close [bytes]")
       ->capture_default_str();
   app.add_option("--max-write-queue-bytes", c.max_write_queue_bytes,
                  "Unsent reply bytes on one connection above which reading pauses [bytes]")
@@ -129,7 +129,8 @@ std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
   app.add_option("--max-timeout-ms", c.max_timeout_ms, "Largest timeout_ms a request may ask for [ms]")
       ->capture_default_str();
   app.add_option("--queue-limit", c.queue_limit, "Queued planning requests before 'busy'")->capture_default_str();
-  app.add_option("--max-inflight", c.max_inflight_per_connection, "Requests in flight per connection")
+  app.add_option("--max-inflight", c.max_inflight_per_connection, "Requests and notifications in flight per connection; further lines wait unread (Status and "
+                 "Cancel still answered)")
       ->capture_default_str();
   app.add_option("--idle-timeout-ms", c.idle_timeout_ms,
                  "Close connections with nothing in flight and no complete line for this long [ms]")

@@ -38,8 +38,8 @@ struct ServerConfig {
   int reserved_connections = 16;
   std::size_t max_request_bytes = 64u << 20;  ///< longest accepted line [bytes]
   /// Budget of bytes held for clients across all connections: incomplete lines, lines of
-  /// requests in flight, replies not yet written. A connection that would exceed it gets
-  /// `busy` and is closed [bytes].
+  /// requests in flight, replies not yet written. A complete line that does not fit gets
+  /// `busy`; an incomplete one gets `busy` and its connection is closed [bytes].
   std::size_t max_buffered_bytes = 256u << 20;
   /// Replies waiting to be written on one connection above which reading pauses [bytes].
   std::size_t max_write_queue_bytes = 16u << 20;
@@ -48,7 +48,7 @@ struct ServerConfig {
   int request_timeout_ms = 60000;        ///< default deadline when a request gives none [ms]
   int max_timeout_ms = 3600000;          ///< upper bound of a request's own timeout_ms [ms]
   int queue_limit = 1024;                ///< queued planning requests before `busy`
-  int max_inflight_per_connection = 64;  ///< reading pauses above this (backpressure)
+  int max_inflight_per_connection = 64;  ///< requests + notifications in flight; reading pauses at it
   int idle_timeout_ms = 300000;          ///< a connection with nothing in flight and no input for this long is closed [ms]
   int shutdown_grace_ms = 10000;         ///< SIGTERM: time given to in-flight requests [ms]
   std::string token;                     ///< when set, every request must carry "auth"
