@@ -31,6 +31,8 @@ class LineFramer {
 
   /// Bytes buffered of the current incomplete line.
   std::size_t pending_bytes() const { return partial_.size(); }
+  /// Bytes allocated for the current incomplete line (>= pending_bytes()).
+  std::size_t pending_capacity() const { return partial_.capacity(); }
   /// True while the rest of an oversized line is being skipped.
   bool discarding() const { return discarding_; }
   std::size_t max_line_bytes() const { return max_line_bytes_; }

@@ -179,7 +179,7 @@ void Session::OnRead(const boost::system::error_code& ec, std::size_t bytes) {
     MaybeClose();
     return;
   }
-  const std::size_t partial = framer_.pending_bytes();
+  const std::size_t partial = framer_.pending_bytes() > 0 ? framer_.pending_capacity() : 0;
   if (partial > 0) {
     if (services_.budget && !services_.budget->TryTake(partial)) {
       const Json reply = protocol::MakeError(

@@ -215,7 +215,7 @@ TEST(NetworkLimitsTest, DeeplyNestedNotificationIsRefusedAndTheServerLives) {
 }
 
 TEST(NetworkLimitsTest, LinesWithoutNewlineBeyondTheBufferBudgetGetBusyAndClose) {
-  ImapdProcess server({"--workers", "1", "--max-request-bytes", "1000000", "--max-buffered-bytes", "2000000"});
+  ImapdProcess server({"--workers", "1", "--max-request-bytes", "1000000", "--max-buffered-bytes", "3000000"});
   const std::string chunk = R"({"jsonrpc":"2.0","id":1,"method":"Status","params":{"pad":")" + std::string(900000, 'x');
   RawConnection a(server.port());
   RawConnection b(server.port());
@@ -224,7 +224,7 @@ TEST(NetworkLimitsTest, LinesWithoutNewlineBeyondTheBufferBudgetGetBusyAndClose)
   std::this_thread::sleep_for(milliseconds(300));
   ASSERT_TRUE(b.Send(chunk));
   std::this_thread::sleep_for(milliseconds(300));
-  c.Send(chunk);  // 2.7 MB held in total would exceed the 2 MB budget
+  c.Send(chunk);  // ~3.1 MB allocated in total would exceed the 3 MB budget
   bool closed = false;
   const std::string got = c.ReadToEof(milliseconds(5000), &closed);
   EXPECT_TRUE(closed);
