@@ -101,9 +101,11 @@ bool Session::Writable() const {
 
 void Session::DoRead() {
   if (closed_ || input_done_ || reading_) return;
-  // Backpressure: no more input while lines wait for a place, too much is in flight, or
-  // the client does not read its replies. The socket is still watched for a disconnect.
-  if (!pending_.empty() || requests_ >= services_.state.config().max_inflight_per_connection || !Writable()) {
+  // Backpressure: no more input while --max-inflight lines already wait for a place (a
+  // Cancel or Status sent after fewer is still read and answered), or while the client
+  // does not read its replies. The socket is still watched for a disconnect.
+  const auto limit = static_cast<std::size_t>(services_.state.config().max_inflight_per_connection);
+  if (pending_.size() >= limit || !Writable()) {
     WatchForDisconnect();
     return;
   }

@@ -5,9 +5,9 @@
 /// (--max-request-bytes), parses each, and keeps several requests in flight, replies written
 /// in completion order (each carries its id). Limits it enforces:
 ///  - in flight: at most --max-inflight requests and notifications (a batch counts each
-///    element; a batch larger than the limit is refused); further lines wait, unread input
-///    stays in the socket (backpressure). Cheap inline methods (Status, Cancel) are
-///    answered even while planning requests wait for a place;
+///    element; a batch larger than the limit is refused); further lines wait, up to
+///    --max-inflight of them, then input stays unread in the socket (backpressure). Cheap
+///    inline methods (Status, Cancel) among the waiting lines are answered at once;
 ///  - unsent replies: past --max-write-queue-bytes (or --max-inflight lines) nothing more is
 ///    read or started until the client reads;
 ///  - memory: partial lines, lines in flight and unsent replies are charged to the

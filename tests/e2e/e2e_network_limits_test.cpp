@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstring>
 #include <regex>
+#include <set>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -272,6 +273,27 @@ TEST(NetworkLimitsTest, TricklingClientIsClosedAtTheLineDeadline) {
   }
 }
 
+TEST(NetworkLimitsTest, IdleTimeoutCountsOnlyCompleteLines) {
+  // Trickled bytes that never end a line do not keep a connection alive.
+  ImapdProcess server({"--workers", "1", "--idle-timeout-ms", "600", "--line-timeout-ms", "600000"});
+  RawConnection slow(server.port());
+  const auto t0 = Clock::now();
+  bool closed = false;
+  while (Clock::now() - t0 < seconds(5)) {
+    if (!slow.Send("{")) {
+      closed = true;  // the server closed it already
+      break;
+    }
+    pollfd p{slow.fd(), POLLIN, 0};
+    if (poll(&p, 1, 100) > 0) {
+      slow.ReadToEof(milliseconds(1000), &closed);
+      break;
+    }
+  }
+  EXPECT_TRUE(closed);
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 3.0);
+}
+
 TEST(NetworkLimitsTest, PerAddressCapAndReserveKeepANewClientServed) {
   ImapdProcess server({"--workers", "1", "--max-connections", "8", "--reserved-connections", "2",
                        "--max-connections-per-ip", "5"});
@@ -399,6 +421,34 @@ TEST(NetworkLimitsTest, PipelinedRequestsBeyondMaxInflightWaitUnstarted) {
   // At most the pipeliner's 4 plus this Status are in flight; nothing more is queued.
   EXPECT_LE(status["requests"]["in_flight"].get<int>(), 5) << status.dump();
   EXPECT_LE(status["queue"]["queued"].get<int>(), 4) << status.dump();
+}
+
+TEST(NetworkLimitsTest, CancelAndStatusAreAnsweredWhileTheConnectionIsAtItsLimit) {
+  ImapdProcess server({"--workers", "1", "--max-inflight", "4"});
+  RawConnection c(server.port());
+  std::string lines;
+  for (int i = 1; i <= 6; ++i)
+    lines += R"({"jsonrpc":"2.0","id":)" + std::to_string(i) + R"(,"method":"Inspect","params":)" + kVerySlowInspect + "}\n";
+  ASSERT_TRUE(c.Send(lines));  // 4 in flight, 2 waiting
+  std::this_thread::sleep_for(milliseconds(300));
+  const auto t0 = Clock::now();
+  ASSERT_TRUE(c.Send(R"({"jsonrpc":"2.0","id":"s","method":"Status"})" "\n"
+                     R"({"jsonrpc":"2.0","id":"c","method":"Cancel","params":{"id":1}})" "\n"));
+  std::set<std::string> answered;
+  bool cancelled_one = false;
+  while (answered.size() < 2 || !cancelled_one) {
+    auto reply = c.ReadLine(milliseconds(20000));
+    ASSERT_TRUE(reply) << "no reply";
+    const Json j = Json::parse(*reply);
+    if (j["id"] == "s" || j["id"] == "c") {
+      EXPECT_EQ(ErrorCode(*reply), 0) << *reply;
+      EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 1.0) << *reply;
+      answered.insert(j["id"].get<std::string>());
+    } else if (j["id"] == 1) {
+      EXPECT_EQ(ErrorCode(*reply), pc::kCancelled);
+      cancelled_one = true;
+    }
+  }
 }
 
 TEST(NetworkLimitsTest, ClientThatNeverReadsIsNotReadFromEither) {
