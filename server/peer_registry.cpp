@@ -1,5 +1,7 @@
 #include "server/peer_registry.h"
 
+#include <algorithm>
+
 namespace imap::server {
 
 namespace {
@@ -14,7 +16,14 @@ PeerRegistry::PeerRegistry(const ServerConfig& config)
     : max_connections_(config.max_connections),
       max_per_address_(config.max_connections_per_ip),
       reserved_(ReservedConnections(config)),
-      auth_failures_per_minute_(static_cast<std::size_t>(config.auth_failures_per_minute)) {}
+      auth_failures_per_minute_(static_cast<std::size_t>(std::max(config.auth_failures_per_minute, 0))) {
+  IMAP_CHECK_ARG(config.max_connections >= 1,
+                 "max_connections must be >= 1, got " + std::to_string(config.max_connections));
+  IMAP_CHECK_ARG(config.max_connections_per_ip >= 1,
+                 "max_connections_per_ip must be >= 1, got " + std::to_string(config.max_connections_per_ip));
+  IMAP_CHECK_ARG(config.auth_failures_per_minute >= 1,
+                 "auth_failures_per_minute must be >= 1, got " + std::to_string(config.auth_failures_per_minute));
+}
 
 PeerRegistry::Slot PeerRegistry::TryAdmit(const std::string& address, std::string* why) {
   std::lock_guard lock(mutex_);

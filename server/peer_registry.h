@@ -14,6 +14,7 @@
 #include <mutex>
 #include <string>
 
+#include "core/common/check.h"
 #include "server/config.h"
 
 namespace imap::server {
@@ -25,7 +26,8 @@ class PeerRegistry : public std::enable_shared_from_this<PeerRegistry> {
   using Slot = std::shared_ptr<const void>;
 
   /// Limits from `config`: max_connections, max_connections_per_ip,
-  /// ReservedConnections(config), auth_failures_per_minute. Create through make_shared.
+  /// ReservedConnections(config), auth_failures_per_minute (each >= 1 but the reserve,
+  /// InvalidArgument otherwise). Create through make_shared.
   explicit PeerRegistry(const ServerConfig& config);
 
   /// Admits one more connection from `address`, or returns null and sets `why` (for the
@@ -67,8 +69,10 @@ namespace imap::server {
 /// Thread-safe.
 class ByteBudget {
  public:
-  /// `limit` [bytes] >= 1.
-  explicit ByteBudget(std::size_t limit) : limit_(limit) {}
+  /// `limit` [bytes] >= 1 (InvalidArgument otherwise).
+  explicit ByteBudget(std::size_t limit) : limit_(limit) {
+    IMAP_CHECK_ARG(limit >= 1, "ByteBudget limit must be >= 1 byte, got 0");
+  }
 
   /// Takes `n` bytes when they fit under the limit; false (nothing taken) otherwise.
   bool TryTake(std::size_t n) {

@@ -56,6 +56,13 @@ TEST(PeerRegistryTest, AuthFailuresBlockAnAddressForTheRestOfTheMinute) {
   EXPECT_EQ(peers->AuthBlockedFor("10.0.0.1", t0 + std::chrono::seconds(61)), 0.0);  // the oldest expired
 }
 
+TEST(PeerRegistryTest, ZeroLimitsAreRefused) {
+  EXPECT_THROW(PeerRegistry(Limits(0, 1, 0)), imap::InvalidArgument);
+  EXPECT_THROW(PeerRegistry(Limits(1, 0, 0)), imap::InvalidArgument);
+  EXPECT_THROW(PeerRegistry(Limits(1, 1, 0, 0)), imap::InvalidArgument);
+  EXPECT_THROW(ByteBudget(0), imap::InvalidArgument);
+}
+
 TEST(ByteBudgetTest, TakesOnlyWhatFits) {
   ByteBudget budget(100);
   EXPECT_TRUE(budget.TryTake(60));
