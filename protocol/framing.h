@@ -31,6 +31,8 @@ class LineFramer {
 
   /// Bytes buffered of the current incomplete line.
   std::size_t pending_bytes() const { return partial_.size(); }
+  /// Bytes allocated for the current incomplete line (>= pending_bytes()).
+  std::size_t pending_capacity() const { return partial_.capacity(); }
   /// True while the rest of an oversized line is being skipped.
   bool discarding() const { return discarding_; }
   std::size_t max_line_bytes() const { return max_line_bytes_; }
@@ -40,5 +42,16 @@ class LineFramer {
   std::string partial_;
   bool discarding_ = false;
 };
+
+/// True when `line` (one framed line, without its newline) is HTTP rather than JSON-RPC:
+/// a request line starting with an HTTP method and a space (GET, POST, PUT, OPTIONS, HEAD,
+/// DELETE, PATCH, CONNECT, TRACE; case-sensitive, as RFC 9110 defines methods), any line
+/// ending in " HTTP/1.x" (a request line with another method), or a
+/// `Host:` header line (field name case-insensitive, spaces before the colon tolerated).
+/// A browser's cross-origin request always starts with such a request line and always
+/// carries Host, so a server that refuses these lines refuses every request a web page
+/// can send it. No JSON text starts with a letter other than t/f/n, and a JSON string
+/// value containing "Host:" is not a line starting with it.
+bool LooksLikeHttp(std::string_view line);
 
 }  // namespace imap::protocol
