@@ -53,7 +53,7 @@ json HandleDecompose(RequestContext& ctx) {
     single = protocol::GetBoolOr(e, "params.export", "single_file", false);
     if (single && f != "glb") throw protocol::ParamError("params.export.single_file needs format \"glb\"");
   }
-  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object");
+  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object", &ctx.stop);
   ThrowIfStopped(ctx.stop);
   // Decompose in the object frame O (parts posed back into W on output).
   const geometry::Mesh mesh_O = geometry::Transformed(object.mesh_W, object.X_WO.inverse());

@@ -353,7 +353,7 @@ json HandleGraspPlan(RequestContext& ctx) {
   const grasp::EndEffectorType type =
       ParseEndEffector(protocol::GetStringOpt(params, "params", "end_effector").value_or("gripper3"));
   const grasp::HandModel hand = MakeFreeHand(type, params);
-  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object");
+  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object", &ctx.stop);
   ThrowIfStopped(ctx.stop);
   // Plan in the object frame: the mesh back in O (the pose is reapplied on output).
   const Isometry3d X_WO = object.X_WO;
@@ -371,7 +371,7 @@ json HandleGraspPlan(RequestContext& ctx) {
     if (!list.is_array()) throw protocol::ParamError("params.obstacles must be an array of object specs");
     for (std::size_t i = 0; i < list.size(); ++i) {
       const std::string field = fmt::format("params.obstacles[{}]", i);
-      const ResolvedObject ob = ResolveObject(protocol::ParseObjectSpec(list[i], field), ctx.server, field);
+      const ResolvedObject ob = ResolveObject(protocol::ParseObjectSpec(list[i], field), ctx.server, field, &ctx.stop);
       obstacles.push_back(geometry::Transformed(ob.mesh_W, X_WO.inverse()));
     }
   }
