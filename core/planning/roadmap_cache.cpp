@@ -2,12 +2,15 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
-#include <fstream>
-#include <iterator>
-#include <thread>
+#include <string_view>
+#include <unordered_set>
 #include <vector>
 
+#include "core/common/atomic_file.h"
+#include "core/common/confined_file.h"
 #include "core/planning/hash.h"
 
 namespace imap::planning {
@@ -18,6 +21,9 @@ namespace {
 
 constexpr char kMagic[8] = {'I', 'M', 'A', 'P', 'R', 'M', 'A', 'P'};
 constexpr std::uintmax_t kMaxFileBytes = std::uintmax_t{1} << 30;
+/// Counts no roadmap of ours comes near (Visibility-PRM stops at a few thousand nodes).
+constexpr std::uint32_t kMaxNodes = 1u << 22;
+constexpr std::uint32_t kMaxEdges = 1u << 25;
 
 class Writer {
  public:
@@ -108,31 +114,12 @@ CacheResult SaveRoadmap(const Roadmap& roadmap, const std::filesystem::path& dir
   h.Bytes(w.bytes().data(), w.bytes().size());
   w.Put(h.value());
 
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  // A temporary name unique to this process and thread, then an atomic rename.
-  const std::filesystem::path tmp =
-      result.file.string() + fmt::format(".tmp{}", std::hash<std::thread::id>{}(std::this_thread::get_id()));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      result.status = CacheStatus::kIoError;
-      result.reason = fmt::format("cannot write {}", tmp.string());
-      return result;
-    }
-    out.write(w.bytes().data(), static_cast<std::streamsize>(w.bytes().size()));
-    if (!out.flush()) {
-      result.status = CacheStatus::kIoError;
-      result.reason = fmt::format("write to {} failed", tmp.string());
-      std::filesystem::remove(tmp, ec);
-      return result;
-    }
-  }
-  std::filesystem::rename(tmp, result.file, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
+  RemoveStaleTempFiles(dir);
+  const std::string error =
+      WriteFileAtomically(result.file, std::string_view(w.bytes().data(), w.bytes().size()));
+  if (!error.empty()) {
     result.status = CacheStatus::kIoError;
-    result.reason = fmt::format("cannot rename {} to {}: {}", tmp.string(), result.file.string(), ec.message());
+    result.reason = error;
     return result;
   }
   result.status = CacheStatus::kSaved;
@@ -148,22 +135,14 @@ CacheResult LoadRoadmapFile(Roadmap& roadmap, const std::filesystem::path& file)
     result.reason = "no cache file";
     return result;
   }
-  const std::uintmax_t size = std::filesystem::file_size(file, ec);
-  if (ec) {
-    result.status = CacheStatus::kIoError;
-    result.reason = ec.message();
-    return result;
+  std::string content;
+  try {
+    content = ReadRegularFile(file, "roadmap cache", kMaxFileBytes);
+  } catch (const std::exception& e) {
+    return Rejected(file, e.what());
   }
-  if (size > kMaxFileBytes) return Rejected(file, fmt::format("file too large ({} bytes)", size));
-  std::vector<char> bytes(static_cast<std::size_t>(size));
-  {
-    std::ifstream in(file, std::ios::binary);
-    if (!in || !in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()))) {
-      result.status = CacheStatus::kIoError;
-      result.reason = fmt::format("cannot read {}", file.string());
-      return result;
-    }
-  }
+  const std::vector<char> bytes(content.begin(), content.end());
+  content = std::string();
   constexpr std::size_t kHeader = sizeof kMagic + 4 + 8 + 4 + 4 + 4;
   if (bytes.size() < kHeader + 8) return Rejected(file, fmt::format("truncated ({} bytes)", bytes.size()));
   if (std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) return Rejected(file, "not a roadmap cache (bad magic)");
@@ -177,6 +156,9 @@ CacheResult LoadRoadmapFile(Roadmap& roadmap, const std::filesystem::path& file)
   r.Get(dim);
   r.Get(nodes);
   r.Get(edges);
+  if (nodes > kMaxNodes || edges > kMaxEdges)
+    return Rejected(file, fmt::format("{} nodes and {} edges exceed the limits ({} and {})", nodes, edges, kMaxNodes,
+                                      kMaxEdges));
   if (version != kRoadmapCacheVersion)
     return Rejected(file, fmt::format("version {} (expected {})", version, kRoadmapCacheVersion));
   if (key != roadmap.key())
@@ -202,17 +184,34 @@ CacheResult LoadRoadmapFile(Roadmap& roadmap, const std::filesystem::path& file)
     std::uint8_t guard = 0;
     r.Get(guard);
     for (double& v : reals) r.Get(v);
+    if (guard > 1) {
+      bad = fmt::format("node {} has guard flag {} (expected 0 or 1)", i, guard);
+      break;
+    }
+    if (!std::all_of(reals.begin(), reals.end(), [](double v) { return std::isfinite(v); })) {
+      bad = fmt::format("node {} has a non-finite coordinate", i);
+      break;
+    }
     roadmap.space().FromReals(reals.data(), s);
-    if (guard > 1 || !space->satisfiesBounds(s)) bad = fmt::format("node {} is out of bounds", i);
+    if (!space->satisfiesBounds(s)) {
+      bad = fmt::format("node {} is outside the joint limits", i);
+      break;
+    }
     graph->AddNode(s, guard == 1);
   }
   space->freeState(s);
+  std::unordered_set<std::uint64_t> seen;
+  seen.reserve(edges);
   for (std::uint32_t e = 0; e < edges && bad.empty(); ++e) {
     std::uint32_t a = 0, b = 0;
     r.Get(a);
     r.Get(b);
     if (a >= nodes || b >= nodes || a == b) {
       bad = fmt::format("edge {} joins bad nodes {} - {}", e, a, b);
+      break;
+    }
+    if (!seen.insert((std::uint64_t{std::min(a, b)} << 32) | std::max(a, b)).second) {
+      bad = fmt::format("edge {} repeats {} - {}", e, a, b);
       break;
     }
     graph->AddEdge(static_cast<int>(a), static_cast<int>(b));
@@ -231,6 +230,7 @@ CacheResult LoadOrBuildRoadmap(Roadmap& roadmap, const std::filesystem::path& di
                                const ProgressCallback& progress) {
   std::string warning;
   if (!dir.empty()) {
+    RemoveStaleTempFiles(dir);
     CacheResult loaded = LoadRoadmap(roadmap, dir);
     if (loaded.status == CacheStatus::kLoaded) return loaded;
     warning = loaded.warning;
@@ -246,7 +246,10 @@ CacheResult LoadOrBuildRoadmap(Roadmap& roadmap, const std::filesystem::path& di
   }
   const CacheResult saved = SaveRoadmap(roadmap, dir);
   result.file = saved.file;
-  if (saved.status != CacheStatus::kSaved) result.reason = "not saved: " + saved.reason;
+  if (saved.status != CacheStatus::kSaved) {
+    result.reason = "not saved: " + saved.reason;
+    result.save_error = saved.reason;
+  }
   return result;
 }
 

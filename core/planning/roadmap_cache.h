@@ -6,10 +6,12 @@
 ///   magic "IMAPRMAP" (8 bytes) | version u32 | key u64 | dimension u32 | nodes u32 | edges u32
 ///   | per node: guard u8, dimension x f64 (state reals, RobotSpace::ToReals order)
 ///   | per edge: a u32, b u32 | checksum u64 (FNV-1a of every preceding byte).
-/// Writes go to a temporary file in the same folder, then rename: readers never see a partial
-/// file. A file that is truncated, has another version or key, a bad checksum, states out of
-/// bounds or bad edge indices is rejected with a status and a reason (never trusted, never
-/// thrown): the caller logs the reason and rebuilds.
+/// Writes go through WriteFileAtomically (core/common/atomic_file.h): every write checked and
+/// synced before the rename, so readers see the old file or the new one, never a part; stale
+/// temporaries of dead writers are removed. A file that is truncated or padded, has another
+/// version or key, a bad checksum, counts beyond bounds, a non-finite state or one outside the
+/// joint limits, a guard flag other than 0/1, or bad or repeated edges is rejected with a
+/// status and a reason (never trusted, never thrown): the caller logs the reason and rebuilds.
 
 #include <filesystem>
 #include <string>
@@ -38,6 +40,9 @@ struct CacheResult {
   std::string reason;
   std::filesystem::path file;
   std::string warning;  ///< e.g. "ignored corrupt roadmap cache x.bin: checksum mismatch"
+  /// LoadOrBuildRoadmap: why the built roadmap could not be saved (an unwritable or full
+  /// cache folder); empty when saved or not meant to be.
+  std::string save_error;
 };
 
 /// The version written by SaveRoadmap.
@@ -46,7 +51,8 @@ inline constexpr std::uint32_t kRoadmapCacheVersion = 1;
 /// `dir` / "roadmap_<robot>_<key hex>.bin".
 std::filesystem::path RoadmapCacheFile(const Roadmap& roadmap, const std::filesystem::path& dir);
 
-/// Writes the roadmap atomically into `dir` (created if needed).
+/// Writes the roadmap atomically into `dir` (created if needed); kIoError with the reason when
+/// the folder cannot be created or a write, sync, close or rename fails.
 CacheResult SaveRoadmap(const Roadmap& roadmap, const std::filesystem::path& dir);
 
 /// Reads `file` into `roadmap` if it is valid for it; otherwise leaves the roadmap unchanged.

@@ -6,11 +6,10 @@
 
 #include <cmath>
 #include <deque>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "core/common/check.h"
+#include "core/common/confined_file.h"
 #include "core/geometry/mesh_io.h"
 #include "core/robot/json_fields.h"
 
@@ -41,8 +40,9 @@ void PrecheckXml(const std::string& xml, const std::string& source) {
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
   if (doc.Error()) {
-    throw IoError(fmt::format("URDF '{}': not well-formed XML: {} (row {}, column {})", source,
-                              doc.ErrorDesc(), doc.ErrorRow(), doc.ErrorCol()));
+    // TinyXML's own description is left out: messages never quote the document.
+    throw IoError(fmt::format("URDF '{}': not well-formed XML (row {}, column {})", source, doc.ErrorRow(),
+                              doc.ErrorCol()));
   }
   const TiXmlElement* robot = doc.FirstChildElement("robot");
   if (robot == nullptr) throw IoError(fmt::format("URDF '{}': no <robot> element", source));
@@ -112,7 +112,11 @@ CollisionShape ToShape(const urdf::Collision& c, const std::filesystem::path& ba
       const auto& m = static_cast<const urdf::Mesh&>(g);
       s.type = ShapeType::kMesh;
       s.size = Eigen::Vector3d(m.scale.x, m.scale.y, m.scale.z);
-      const std::filesystem::path file = ResolveUri(m.filename, base_dir, packages);
+      std::filesystem::path file = ResolveUri(m.filename, base_dir, packages);
+      if (!packages.confine_root.empty()) {
+        file = ConfineResolvedPath(packages.confine_root, file, m.filename,
+                                   fmt::format("URDF '{}': link '{}': mesh", source, link));
+      }
       s.mesh_file = file.string();
       s.mesh = meshes.Get(file, s.size, source, link);
       break;
@@ -239,33 +243,33 @@ RobotModel LoadUrdfFromString(const std::string& urdf_xml, const std::filesystem
 
 RobotModel LoadUrdf(const std::filesystem::path& urdf_file, const PackageMap& packages,
                     RobotDescription description) {
-  std::ifstream in(urdf_file);
-  if (!in || std::filesystem::is_directory(urdf_file)) {
-    throw IoError(fmt::format("URDF '{}': cannot open file", urdf_file.string()));
-  }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return LoadUrdfFromString(ss.str(), urdf_file.parent_path(), packages, std::move(description),
-                            urdf_file.string());
+  std::filesystem::path file = urdf_file;
+  const std::string field = fmt::format("URDF '{}'", urdf_file.string());
+  if (!packages.confine_root.empty()) file = ConfineResolvedPath(packages.confine_root, file, urdf_file.string(), field);
+  const std::string xml = ReadRegularFile(file, field);
+  return LoadUrdfFromString(xml, file.parent_path(), packages, std::move(description), urdf_file.string());
 }
 
 std::shared_ptr<const RobotModel> LoadRobot(const std::filesystem::path& sidecar_file,
                                             const PackageMap& packages) {
-  std::ifstream in(sidecar_file);
-  if (!in || std::filesystem::is_directory(sidecar_file)) {
-    throw IoError(fmt::format("robot sidecar '{}': cannot open file", sidecar_file.string()));
-  }
+  const std::string source = sidecar_file.string();
+  const std::string field = fmt::format("robot sidecar '{}'", source);
+  std::filesystem::path file = sidecar_file;
+  if (!packages.confine_root.empty()) file = ConfineResolvedPath(packages.confine_root, file, source, field);
+  const std::string text = ReadRegularFile(file, field);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw IoError(fmt::format("robot sidecar '{}': malformed JSON: {}", sidecar_file.string(), e.what()));
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // nlohmann's message quotes the text it read: name the position only.
+    throw IoError(fmt::format("{}: malformed JSON at byte {}", field, e.byte));
+  } catch (const nlohmann::json::exception&) {
+    throw IoError(fmt::format("{}: malformed JSON", field));
   }
-  const std::string source = sidecar_file.string();
   RobotDescription description = ParseRobotDescription(j, source);
   IMAP_CHECK_ARG(j.contains("urdf") && j["urdf"].is_string(),
                  fmt::format("robot sidecar '{}': field 'urdf' (string) is required", source));
-  const std::filesystem::path urdf = sidecar_file.parent_path() / j["urdf"].get<std::string>();
+  const std::filesystem::path urdf = file.parent_path() / j["urdf"].get<std::string>();
   return std::make_shared<const RobotModel>(LoadUrdf(urdf, packages, std::move(description)));
 }
 

@@ -5,6 +5,12 @@
 ///
 /// Mesh URIs: `package://<pkg>/<rest>` resolves to packages[<pkg>]/<rest>, else to
 /// root/<pkg>/<rest>; `file://<abs>` to <abs>; a relative path to the URDF's directory.
+/// With PackageMap::confine_root set (a scene's robots: the models root), every file the loader
+/// opens -- the sidecar, its "urdf", every mesh however referenced, package maps included --
+/// must resolve (symlinks and ".." followed) to a regular file inside that folder
+/// (core/common/confined_file.h); anything else is refused before it is read.
+/// Files are read non-blocking as regular files only, with a size limit; error messages name
+/// the file and the position of a syntax error, never the file's content.
 ///
 /// Sidecar (deploy/models/robots/README.md documents every field):
 /// ```json
@@ -32,6 +38,9 @@ struct PackageMap {
   std::filesystem::path root;
   /// Explicit package -> folder entries (checked first).
   std::map<std::string, std::filesystem::path> packages;
+  /// When set, every file read must lie inside this folder (see the file comment); empty: no
+  /// confinement (trusted callers: tools, tests).
+  std::filesystem::path confine_root;
 };
 
 /// Resolves a URDF mesh URI to a file path (no existence check).
@@ -40,10 +49,11 @@ std::filesystem::path ResolveUri(const std::string& uri, const std::filesystem::
                                  const PackageMap& packages);
 
 /// Parses `urdf_file` and builds the model with `description`. Throws imap::IoError naming
-/// the file when it is missing, not well-formed XML, rejected by urdfdom, or a mesh it
+/// the file when it is missing, not a regular file, larger than 16 MiB, not well-formed XML, rejected by urdfdom, or a mesh it
 /// references is missing or unreadable (the message names the link and the mesh); and
 /// imap::InvalidArgument naming the joint for a revolute/prismatic joint without <limit>,
-/// or for sidecar names not in the URDF.
+/// or for sidecar names not in the URDF; imap::InvalidArgument when a file lies outside
+/// packages.confine_root.
 RobotModel LoadUrdf(const std::filesystem::path& urdf_file, const PackageMap& packages,
                     RobotDescription description = {});
 

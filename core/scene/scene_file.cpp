@@ -3,13 +3,13 @@
 #include <fmt/format.h>
 
 #include <cstdlib>
-#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 
 #include <fcl/geometry/shape/box.h>
 
 #include "core/common/check.h"
+#include "core/common/confined_file.h"
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/shapes.h"
 #include "core/robot/json_fields.h"
@@ -150,8 +150,9 @@ void AddShape(const Field& spec, const std::filesystem::path& models_root, Body&
       const double scale = spec.has("scale") ? spec["scale"].positive() : 1.0;
       geometry::MeshLoadOptions mo;
       mo.scale = scale;
+      const std::filesystem::path file = ResolveConfinedFile(models_root, rel, spec["mesh"].where());
       try {
-        surface = geometry::LoadMesh(models_root / rel, mo);
+        surface = geometry::LoadMesh(file, mo);
       } catch (const IoError& e) {
         throw IoError(fmt::format("{}: {}", spec["mesh"].where(), e.what()));
       }
@@ -337,8 +338,10 @@ std::shared_ptr<const SceneModel> LoadSceneFromJson(const nlohmann::json& doc, c
       auto& cm = loaded[model_file];
       if (!cm) {
         std::shared_ptr<const robot::RobotModel> model;
+        const std::filesystem::path sidecar =
+            ResolveConfinedFile(models_root, model_file, f["model"].where(), kMaxDocumentBytes);
         try {
-          model = robot::LoadRobot(models_root / model_file, robot::PackageMap{models_root, {}});
+          model = robot::LoadRobot(sidecar, robot::PackageMap{models_root, {}, models_root});
         } catch (const IoError& e) {
           throw IoError(fmt::format("{}: {}", f["model"].where(), e.what()));
         } catch (const InvalidArgument& e) {
@@ -382,13 +385,16 @@ std::shared_ptr<const SceneModel> LoadSceneFromJson(const nlohmann::json& doc, c
 
 std::shared_ptr<const SceneModel> LoadScene(const std::filesystem::path& file, const std::filesystem::path& models_root,
                                             const SceneLoadOptions& options) {
-  std::ifstream in(file);
-  if (!in || std::filesystem::is_directory(file)) throw IoError(fmt::format("scene '{}': cannot open file", file.string()));
+  const std::string field = fmt::format("scene '{}'", file.string());
+  const std::string text = ReadRegularFile(file, field, kMaxDocumentBytes);
   nlohmann::json doc;
   try {
-    doc = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw IoError(fmt::format("scene '{}': malformed JSON: {}", file.string(), e.what()));
+    doc = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // nlohmann's message quotes the text it read: name the position only.
+    throw IoError(fmt::format("{}: malformed JSON at byte {}", field, e.byte));
+  } catch (const nlohmann::json::exception&) {
+    throw IoError(fmt::format("{}: malformed JSON", field));
   }
   return LoadSceneFromJson(doc, file.filename().string(), models_root, options);
 }

@@ -29,10 +29,14 @@ struct SceneLoadOptions {
 };
 
 /// Loads the scene file `file`; model paths ("robots/jido.json", "objects/mug.obj") are relative
-/// to `models_root`, which is also the package root for the robots' URDFs. Throws imap::IoError
-/// for an unreadable or malformed file, mesh or robot, and imap::InvalidArgument naming the
-/// field for bad content ("default.json: objects[3].on: no support named 'tabel'"), including
-/// an object placed "on" a support outside its polygon.
+/// to `models_root`, which is also the package root for the robots' URDFs. Every file a scene
+/// names -- meshes, robot sidecars, the URDFs and URDF meshes they reference -- is confined to
+/// `models_root` (core/common/confined_file.h): a path that is absolute, has "..", resolves
+/// outside through a link, or is not a regular file is refused with imap::InvalidArgument
+/// naming the field, before it is opened. Throws imap::IoError for an unreadable or malformed
+/// file, mesh or robot (messages never quote a file's content), and imap::InvalidArgument
+/// naming the field for bad content ("default.json: objects[3].on: no support named 'tabel'"),
+/// including an object placed "on" a support outside its polygon.
 std::shared_ptr<const SceneModel> LoadScene(const std::filesystem::path& file,
                                             const std::filesystem::path& models_root,
                                             const SceneLoadOptions& options = {});

@@ -4,10 +4,14 @@
 #include <fcl/narrowphase/collision_object.h>
 #include <fmt/format.h>
 
-#include <fstream>
+#include <algorithm>
+#include <optional>
 #include <sstream>
+#include <string_view>
 
+#include "core/common/atomic_file.h"
 #include "core/common/check.h"
+#include "core/common/confined_file.h"
 #include "core/common/rng.h"
 #include "core/robot/kinematics.h"
 
@@ -125,45 +129,93 @@ std::filesystem::path AcmCacheFile(const robot::RobotModel& robot, const AcmOpti
 
 namespace {
 
-bool ReadCache(const std::filesystem::path& file, const robot::RobotModel& robot, AllowedCollisionMatrix& acm) {
-  std::ifstream in(file);
-  if (!in) return false;
-  std::string a, b, reason;
-  AllowedCollisionMatrix m(robot.num_links());
-  while (in >> a >> b >> reason) {
-    const std::optional<int> la = robot.FindLink(a), lb = robot.FindLink(b);
-    if (!la || !lb) return false;
-    AcmReason r = AcmReason::kChecked;
-    for (AcmReason c : {AcmReason::kAdjacent, AcmReason::kAlways, AcmReason::kNever, AcmReason::kNoGeometry,
-                        AcmReason::kUser}) {
-      if (reason == AcmReasonName(c)) r = c;
-    }
-    if (r == AcmReason::kChecked) return false;
-    m.Set(*la, *lb, r);
+constexpr std::string_view kAcmMagic = "imap-acm";
+constexpr int kAcmVersion = 2;
+
+/// The matrix in `file`, or the reason it is not trusted. Every link pair (a < b) must appear
+/// exactly once with a known reason, a checked pair must have geometry on both links, and the
+/// "end <pairs>" line must close the file.
+std::optional<AllowedCollisionMatrix> ReadCache(const std::filesystem::path& file, const robot::RobotModel& robot,
+                                                const std::vector<std::vector<PlacedGeometry>>& link_geometry,
+                                                std::string& reason) {
+  std::string text;
+  try {
+    text = ReadRegularFile(file, "self-collision cache");
+  } catch (const std::exception& e) {
+    reason = e.what();
+    return std::nullopt;
   }
-  acm = std::move(m);
-  return true;
+  const int n = robot.num_links();
+  const std::size_t expected = static_cast<std::size_t>(n) * static_cast<std::size_t>(n > 0 ? n - 1 : 0) / 2;
+  std::istringstream in(text);
+  std::string line;
+  auto fail = [&](std::string why) {
+    reason = std::move(why);
+    return std::nullopt;
+  };
+  if (!std::getline(in, line)) return fail("empty file");
+  {
+    std::istringstream header(line);
+    std::string magic, extra;
+    int version = 0, links = -1;
+    if (!(header >> magic >> version >> links) || (header >> extra) || magic != kAcmMagic)
+      return fail("no \"imap-acm <version> <links>\" header");
+    if (version != kAcmVersion) return fail(fmt::format("version {} (expected {})", version, kAcmVersion));
+    if (links != n) return fail(fmt::format("{} links (the model has {})", links, n));
+  }
+  AllowedCollisionMatrix m(n);
+  std::vector<char> seen(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0);
+  std::size_t pairs = 0;
+  int line_no = 1;
+  while (pairs < expected) {
+    ++line_no;
+    if (!std::getline(in, line)) return fail(fmt::format("truncated: {} of {} link pairs", pairs, expected));
+    std::istringstream fields(line);
+    std::string a, b, name, extra;
+    if (!(fields >> a >> b >> name) || (fields >> extra))
+      return fail(fmt::format("line {}: expected \"<link> <link> <reason>\"", line_no));
+    const std::optional<int> la = robot.FindLink(a), lb = robot.FindLink(b);
+    if (!la || !lb || *la == *lb) return fail(fmt::format("line {}: not a pair of two links of the model", line_no));
+    char& mark = seen[static_cast<std::size_t>(std::min(*la, *lb) * n + std::max(*la, *lb))];
+    if (mark) return fail(fmt::format("line {}: pair {} - {} repeated", line_no, a, b));
+    mark = 1;
+    std::optional<AcmReason> r;
+    for (AcmReason c : {AcmReason::kChecked, AcmReason::kAdjacent, AcmReason::kAlways, AcmReason::kNever,
+                        AcmReason::kNoGeometry, AcmReason::kUser}) {
+      if (name == AcmReasonName(c)) r = c;
+    }
+    if (!r) return fail(fmt::format("line {}: unknown reason", line_no));
+    if (*r == AcmReason::kChecked && (link_geometry[static_cast<std::size_t>(*la)].empty() ||
+                                      link_geometry[static_cast<std::size_t>(*lb)].empty()))
+      return fail(fmt::format("line {}: pair {} - {} is checked but a link has no geometry", line_no, a, b));
+    m.Set(*la, *lb, *r);
+    ++pairs;
+  }
+  std::string end_tag, extra;
+  std::size_t count = 0;
+  if (!std::getline(in, line)) return fail("truncated: no end line");
+  std::istringstream end_line(line);
+  if (!(end_line >> end_tag >> count) || (end_line >> extra) || end_tag != "end" || count != expected)
+    return fail(fmt::format("line {}: expected \"end {}\"", line_no + 1, expected));
+  if (in >> extra) return fail("content after the end line");
+  return m;
 }
 
-void WriteCache(const std::filesystem::path& file, const robot::RobotModel& robot, const AcmOptions& options,
-                const AllowedCollisionMatrix& acm) {
-  std::error_code ec;
-  std::filesystem::create_directories(file.parent_path(), ec);
-  // Write to a temporary and rename, so concurrent loaders never read a partial file.
-  const std::filesystem::path tmp = file.string() + fmt::format(".tmp{}", options.seed ^ robot.hash());
-  {
-    std::ofstream out(tmp);
-    if (!out) return;
-    for (int x = 0; x < robot.num_links(); ++x) {
-      for (int y = x + 1; y < robot.num_links(); ++y) {
-        if (acm.allowed(x, y)) {
-          out << robot.links()[static_cast<std::size_t>(x)].name << ' ' << robot.links()[static_cast<std::size_t>(y)].name
-              << ' ' << AcmReasonName(acm.reason(x, y)) << '\n';
-        }
-      }
+/// Writes the matrix (every pair); returns the reason when it could not.
+std::string WriteCache(const std::filesystem::path& file, const robot::RobotModel& robot,
+                       const AllowedCollisionMatrix& acm) {
+  std::string text = fmt::format("{} {} {}\n", kAcmMagic, kAcmVersion, robot.num_links());
+  std::size_t pairs = 0;
+  for (int x = 0; x < robot.num_links(); ++x) {
+    for (int y = x + 1; y < robot.num_links(); ++y) {
+      text += fmt::format("{} {} {}\n", robot.links()[static_cast<std::size_t>(x)].name,
+                          robot.links()[static_cast<std::size_t>(y)].name, AcmReasonName(acm.reason(x, y)));
+      ++pairs;
     }
   }
-  std::filesystem::rename(tmp, file, ec);
+  text += fmt::format("end {}\n", pairs);
+  RemoveStaleTempFiles(file.parent_path());
+  return WriteFileAtomically(file, text);
 }
 
 }  // namespace
@@ -174,10 +226,19 @@ std::shared_ptr<const RobotCollisionModel> MakeRobotCollisionModel(std::shared_p
   auto model = std::make_shared<RobotCollisionModel>();
   model->robot = robot;
   model->link_geometry = MakeLinkGeometry(*robot);
-  const bool cached = !options.cache_dir.empty() && ReadCache(AcmCacheFile(*robot, options), *robot, model->acm);
-  if (!cached) {
+  const std::filesystem::path file = options.cache_dir.empty() ? std::filesystem::path() : AcmCacheFile(*robot, options);
+  std::optional<AllowedCollisionMatrix> cached;
+  std::error_code ec;
+  if (!file.empty() && std::filesystem::exists(file, ec)) {
+    std::string reason;
+    cached = ReadCache(file, *robot, model->link_geometry, reason);
+    if (!cached) model->cache_warning = fmt::format("ignored self-collision cache {}: {}; recomputed", file.string(), reason);
+  }
+  if (cached) {
+    model->acm = std::move(*cached);
+  } else {
     model->acm = ComputeAllowedCollisionMatrix(*robot, model->link_geometry, options);
-    if (!options.cache_dir.empty()) WriteCache(AcmCacheFile(*robot, options), *robot, options, model->acm);
+    if (!file.empty()) model->cache_write_error = WriteCache(file, *robot, model->acm);
   }
   model->self_pairs = model->acm.CheckedPairs();
   if (robot->description().arm.ik == robot::IkKind::kAnalyticSphericalWrist) {

@@ -65,6 +65,11 @@ struct RobotCollisionModel {
   std::vector<std::pair<int, int>> self_pairs;
   /// The arm's analytic IK solver, built once, when the sidecar asks for one; null otherwise.
   std::shared_ptr<const robot::SphericalWristIk> ik;
+  /// Set when a cache file was found but not trusted ("ignored self-collision cache F: truncated:
+  /// 12 of 66 link pairs; recomputed"); the caller logs it.
+  std::string cache_warning;
+  /// Set when the computed matrix could not be written to the cache (unwritable or full folder).
+  std::string cache_write_error;
 };
 
 /// FCL geometry for every link of `robot` (no matrix yet).
@@ -79,8 +84,12 @@ AllowedCollisionMatrix ComputeAllowedCollisionMatrix(const robot::RobotModel& ro
                                                      const AcmOptions& options);
 
 /// Reads the cached matrix for (robot hash, samples, seed) from options.cache_dir, or computes and
-/// writes it (write failures are ignored: the cache is an optimisation). A cache file whose link
-/// names do not match is recomputed.
+/// writes it atomically (core/common/atomic_file.h). The file is text: "imap-acm 2 <links>", one
+/// "<link> <link> <reason>" line for every pair of links, then "end <pairs>". A file that is
+/// empty, truncated, of another version, has unknown or repeated pairs, a missing pair, or
+/// anything after the end line is not trusted: the matrix is recomputed and rewritten, and
+/// cache_warning says why. A failed write is not an error (the cache is an optimisation):
+/// cache_write_error says why.
 std::shared_ptr<const RobotCollisionModel> MakeRobotCollisionModel(std::shared_ptr<const robot::RobotModel> robot,
                                                                    const AcmOptions& options);
 
