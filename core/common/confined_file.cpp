@@ -47,6 +47,16 @@ std::uintmax_t CheckRegular(int fd, const std::string& field, const std::string&
   return size;
 }
 
+/// True when the canonical `path` is `root` or lies below it (both canonical).
+bool IsInside(const fs::path& root, const fs::path& path) {
+  const auto [root_end, unused] = std::mismatch(root.begin(), root.end(), path.begin(), path.end());
+  return root_end == root.end();
+}
+
+std::string OutsideMessage(const std::string& field, const std::string& spec) {
+  return fmt::format("{}: \"{}\" resolves outside its root folder (through \"..\" or a link)", field, spec);
+}
+
 }  // namespace
 
 bool IsPlainRelativePath(const std::string& path) {
@@ -61,12 +71,13 @@ fs::path ConfineResolvedPath(const fs::path& root, const fs::path& path, const s
   std::error_code ec;
   const fs::path canonical_root = fs::canonical(root, ec);
   if (ec) throw IoError(fmt::format("{}: the root folder of \"{}\" does not exist", field, spec));
+  // Containment is decided before existence, so that a refused path tells nothing about the
+  // files outside the root (weakly_canonical follows the links of the part that exists).
+  const fs::path weak = fs::weakly_canonical(path, ec);
+  if (ec || !IsInside(canonical_root, weak)) throw InvalidArgument(OutsideMessage(field, spec));
   const fs::path resolved = fs::canonical(path, ec);
   if (ec) throw IoError(fmt::format("{}: no file \"{}\"", field, spec));
-  const auto [root_end, unused] =
-      std::mismatch(canonical_root.begin(), canonical_root.end(), resolved.begin(), resolved.end());
-  if (root_end != canonical_root.end())
-    throw InvalidArgument(fmt::format("{}: \"{}\" resolves outside its root folder (through \"..\" or a link)", field, spec));
+  if (!IsInside(canonical_root, resolved)) throw InvalidArgument(OutsideMessage(field, spec));
   const Fd fd(OpenNonBlocking(resolved));
   if (fd.get() < 0) throw IoError(fmt::format("{}: cannot open \"{}\": {}", field, spec, std::strerror(errno)));
   CheckRegular(fd.get(), field, spec, max_bytes);

@@ -41,7 +41,7 @@ class Writer {
 
 class Reader {
  public:
-  Reader(const std::vector<char>& bytes, std::size_t end) : bytes_(bytes), end_(end) {}
+  Reader(const std::string& bytes, std::size_t end) : bytes_(bytes), end_(end) {}
   template <typename T>
   bool Get(T& v) {
     if (end_ - pos_ < sizeof(T)) return false;
@@ -52,7 +52,7 @@ class Reader {
   std::size_t remaining() const { return end_ - pos_; }
 
  private:
-  const std::vector<char>& bytes_;
+  const std::string& bytes_;
   std::size_t end_;
   std::size_t pos_ = 0;
 };
@@ -135,14 +135,12 @@ CacheResult LoadRoadmapFile(Roadmap& roadmap, const std::filesystem::path& file)
     result.reason = "no cache file";
     return result;
   }
-  std::string content;
+  std::string bytes;
   try {
-    content = ReadRegularFile(file, "roadmap cache", kMaxFileBytes);
+    bytes = ReadRegularFile(file, "roadmap cache", kMaxFileBytes);
   } catch (const std::exception& e) {
     return Rejected(file, e.what());
   }
-  const std::vector<char> bytes(content.begin(), content.end());
-  content = std::string();
   constexpr std::size_t kHeader = sizeof kMagic + 4 + 8 + 4 + 4 + 4;
   if (bytes.size() < kHeader + 8) return Rejected(file, fmt::format("truncated ({} bytes)", bytes.size()));
   if (std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) return Rejected(file, "not a roadmap cache (bad magic)");

@@ -40,7 +40,7 @@ struct PackageMap {
   std::map<std::string, std::filesystem::path> packages;
   /// When set, every file read must lie inside this folder (see the file comment); empty: no
   /// confinement (trusted callers: tools, tests).
-  std::filesystem::path confine_root;
+  std::filesystem::path confine_root = {};
 };
 
 /// Resolves a URDF mesh URI to a file path (no existence check).
@@ -49,7 +49,8 @@ std::filesystem::path ResolveUri(const std::string& uri, const std::filesystem::
                                  const PackageMap& packages);
 
 /// Parses `urdf_file` and builds the model with `description`. Throws imap::IoError naming
-/// the file when it is missing, not a regular file, larger than 16 MiB, not well-formed XML, rejected by urdfdom, or a mesh it
+/// the file when it is missing, not a regular file, larger than kMaxDocumentBytes (16 MiB), not
+/// well-formed XML, rejected by urdfdom, or a mesh it
 /// references is missing or unreadable (the message names the link and the mesh); and
 /// imap::InvalidArgument naming the joint for a revolute/prismatic joint without <limit>,
 /// or for sidecar names not in the URDF; imap::InvalidArgument when a file lies outside

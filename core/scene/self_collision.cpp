@@ -69,12 +69,12 @@ std::vector<std::vector<PlacedGeometry>> MakeLinkGeometry(const robot::RobotMode
   return out;
 }
 
-AllowedCollisionMatrix ComputeAllowedCollisionMatrix(const robot::RobotModel& robot,
-                                                     const std::vector<std::vector<PlacedGeometry>>& link_geometry,
-                                                     const AcmOptions& options) {
-  IMAP_CHECK_ARG(options.samples > 0, fmt::format("AcmOptions.samples must be > 0, got {}", options.samples));
-  IMAP_CHECK_ARG(static_cast<int>(link_geometry.size()) == robot.num_links(),
-                 "ComputeAllowedCollisionMatrix: link_geometry must have one entry per link");
+namespace {
+
+/// The pairs decided by the model alone: no geometry, adjacent, disabled by the sidecar; every
+/// other pair kChecked.
+AllowedCollisionMatrix StructuralMatrix(const robot::RobotModel& robot,
+                                        const std::vector<std::vector<PlacedGeometry>>& link_geometry) {
   const int n = robot.num_links();
   AllowedCollisionMatrix acm(n);
   auto has_geometry = [&](int l) { return !link_geometry[static_cast<std::size_t>(l)].empty(); };
@@ -93,6 +93,18 @@ AllowedCollisionMatrix ComputeAllowedCollisionMatrix(const robot::RobotModel& ro
   for (const auto& [a, b] : robot.description().disabled_collisions) {
     acm.Set(*robot.FindLink(a), *robot.FindLink(b), AcmReason::kUser);
   }
+  return acm;
+}
+
+}  // namespace
+
+AllowedCollisionMatrix ComputeAllowedCollisionMatrix(const robot::RobotModel& robot,
+                                                     const std::vector<std::vector<PlacedGeometry>>& link_geometry,
+                                                     const AcmOptions& options) {
+  IMAP_CHECK_ARG(options.samples > 0, fmt::format("AcmOptions.samples must be > 0, got {}", options.samples));
+  IMAP_CHECK_ARG(static_cast<int>(link_geometry.size()) == robot.num_links(),
+                 "ComputeAllowedCollisionMatrix: link_geometry must have one entry per link");
+  AllowedCollisionMatrix acm = StructuralMatrix(robot, link_geometry);
   const std::vector<std::pair<int, int>> candidates = acm.CheckedPairs();
   std::vector<int> hits(candidates.size(), 0);
   robot::RobotData data(robot);
@@ -163,6 +175,7 @@ std::optional<AllowedCollisionMatrix> ReadCache(const std::filesystem::path& fil
     if (version != kAcmVersion) return fail(fmt::format("version {} (expected {})", version, kAcmVersion));
     if (links != n) return fail(fmt::format("{} links (the model has {})", links, n));
   }
+  const AllowedCollisionMatrix structural = StructuralMatrix(robot, link_geometry);
   AllowedCollisionMatrix m(n);
   std::vector<char> seen(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0);
   std::size_t pairs = 0;
@@ -185,9 +198,12 @@ std::optional<AllowedCollisionMatrix> ReadCache(const std::filesystem::path& fil
       if (name == AcmReasonName(c)) r = c;
     }
     if (!r) return fail(fmt::format("line {}: unknown reason", line_no));
-    if (*r == AcmReason::kChecked && (link_geometry[static_cast<std::size_t>(*la)].empty() ||
-                                      link_geometry[static_cast<std::size_t>(*lb)].empty()))
-      return fail(fmt::format("line {}: pair {} - {} is checked but a link has no geometry", line_no, a, b));
+    // What the model decides must agree; only the sampled verdicts come from the file.
+    const AcmReason model_reason = structural.reason(*la, *lb);
+    const bool sampled = *r == AcmReason::kChecked || *r == AcmReason::kAlways || *r == AcmReason::kNever;
+    if (model_reason != AcmReason::kChecked ? *r != model_reason : !sampled)
+      return fail(fmt::format("line {}: pair {} - {} is '{}', the model says '{}'", line_no, a, b, name,
+                              AcmReasonName(model_reason)));
     m.Set(*la, *lb, *r);
     ++pairs;
   }

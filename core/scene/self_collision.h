@@ -86,8 +86,9 @@ AllowedCollisionMatrix ComputeAllowedCollisionMatrix(const robot::RobotModel& ro
 /// Reads the cached matrix for (robot hash, samples, seed) from options.cache_dir, or computes and
 /// writes it atomically (core/common/atomic_file.h). The file is text: "imap-acm 2 <links>", one
 /// "<link> <link> <reason>" line for every pair of links, then "end <pairs>". A file that is
-/// empty, truncated, of another version, has unknown or repeated pairs, a missing pair, or
-/// anything after the end line is not trusted: the matrix is recomputed and rewritten, and
+/// empty, truncated, of another version, has unknown or repeated pairs, a missing pair, a pair
+/// whose reason contradicts the model (no geometry, adjacent, disabled by the sidecar: these
+/// are recomputed and compared), or anything after the end line is not trusted: the matrix is recomputed and rewritten, and
 /// cache_warning says why. A failed write is not an error (the cache is an optimisation):
 /// cache_write_error says why.
 std::shared_ptr<const RobotCollisionModel> MakeRobotCollisionModel(std::shared_ptr<const robot::RobotModel> robot,

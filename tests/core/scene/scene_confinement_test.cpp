@@ -105,6 +105,7 @@ TEST_F(SceneConfinementTest, SpecialFilesAreRefusedWithoutBlocking) {
   ASSERT_EQ(::mkfifo((root_ / "objects" / "fifo.stl").c_str(), 0600), 0);
   EXPECT_THAT([&] { Load(Object("objects/fifo.stl")); },
               ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("must name a regular file")));
+  fs::create_directories(root_ / "robots");
   ASSERT_EQ(::mkfifo((root_ / "robots" / "fifo.json").c_str(), 0600), 0);
   EXPECT_THAT([&] { Load(Robot("robots/fifo.json")); },
               ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("must name a regular file")));

@@ -3,7 +3,10 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
+#include <sstream>
 
 #include "core/robot/robot_loader.h"
 #include "scene_test_util.h"
@@ -57,6 +60,91 @@ TEST(SelfCollisionTest, CacheRoundTripsAndIsKeyedByTheModel) {
   const auto third = MakeRobotCollisionModel(jido, o);
   EXPECT_TRUE(third->acm == first->acm);
   std::filesystem::remove_all(o.cache_dir);
+}
+
+
+/// The cache text written for jido, and the options that find it.
+struct AcmFixture {
+  std::shared_ptr<const robot::RobotModel> jido = Jido();
+  AcmOptions o;
+  std::filesystem::path file;
+  std::string text;
+  std::shared_ptr<const RobotCollisionModel> computed;
+  explicit AcmFixture(const std::string& name) {
+    o.samples = 300;
+    o.seed = 9;
+    o.cache_dir = std::filesystem::temp_directory_path() / ("imap-acm-" + name + "-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(o.cache_dir);
+    computed = MakeRobotCollisionModel(jido, o);
+    file = AcmCacheFile(*jido, o);
+    std::ifstream in(file);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
+  }
+  ~AcmFixture() { std::filesystem::remove_all(o.cache_dir); }
+  /// Writes `content` as the cache file, loads, and checks the result is recomputed (same
+  /// matrix as computed), with a warning containing `why`, and the file rewritten whole.
+  void ExpectRecomputed(const std::string& content, const std::string& why) const {
+    { std::ofstream(file, std::ios::trunc) << content; }
+    const auto loaded = MakeRobotCollisionModel(jido, o);
+    EXPECT_TRUE(loaded->acm == computed->acm) << why;
+    EXPECT_NE(loaded->cache_warning.find("ignored self-collision cache"), std::string::npos) << loaded->cache_warning;
+    EXPECT_NE(loaded->cache_warning.find(why), std::string::npos) << loaded->cache_warning;
+    std::ifstream in(file);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    EXPECT_EQ(ss.str(), text) << why;
+  }
+};
+
+TEST(SelfCollisionTest, TruncatedEmptyOrOneTokenCacheIsRecomputedNotTrusted) {
+  const AcmFixture f("truncated");
+  ASSERT_FALSE(f.text.empty());
+  EXPECT_TRUE(MakeRobotCollisionModel(f.jido, f.o)->cache_warning.empty());  // the good file is trusted
+  f.ExpectRecomputed("", "empty file");
+  f.ExpectRecomputed("imap-acm", "header");
+  f.ExpectRecomputed(f.text.substr(0, f.text.rfind('\n', f.text.size() / 2) + 1), "truncated");
+  f.ExpectRecomputed(f.text.substr(0, f.text.size() / 2 + 3), "");  // cut anywhere, likely inside a line
+  f.ExpectRecomputed(f.text.substr(0, f.text.rfind("end ")), "truncated: no end line");
+  f.ExpectRecomputed(f.text + "extra\n", "after the end line");
+}
+
+TEST(SelfCollisionTest, CacheWithAMissingRepeatedOrContradictingPairIsRecomputed) {
+  const AcmFixture f("pairs");
+  const std::size_t second_line = f.text.find('\n') + 1;
+  const std::size_t third_line = f.text.find('\n', second_line) + 1;
+  const std::string first_pair = f.text.substr(second_line, third_line - second_line);
+  // A pair dropped: the count no longer reaches the end line.
+  f.ExpectRecomputed(f.text.substr(0, second_line) + f.text.substr(third_line), "");
+  // A pair repeated in place of another.
+  std::string repeated = f.text;
+  const std::size_t fourth_line = repeated.find('\n', third_line) + 1;
+  repeated.replace(third_line, fourth_line - third_line, first_pair);
+  f.ExpectRecomputed(repeated, "repeated");
+  // Adjacent links declared "checked" (the empty-matrix failure: jido "in collision" for good).
+  const auto link = [&](const char* n) { return *f.jido->FindLink(n); };
+  ASSERT_EQ(f.computed->acm.reason(link("base_link"), link("arm_base")), AcmReason::kAdjacent);
+  std::string contradict = f.text;
+  const std::string adjacent = "base_link arm_base adjacent\n";
+  const std::size_t at = contradict.find(adjacent);
+  ASSERT_NE(at, std::string::npos) << f.text.substr(0, 300);
+  contradict.replace(at, adjacent.size(), "base_link arm_base checked\n");
+  f.ExpectRecomputed(contradict, "the model says 'adjacent'");
+}
+
+TEST(SelfCollisionTest, UnwritableCacheFolderIsReported) {
+  const auto jido = Jido();
+  AcmOptions o;
+  o.samples = 300;
+  o.seed = 9;
+  const auto base = std::filesystem::temp_directory_path() / ("imap-acm-unwritable-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(base);
+  { std::ofstream(base / "plain") << "x"; }
+  o.cache_dir = base / "plain" / "acm";  // below a regular file: cannot be created, even by root
+  const auto model = MakeRobotCollisionModel(jido, o);
+  EXPECT_NE(model->cache_write_error.find("cannot create the folder"), std::string::npos) << model->cache_write_error;
+  std::filesystem::remove_all(base);
 }
 
 }  // namespace
