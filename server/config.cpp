@@ -51,6 +51,8 @@ void ValidateConfig(const ServerConfig& c) {
        "--max-inflight must be >= 1, got " + std::to_string(c.max_inflight_per_connection));
   need(c.idle_timeout_ms >= 1, "--idle-timeout-ms must be >= 1, got " + std::to_string(c.idle_timeout_ms));
   need(c.shutdown_grace_ms >= 0, "--shutdown-grace-ms must be >= 0, got " + std::to_string(c.shutdown_grace_ms));
+  need(c.max_scenes >= 2, "--max-scenes must be >= 2 (the start-up scene and one more), got " +
+                              std::to_string(c.max_scenes));
   need(c.scene.empty() || std::filesystem::is_regular_file(c.scene),
        "--scene must be a file, got \"" + c.scene.string() + "\"");
 }
@@ -91,6 +93,9 @@ std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--token", c.token, "Shared secret every request must carry as \"auth\" (required off loopback)");
   app.add_option("--log-level", c.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+  app.add_option("--max-scenes", c.max_scenes,
+                 "Scenes kept loaded; above it the least recently active is evicted (not the start-up scene)")
+      ->capture_default_str();
   app.add_option("--roadmap", c.roadmap, "Warm roadmap per robot of a loaded scene (PlanPath)")
       ->check(CLI::IsMember({"visibility_prm", "prm", "none"}))
       ->capture_default_str();

@@ -38,6 +38,9 @@ struct ServerConfig {
   int shutdown_grace_ms = 10000;         ///< SIGTERM: time given to in-flight requests [ms]
   std::string token;                     ///< when set, every request must carry "auth"
   std::string log_level = "info";        ///< trace|debug|info|warn|error|off
+  /// Scenes kept loaded: above this the least recently active one is evicted (never the
+  /// active one nor the start-up scene).
+  int max_scenes = 8;
   /// Warm roadmap per robot of a loaded scene: "visibility_prm", "prm" or "none".
   std::string roadmap = "visibility_prm";
 };

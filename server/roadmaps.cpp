@@ -7,6 +7,7 @@
 #include "core/planning/motion_planner.h"
 #include "core/planning/roadmap_cache.h"
 #include "core/scene/scene_model.h"
+#include "server/cache_health.h"
 
 namespace imap::server {
 
@@ -26,6 +27,8 @@ SceneRoadmaps::~SceneRoadmaps() {
   stop_.RequestStop(StopReason::kShutdown);
   if (thread_.joinable()) thread_.join();
 }
+
+void SceneRoadmaps::Stop() { stop_.RequestStop(StopReason::kCancelled); }
 
 void SceneRoadmaps::Run() {
   const StopToken stop = stop_.token();
@@ -57,6 +60,15 @@ void SceneRoadmaps::Run() {
       e.seconds = seconds;
       e.message = cache.warning;
       if (!cache.warning.empty()) spdlog::warn("roadmap of '{}': {}", e.robot, cache.warning);
+      if (config_.cache_health && !config_.cache_dir.empty() && cache.status == planning::CacheStatus::kBuilt &&
+          !cache.file.empty()) {
+        if (cache.save_error.empty()) {
+          config_.cache_health->Succeeded(config_.cache_dir);
+        } else {
+          config_.cache_health->Failed(config_.cache_dir, cache.save_error);
+          if (e.message.empty()) e.message = "not saved: " + cache.save_error;
+        }
+      }
       if (stop.stop_requested() && cache.status != planning::CacheStatus::kLoaded) {
         e.state = "stopped";
         continue;

@@ -3,8 +3,8 @@
 /// The daemon's warm roadmaps (issue: motion planning): when a scene is loaded, one roadmap per
 /// robot is loaded from the cache directory or built against the static environment in a
 /// background thread, robot after robot, with progress; PlanPath queries a roadmap once it is
-/// ready. Destroying the set (the scene was replaced and its last request finished, or the
-/// server stops) stops the build and joins the thread.
+/// ready. Stop() ends the background work early (the scene was replaced or evicted); destroying
+/// the set (its last request finished, or the server stops) stops the build and joins the thread.
 
 #include <condition_variable>
 #include <filesystem>
@@ -23,11 +23,15 @@ class SceneModel;
 
 namespace imap::server {
 
+class CacheHealth;
+
 /// How the warm roadmaps are made.
 struct RoadmapConfig {
   bool enabled = true;
   planning::RoadmapOptions options;  ///< kind, parameters, seed, resolution
   std::filesystem::path cache_dir;   ///< empty: no persistence
+  /// Told of every save into cache_dir, failed or not (server/cache_health.h); may be null.
+  std::shared_ptr<CacheHealth> cache_health;
 };
 
 /// The roadmaps of one loaded scene. Thread-safe.
@@ -56,6 +60,9 @@ class SceneRoadmaps {
   std::vector<Entry> Status() const;
   /// Blocks until every roadmap is ready, failed or stopped (tests, benchmarks).
   void Wait() const;
+  /// Asks the background work to stop soon (returns at once); roadmaps already ready stay
+  /// usable, the others end "stopped". Idempotent.
+  void Stop();
 
  private:
   void Run();

@@ -3,10 +3,13 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <set>
 
 #include "core/scene/scene_file.h"
 #include "core/scene/scene_model.h"
+#include "core/scene/self_collision.h"
 #include "core/tasks/exchange_cache.h"
+#include "server/cache_health.h"
 #include "server/roadmaps.h"
 
 namespace imap::server {
@@ -19,23 +22,38 @@ scene::SceneLoadOptions Options(const ServerConfig& config) {
   return options;
 }
 
-RoadmapConfig Roadmaps(const ServerConfig& config) {
+RoadmapConfig Roadmaps(const ServerState& state) {
+  const ServerConfig& config = state.config();
   RoadmapConfig r;
   r.enabled = config.roadmap != "none";
   r.options.kind = config.roadmap == "prm" ? planning::RoadmapKind::kPrm : planning::RoadmapKind::kVisibilityPrm;
   if (!config.cache_dir.empty()) r.cache_dir = config.cache_dir / "roadmaps";
+  r.cache_health = state.shared_cache_health();
   return r;
 }
 
+/// Logs what the self-collision cache said for each robot model of `model` and records
+/// failed writes in the cache health.
+void ReportAcmCache(const scene::SceneModel& model, const ServerState& state) {
+  const std::filesystem::path dir = Options(state.config()).acm.cache_dir;
+  std::set<const scene::RobotCollisionModel*> seen;
+  for (const auto& r : model.robots()) {
+    if (!r.collision || !seen.insert(r.collision.get()).second) continue;
+    if (!r.collision->cache_warning.empty()) spdlog::warn("robot '{}': {}", r.name, r.collision->cache_warning);
+    if (!r.collision->cache_write_error.empty()) state.cache_health().Failed(dir, r.collision->cache_write_error);
+  }
+}
+
 std::shared_ptr<const LoadedScene> Summarize(std::shared_ptr<const scene::SceneModel> model, std::string source,
-                                             const ServerConfig& config) {
+                                             const ServerState& state) {
+  ReportAcmCache(*model, state);
   auto out = std::make_shared<LoadedScene>();
   out->name = model->name();
   out->source = std::move(source);
   for (const auto& r : model->robots()) out->robots.push_back(r.name);
   for (const auto& o : model->objects()) out->objects.push_back(o.name);
   for (const auto& s : model->supports()) out->supports.push_back(s.name);
-  out->roadmaps = std::make_shared<SceneRoadmaps>(model, Roadmaps(config));
+  out->roadmaps = std::make_shared<SceneRoadmaps>(model, Roadmaps(state));
   out->exchanges = std::make_shared<tasks::ExchangeCache>();
   out->model = std::move(model);
   return out;
@@ -43,16 +61,25 @@ std::shared_ptr<const LoadedScene> Summarize(std::shared_ptr<const scene::SceneM
 
 }  // namespace
 
-std::shared_ptr<const LoadedScene> LoadSceneFile(const std::filesystem::path& file, const ServerConfig& config) {
-  return Summarize(scene::LoadScene(file, config.models_root, Options(config)), file.string(), config);
+std::shared_ptr<const LoadedScene> LoadSceneFile(const std::filesystem::path& file, const ServerState& state) {
+  return Summarize(scene::LoadScene(file, state.config().models_root, Options(state.config())), file.string(), state);
 }
 
 std::shared_ptr<const LoadedScene> LoadSceneDocument(const nlohmann::json& doc, const std::string& source,
-                                                     const ServerConfig& config) {
-  return Summarize(scene::LoadSceneFromJson(doc, source, config.models_root, Options(config)), source, config);
+                                                     const ServerState& state) {
+  return Summarize(scene::LoadSceneFromJson(doc, source, state.config().models_root, Options(state.config())), source,
+                   state);
+}
+
+void CheckCacheFolders(ServerState& state) {
+  const ServerConfig& config = state.config();
+  const std::filesystem::path acm = Options(config).acm.cache_dir;
+  if (!acm.empty()) state.cache_health().Probe(acm);
+  if (!config.cache_dir.empty() && config.roadmap != "none") state.cache_health().Probe(Roadmaps(state).cache_dir);
 }
 
 void LoadStartupScene(ServerState& state) {
+  CheckCacheFolders(state);
   const ServerConfig& config = state.config();
   std::filesystem::path file = config.scene;
   if (file.empty()) {
@@ -63,11 +90,12 @@ void LoadStartupScene(ServerState& state) {
     file = DefaultScenePath();
   }
   const auto t0 = std::chrono::steady_clock::now();
-  auto loaded = LoadSceneFile(file, config);
+  auto loaded = LoadSceneFile(file, state);
   spdlog::info("scene '{}' loaded from {} in {:.0f} ms: {} robots, {} objects, {} supports", loaded->name,
                file.string(),
                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
                loaded->robots.size(), loaded->objects.size(), loaded->supports.size());
+  state.PinScene(loaded->name);
   state.AddScene(std::move(loaded));
 }
 

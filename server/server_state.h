@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Services shared by every handler: configuration, start time, pool statistics and the
-/// loaded scene. Everything reachable from here is immutable or thread-safe.
+/// Services shared by every handler: configuration, start time, pool statistics, the loaded
+/// scenes and the cache health. Everything reachable from here is immutable or thread-safe.
 
 #include <atomic>
 #include <chrono>
@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "server/cache_health.h"
 #include "server/config.h"
 
 namespace imap::scene {
@@ -60,18 +61,34 @@ class ServerState {
     std::lock_guard lock(mutex_);
     return active_;
   }
-  /// Every loaded scene, in load order.
+  /// Every loaded scene, least recently made active first (the active one last).
   std::vector<std::shared_ptr<const LoadedScene>> scenes() const {
     std::lock_guard lock(mutex_);
     return scenes_;
   }
-  /// Adds `scene` (replacing a loaded scene of the same name) and makes it the active one.
-  void AddScene(std::shared_ptr<const LoadedScene> scene) {
-    std::lock_guard lock(mutex_);
-    std::erase_if(scenes_, [&](const auto& s) { return s->name == scene->name; });
-    scenes_.push_back(scene);
-    active_ = std::move(scene);
-  }
+  /// True when a scene named `name` is loaded.
+  bool HasScene(const std::string& name) const;
+
+  /// How AddScene treats a loaded scene of the same name.
+  enum class OnClash {
+    kRefuse,   ///< throw imap::InvalidArgument (an inline LoadScene without "replace": true)
+    kReplace,  ///< replace it (a scene file reloaded, or "replace": true)
+  };
+  /// Adds `scene` and makes it the active one. A loaded scene of the same name is replaced or,
+  /// with OnClash::kRefuse, the call throws imap::InvalidArgument naming `field` and changes
+  /// nothing. Then, above config().max_scenes, the least recently active scenes are evicted,
+  /// never the active one nor the pinned one (the start-up scene, see PinScene). The
+  /// background roadmap work of every replaced or evicted scene is stopped at once; requests
+  /// still using one keep it until they finish.
+  void AddScene(std::shared_ptr<const LoadedScene> scene, OnClash on_clash = OnClash::kReplace,
+                const std::string& field = "scene.name");
+  /// Marks the scene named `name` as never evicted (the start-up scene).
+  void PinScene(const std::string& name);
+
+  /// Whether the cache folders can be written (logged once per folder; Status reports it).
+  CacheHealth& cache_health() const { return *cache_health_; }
+  /// The same, shared with background work that may outlive a request.
+  std::shared_ptr<CacheHealth> shared_cache_health() const { return cache_health_; }
 
   /// Open connections (maintained by the listener and sessions).
   std::atomic<int> connections{0};
@@ -86,8 +103,10 @@ class ServerState {
   const Dispatcher& dispatcher_;
   const Clock::time_point started_;
   mutable std::mutex mutex_;
-  std::vector<std::shared_ptr<const LoadedScene>> scenes_;
+  std::vector<std::shared_ptr<const LoadedScene>> scenes_;  ///< least recently active first
   std::shared_ptr<const LoadedScene> active_;
+  std::string pinned_;
+  const std::shared_ptr<CacheHealth> cache_health_ = std::make_shared<CacheHealth>();
 };
 
 }  // namespace imap::server

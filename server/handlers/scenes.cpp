@@ -1,7 +1,10 @@
 // Scenes: the loaded scenes and their contents by name; LoadScene: load another scene
-// (a file of the scenes directory --scenes-dir, or an inline document) and make it the active one.
+// (a file of the scenes directory --scenes-dir, or an inline document) and make it the active
+// one. An inline scene never replaces a loaded one of the same name unless "replace": true;
+// at most --max-scenes are kept (server_state.h).
 #include <chrono>
 
+#include "core/common/confined_file.h"
 #include "core/scene/scene_model.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
@@ -36,7 +39,10 @@ nlohmann::json HandleLoadScene(RequestContext& ctx) {
   if ((file != nullptr) == (doc != nullptr))
     throw protocol::ParamError(
         "params must have exactly one of \"file\" (relative to the scenes directory) and \"scene\" (a scene document)");
+  const nlohmann::json* replace_value = protocol::FindMember(params, "replace");
+  const bool replace = replace_value != nullptr && protocol::GetBool(*replace_value, "params.replace");
   std::shared_ptr<const LoadedScene> loaded;
+  ServerState::OnClash on_clash = ServerState::OnClash::kReplace;
   if (file) {
     const std::string rel = protocol::GetString(*file, "params.file");
     if (!protocol::IsSafeRelativePath(rel))
@@ -45,13 +51,23 @@ nlohmann::json HandleLoadScene(RequestContext& ctx) {
     const std::filesystem::path path = ctx.server.config().scenes_dir / rel;
     if (!std::filesystem::is_regular_file(path))
       throw RpcError(protocol::kNotFound, "params.file: no scene file \"" + rel + "\" in the scenes directory");
-    loaded = LoadSceneFile(path, ctx.server.config());
+    // A link in the scenes directory may not lead out of it.
+    loaded = LoadSceneFile(ResolveConfinedFile(ctx.server.config().scenes_dir, rel, "params.file", kMaxDocumentBytes),
+                           ctx.server);
   } else {
     protocol::RequireObject(*doc, "params.scene");
-    loaded = LoadSceneDocument(*doc, "<request>", ctx.server.config());
+    if (!replace) {
+      on_clash = ServerState::OnClash::kRefuse;
+      // Refused before the (costly) load; AddScene checks again under its lock.
+      const nlohmann::json* name = protocol::FindMember(*doc, "name");
+      if (name != nullptr && name->is_string() && ctx.server.HasScene(name->get<std::string>()))
+        throw protocol::ParamError("params.scene.name: a scene named \"" + name->get<std::string>() +
+                                   "\" is already loaded; send \"replace\": true to replace it");
+    }
+    loaded = LoadSceneDocument(*doc, "<request>", ctx.server);
   }
   ThrowIfStopped(ctx.stop);  // a request cancelled meanwhile does not change the server
-  ctx.server.AddScene(loaded);
+  ctx.server.AddScene(loaded, on_clash, "params.scene.name");
   nlohmann::json out = Describe(*loaded, true);
   out["stats"] = {{"elapsed_ms", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()}};
   return out;

@@ -1,6 +1,8 @@
-// Status: version, protocol, uptime, pool and queue, the loaded scene by name, roadmaps.
+// Status: version, protocol, uptime, pool and queue, the loaded scene by name, roadmaps, and
+// whether the cache folders can be written.
 #include "protocol/params.h"
 #include "protocol/version.h"
+#include "server/cache_health.h"
 #include "server/dispatcher.h"
 #include "server/roadmaps.h"
 #include "server/server_state.h"
@@ -34,6 +36,16 @@ nlohmann::json HandleStatus(RequestContext& ctx) {
       }
     }
   }
+  nlohmann::json folders = nlohmann::json::array();
+  bool writable = true;
+  std::string reason;
+  for (const CacheHealth::Folder& f : s.cache_health().folders()) {
+    folders.push_back({{"dir", f.dir.string()}, {"writable", f.writable}, {"reason", f.reason}});
+    if (!f.writable && writable) reason = f.reason;
+    writable = writable && f.writable;
+  }
+  nlohmann::json cache{{"writable", writable}, {"folders", std::move(folders)}};
+  if (!writable) cache["reason"] = reason;
   return {
       {"version", protocol::kSoftwareVersion},
       {"protocol", protocol::kProtocolVersion},
@@ -45,6 +57,7 @@ nlohmann::json HandleStatus(RequestContext& ctx) {
       {"methods", s.dispatcher().methods()},
       {"scene", std::move(scene)},
       {"roadmaps", std::move(roadmaps)},
+      {"cache", std::move(cache)},
   };
 }
 
