@@ -1,0 +1,161 @@
+// End to end, against imapd (issue 17, defects 2, 15, 17 and the fault-injection item): the
+// scenes kept are capped and the default scene cannot be clobbered; a scene cannot make the
+// server read outside the models root; an unwritable cache folder is logged once and shown by
+// Status; a corrupt self-collision cache (one token, a flipped bit) is logged, rebuilt and
+// replaced across restarts.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "clients/client.h"
+#include "protocol/error_codes.h"
+#include "tests/e2e/imapd_process.h"
+
+namespace imap::e2e {
+namespace {
+
+namespace fs = std::filesystem;
+namespace pc = imap::protocol;
+
+Client Connect(uint16_t port) {
+  ClientOptions o;
+  o.port = port;
+  o.reply_timeout = std::chrono::seconds(120);
+  return Client(o);
+}
+
+/// The error code of `method(params)`, or 0 when it succeeded.
+int Code(Client& c, const std::string& method, const Json& params, std::string* message = nullptr) {
+  try {
+    c.call(method, params);
+  } catch (const RpcError& e) {
+    if (message) *message = e.what();
+    return e.code();
+  }
+  return 0;
+}
+
+Json Tiny(const std::string& name) {
+  return Json{{"name", name}, {"environment", Json::array({{{"name", "floor"}, {"box", {2, 2, 0.02}}}})}};
+}
+
+std::vector<std::string> SceneNames(Client& c) {
+  std::vector<std::string> out;
+  const Json scenes = c.call("Scenes");
+  for (const Json& s : scenes["scenes"]) out.push_back(s["name"].get<std::string>());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+int CountLog(const ImapdProcess& server, const std::string& pattern) {
+  const std::regex re(pattern);
+  int n = 0;
+  for (const std::string& l : server.log()) n += std::regex_search(l, re) ? 1 : 0;
+  return n;
+}
+
+TEST(ScenesCacheTest, ScenesAreCappedAndTheDefaultSceneIsNeverClobberedOrEvicted) {
+  ImapdProcess server({"--max-scenes", "3"});
+  Client c = Connect(server.port());
+  for (int i = 1; i <= 6; ++i) c.call("LoadScene", Json{{"scene", Tiny("s" + std::to_string(i))}});
+  EXPECT_EQ(SceneNames(c), (std::vector<std::string>{"default", "s5", "s6"}));
+  EXPECT_EQ(c.call("Scenes")["active"], "s6");
+  std::string message;
+  EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", Tiny("default")}}, &message), pc::kInvalidParams);
+  EXPECT_NE(message.find("\"replace\": true"), std::string::npos) << message;
+  EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", Tiny("s6")}}), pc::kInvalidParams);
+  EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", Tiny("s6")}, {"replace", "yes"}}), pc::kInvalidParams);
+  EXPECT_EQ(c.call("Scenes")["active"], "s6");  // unchanged by the refusals
+  EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", Tiny("s6")}, {"replace", true}}), 0);
+  // The default scene is still there, whole, and a file load brings it back.
+  c.call("LoadScene", Json{{"file", "default.json"}});
+  EXPECT_FALSE(c.call("Status")["scene"]["robots"].empty());
+  EXPECT_EQ(SceneNames(c), (std::vector<std::string>{"default", "s5", "s6"}));
+  // Asked explicitly, an inline scene may replace it.
+  EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", Tiny("default")}, {"replace", true}}), 0);
+  EXPECT_TRUE(c.call("Status")["scene"]["robots"].empty());
+}
+
+TEST(ScenesCacheTest, AnInlineSceneCannotReadOutsideTheModelsRoot) {
+  ImapdProcess server({"--empty-scene"});
+  Client c = Connect(server.port());
+  for (const Json& scene : {
+           Json{{"name", "x1"}, {"objects", Json::array({{{"name", "o"}, {"mesh", "/etc/passwd"}}})}},
+           Json{{"name", "x2"}, {"objects", Json::array({{{"name", "o"}, {"mesh", "../../../../../../etc/passwd"}}})}},
+           Json{{"name", "x3"}, {"robots", Json::array({{{"name", "r"}, {"model", "/proc/self/environ"}}})}},
+           Json{{"name", "x4"}, {"robots", Json::array({{{"name", "r"}, {"model", "/etc/passwd"}}})}},
+           Json{{"name", "x5"}, {"robots", Json::array({{{"name", "r"}, {"model", "../../../../../../etc/passwd"}}})}},
+       }) {
+    std::string message;
+    EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", scene}}, &message), pc::kInvalidParams) << scene.dump();
+    EXPECT_EQ(message.find("root:"), std::string::npos) << message;
+    EXPECT_EQ(message.find("PATH="), std::string::npos) << message;
+    EXPECT_NE(message.find("<request>:"), std::string::npos) << message;
+  }
+  EXPECT_TRUE(c.call("Scenes")["scenes"].empty());
+}
+
+TEST(ScenesCacheTest, AnUnwritableCacheFolderIsLoggedOnceAndShownByStatus) {
+  TempDir tmp;
+  { std::ofstream(tmp.path() / "plain") << "x"; }
+  // Below a regular file no folder can be created, whoever runs the test (root included).
+  const fs::path cache = tmp.path() / "plain" / "cache";
+  ImapdProcess server({"--empty-scene", "--cache-dir", cache.string()});
+  Client c = Connect(server.port());
+  const Json status = c.call("Status");
+  ASSERT_TRUE(status.contains("cache")) << status.dump();
+  EXPECT_EQ(status["cache"]["writable"], false);
+  EXPECT_NE(status["cache"]["reason"].get<std::string>().find("cannot create the folder"), std::string::npos)
+      << status["cache"].dump();
+  // A scene with a robot computes its self-collision matrix and fails to save it: no new line.
+  const Json scene = {{"name", "one"}, {"robots", Json::array({{{"name", "jido"}, {"model", "robots/jido.json"}}})}};
+  c.call("LoadScene", Json{{"scene", scene}});
+  EXPECT_EQ(CountLog(server, "is not writable"), 1);
+  EXPECT_EQ(c.call("Status")["cache"]["writable"], false);
+}
+
+/// The one self-collision cache file in `dir`/acm.
+fs::path AcmFile(const fs::path& dir) {
+  for (const auto& e : fs::directory_iterator(dir / "acm"))
+    if (e.path().extension() == ".txt") return e.path();
+  return {};
+}
+
+std::string Read(const fs::path& file) {
+  std::ifstream in(file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(ScenesCacheTest, ACorruptSelfCollisionCacheIsLoggedAndRebuiltAcrossRestarts) {
+  TempDir tmp;
+  const Json scene = {{"name", "one"}, {"robots", Json::array({{{"name", "jido"}, {"model", "robots/jido.json"}}})}};
+  std::string good;
+  {
+    ImapdProcess server({"--empty-scene", "--cache-dir", tmp.path().string()});
+    Client c = Connect(server.port());
+    c.call("LoadScene", Json{{"scene", scene}});
+    EXPECT_EQ(c.call("Status")["cache"]["writable"], true);
+    good = Read(AcmFile(tmp.path()));
+    ASSERT_EQ(good.rfind("imap-acm ", 0), 0u) << good.substr(0, 100);
+  }
+  std::string flipped = good;
+  flipped[flipped.find('\n') + 3] ^= 0x20;  // a letter of the first link name changes case
+  for (const std::string& corrupt : {std::string("imap-acm"), flipped, std::string()}) {
+    { std::ofstream(AcmFile(tmp.path()), std::ios::trunc) << corrupt; }
+    ImapdProcess server({"--empty-scene", "--cache-dir", tmp.path().string()});
+    Client c = Connect(server.port());
+    const Json loaded = c.call("LoadScene", Json{{"scene", scene}});
+    EXPECT_EQ(loaded["robots"], Json::array({"jido"}));
+    EXPECT_EQ(CountLog(server, "ignored self-collision cache"), 1) << corrupt.substr(0, 40);
+    EXPECT_EQ(Read(AcmFile(tmp.path())), good);  // rebuilt and written whole
+  }
+}
+
+}  // namespace
+}  // namespace imap::e2e
