@@ -10,6 +10,7 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <thread>
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
@@ -155,6 +156,75 @@ TEST(ScenesCacheTest, ACorruptSelfCollisionCacheIsLoggedAndRebuiltAcrossRestarts
     EXPECT_EQ(CountLog(server, "ignored self-collision cache"), 1) << corrupt.substr(0, 40);
     EXPECT_EQ(Read(AcmFile(tmp.path())), good);  // rebuilt and written whole
   }
+}
+
+
+/// Polls Status until every roadmap of the active scene is ready (or 180 s); returns them.
+Json WaitForRoadmaps(Client& c) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(180);
+  while (std::chrono::steady_clock::now() < until) {
+    const Json s = c.call("Status");
+    bool done = !s["roadmaps"].empty();
+    for (const Json& r : s["roadmaps"]) done = done && (r["state"] == "ready" || r["state"] == "failed");
+    if (done) return s["roadmaps"];
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ADD_FAILURE() << "roadmaps not ready after 180 s";
+  return Json::array();
+}
+
+TEST(ScenesCacheTest, AnUnwritableRoadmapFolderIsShownByStatusAtStartUp) {
+  TempDir tmp;
+  { std::ofstream(tmp.path() / "roadmaps") << "x"; }  // a file where the folder should be
+  ImapdProcess server({"--empty-scene", "--roadmap", "visibility_prm", "--cache-dir", tmp.path().string()});
+  Client c = Connect(server.port());
+  const Json cache = c.call("Status")["cache"];
+  EXPECT_EQ(cache["writable"], false) << cache.dump();
+  int unwritable = 0;
+  for (const Json& f : cache["folders"]) {
+    if (f["writable"] == false) {
+      ++unwritable;
+      EXPECT_EQ(f["dir"], (tmp.path() / "roadmaps").string());
+    }
+  }
+  EXPECT_EQ(unwritable, 1) << cache.dump();
+  EXPECT_EQ(CountLog(server, "is not writable"), 1);
+}
+
+TEST(ScenesCacheTest, ABitFlippedRoadmapCacheIsLoggedOnceAndRebuilt) {
+  TempDir tmp;
+  const Json scene = {{"name", "one"},
+                      {"environment", Json::array({{{"name", "floor"}, {"pose", {{"xyz", {0, 0, -0.011}}}},
+                                                    {"box", {6, 6, 0.02}}}})},
+                      {"robots", Json::array({{{"name", "jido"}, {"model", "robots/jido.json"}}})}};
+  const std::vector<std::string> args = {"--empty-scene", "--roadmap", "visibility_prm", "--cache-dir",
+                                         tmp.path().string()};
+  std::string good;
+  fs::path file;
+  {
+    ImapdProcess server(args);
+    Client c = Connect(server.port());
+    c.call("LoadScene", Json{{"scene", scene}});
+    const Json roadmaps = WaitForRoadmaps(c);
+    ASSERT_EQ(roadmaps.size(), 1u);
+    ASSERT_EQ(roadmaps[0]["source"], "built") << roadmaps.dump();
+    for (const auto& e : fs::directory_iterator(tmp.path() / "roadmaps")) file = e.path();
+    good = Read(file);
+    ASSERT_GT(good.size(), 64u);
+  }
+  std::string flipped = good;
+  flipped[flipped.size() / 2] ^= 0x01;
+  { std::ofstream(file, std::ios::binary | std::ios::trunc) << flipped; }
+  ImapdProcess server(args);
+  Client c = Connect(server.port());
+  c.call("LoadScene", Json{{"scene", scene}});
+  const Json roadmaps = WaitForRoadmaps(c);
+  ASSERT_EQ(roadmaps.size(), 1u);
+  EXPECT_EQ(roadmaps[0]["source"], "built");
+  EXPECT_NE(roadmaps[0]["message"].get<std::string>().find("checksum"), std::string::npos) << roadmaps.dump();
+  EXPECT_EQ(CountLog(server, "ignored roadmap cache"), 1);
+  EXPECT_EQ(Read(file), good);  // rebuilt (deterministic) and written whole
+  EXPECT_EQ(c.call("Status")["cache"]["writable"], true);
 }
 
 }  // namespace
