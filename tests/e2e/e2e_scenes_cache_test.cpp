@@ -227,5 +227,35 @@ TEST(ScenesCacheTest, ABitFlippedRoadmapCacheIsLoggedOnceAndRebuilt) {
   EXPECT_EQ(c.call("Status")["cache"]["writable"], true);
 }
 
+
+/// Threads of process `pid` (/proc/<pid>/status), or -1.
+int Threads(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("Threads:", 0) == 0) return std::stoi(line.substr(8));
+  return -1;
+}
+
+TEST(ScenesCacheTest, EvictedScenesStopTheirRoadmapThreads) {
+  TempDir tmp;
+  ImapdProcess server({"--empty-scene", "--roadmap", "visibility_prm", "--max-scenes", "3", "--cache-dir",
+                       tmp.path().string()});
+  Client c = Connect(server.port());
+  const int before = Threads(server.pid());
+  ASSERT_GT(before, 0);
+  for (int i = 0; i < 12; ++i) {
+    std::string name = "r";
+    name += std::to_string(i);  // not "r" + ...: GCC 12 -Wrestrict false positive
+    const Json scene = {{"name", name},
+                        {"robots", Json::array({{{"name", "jido"}, {"model", "robots/jido.json"}}})}};
+    c.call("LoadScene", Json{{"scene", scene}});
+  }
+  EXPECT_EQ(c.call("Scenes")["scenes"].size(), 3u);
+  // One background roadmap thread per kept scene at most.
+  EXPECT_LE(Threads(server.pid()), before + 3);
+  EXPECT_GE(CountLog(server, "evicted"), 9);
+}
+
 }  // namespace
 }  // namespace imap::e2e

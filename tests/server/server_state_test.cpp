@@ -60,6 +60,18 @@ TEST_F(ServerStateTest, KeepsAtMostMaxScenesAndNeverEvictsThePinnedOne) {
   EXPECT_FALSE(state.HasScene("e"));
 }
 
+TEST_F(ServerStateTest, MaxScenesFlagIsValidated) {
+  ServerConfig c;
+  EXPECT_EQ(c.max_scenes, 8);
+  c.max_scenes = 1;
+  try {
+    ValidateConfig(c);
+    FAIL() << "accepted --max-scenes 1";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--max-scenes"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(ServerStateTest, ANameClashIsRefusedUnlessReplacing) {
   ServerState state(Config(8), pool_, dispatcher_);
   const auto original = Named("default");
