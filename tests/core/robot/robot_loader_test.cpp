@@ -211,5 +211,34 @@ TEST(RobotModelTest, NamedConfigurationsRoundTrip) {
               ::testing::ThrowsMessage<InvalidArgument>(::testing::HasSubstr("'gripper_joint' = 0.2 is outside [0, 0.05]")));
 }
 
+
+TEST(RobotLoaderTest, ConfinedLoadingRefusesFilesOutsideTheRootBeforeReadingThem) {
+  const std::filesystem::path models = RobotsDir().parent_path();
+  const PackageMap confined{models, {}, models};
+  EXPECT_EQ(LoadRobot(RobotsDir() / "jido.json", confined)->name(), "jido");
+  for (const std::filesystem::path& sidecar :
+       {std::filesystem::path("/etc/passwd"), std::filesystem::path("/proc/self/environ"), RobotsDir() / ".." / ".." / ".." / "CMakeLists.txt"}) {
+    try {
+      LoadRobot(sidecar, confined);
+      ADD_FAILURE() << sidecar << " was read";
+    } catch (const InvalidArgument& e) {
+      EXPECT_THAT(e.what(), HasSubstr("resolves outside its root folder")) << sidecar;
+      EXPECT_THAT(e.what(), ::testing::Not(HasSubstr("root:"))) << sidecar;
+    }
+  }
+  // A URDF's mesh reference that leaves the root is refused, however spelt.
+  for (const std::string& mesh : {std::string("file:///etc/passwd"), std::string("/etc/passwd"),
+                                 std::string("package://robots/../../../../etc/passwd")}) {
+    EXPECT_THAT(
+        [&] {
+          LoadUrdfFromString(Wrap("<link name='a'><collision><geometry><mesh filename='" + mesh +
+                                  "'/></geometry></collision></link>"),
+                             RobotsDir(), confined, {}, "m.urdf");
+        },
+        ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("link 'a': mesh")))
+        << mesh;
+  }
+}
+
 }  // namespace
 }  // namespace imap::robot
