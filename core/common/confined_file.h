@@ -38,7 +38,8 @@ std::filesystem::path ConfineResolvedPath(const std::filesystem::path& root, con
 
 /// The whole content of `file`, opened non-blocking and checked to be a regular file of at
 /// most `max_bytes` on the open descriptor (no FIFO hang, no race with a swapped file).
-/// Throws imap::IoError naming `field` otherwise.
+/// Throws, naming `field` and the path, imap::InvalidArgument when it is not a regular file,
+/// imap::IoError when it cannot be opened or read or is larger than `max_bytes`.
 std::string ReadRegularFile(const std::filesystem::path& file, const std::string& field,
                             std::uintmax_t max_bytes = kMaxDocumentBytes);
 

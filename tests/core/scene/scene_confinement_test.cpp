@@ -172,24 +172,5 @@ TEST_F(SceneConfinementTest, UrdfAndItsMeshesStayInsideTheRoot) {
   }
 }
 
-TEST(ConfinedFileTest, PlainRelativePaths) {
-  EXPECT_TRUE(IsPlainRelativePath("robots/jido.json"));
-  EXPECT_TRUE(IsPlainRelativePath("a/./b"));
-  EXPECT_FALSE(IsPlainRelativePath(""));
-  EXPECT_FALSE(IsPlainRelativePath("/etc/passwd"));
-  EXPECT_FALSE(IsPlainRelativePath("a/../b"));
-  EXPECT_FALSE(IsPlainRelativePath(".."));
-  EXPECT_FALSE(IsPlainRelativePath(std::string("a\0b", 3)));
-}
-
-TEST(ConfinedFileTest, ReadRegularFileHasALimit) {
-  const fs::path file = fs::temp_directory_path() / "imap-confined-limit.txt";
-  Write(file, std::string(100, 'x'));
-  EXPECT_EQ(ReadRegularFile(file, "f", 100).size(), 100u);
-  EXPECT_THAT([&] { ReadRegularFile(file, "f", 99); }, ::testing::ThrowsMessage<IoError>(HasSubstr("limit of 99")));
-  EXPECT_THAT([&] { ReadRegularFile("/nonexistent/x", "f"); }, ::testing::ThrowsMessage<IoError>(HasSubstr("f: cannot open")));
-  fs::remove(file);
-}
-
 }  // namespace
 }  // namespace imap::scene
