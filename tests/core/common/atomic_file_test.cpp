@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -87,6 +88,28 @@ TEST(AtomicFileTest, TemporariesOfDeadWritersAreRemovedOthersKept) {
   EXPECT_TRUE(fs::exists(dir / "c.bin"));
   EXPECT_TRUE(fs::exists(dir / "notes.tmp.x.1"));
   EXPECT_EQ(RemoveStaleTempFiles(dir / "missing"), 0);
+  fs::remove_all(dir);
+}
+
+TEST(AtomicFileTest, AWriteErrorBeforeTheRenameKeepsTheOldFile) {
+  // A full disk, simulated by a file size limit (write() fails with EFBIG instead of ENOSPC).
+  const fs::path dir = TestDir("full");
+  const fs::path file = dir / "c.bin";
+  ASSERT_EQ(WriteFileAtomically(file, "old"), "");
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{4096, 4096};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    const std::string error = WriteFileAtomically(file, std::string(100000, 'n'));
+    _exit(error.find("cannot write") != std::string::npos ? 0 : 1);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the failed write was not reported";
+  EXPECT_EQ(Read(file), "old");
+  EXPECT_EQ(Temporaries(dir), 0);
   fs::remove_all(dir);
 }
 
