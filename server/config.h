@@ -58,6 +58,9 @@ struct ServerConfig {
   /// are refused unchecked until the minute's window has room again.
   int auth_failures_per_minute = 30;
   std::string log_level = "info";        ///< trace|debug|info|warn|error|off
+  /// Scenes kept loaded: above this the least recently active one is evicted (never the
+  /// active one nor the start-up scene).
+  int max_scenes = 8;
   /// Warm roadmap per robot of a loaded scene: "visibility_prm", "prm" or "none".
   std::string roadmap = "visibility_prm";
 };
