@@ -42,7 +42,7 @@ struct Item {
   ConcavityAnalysis analysis;
 };
 
-enum class CutOutcome { kCut, kNoValidCut, kTooSmall };
+enum class CutOutcome { kCut, kNoValidCut, kTooSmall, kStopped };
 
 /// What one accepted cut produced.
 struct Cut {
@@ -67,7 +67,8 @@ ConcavityOptions PartConcavityOptions(const Mesh& part, double hull_tol_abs, dou
 /// Each accepted piece is analysed here (the analysis also checks that it is a
 /// 2-manifold, which the next stage needs), so it is not analysed twice.
 CutOutcome TryCut(const Item& item, const AcdOptions& options, double lambda, double min_volume,
-                  double hull_tol_abs, DecompositionStats& stats, geometry::PlaneSplitResult& split, Cut& cut) {
+                  double hull_tol_abs, const StopToken& stop, DecompositionStats& stats,
+                  geometry::PlaneSplitResult& split, Cut& cut) {
   const ConcavityAnalysis& a = item.analysis;
   bool too_small = false;
   std::vector<Mesh> below_pieces, above_pieces;
@@ -83,6 +84,7 @@ CutOutcome TryCut(const Item& item, const AcdOptions& options, double lambda, do
     split_options.cut_until_separated = true;
     for (const CuttingPlane& candidate : planes) {
       if (!(candidate.section_area > 0.0)) continue;  // touches the part only along the notch
+      if (stop.stop_requested()) return CutOutcome::kStopped;
       geometry::SplitMeshByPlane(item.mesh, candidate.plane, split_options, split);
       if (split.outcome != geometry::PlaneSplitResult::Outcome::kSplit || !split.caps_complete ||
           split.below.empty() || split.above.empty()) {
@@ -107,6 +109,7 @@ CutOutcome TryCut(const Item& item, const AcdOptions& options, double lambda, do
       }
       if (cut.analyses.size() < cut.pieces.size()) cut.analyses.resize(cut.pieces.size());
       for (std::size_t i = 0; ok && i < cut.pieces.size(); ++i) {
+        if (stop.stop_requested()) return CutOutcome::kStopped;
         const ConcavityOptions o = PartConcavityOptions(cut.pieces[i], hull_tol_abs, options.notch_min_angle);
         ok = TryAnalyzeConcavity(cut.pieces[i], o, cut.analyses[i]);
         if (ok) ++stats.hulls;
@@ -126,13 +129,14 @@ CutOutcome TryCut(const Item& item, const AcdOptions& options, double lambda, do
 
 }  // namespace
 
-DecompositionResult DecomposeApproximateConvex(const Mesh& solid, const AcdOptions& options) {
+DecompositionResult DecomposeApproximateConvex(const Mesh& solid, const AcdOptions& options, const StopToken& stop) {
   CheckOptions(options);
   internal::CheckSolid(solid, "DecomposeApproximateConvex");
-  return internal::DecomposeApproximateConvexOfSolid(solid, options);
+  return internal::DecomposeApproximateConvexOfSolid(solid, options, stop);
 }
 
-DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& solid, const AcdOptions& options) {
+DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& solid, const AcdOptions& options,
+                                                                const StopToken& stop) {
   const auto start = std::chrono::steady_clock::now();
   CheckOptions(options);
   DecompositionResult result;
@@ -147,17 +151,21 @@ DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& soli
 
   const int root = internal::AddNode(result, -1, 0, volume, 0.0, solid.num_triangles());
   std::vector<Item> pending;
-  // `analysis`: the piece's, when TryCut made it; else it is analysed here.
+  bool unanalysed = false;  // a piece was left unanalysed because `stop` fired
+  // `analysis`: the piece's, when TryCut made it; else it is analysed here (not once stopped:
+  // the piece then keeps an empty analysis, concavity 0).
   auto push = [&](Mesh mesh, int parent, double v, ConcavityAnalysis* analysis) {
     Item item;
     item.mesh = std::move(mesh);
     item.volume = v;
     if (analysis != nullptr) {
       item.analysis = std::move(*analysis);
-    } else {
+    } else if (!stop.stop_requested()) {
       AnalyzeConcavity(item.mesh, PartConcavityOptions(item.mesh, hull_tol_abs, options.notch_min_angle),
                        item.analysis);
       ++result.stats.hulls;
+    } else {
+      unanalysed = true;
     }
     item.node = parent < 0 ? root : internal::AddNode(result, parent, 0, v, item.analysis.concavity,
                                                       item.mesh.num_triangles());
@@ -189,6 +197,10 @@ DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& soli
   geometry::PlaneSplitResult split;
   Cut cut;
   while (!pending.empty()) {
+    if (stop.stop_requested()) {
+      reason = StopReason::kStopped;
+      break;
+    }
     // The part of largest concavity (ties: the earliest node).
     std::size_t worst = 0;
     for (std::size_t i = 1; i < pending.size(); ++i) {
@@ -201,7 +213,13 @@ DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& soli
     }
     Item item = std::move(pending[worst]);
     pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(worst));
-    const CutOutcome outcome = TryCut(item, options, lambda, min_volume, hull_tol_abs, result.stats, split, cut);
+    const CutOutcome outcome =
+        TryCut(item, options, lambda, min_volume, hull_tol_abs, stop, result.stats, split, cut);
+    if (outcome == CutOutcome::kStopped) {
+      reason = StopReason::kStopped;
+      make_leaf(item);
+      break;
+    }
     if (outcome != CutOutcome::kCut) {
       if (reason == StopReason::kConverged) {
         reason = outcome == CutOutcome::kTooSmall ? StopReason::kMinPartVolume : StopReason::kNoValidCut;
@@ -221,6 +239,7 @@ DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& soli
       push(std::move(cut.pieces[i]), item.node, cut.volumes[i], &cut.analyses[i]);
     }
   }
+  if (unanalysed) reason = StopReason::kStopped;
   for (Item& item : pending) make_leaf(item);
   // Leaves in tree order, so the part order does not depend on the cutting order.
   std::sort(result.parts.begin(), result.parts.end(), [](const Part& x, const Part& y) { return x.node < y.node; });

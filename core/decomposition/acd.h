@@ -31,13 +31,17 @@ namespace imap::decomposition {
 /// inputs that are not); a solid of several components starts from its components.
 /// Throws InvalidArgument for a mesh that is not solid or bad options (lambda <= 0 or
 /// non-finite, max_parts < 1, min_part_volume < 0, fan_steps outside [0, 32],
-/// notch_min_angle outside [0, pi), hull_tolerance <= 0).
-DecompositionResult DecomposeApproximateConvex(const geometry::Mesh& solid, const AcdOptions& options = {});
+/// notch_min_angle outside [0, pi), hull_tolerance <= 0). Polls `stop` before each cut,
+/// candidate plane and part analysis; once it fires the parts so far (the pending ones
+/// uncut) are returned with stop_reason kStopped.
+DecompositionResult DecomposeApproximateConvex(const geometry::Mesh& solid, const AcdOptions& options = {},
+                                               const StopToken& stop = {});
 
 namespace internal {
 /// DecomposeApproximateConvex without the solid check, for Decompose, which has
 /// validated (or repaired) the mesh already; `solid` must pass that check.
-DecompositionResult DecomposeApproximateConvexOfSolid(const geometry::Mesh& solid, const AcdOptions& options);
+DecompositionResult DecomposeApproximateConvexOfSolid(const geometry::Mesh& solid, const AcdOptions& options,
+                                                      const StopToken& stop = {});
 }  // namespace internal
 
 }  // namespace imap::decomposition

@@ -17,6 +17,7 @@ const char* StopReasonName(StopReason reason) {
     case StopReason::kMaxParts: return "max_parts";
     case StopReason::kNoValidCut: return "no_valid_cut";
     case StopReason::kMinPartVolume: return "min_part_volume";
+    case StopReason::kStopped: return "stopped";
   }
   return "unknown";
 }
@@ -30,7 +31,8 @@ const char* MethodName(Method method) {
   return "unknown";
 }
 
-DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOptions& options) {
+DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOptions& options,
+                              const StopToken& stop) {
   const auto start = std::chrono::steady_clock::now();
   IMAP_CHECK_ARG(!mesh.empty(), fmt::format("Decompose: mesh has no triangles ({} vertices)", mesh.num_vertices()));
   const geometry::MeshReport report = geometry::ValidateMesh(mesh);
@@ -63,8 +65,8 @@ DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOpt
   }
   DecompositionResult result;
   switch (options.method) {
-    case Method::kInertialAxis: result = DecomposeInertialAxes(*solid, options.iad); break;
-    case Method::kApproximateConvex: result = internal::DecomposeApproximateConvexOfSolid(*solid, options.acd); break;
+    case Method::kInertialAxis: result = DecomposeInertialAxes(*solid, options.iad, stop); break;
+    case Method::kApproximateConvex: result = internal::DecomposeApproximateConvexOfSolid(*solid, options.acd, stop); break;
     case Method::kExact: result = DecomposeExact(*solid, options.exact); break;
   }
   result.repair = std::move(repair);

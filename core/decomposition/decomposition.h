@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 
+#include "core/common/stop_token.h"
 #include "core/geometry/mesh.h"
 #include "core/geometry/plane_split.h"
 #include "core/geometry/repair.h"
@@ -144,6 +145,9 @@ enum class StopReason {
   kMaxParts,       ///< the part limit was reached with parts left to cut
   kNoValidCut,     ///< some concave part could not be cut (every candidate failed)
   kMinPartVolume,  ///< a concave part was left whole because every cut made a part too small
+  /// The caller's StopToken fired: the parts cover the input but may still be concave (ACD)
+  /// or uncut (IAD), and their concavity may be unmeasured (0); not a result to use.
+  kStopped,
 };
 
 /// Human-readable name of a stop reason ("converged", "max_parts", ...).
@@ -180,7 +184,11 @@ struct DecompositionResult {
 /// Throws imap::InvalidArgument for an empty mesh, out-of-range indices, non-finite
 /// vertices, bad options (each message names the field and value), an input that is
 /// not solid and cannot be made solid (or repair == false), and for kExact an input
-/// above options.exact.max_triangles.
-DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOptions& options = {});
+/// above options.exact.max_triangles. Polls `stop` between cuts, candidate planes and part
+/// analyses (each well under 100 ms on 100k-triangle parts) and, once it fires, returns at
+/// once with stop_reason kStopped (kExact runs to the end: its input is small). Results do
+/// not depend on `stop` when it does not fire.
+DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOptions& options = {},
+                              const StopToken& stop = {});
 
 }  // namespace imap::decomposition

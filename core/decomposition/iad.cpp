@@ -47,7 +47,7 @@ bool CutThroughAxis(const Mesh& mesh, int axis, geometry::Plane& plane, geometry
 
 }  // namespace
 
-DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& options) {
+DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& options, const StopToken& stop) {
   const auto start = std::chrono::steady_clock::now();
   CheckOptions(options);
   internal::CheckSolid(solid, "DecomposeInertialAxes");
@@ -59,6 +59,7 @@ DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& o
   const bool per_axis = options.mode == IadMode::kPerAxis;
   result.num_partitions = per_axis ? static_cast<int>(options.axes.size()) : 1;
   bool limited = false;
+  bool stopped = false;
   geometry::PlaneSplitResult split;
   for (int partition = 0; partition < result.num_partitions; ++partition) {
     // kPerAxis: one child node per partition under the root, holding the whole object.
@@ -77,9 +78,10 @@ DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& o
       const int axis = per_axis ? options.axes[partition] : 0;
       geometry::Plane plane;
       bool cut = false;
-      if (depth < options.max_depth && parts < options.max_parts) {
+      stopped = stopped || stop.stop_requested();  // once stopped the rest become leaves, uncut
+      if (!stopped && depth < options.max_depth && parts < options.max_parts) {
         cut = CutThroughAxis(p.mesh, axis, plane, split);
-      } else if (depth < options.max_depth) {
+      } else if (!stopped && depth < options.max_depth) {
         limited = true;
       }
       if (!cut) {
@@ -104,6 +106,8 @@ DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& o
   // Concavity and hull of every part, for the caller's choice of part.
   ConcavityAnalysis analysis;
   for (Part& part : result.parts) {
+    stopped = stopped || stop.stop_requested();
+    if (stopped) continue;
     AnalyzeConcavity(part.mesh, {}, analysis);
     ++result.stats.hulls;
     part.hull_volume = analysis.hull.volume;
@@ -111,7 +115,7 @@ DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& o
     result.tree[part.node].concavity = part.concavity;
     result.stats.max_concavity = std::max(result.stats.max_concavity, part.concavity);
   }
-  result.stop_reason = limited ? StopReason::kMaxParts : StopReason::kConverged;
+  result.stop_reason = stopped ? StopReason::kStopped : limited ? StopReason::kMaxParts : StopReason::kConverged;
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }

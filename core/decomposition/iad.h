@@ -16,7 +16,10 @@ namespace imap::decomposition {
 /// inputs that are not). Parts carry their concavity (concavity.h). A part too thin to
 /// be cut (the plane misses it, e.g. a slab at the COM) stays whole.
 /// Throws InvalidArgument for a mesh that is not solid or bad options (axes empty, an
-/// axis outside [0, 2] or repeated, max_depth < 1, max_parts < 1).
-DecompositionResult DecomposeInertialAxes(const geometry::Mesh& solid, const IadOptions& options = {});
+/// axis outside [0, 2] or repeated, max_depth < 1, max_parts < 1). Polls `stop` before each
+/// cut and each part's concavity analysis; once it fires the parts so far (the pending ones
+/// uncut, concavities not measured: 0) are returned with stop_reason kStopped.
+DecompositionResult DecomposeInertialAxes(const geometry::Mesh& solid, const IadOptions& options = {},
+                                          const StopToken& stop = {});
 
 }  // namespace imap::decomposition
