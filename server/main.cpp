@@ -2,6 +2,8 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 
@@ -21,7 +23,14 @@ int main(int argc, char** argv) {
 
   try {
     imap::server::Server server(config);
-    return server.Run(/*handle_signals=*/true);
+    const int code = server.Run(/*handle_signals=*/true);
+    if (server.abandoned_work()) {
+      // A worker is still inside a request that ignored its cancellation: destroying the
+      // server would wait for it. The log is flushed on every line.
+      std::fflush(nullptr);
+      std::_Exit(code);
+    }
+    return code;
   } catch (const std::exception& e) {
     spdlog::critical("imapd: {}", e.what());
     return 1;

@@ -104,22 +104,27 @@ void Server::Drain() {
   listener_->Stop();
   draining_ = true;
   const auto grace = std::chrono::milliseconds(state_->config().shutdown_grace_ms);
-  const auto wait_idle = [this](Clock::duration limit) {
-    const auto until = Clock::now() + limit;
+  const auto wait_idle = [this](Clock::time_point until) {
     while (state_->requests_in_flight.load() > 0 && Clock::now() < until)
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     return state_->requests_in_flight.load() == 0;
   };
-  if (!wait_idle(grace)) {
+  const auto grace_end = Clock::now() + grace;
+  if (!wait_idle(grace_end)) {
     spdlog::warn("grace period over: cancelling {} in-flight requests", state_->requests_in_flight.load());
     for (const auto& session : listener_->sessions()) session->CancelAll(StopReason::kShutdown);
-    if (!wait_idle(std::chrono::seconds(5)))
-      spdlog::warn("{} requests did not stop in time; closing anyway", state_->requests_in_flight.load());
+    if (!wait_idle(Clock::now() + kCancelWait)) {
+      abandoned_ = true;
+      spdlog::warn("{} requests did not stop within {} ms of the cancel; exiting without them",
+                   state_->requests_in_flight.load(), kCancelWait.count());
+    }
   }
   // Give the last replies a moment to be written, then close every connection.
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
   for (const auto& session : listener_->sessions()) session->Close();
-  pool_->Shutdown();
+  // A worker still running abandoned work cannot be joined in time; the process exits
+  // without it (main() checks abandoned_work()).
+  if (!abandoned_) pool_->Shutdown();
 }
 
 }  // namespace imap::server

@@ -6,6 +6,7 @@
 /// cancelled; exit 0).
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
@@ -44,6 +45,15 @@ class Server {
   int Run(bool handle_signals = true);
   /// Thread-safe: begins the draining shutdown (Run() returns when done).
   void Stop();
+  /// After Run(): true when some request was still running kCancelWait after the grace
+  /// period's cancel. Its worker cannot be joined, so the caller must end the process
+  /// without destroying the server (std::_Exit), as imapd's main() does.
+  bool abandoned_work() const { return abandoned_; }
+
+  /// How long Drain() waits, after cancelling the requests still running when the grace
+  /// period ends, before it gives up on them: a cancelled request stops within ~100 ms, and
+  /// the process exits within a second of the grace period.
+  static constexpr std::chrono::milliseconds kCancelWait{700};
 
  private:
   void Drain();
@@ -58,6 +68,7 @@ class Server {
   std::mutex mutex_;
   std::condition_variable cv_;
   bool stop_requested_ = false;
+  bool abandoned_ = false;
 };
 
 /// Registers every offered method (server/handlers/methods.inc).

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <string>
 
 #include "core/common/check.h"
 #include "core/decomposition/concavity.h"
@@ -56,10 +57,12 @@ struct Cut {
 
 /// Concavity options for a part: the hull tolerance stays `hull_tol_abs` metres for
 /// every part (AnalyzeConcavity takes it relative to the part's own bbox diagonal).
-ConcavityOptions PartConcavityOptions(const Mesh& part, double hull_tol_abs, double notch_min_angle) {
+ConcavityOptions PartConcavityOptions(const Mesh& part, double hull_tol_abs, double notch_min_angle,
+                                      const StopToken& stop) {
   ConcavityOptions o;
   o.hull_tolerance = hull_tol_abs / std::max(part.CalcBoundingBox().diagonal(), 1e-300);
   o.notch_min_angle = notch_min_angle;
+  o.stop = stop;
   return o;
 }
 
@@ -76,6 +79,7 @@ CutOutcome TryCut(const Item& item, const AcdOptions& options, double lambda, do
   for (int t = 0; t < tries; ++t) {
     const Notch& notch = a.notches[a.order[t]];
     if (notch.concavity <= lambda) break;
+    if (stop.stop_requested()) return CutOutcome::kStopped;
     const std::vector<CuttingPlane> planes = CalcNotchCuttingPlanes(item.mesh, notch, options.fan_steps);
     stats.candidate_planes += static_cast<int>(planes.size());
     const Eigen::Vector3d mid = 0.5 * (item.mesh.vertices[notch.v0] + item.mesh.vertices[notch.v1]);
@@ -110,8 +114,9 @@ CutOutcome TryCut(const Item& item, const AcdOptions& options, double lambda, do
       if (cut.analyses.size() < cut.pieces.size()) cut.analyses.resize(cut.pieces.size());
       for (std::size_t i = 0; ok && i < cut.pieces.size(); ++i) {
         if (stop.stop_requested()) return CutOutcome::kStopped;
-        const ConcavityOptions o = PartConcavityOptions(cut.pieces[i], hull_tol_abs, options.notch_min_angle);
+        const ConcavityOptions o = PartConcavityOptions(cut.pieces[i], hull_tol_abs, options.notch_min_angle, stop);
         ok = TryAnalyzeConcavity(cut.pieces[i], o, cut.analyses[i]);
+        if (!ok && stop.stop_requested()) return CutOutcome::kStopped;
         if (ok) ++stats.hulls;
       }
       if (!ok) {
@@ -160,11 +165,13 @@ DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& soli
     item.volume = v;
     if (analysis != nullptr) {
       item.analysis = std::move(*analysis);
-    } else if (!stop.stop_requested()) {
-      AnalyzeConcavity(item.mesh, PartConcavityOptions(item.mesh, hull_tol_abs, options.notch_min_angle),
-                       item.analysis);
+    } else if (std::string error;
+               TryAnalyzeConcavity(item.mesh, PartConcavityOptions(item.mesh, hull_tol_abs, options.notch_min_angle, stop),
+                                   item.analysis, &error)) {
       ++result.stats.hulls;
     } else {
+      IMAP_CHECK_ARG(stop.stop_requested(), error);  // the solid check makes any other failure a bug
+      item.analysis = ConcavityAnalysis{};
       unanalysed = true;
     }
     item.node = parent < 0 ? root : internal::AddNode(result, parent, 0, v, item.analysis.concavity,

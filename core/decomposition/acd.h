@@ -32,8 +32,8 @@ namespace imap::decomposition {
 /// Throws InvalidArgument for a mesh that is not solid or bad options (lambda <= 0 or
 /// non-finite, max_parts < 1, min_part_volume < 0, fan_steps outside [0, 32],
 /// notch_min_angle outside [0, pi), hull_tolerance <= 0). Polls `stop` before each cut,
-/// candidate plane and part analysis; once it fires the parts so far (the pending ones
-/// uncut) are returned with stop_reason kStopped.
+/// notch and candidate plane and inside each part analysis (ConcavityOptions::stop); once it
+/// fires the parts so far (the pending ones uncut) are returned with stop_reason kStopped.
 DecompositionResult DecomposeApproximateConvex(const geometry::Mesh& solid, const AcdOptions& options = {},
                                                const StopToken& stop = {});
 

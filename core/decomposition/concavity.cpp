@@ -135,7 +135,15 @@ bool TryAnalyzeConcavity(const Mesh& mesh, const ConcavityOptions& options, Conc
   const int nv = mesh.num_vertices(), nf = mesh.num_triangles();
   if (!TryBuildTwins(mesh, s.twin, error)) return false;  // also leaves vertex -> outgoing half-edges in s.vf
   const double diag = mesh.CalcBoundingBox().diagonal();
+  // `options.stop` is polled between the stages and every kStopPollNotches notches.
+  const auto stopped = [&] {
+    if (!options.stop.stop_requested()) return false;
+    if (error) *error = "stopped";
+    return true;
+  };
+  if (stopped()) return false;
   out.hull = geometry::CalcConvexHull(mesh, options.hull_tolerance * diag);
+  if (stopped()) return false;
   const geometry::ConvexHull& hull = out.hull;
   const int num_facets = static_cast<int>(hull.planes.size());
 
@@ -239,6 +247,7 @@ bool TryAnalyzeConcavity(const Mesh& mesh, const ConcavityOptions& options, Conc
   }
   std::partial_sum(s.pb_start.begin(), s.pb_start.end(), s.pb_start.begin());
 
+  if (stopped()) return false;
   // Notches: reflex edges. Edge a -> b of face f0 with neighbour f1 is reflex when
   // (n0 x n1) . (b - a) < 0 (for a convex edge the cross product runs along it).
   out.notches.clear();
@@ -277,12 +286,16 @@ bool TryAnalyzeConcavity(const Mesh& mesh, const ConcavityOptions& options, Conc
       for (int c = 0; c < 3; ++c) s.facet_box[p].Extend(hull.mesh.corner(s.ft[k], c));
     }
   }
+  if (stopped()) return false;
   constexpr int kUnbuilt = -2;
+  constexpr std::size_t kStopPollNotches = 256;
   s.tree.Clear();
   s.pocket_root.assign(out.num_pockets, kUnbuilt);
   int all_bridges_root = kUnbuilt;
   const double margin = 1e-9 * diag;
-  for (Notch& notch : out.notches) {
+  for (std::size_t i = 0; i < out.notches.size(); ++i) {
+    if (i % kStopPollNotches == kStopPollNotches - 1 && stopped()) return false;
+    Notch& notch = out.notches[i];
     const Eigen::Vector3d m = 0.5 * (mesh.vertices[notch.v0] + mesh.vertices[notch.v1]);
     int root = kUnbuilt;
     if (notch.pocket >= 0 && s.pb_start[notch.pocket + 1] > s.pb_start[notch.pocket]) {

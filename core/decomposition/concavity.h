@@ -33,6 +33,7 @@
 
 #include <Eigen/Core>
 
+#include "core/common/stop_token.h"
 #include "core/geometry/hull.h"
 #include "core/geometry/mesh.h"
 
@@ -68,6 +69,10 @@ struct ConcavityAnalysis {
 struct ConcavityOptions {
   double hull_tolerance = 1e-7;  ///< fraction of the bbox diagonal (hull facet merging, face map)
   double notch_min_angle = 1e-6;  ///< [rad] smaller bends are not notches
+  /// Polled between the analysis' stages (not inside the hull) and every 256 notches; once
+  /// it fires TryAnalyzeConcavity returns false with error "stopped" (AnalyzeConcavity
+  /// throws). The default never stops.
+  StopToken stop;
 };
 
 /// Analyses `mesh`, a closed, outward, edge-manifold mesh (every edge in exactly two

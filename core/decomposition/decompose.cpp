@@ -55,7 +55,15 @@ DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOpt
                                                "options.repair is false",
                                                geometry::SummarizeMeshReport(report)));
     repaired = mesh;
-    repair = geometry::RepairMesh(repaired, options.repair_options);
+    repair = geometry::RepairMesh(repaired, options.repair_options, stop);
+    if (repair->stopped) {
+      DecompositionResult stopped;
+      stopped.method = options.method;
+      stopped.stop_reason = StopReason::kStopped;
+      stopped.repair = std::move(repair);
+      stopped.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      return stopped;
+    }
     IMAP_CHECK_ARG(repair->after.IsSolid() && !repaired.empty(),
                    fmt::format("Decompose: mesh is not a closed outward solid and could not be repaired into "
                                "one; before: {}; after repair: {}",

@@ -184,10 +184,10 @@ struct DecompositionResult {
 /// Throws imap::InvalidArgument for an empty mesh, out-of-range indices, non-finite
 /// vertices, bad options (each message names the field and value), an input that is
 /// not solid and cannot be made solid (or repair == false), and for kExact an input
-/// above options.exact.max_triangles. Polls `stop` between cuts, candidate planes and part
-/// analyses (each well under 100 ms on 100k-triangle parts) and, once it fires, returns at
-/// once with stop_reason kStopped (kExact runs to the end: its input is small). Results do
-/// not depend on `stop` when it does not fire.
+/// above options.exact.max_triangles. Polls `stop` in the repair (geometry::RepairMesh),
+/// between cuts, candidate planes and part analyses and, once it fires, returns at once with
+/// stop_reason kStopped (stopped in the repair: no parts and no tree; kExact runs to the
+/// end: its input is small). Results do not depend on `stop` when it does not fire.
 DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOptions& options = {},
                               const StopToken& stop = {});
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <deque>
+#include <string>
 
 #include "core/common/check.h"
 #include "core/decomposition/concavity.h"
@@ -105,10 +106,17 @@ DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& o
   }
   // Concavity and hull of every part, for the caller's choice of part.
   ConcavityAnalysis analysis;
+  ConcavityOptions concavity_options;
+  concavity_options.stop = stop;
+  std::string error;
   for (Part& part : result.parts) {
     stopped = stopped || stop.stop_requested();
     if (stopped) continue;
-    AnalyzeConcavity(part.mesh, {}, analysis);
+    if (!TryAnalyzeConcavity(part.mesh, concavity_options, analysis, &error)) {
+      IMAP_CHECK_ARG(stop.stop_requested(), error);  // as AnalyzeConcavity would throw
+      stopped = true;
+      continue;
+    }
     ++result.stats.hulls;
     part.hull_volume = analysis.hull.volume;
     part.concavity = analysis.concavity;

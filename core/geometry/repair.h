@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/stop_token.h"
 #include "core/geometry/mesh.h"
 #include "core/geometry/validation.h"
 
@@ -54,14 +55,18 @@ struct RepairReport {
   /// One line per action taken or skipped, with counts, e.g. "dropped 2 duplicate faces".
   std::vector<std::string> actions;
   MeshReport before;  ///< ValidateMesh of the input
-  MeshReport after;   ///< ValidateMesh of the result
+  MeshReport after;   ///< ValidateMesh of the result (== before when stopped)
+  /// The caller's StopToken fired: the repair was abandoned and the mesh left unchanged.
+  bool stopped = false;
 };
 
 /// Repairs `mesh` in place as far as `options` allow and reports what was done. Vertices
 /// that no face uses are removed. The result's triangles are re-indexed (order not kept).
 /// A mesh that is already a clean closed outward manifold is left unchanged.
 /// Throws imap::InvalidArgument when options.max_hole_edges < 3.
-/// Cost: O(F log F) plus hole filling, O(h^3) per hole of h edges.
-RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options = {});
+/// Cost: O(F log F) plus hole filling, O(h^3) per hole of h edges. Polls `stop` between its
+/// steps and before each hole; once it fires, returns with `stopped` set and the mesh
+/// unchanged. Results do not depend on `stop` when it does not fire.
+RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options = {}, const StopToken& stop = {});
 
 }  // namespace imap::geometry

@@ -169,7 +169,7 @@ Mesh ToMesh(const SurfaceMesh& sm, const OriginalMap& original,
 
 }  // namespace
 
-RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options) {
+RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options, const StopToken& stop) {
   IMAP_CHECK_ARG(options.max_hole_edges >= 3,
                  fmt::format("RepairOptions.max_hole_edges must be >= 3, got {}", options.max_hole_edges));
   RepairReport report;
@@ -180,10 +180,20 @@ RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options) {
     actions.push_back("nothing to repair");
     return report;
   }
+  // Polled between the steps and per hole (CGAL's steps themselves cannot be interrupted):
+  // once it fires the mesh is left as it was.
+  const auto stopped = [&] {
+    if (!stop.stop_requested()) return false;
+    report.stopped = true;
+    report.after = report.before;
+    actions.push_back("stopped before the repair was complete: mesh unchanged");
+    return true;
+  };
 
   std::vector<Point> points;
   std::vector<Polygon> polygons;
   BuildSoup(mesh, options.drop_degenerate, points, polygons, report);
+  if (stopped()) return report;
   if (report.dropped_invalid > 0) {
     actions.push_back(fmt::format("dropped {} faces with an invalid index or a non-finite vertex",
                                   report.dropped_invalid));
@@ -207,6 +217,7 @@ RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options) {
       // Orients each connected set of faces consistently; where that is impossible
       // (non-manifold vertices or edges, Moebius-like strips) it duplicates points.
       PMP::orient_polygon_soup(points, polygons);
+      if (stopped()) return report;
       report.split_non_manifold_vertices = static_cast<int>(points.size() - num_points_in);
       halfedge_ok = PMP::is_polygon_soup_a_polygon_mesh(polygons);
     } else {
@@ -251,6 +262,7 @@ RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options) {
                                   report.split_non_manifold_vertices));
   }
 
+  if (stopped()) return report;
   SurfaceMesh sm;
   PMP::polygon_soup_to_polygon_mesh(points, polygons, sm);
   // The conversion adds one vertex per point, in order, isolated ones included.
@@ -273,12 +285,14 @@ RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options) {
       actions.push_back(fmt::format("split {} non-manifold vertices ({} copies)", n, added));
     }
   }
+  if (stopped()) return report;
   if (options.stitch_borders && !CGAL::is_closed(sm)) {
     report.stitched_edges = static_cast<int>(PMP::stitch_borders(sm));
     if (report.stitched_edges > 0) {
       actions.push_back(fmt::format("stitched {} pairs of coincident boundary edges", report.stitched_edges));
     }
   }
+  if (stopped()) return report;
   if (options.drop_degenerate) {
     const auto count_degenerate = [&sm] {
       int n = 0;
@@ -295,11 +309,13 @@ RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options) {
       actions.push_back(fmt::format("removed {} of {} zero-area faces (edge collapses and flips)", fixed, degenerate));
     }
   }
+  if (stopped()) return report;
   if (options.fill_holes && !CGAL::is_closed(sm)) {
     std::vector<SurfaceMesh::Halfedge_index> holes;
     PMP::extract_boundary_cycles(sm, std::back_inserter(holes));
     int skipped = 0;
     for (const auto h : holes) {
+      if (stopped()) return report;
       int edges = 0;
       for (const auto e : CGAL::halfedges_around_face(h, sm)) {
         (void)e;
@@ -323,6 +339,7 @@ RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options) {
       actions.push_back(fmt::format("left {} holes with more than {} edges open", skipped, options.max_hole_edges));
     }
   }
+  if (stopped()) return report;
   if (options.outward && CGAL::is_closed(sm) && sm.number_of_faces() > 0) {
     // Volume before and after tells whether the orientation was reversed overall.
     const auto volume = [&sm] { return PMP::volume(sm); };
@@ -333,6 +350,7 @@ RepairReport RepairMesh(Mesh& mesh, const RepairOptions& options) {
     if (v0 != v1) actions.push_back("reoriented components to bound a volume (outward normals)");
   }
 
+  if (stopped()) return report;
   sm.collect_garbage();
   std::vector<std::size_t> original_of_vertex;
   Mesh result = ToMesh(sm, original, original_of_vertex);

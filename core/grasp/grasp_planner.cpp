@@ -313,8 +313,14 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
       break;
     }
     bool filter_stopped = false;
+    const std::size_t kept_before = result.grasps.size();
     for (auto& s : slot) {
       if (!s || static_cast<int>(result.grasps.size()) >= options.max_grasps || filter_stopped) continue;
+      if (filter && stop.stop_requested()) {  // a filter may be slow (the robot stage's IK)
+        stopped = true;
+        result.grasps.erase(result.grasps.begin() + static_cast<std::ptrdiff_t>(kept_before), result.grasps.end());
+        break;
+      }
       const FilterVerdict verdict = filter ? filter(*s) : FilterVerdict::kAccept;
       if (verdict == FilterVerdict::kAccept) {
         if (defer_quality) CalcQualityTerms(object, options, world, wparams, *s, scratch[0]);
@@ -322,7 +328,7 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
       }
       if (verdict == FilterVerdict::kStop) filter_stopped = true;
     }
-    if (filter_stopped || static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
+    if (stopped || filter_stopped || static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
   }
 
   // Statistics, summed over threads.

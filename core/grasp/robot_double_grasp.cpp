@@ -15,8 +15,8 @@ RobotDoubleGraspResult PlanRobotDoubleGrasps(const scene::SceneModel& scene, con
   IMAP_CHECK_ARG(first >= 0 && first < n && second >= 0 && second < n,
                  fmt::format("robot indices {} and {} must be in [0, {})", first, second, n));
   IMAP_CHECK_ARG(first != second, "a double grasp needs two different robots");
-  RobotGraspStage stage1(scene, state, first, target, options.grasp);
-  RobotGraspStage stage2(scene, state, second, target, options.grasp);
+  RobotGraspStage stage1(scene, state, first, target, options.grasp, stop);
+  RobotGraspStage stage2(scene, state, second, target, options.grasp, stop);
   RobotDoubleGraspResult result;
   scene::CollisionData cdata(scene);
   scene::SceneState both = state;

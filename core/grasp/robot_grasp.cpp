@@ -219,6 +219,7 @@ struct RobotGraspStage::Impl {
   std::vector<int> wrist_link_ids;
   scene::CollisionFilter wrist_filter;
   bool hand_blocked = false;  ///< this grasp's hand or wrist collides whatever the configuration
+  StopToken stop;             ///< ends a grasp's base placement search once it fires
   /// Per finger (as `fingers`): the value it starts closing from at this grasp. Thesis 3.6
   /// closes the fingers from open; where the open hand itself collides at the grasp pose (the
   /// Barrett's straight fingers reach 0.13 m past the palm: into the bowl under a banana, the
@@ -235,7 +236,7 @@ struct RobotGraspStage::Impl {
   RobotGraspStats stats;
 
   Impl(const scene::SceneModel& scene_in, const scene::SceneState& state_in, int robot_in,
-       const SceneGraspTarget& target_in, const GraspPlannerOptions& options_in)
+       const SceneGraspTarget& target_in, const GraspPlannerOptions& options_in, StopToken stop_in)
       : scene(scene_in),
         state(state_in),
         robot(robot_in),
@@ -247,6 +248,7 @@ struct RobotGraspStage::Impl {
         without_target(state_in),
         cdata(scene_in),
         rdata(model),
+        stop(std::move(stop_in)),
         tip_data(model) {
     // The target is checked by the hand filter; the arm and base must avoid everything else.
     without_target.X_WO[static_cast<std::size_t>(target.object)].translation() += Vector3d(1e6, 1e6, 1e6);
@@ -313,7 +315,8 @@ struct RobotGraspStage::Impl {
       wrist_filter.links = wrist_link_ids;
     }
     // Once the hand or the wrist is known to collide at this grasp, no base placement can help.
-    reach_options.abandon = [this] { return hand_blocked; };
+    // So does a stop: a search over many placements (each an IK solve) takes long.
+    reach_options.abandon = [this] { return hand_blocked || stop.stop_requested(); };
     q_scratch = state.q[static_cast<std::size_t>(robot)];
     finger_start.resize(fingers.size());
     attempts = options.robot_attempts > 0 ? options.robot_attempts : std::max(4 * options.max_grasps, 16);
@@ -386,6 +389,7 @@ struct RobotGraspStage::Impl {
 
   FilterVerdict Try(const Grasp& grasp) {
     if (stats.hand_grasps >= attempts) return FilterVerdict::kStop;
+    if (stop.stop_requested()) return FilterVerdict::kReject;  // the planner stops at its next poll
     const auto t_robot = Clock::now();
     struct AddTime {  // robot-stage time, whichever way the verdict leaves
       Clock::time_point t;
@@ -520,10 +524,11 @@ struct RobotGraspStage::Impl {
 };
 
 RobotGraspStage::RobotGraspStage(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
-                                 const SceneGraspTarget& target, const GraspPlannerOptions& options) {
+                                 const SceneGraspTarget& target, const GraspPlannerOptions& options,
+                                 const StopToken& stop) {
   IMAP_CHECK_ARG(robot >= 0 && robot < static_cast<int>(scene.robots().size()),
                  fmt::format("robot index {} out of range", robot));
-  impl_ = std::make_unique<Impl>(scene, state, robot, target, options);
+  impl_ = std::make_unique<Impl>(scene, state, robot, target, options, stop);
 }
 
 RobotGraspStage::~RobotGraspStage() = default;
@@ -546,7 +551,7 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
                                  const SceneGraspTarget& target, const GraspPlannerOptions& options,
                                  const StopToken& stop, const HandStage& hand_stage) {
   const auto t0 = Clock::now();
-  RobotGraspStage stage(scene, state, robot, target, options);
+  RobotGraspStage stage(scene, state, robot, target, options, stop);
   const scene::RobotInstance& inst = scene.robots()[static_cast<std::size_t>(robot)];
   const GraspPlanResult hand_result = hand_stage(stage.hand(), stage.filter());
   RobotGraspResult result;

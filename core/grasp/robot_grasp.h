@@ -95,9 +95,12 @@ RobotGraspResult PlanRobotGrasps(const scene::SceneModel& scene, const scene::Sc
 /// tried (0 = max(4 * max_grasps, 16)), then it answers kStop. Not thread-safe; one per plan.
 class RobotGraspStage {
  public:
-  /// Throws InvalidArgument for a bad robot index or a robot without an end-effector.
+  /// Throws InvalidArgument for a bad robot index or a robot without an end-effector. Once
+  /// `stop` fires, a grasp's base placement search ends (rejected) and later grasps are
+  /// rejected at once; the caller's planner polls the same token and stops.
   RobotGraspStage(const scene::SceneModel& scene, const scene::SceneState& state, int robot,
-                  const SceneGraspTarget& target, const GraspPlannerOptions& options);
+                  const SceneGraspTarget& target, const GraspPlannerOptions& options,
+                  const StopToken& stop = {});
   ~RobotGraspStage();
   RobotGraspStage(const RobotGraspStage&) = delete;
   RobotGraspStage& operator=(const RobotGraspStage&) = delete;

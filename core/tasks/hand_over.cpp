@@ -93,7 +93,10 @@ Vector2d BaseXy(const scene::SceneModel& scene, const scene::SceneState& state, 
 
 OperatorStatus RunDecompose(Context& c) {
   c.target = grasp::PrepareSceneGraspTarget(*c.scene, c.start, c.object);
-  c.decomposition = decomposition::Decompose(c.target->grasp_object->mesh, c.options.decomposition);
+  c.decomposition = decomposition::Decompose(c.target->grasp_object->mesh, c.options.decomposition, c.stop);
+  if (c.decomposition.stop_reason == decomposition::StopReason::kStopped) {
+    return {Flag::kStopped, std::string(ToString(c.stop.reason()))};
+  }
   if (c.decomposition.parts.size() < 2) {
     c.no_double_grasp = fmt::format("'{}' does not decompose into two parts ({})", c.object_name(),
                                     decomposition::StopReasonName(c.decomposition.stop_reason));
@@ -195,10 +198,12 @@ OperatorStatus RunCompatibility(Context& c) {
   scene::CollisionData cd(*c.scene);
   if (!IsHoldingInCollision(*c.scene, held, c.giver, c.q_pick, cd)) return {};
   HoldingData data(*c.scene, c.giver);
+  HoldingOptions holding = c.options.holding;
+  holding.stop = c.stop;
   Rng rng(Rng::Derive(c.options.seed, 3));
   const int support = FindRestingSupport(*c.scene, c.object, c.target->X_WO);
   const HoldingResult h = FindHoldingConfiguration(*c.scene, c.start, c.object, c.plan.giver_grasp, c.target->X_WO,
-                                                   SupportBody(*c.scene, support), data, rng, c.options.holding);
+                                                   SupportBody(*c.scene, support), data, rng, holding);
   if (!h.status.ok()) return {h.status.flag, "the giver's grasp at the start pose: " + h.status.reason};
   c.q_pick = h.q;
   return {};

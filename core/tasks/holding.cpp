@@ -183,6 +183,9 @@ HoldingResult FindHoldingConfiguration(const scene::SceneModel& scene, const sce
   const Isometry3d X_WT = X_WO * grasp.X_OT;
   robot::ReachOptions reach_options = options.reach;
   if (!reach_options.arm_reach) reach_options.arm_reach = data.reach;
+  reach_options.abandon = [&stop = options.stop, abandon = std::move(reach_options.abandon)] {
+    return stop.stop_requested() || (abandon && abandon());
+  };
   const robot::ReachResult reach =
       robot::FindReachingConfiguration(inst.model(), data.ik ? &*data.ik : nullptr, X_WT, X_WO.translation(), q_start,
                                        data.kinematics, rng, reach_options, filter, inst.X_WM);
@@ -190,6 +193,10 @@ HoldingResult FindHoldingConfiguration(const scene::SceneModel& scene, const sce
   result.ik_solutions = reach.ik_solutions;
   if (reach.found) {
     result.q = reach.q;
+    return result;
+  }
+  if (options.stop.stop_requested()) {  // not a verdict on this pose: nothing may learn from it
+    result.status = {Flag::kStopped, std::string(ToString(options.stop.reason()))};
     return result;
   }
   if (reach.ik_solutions == 0) {

@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/common/stop_token.h"
 #include "core/grasp/robot_grasp.h"
 #include "core/robot/ik_analytic.h"
 #include "core/robot/kinematics.h"
@@ -86,6 +87,9 @@ bool IsHeldObjectClear(const scene::SceneModel& scene, int object, const Eigen::
 struct HoldingOptions {
   robot::ReachOptions reach;  ///< base samples, side-on, numeric IK
   double clearance = 1e-3;    ///< see IsHeldObjectClear [m]
+  /// Polled before each base placement (each an IK solve); once it fires the search ends
+  /// with flag kStopped. The default never stops.
+  StopToken stop;
 };
 
 /// Result of FindHoldingConfiguration.

@@ -166,6 +166,7 @@ OperatorStatus RunCompatibility(Context& c) {
       if (c.expired()) return {Flag::kStopped, "compatibility: time limit reached"};
       CompatibilityOptions co;
       co.holding = c.options.holding;
+      co.holding.stop = c.stop;
       co.seed = Rng::Derive(c.options.seed, 1000 + g * c.places.size() + p);
       const CompatibilityResult r =
           CheckCompatibility(*c.scene, c.start, c.object, c.plan.grasps[g], c.pick, c.places[p], c.holding, co);

@@ -38,6 +38,8 @@ RegraspResult PlanRegrasp(const scene::SceneModel& scene, const scene::SceneStat
   enum class Known : char { kUnknown, kValid, kInvalid };
   std::vector<Known> known(static_cast<std::size_t>(P * G), Known::kUnknown);
   std::vector<Eigen::VectorXd> config(static_cast<std::size_t>(P * G));
+  HoldingOptions holding = options.holding;
+  holding.stop = stop;
   bool stopped = false;
   auto valid = [&](int p, int g) {
     const std::size_t k = static_cast<std::size_t>(p * G + g);
@@ -50,12 +52,15 @@ RegraspResult PlanRegrasp(const scene::SceneModel& scene, const scene::SceneStat
       const ObjectPose pose = pose_of(p);
       const HoldingResult h =
           FindHoldingConfiguration(scene, state, problem.object, problem.grasps[static_cast<std::size_t>(g)], pose.X_WO,
-                                   SupportBody(scene, pose.support), data, rng, options.holding);
+                                   SupportBody(scene, pose.support), data, rng, holding);
       ++result.nodes_tested;
       if (h.status.ok()) {
         ++result.nodes_valid;
         known[k] = Known::kValid;
         config[k] = h.q;
+      } else if (h.status.flag == Flag::kStopped) {
+        stopped = true;  // left unknown: a stop is no verdict
+        return false;
       } else {
         known[k] = Known::kInvalid;
       }

@@ -50,7 +50,7 @@ json HandleDecompose(RequestContext& ctx) {
   ThrowIfStopped(ctx.stop);
   // Decompose in the object frame O (parts posed back into W on output).
   const geometry::Mesh mesh_O = geometry::Transformed(object.mesh_W, object.X_WO.inverse());
-  const decomposition::DecompositionResult r = decomposition::Decompose(mesh_O, options);
+  const decomposition::DecompositionResult r = decomposition::Decompose(mesh_O, options, ctx.stop);
   ThrowIfStopped(ctx.stop);
 
   json result = DecompositionJson(r, object.X_WO, output == "inline");

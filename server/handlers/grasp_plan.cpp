@@ -251,7 +251,10 @@ json HandleGraspPlan(RequestContext& ctx) {
     }
     const scene::SceneState state(model);
     const auto target = grasp::PrepareSceneGraspTarget(model, state, *o);
-    if (decompose) non_convex.decomposition = decomposition::Decompose(target->grasp_object->mesh, decompose->options);
+    if (decompose) {
+      non_convex.decomposition = decomposition::Decompose(target->grasp_object->mesh, decompose->options, ctx.stop);
+      ThrowIfStopped(ctx.stop);  // a stopped decomposition is incomplete
+    }
     const grasp::RobotGraspResult res =
         decompose ? grasp::PlanRobotGrasps(model, state, *r, *target, options, ctx.stop,
                                            [&](const grasp::HandModel& hand, const grasp::GraspFilter& filter) {
@@ -259,6 +262,7 @@ json HandleGraspPlan(RequestContext& ctx) {
                                                                     target->world.get(), ctx.stop, filter);
                                            })
                   : grasp::PlanRobotGrasps(model, state, *r, *target, options, ctx.stop);
+    ThrowIfStopped(ctx.stop);  // grasps found before the stop are not an answer
     const Isometry3d X_WO = target->X_WO;
     json stats = StatsJson(res.hand_stats);
     stats["robot"] = {{"hand_grasps", res.robot_stats.hand_grasps},
@@ -341,10 +345,14 @@ json HandleGraspPlan(RequestContext& ctx) {
     }
   }
   const grasp::GraspCollisionWorld world(gobj->mesh, obstacles);
-  if (decompose) non_convex.decomposition = decomposition::Decompose(gobj->mesh, decompose->options);
+  if (decompose) {
+    non_convex.decomposition = decomposition::Decompose(gobj->mesh, decompose->options, ctx.stop);
+    ThrowIfStopped(ctx.stop);  // a stopped decomposition is incomplete
+  }
   const grasp::GraspPlanResult res =
       decompose ? non_convex.Plan(*gobj, hand, *decompose, options, &world, ctx.stop, {})
                 : grasp::PlanGrasps(*gobj, hand, options, &world, ctx.stop);
+  ThrowIfStopped(ctx.stop);  // grasps found before the stop are not an answer
   json stats = StatsJson(res.stats);
   if (decompose) stats["components_tried"] = non_convex.ComponentsJson();
   if (res.grasps.empty()) ThrowOutcome(res.status, res.reason, ctx.stop, protocol::kPlanningFailed, stats);
