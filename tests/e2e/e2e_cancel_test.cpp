@@ -157,5 +157,23 @@ TEST(ShutdownE2eTest, SigtermCancelsWhatRunsWhenTheGraceEndsAndExitsWithinASecon
   EXPECT_LE(exited, kGraceMs + 1000.0 * imap::testing::kTimeScale) << "exited " << exited << " ms after SIGTERM";
 }
 
+// A notification has no id to cancel it by; it must not hold the exit up either.
+TEST(ShutdownE2eTest, SigtermExitsWithinASecondOfTheGraceWithAHeavyNotificationRunning) {
+  constexpr int kGraceMs = 500;
+  ImapdProcess server({"--workers", "1", "--shutdown-grace-ms", std::to_string(kGraceMs)});
+  ClientOptions o;
+  o.port = server.port();
+  Client c(o);
+  Json notification{{"jsonrpc", "2.0"}, {"method", kHeavy[2].method}, {"params", Json::parse(kHeavy[2].params)}};
+  c.send_line(notification.dump());
+  EXPECT_EQ(c.status().protocol, "imap/1");  // the notification was read; Status runs inline
+  std::this_thread::sleep_for(kRunBeforeCancel);
+  const auto signalled = Clock::now();
+  ASSERT_EQ(kill(server.pid(), SIGTERM), 0);
+  EXPECT_EQ(server.Stop(/*signo=*/0, std::chrono::seconds(30)), 0);
+  const double exited = MsSince(signalled);
+  EXPECT_LE(exited, kGraceMs + 1000.0 * imap::testing::kTimeScale) << "exited " << exited << " ms after SIGTERM";
+}
+
 }  // namespace
 }  // namespace imap::e2e
