@@ -57,6 +57,33 @@ TEST(CompatibilityTest, GlassFromLivingTableToKitchenTable) {
   EXPECT_EQ(again.q_place, c.q_place);
 }
 
+TEST(CompatibilityTest, AStoppedHoldingSearchIsFlaggedStoppedNotUnreachable) {
+  const auto scene = testing::DefaultScene();
+  const scene::SceneState state(*scene);
+  const int r = scene->GetRobot("jido");
+  const int o = scene->GetObject("glass");
+  grasp::GraspPlannerOptions gopt;
+  gopt.max_grasps = 1;
+  const grasp::RobotGraspResult grasps = grasp::PlanRobotGrasps(*scene, state, r, o, gopt);
+  ASSERT_EQ(grasps.status, grasp::GraspPlanStatus::kOk) << grasps.reason;
+  const Isometry3d X_WO = state.X_WO[static_cast<std::size_t>(o)];
+  const HeldGrasp g = MakeHeldGrasp(scene->robots()[static_cast<std::size_t>(r)].model(), X_WO, grasps.grasps[0], 0);
+  HoldingData data(*scene, r);
+  Rng rng(1);
+  HoldingOptions options;
+  const int table = SupportBody(*scene, *scene->FindSupport("living_table"));
+  const HoldingResult found = FindHoldingConfiguration(*scene, state, o, g, X_WO, table, data, rng, options);
+  ASSERT_TRUE(found.status.ok()) << found.status.reason;
+  StopSource source;
+  source.RequestStop(imap::StopReason::kCancelled);
+  options.stop = source.token();
+  Rng rng2(1);
+  const HoldingResult stopped = FindHoldingConfiguration(*scene, state, o, g, X_WO, table, data, rng2, options);
+  EXPECT_EQ(stopped.status.flag, Flag::kStopped);
+  EXPECT_EQ(stopped.status.reason, "cancelled");
+  EXPECT_EQ(stopped.base_samples, 0);  // abandoned before the first placement's IK
+}
+
 TEST(CompatibilityTest, ReportsWhichPoseFails) {
   const auto scene = testing::DefaultScene();
   const scene::SceneState state(*scene);
