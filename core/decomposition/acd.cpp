@@ -165,9 +165,9 @@ DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& soli
     item.volume = v;
     if (analysis != nullptr) {
       item.analysis = std::move(*analysis);
-    } else if (std::string error;
-               TryAnalyzeConcavity(item.mesh, PartConcavityOptions(item.mesh, hull_tol_abs, options.notch_min_angle, stop),
-                                   item.analysis, &error)) {
+    } else if (std::string error; TryAnalyzeConcavity(
+                   item.mesh, PartConcavityOptions(item.mesh, hull_tol_abs, options.notch_min_angle, stop),
+                   item.analysis, &error)) {
       ++result.stats.hulls;
     } else {
       IMAP_CHECK_ARG(stop.stop_requested(), error);  // the solid check makes any other failure a bug

@@ -74,7 +74,9 @@ DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOpt
   DecompositionResult result;
   switch (options.method) {
     case Method::kInertialAxis: result = DecomposeInertialAxes(*solid, options.iad, stop); break;
-    case Method::kApproximateConvex: result = internal::DecomposeApproximateConvexOfSolid(*solid, options.acd, stop); break;
+    case Method::kApproximateConvex:
+      result = internal::DecomposeApproximateConvexOfSolid(*solid, options.acd, stop);
+      break;
     case Method::kExact: result = DecomposeExact(*solid, options.exact); break;
   }
   result.repair = std::move(repair);

@@ -98,7 +98,8 @@ TEST_P(CancelE2eTest, CancelStopsTheRequestWithinTheMargin) {
     if (r.id == id) {
       heavy = std::move(r);
       const double ms = MsSince(cancelled_at);
-      EXPECT_LE(ms, static_cast<double>(kReplyMargin.count())) << h.name << ": answered " << ms << " ms after the Cancel";
+      EXPECT_LE(ms, static_cast<double>(kReplyMargin.count()))
+          << h.name << ": answered " << ms << " ms after the Cancel";
     } else {
       ack = std::move(r);
     }
@@ -132,7 +133,8 @@ INSTANTIATE_TEST_SUITE_P(HeavyInputs, CancelE2eTest, ::testing::ValuesIn(kHeavy)
 // "cancelled (shutdown)" at its end and the process exits within a second of it.
 TEST(ShutdownE2eTest, SigtermCancelsWhatRunsWhenTheGraceEndsAndExitsWithinASecond) {
   constexpr int kGraceMs = 1000;
-  ImapdProcess server({"--workers", "2", "--shutdown-grace-ms", std::to_string(kGraceMs), "--max-timeout-ms", "3600000"});
+  ImapdProcess server(
+      {"--workers", "2", "--shutdown-grace-ms", std::to_string(kGraceMs), "--max-timeout-ms", "3600000"});
   ClientOptions o;
   o.port = server.port();
   o.reply_timeout = std::chrono::seconds(60);
