@@ -18,7 +18,7 @@ using Eigen::Vector3d;
 
 std::vector<GraspFrame> GenerateGraspFrames(const geometry::Mesh& mesh,
                                             const geometry::MassProperties& mass,
-                                            const GraspFrameOptions& options) {
+                                            const GraspFrameOptions& options, const StopToken& stop) {
   IMAP_CHECK_ARG(options.tilt_steps >= 0,
                  fmt::format("tilt_steps must be >= 0, got {}", options.tilt_steps));
   IMAP_CHECK_ARG(options.roll_steps >= 1,
@@ -69,6 +69,7 @@ std::vector<GraspFrame> GenerateGraspFrames(const geometry::Mesh& mesh,
       if (options.displacement_steps == 0) displacements.resize(1);
 
       for (double d : displacements) {
+        if (stop.stop_requested()) return {};
         for (int tx = -options.tilt_steps; tx <= options.tilt_steps; ++tx) {
           for (int ty = -options.tilt_steps; ty <= options.tilt_steps; ++ty) {
             for (int r = 0; r < options.roll_steps; ++r) {
@@ -99,6 +100,7 @@ std::vector<GraspFrame> GenerateGraspFrames(const geometry::Mesh& mesh,
     return std::make_tuple(std::abs(f.displacement), std::abs(f.tilt_x) + std::abs(f.tilt_y),
                            f.roll, f.axis, -f.sign, f.displacement, f.tilt_x, f.tilt_y);
   };
+  if (stop.stop_requested()) return {};
   std::stable_sort(frames.begin(), frames.end(),
                    [&](const GraspFrame& a, const GraspFrame& b) { return key(a) < key(b); });
   return frames;

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 #include <vector>
 
+#include "core/common/stop_token.h"
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/mesh.h"
 
@@ -44,8 +45,10 @@ struct GraspFrame {
 /// (then by tilt magnitude, roll, axis and sign — a fixed, deterministic order).
 /// `mesh` gives the object's extent along each axis; `mass` its COM and axes.
 /// Throws InvalidArgument for negative counts, roll_steps < 1 or a non-finite angle.
+/// Polls `stop` per displacement of each axis and before the sort; once it fires, returns no
+/// frames (the caller checks `stop`).
 std::vector<GraspFrame> GenerateGraspFrames(const geometry::Mesh& mesh,
                                             const geometry::MassProperties& mass,
-                                            const GraspFrameOptions& options = {});
+                                            const GraspFrameOptions& options = {}, const StopToken& stop = {});
 
 }  // namespace imap::grasp

@@ -210,7 +210,15 @@ GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand, con
                            const GraspCollisionWorld* world_in, const StopToken& stop, const GraspFilter& filter) {
   CheckOptions(options);
   const auto t_start = Clock::now();
-  const std::vector<GraspFrame> frames = GenerateGraspFrames(object.mesh, object.mass, options.frames);
+  const std::vector<GraspFrame> frames = GenerateGraspFrames(object.mesh, object.mass, options.frames, stop);
+  if (stop.stop_requested()) {
+    GraspPlanResult stopped;
+    stopped.status = GraspPlanStatus::kStopped;
+    stopped.reason = std::string(ToString(stop.reason()));
+    stopped.torque_scale = 1.0 / object.mass.max_radius;
+    stopped.stats.ms_total = Ms(t_start, Clock::now());
+    return stopped;
+  }
   GraspPlanResult result = PlanGraspsOnFrames(object, hand, options, frames, world_in, stop, filter);
   result.stats.ms_frames = Ms(t_start, Clock::now()) - result.stats.ms_total + result.stats.ms_frames;
   result.stats.ms_total = Ms(t_start, Clock::now());
