@@ -210,7 +210,15 @@ GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand, con
                            const GraspCollisionWorld* world_in, const StopToken& stop, const GraspFilter& filter) {
   CheckOptions(options);
   const auto t_start = Clock::now();
-  const std::vector<GraspFrame> frames = GenerateGraspFrames(object.mesh, object.mass, options.frames);
+  const std::vector<GraspFrame> frames = GenerateGraspFrames(object.mesh, object.mass, options.frames, stop);
+  if (stop.stop_requested()) {
+    GraspPlanResult stopped;
+    stopped.status = GraspPlanStatus::kStopped;
+    stopped.reason = std::string(ToString(stop.reason()));
+    stopped.torque_scale = 1.0 / object.mass.max_radius;
+    stopped.stats.ms_total = Ms(t_start, Clock::now());
+    return stopped;
+  }
   GraspPlanResult result = PlanGraspsOnFrames(object, hand, options, frames, world_in, stop, filter);
   result.stats.ms_frames = Ms(t_start, Clock::now()) - result.stats.ms_total + result.stats.ms_frames;
   result.stats.ms_total = Ms(t_start, Clock::now());
@@ -313,8 +321,14 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
       break;
     }
     bool filter_stopped = false;
+    const std::size_t kept_before = result.grasps.size();
     for (auto& s : slot) {
       if (!s || static_cast<int>(result.grasps.size()) >= options.max_grasps || filter_stopped) continue;
+      if (filter && stop.stop_requested()) {  // a filter may be slow (the robot stage's IK)
+        stopped = true;
+        result.grasps.erase(result.grasps.begin() + static_cast<std::ptrdiff_t>(kept_before), result.grasps.end());
+        break;
+      }
       const FilterVerdict verdict = filter ? filter(*s) : FilterVerdict::kAccept;
       if (verdict == FilterVerdict::kAccept) {
         if (defer_quality) CalcQualityTerms(object, options, world, wparams, *s, scratch[0]);
@@ -322,7 +336,7 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
       }
       if (verdict == FilterVerdict::kStop) filter_stopped = true;
     }
-    if (filter_stopped || static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
+    if (stopped || filter_stopped || static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
   }
 
   // Statistics, summed over threads.
