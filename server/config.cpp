@@ -81,6 +81,10 @@ void ValidateConfig(const ServerConfig& c) {
        "--max-inflight must be >= 1, got " + std::to_string(c.max_inflight_per_connection));
   need(c.idle_timeout_ms >= 1, "--idle-timeout-ms must be >= 1, got " + std::to_string(c.idle_timeout_ms));
   need(c.shutdown_grace_ms >= 0, "--shutdown-grace-ms must be >= 0, got " + std::to_string(c.shutdown_grace_ms));
+  need(c.max_mesh_triangles >= 1 && c.max_mesh_triangles <= 100'000'000,
+       "--max-mesh-triangles must be in [1, 100000000], got " + std::to_string(c.max_mesh_triangles));
+  need(c.max_mesh_vertices >= 3 && c.max_mesh_vertices <= 100'000'000,
+       "--max-mesh-vertices must be in [3, 100000000], got " + std::to_string(c.max_mesh_vertices));
   need(c.max_scenes >= 2, "--max-scenes must be >= 2 (the start-up scene and one more), got " +
                               std::to_string(c.max_scenes));
   need(c.scene.empty() || std::filesystem::is_regular_file(c.scene),
@@ -152,6 +156,12 @@ std::variant<ServerConfig, int> ParseCommandLine(int argc, char** argv) {
   app.add_option("--log-level", c.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
   app.add_option("--max-scenes", c.max_scenes,
                  "Scenes kept loaded; above it the least recently active is evicted (not the start-up scene)")
+      ->capture_default_str();
+  app.add_option("--max-mesh-triangles", c.max_mesh_triangles,
+                 "Most triangles of a request's object (file, inline data or procedural shape)")
+      ->capture_default_str();
+  app.add_option("--max-mesh-vertices", c.max_mesh_vertices,
+                 "Most vertices a request's object file or inline mesh data may store")
       ->capture_default_str();
   app.add_option("--roadmap", c.roadmap, "Warm roadmap per robot of a loaded scene (PlanPath)")
       ->check(CLI::IsMember({"visibility_prm", "prm", "none"}))

@@ -61,6 +61,11 @@ struct ServerConfig {
   /// Scenes kept loaded: above this the least recently active one is evicted (never the
   /// active one nor the start-up scene).
   int max_scenes = 8;
+  /// Most triangles an object of a request may have (files, inline data and procedural
+  /// shapes; counted after polygons are fanned and glTF instances expanded).
+  long long max_mesh_triangles = 2'000'000;
+  /// Most vertices an object file or inline mesh data may store.
+  long long max_mesh_vertices = 2'000'000;
   /// Warm roadmap per robot of a loaded scene: "visibility_prm", "prm" or "none".
   std::string roadmap = "visibility_prm";
 };

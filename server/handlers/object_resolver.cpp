@@ -83,6 +83,8 @@ ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, c
   geometry::MeshLoadOptions load;
   load.scale = spec.scale;
   load.stop = stop;
+  load.max_triangles = state.config().max_mesh_triangles;
+  load.max_vertices = state.config().max_mesh_vertices;
   bool scaled = false;
   switch (spec.kind) {
     case ObjectSpec::Kind::kSceneObject: {
@@ -131,7 +133,7 @@ ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, c
       scaled = true;
       break;
     case ObjectSpec::Kind::kShape:
-      out.mesh_W = MakeShape(spec.shape, spec.shape_params, field);
+      out.mesh_W = MakeShape(spec.shape, spec.shape_params, field, state.config().max_mesh_triangles);
       out.source = "shape:" + spec.shape;
       break;
   }

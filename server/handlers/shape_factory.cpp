@@ -18,7 +18,8 @@ using nlohmann::json;
 // Reads a shape's params, remembering which keys were used so unknown ones are refused.
 class ShapeParams {
  public:
-  ShapeParams(const json& params, std::string field) : params_(params), field_(std::move(field)) {}
+  ShapeParams(const json& params, std::string field, long long max_triangles)
+      : params_(params), field_(std::move(field)), max_triangles_(max_triangles) {}
   double Length(const char* key, double def) {
     used_.push_back(key);
     return protocol::GetNumberInOr(params_, field_, key, protocol::kMinShapeLength, protocol::kMaxCoordinate, def);
@@ -27,7 +28,7 @@ class ShapeParams {
     used_.push_back(key);
     return static_cast<int>(protocol::GetIntegerOr(params_, field_, key, lo, hi, def));
   }
-  /// Refuses a shape of more than kMaxShapeTriangles triangles, `triangles` counted from its
+  /// Refuses a shape of more than the caller's limit of triangles, `triangles` counted from its
   /// params before it is built; names `key`, the count that most often is too large.
   void CheckTriangles(const char* key, long long triangles) const;
   protocol::Vec3 Point(const char* key, protocol::Vec3 def) {
@@ -45,19 +46,17 @@ class ShapeParams {
   const json& params_;
   std::string field_;
   std::vector<std::string> used_;
+  long long max_triangles_;
 };
 
 constexpr int kMaxSegments = 2048;
 constexpr int kMaxSubdivisions = 8;  // 20 * 4^8 = 1.3 M triangles
-/// Most triangles a procedural shape may have (as MeshLoadOptions::max_triangles for files).
-constexpr long long kMaxShapeTriangles = 2'000'000;
-
 void ShapeParams::CheckTriangles(const char* key, long long triangles) const {
-  if (triangles > kMaxShapeTriangles) {
+  if (triangles > max_triangles_) {
     const json* value = protocol::FindMember(params_, key);
     protocol::ThrowParamError(JoinField(field_, key),
                               "gives a shape of " + std::to_string(triangles) + " triangles, more than the limit of " +
-                                  std::to_string(kMaxShapeTriangles),
+                                  std::to_string(max_triangles_),
                               value != nullptr ? *value : json());
   }
 }
@@ -138,16 +137,23 @@ std::vector<std::string> ShapeNames() {
   return names;
 }
 
-geometry::Mesh MakeShape(const std::string& name, const json& params, const std::string& field) {
+geometry::Mesh MakeShape(const std::string& name, const json& params, const std::string& field,
+                         long long max_triangles) {
   const auto it = Builders().find(name);
   if (it == Builders().end()) {
     std::string known;
     for (const std::string& n : ShapeNames()) known += (known.empty() ? "" : ", ") + n;
     protocol::ThrowParamError(JoinField(field, "shape"), "must be one of " + known, name);
   }
-  ShapeParams reader(params, JoinField(field, "params"));
+  ShapeParams reader(params, JoinField(field, "params"), max_triangles);
   geometry::Mesh mesh = it->second(reader);
   reader.RefuseUnknown(name);
+  // The shapes whose params bound them to a few thousand triangles are counted once built.
+  if (mesh.num_triangles() > max_triangles)
+    protocol::ThrowParamError(JoinField(field, "params"),
+                              "gives a " + name + " of " + std::to_string(mesh.num_triangles()) +
+                                  " triangles, more than the limit of " + std::to_string(max_triangles),
+                              params);
   return mesh;
 }
 

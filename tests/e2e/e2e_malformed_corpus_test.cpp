@@ -286,5 +286,35 @@ TEST_F(MalformedCorpusTest, RepeatingTheCostliestBadInputsDoesNotGrowMemory) {
   EXPECT_EQ(server.Stop(), 0);
 }
 
+TEST_F(MalformedCorpusTest, MeshLimitFlagsBoundEveryKindOfObject) {
+  ImapdProcess server({"--workers", "1", "--max-mesh-triangles", "100", "--max-mesh-vertices", "60"});
+  Client c = Connect(server.port());
+  auto code_of = [&](const std::string& params, std::string* message) {
+    c.send_line(Req("Inspect", params));
+    const Json reply = Json::parse(c.read_line());
+    if (!reply.contains("error")) return 0;
+    *message = reply["error"].value("message", "");
+    return reply["error"]["code"].get<int>();
+  };
+  std::string message;
+  // Within the limits: a tetrahedron inline and a 80-triangle icosphere (subdivisions 1).
+  EXPECT_EQ(code_of(DataSpec(SmallMeshes()[0].second, SmallMeshes()[0].first), &message), 0) << message;
+  EXPECT_EQ(code_of(R"({"object":{"shape":"icosphere","params":{"subdivisions":1}}})", &message), 0) << message;
+  // 320 triangles: refused before it is built, naming the limit.
+  EXPECT_EQ(code_of(R"({"object":{"shape":"icosphere","params":{"subdivisions":2}}})", &message), pc::kInvalidParams);
+  EXPECT_NE(message.find("limit of 100"), std::string::npos) << message;
+  // An inline OBJ of 61 vertices (over --max-mesh-vertices) and one of 101 triangles.
+  std::ostringstream many_vertices, many_triangles;
+  for (int i = 0; i < 61; ++i) many_vertices << "v " << i << " 0 " << (i % 2) << "\n";
+  many_vertices << "f 1 2 3\n";
+  for (int i = 0; i < 3; ++i) many_triangles << "v " << i << " " << (i == 2) << " 0\n";
+  for (int i = 0; i < 101; ++i) many_triangles << "f 1 2 3\n";
+  EXPECT_EQ(code_of(DataSpec(many_vertices.str(), "obj"), &message), pc::kIoError);
+  EXPECT_NE(message.find("vert"), std::string::npos) << message;
+  EXPECT_EQ(code_of(DataSpec(many_triangles.str(), "obj"), &message), pc::kIoError);
+  EXPECT_NE(message.find("triangle"), std::string::npos) << message;
+  EXPECT_EQ(server.Stop(), 0);
+}
+
 }  // namespace
 }  // namespace imap::e2e

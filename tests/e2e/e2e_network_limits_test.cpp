@@ -387,13 +387,16 @@ TEST(NetworkLimitsTest, OneClientsBacklogDoesNotDelayAnother) {
   ASSERT_TRUE(reply);
   EXPECT_EQ(Json::parse(*reply)["id"], "status");  // inline: never queued behind planning
   EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 1.0);
+  // The hog's jobs already answered when polite's request is queued (the log is written as a
+  // job ends): on a loaded machine some may be, and they waited for nothing of polite's.
+  const std::size_t hog_done = CountLog(server, "method=Inspect");
   ASSERT_TRUE(polite.Send(R"({"jsonrpc":"2.0","id":"polite","method":"Inspect","params":{"object":{"shape":"cube"}}})" "\n"));
   reply = polite.ReadLine(milliseconds(60000));
   ASSERT_TRUE(reply);
   EXPECT_EQ(ErrorCode(*reply), 0);
   for (int i = 0; i < 8; ++i) ASSERT_TRUE(hog.ReadLine(milliseconds(60000)));
-  // Round robin: polite's request waited for the hog's running job and at most one more,
-  // not for all eight.
+  // Round robin: once queued, polite's request waited for the hog's running job and at most
+  // one more, not for all those left.
   int hog_before = 0;
   bool seen = false;
   for (const auto& l : server.log()) {
@@ -405,7 +408,7 @@ TEST(NetworkLimitsTest, OneClientsBacklogDoesNotDelayAnother) {
     ++hog_before;
   }
   EXPECT_TRUE(seen);
-  EXPECT_LE(hog_before, 2);
+  EXPECT_LE(hog_before - static_cast<int>(hog_done), 2) << hog_done << " of the hog's jobs were done before";
 }
 
 TEST(NetworkLimitsTest, PipelinedRequestsBeyondMaxInflightWaitUnstarted) {

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+#include <string>
+
 namespace imap::server {
 namespace {
 
@@ -58,6 +61,26 @@ TEST(ConfigTest, ConstantTimeEqualsComparesWholeStrings) {
   EXPECT_FALSE(ConstantTimeEquals("s3cret", "s3crex"));  // last byte
   EXPECT_FALSE(ConstantTimeEquals(std::string("a\0b", 3), std::string("a\0c", 3)));
   EXPECT_FALSE(ConstantTimeEquals("", "x"));
+}
+
+TEST(ConfigTest, MeshLimitFlagsAreParsedAndChecked) {
+  const char* argv[] = {"imapd", "--max-mesh-triangles", "1000", "--max-mesh-vertices", "700"};
+  auto parsed = ParseCommandLine(static_cast<int>(std::size(argv)), const_cast<char**>(argv));
+  ASSERT_TRUE(std::holds_alternative<ServerConfig>(parsed));
+  EXPECT_EQ(std::get<ServerConfig>(parsed).max_mesh_triangles, 1000);
+  EXPECT_EQ(std::get<ServerConfig>(parsed).max_mesh_vertices, 700);
+  EXPECT_EQ(ServerConfig{}.max_mesh_triangles, 2'000'000);
+  ServerConfig bad;
+  bad.max_mesh_triangles = 0;
+  try {
+    ValidateConfig(bad);
+    ADD_FAILURE() << "--max-mesh-triangles 0 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--max-mesh-triangles"), std::string::npos) << e.what();
+  }
+  bad = ServerConfig{};
+  bad.max_mesh_vertices = 2;
+  EXPECT_THROW(ValidateConfig(bad), std::invalid_argument);
 }
 
 TEST(ConfigTest, NetworkLimitFlagsAreParsedAndChecked) {
