@@ -62,8 +62,11 @@ const HeavyRequest kHeavy[] = {
     {"PickPlace", "PickPlace",
      R"({"robot":"jido","object":"glass","place":{"support":"kitchen_table"},"planner":"rrt_connect",
          "seed":2,"time_limit":600,"max_grasps":100})"},
+    // An exchange region out of the scene's free space: the giver's transfer motion is
+    // searched until the time limit.
     {"HandOver", "HandOver",
-     R"({"giver":"jido","receiver":"jido2","object":"glass","planner":"rrt_connect","seed":1,"time_limit":600})"},
+     R"({"giver":"jido","receiver":"jido2","object":"glass","planner":"rrt_connect","seed":1,"time_limit":600,
+         "exchange_region":{"min":[8,8],"max":[9,9]},"allow_fallback":false})"},
     // A motion to a goal the planner cannot reach, with a long time limit.
     {"PlanPath", "PlanPath",
      R"({"robot":"jido","goal":{"base_x":-19.0,"base_y":-19.0},"planner":"rrt_connect","seed":3,"time_limit":600})"},
