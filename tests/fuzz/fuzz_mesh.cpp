@@ -4,8 +4,6 @@
 // only, is written to a private temporary folder and loaded with LoadMesh confined to it.
 // The loader either returns a mesh (finite vertices, triangle indices in range) or throws
 // imap::IoError / imap::InvalidArgument.
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -19,15 +17,7 @@
 namespace {
 namespace fs = std::filesystem;
 
-/// A folder of this process's own under the system temporary folder, made once.
-const fs::path& PrivateDir() {
-  static const fs::path dir = [] {
-    fs::path d = fs::temp_directory_path() / ("imap_fuzz_mesh_" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    return d;
-  }();
-  return dir;
-}
+const fs::path& PrivateDir() { return imap::fuzz::ScratchDir("mesh"); }
 
 imap::geometry::Mesh Load(const std::uint8_t* data, std::size_t size) {
   constexpr std::string_view kFormat = IMAP_FUZZ_MESH_FORMAT;

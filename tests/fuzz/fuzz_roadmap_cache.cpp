@@ -4,7 +4,6 @@
 // header, bit 1 recomputes the trailing FNV-1a checksum (the layout is roadmap_cache.h's).
 // A file the reader accepts must describe a roadmap whose every node is a finite state
 // within the space's bounds.
-#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
@@ -32,8 +31,7 @@ std::shared_ptr<const imap::scene::SceneModel> Scene() {
 }
 
 const std::filesystem::path& File() {
-  static const std::filesystem::path file =
-      std::filesystem::temp_directory_path() / ("imap-fuzz-roadmap-" + std::to_string(::getpid()) + ".bin");
+  static const std::filesystem::path file = imap::fuzz::ScratchDir("roadmap") / "roadmap.bin";
   return file;
 }
 }  // namespace

@@ -10,6 +10,8 @@
 /// imap::InvalidArgument, protocol::ParamError); anything else escaping (another exception,
 /// a crash, a sanitizer report, an allocation over libFuzzer's -rss_limit_mb) is a finding.
 
+#include <unistd.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -23,6 +25,23 @@ namespace imap::fuzz {
 
 /// The source tree (compile definition IMAP_SOURCE_DIR): bundled models and scenes.
 inline std::filesystem::path SourceDir() { return IMAP_SOURCE_DIR; }
+
+/// A scratch folder of this process's own under the system temporary folder
+/// ("imap-fuzz-<name>-<pid>"), made at the first call and removed with its content when the
+/// process exits normally.
+inline const std::filesystem::path& ScratchDir(const std::string& name) {
+  struct Dir {
+    std::filesystem::path path;
+    explicit Dir(std::filesystem::path p) : path(std::move(p)) { std::filesystem::create_directories(path); }
+    ~Dir() {
+      std::error_code ec;
+      std::filesystem::remove_all(path, ec);
+    }
+  };
+  static const Dir dir(std::filesystem::temp_directory_path() /
+                       ("imap-fuzz-" + name + "-" + std::to_string(::getpid())));
+  return dir.path;
+}
 
 /// The input as text.
 inline std::string_view AsText(const std::uint8_t* data, std::size_t size) {
