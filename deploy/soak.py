@@ -34,6 +34,8 @@ GOOD = [
     ("PlanPath", {"robot": "jido", "goal": {"base_x": 6.0, "base_y": 1.5}}),
     ("PickPlace", {"robot": "jido", "object": "glass", "place": {"support": "kitchen_table"}}),
     ("HandOver", {"giver": "jido", "receiver": "jido2", "object": "glass"}),
+    ("Cancel", {"id": 999999}),
+    ("LoadScene", {"file": "default.json"}),  # the start-up scene again: same objects, fresh models
 ]
 
 TETRA_OFF = b"OFF\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"
@@ -53,6 +55,9 @@ def bad_requests(rng):
         ("PlanPath", {"robot": "nobody", "goal": {"base_x": 1.0}}),
         ("PickPlace", {"robot": "jido", "object": "glass", "place": {"support": "kitchen_table", "radius": "x"}}),
         ("Decompose", {"object": {"shape": "mug"}, "lambda": -1}),
+        ("LoadScene", {"file": "../../etc/passwd"}),
+        ("LoadScene", {"scene": {"name": "default"}}),
+        ("Cancel", {"id": {"a": 1}}),
     ]
 
 
