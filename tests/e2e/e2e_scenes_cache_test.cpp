@@ -52,7 +52,10 @@ std::vector<std::string> SceneNames(Client& c) {
   return out;
 }
 
-int CountLog(const ImapdProcess& server, const std::string& pattern) {
+/// The log lines matching `pattern`, once one has arrived (or after 5 s): imapd writes a line
+/// before it answers, but the test reads its stderr on another thread, maybe after the reply.
+int CountLog(ImapdProcess& server, const std::string& pattern) {
+  server.WaitForLog(pattern, std::chrono::seconds(5));
   const std::regex re(pattern);
   int n = 0;
   for (const std::string& l : server.log()) n += std::regex_search(l, re) ? 1 : 0;
