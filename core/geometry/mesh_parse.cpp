@@ -66,7 +66,7 @@ void CheckStop(const ParseContext& ctx) {
 void MeshBuilder::ExpectVertices(long long n, bool reserve) {
   const long long have = static_cast<long long>(out_.vertices.size());
   if (n < 0 || n > ctx_.options->max_vertices - have) {
-    Fail(ctx_, fmt::format("more than {} vertices (the limit MeshLoadOptions::max_vertices); the "
+    Fail(ctx_, fmt::format("more than {} vertices (the vertex limit); the "
                            "file stores {} and {} more",
                            ctx_.options->max_vertices, have, n));
   }
@@ -76,7 +76,7 @@ void MeshBuilder::ExpectVertices(long long n, bool reserve) {
 void MeshBuilder::ExpectTriangles(long long n, bool reserve) {
   const long long have = static_cast<long long>(out_.triangles.size());
   if (n < 0 || n > ctx_.options->max_triangles - have) {
-    Fail(ctx_, fmt::format("more than {} triangles (the limit MeshLoadOptions::max_triangles); "
+    Fail(ctx_, fmt::format("more than {} triangles (the triangle limit); "
                            "{} read and {} more",
                            ctx_.options->max_triangles, have, n));
   }

@@ -265,7 +265,7 @@ Gltf::View Gltf::Accessor(std::uint64_t index, std::uint64_t max_count, std::uin
   const std::uint64_t count = Index(a, "count", where);
   if (count > max_count) {
     Fail(ctx_, fmt::format("{} declares {} elements, more than the limit of {} ({})", where, count, max_count,
-                           component_type == nullptr ? "MeshLoadOptions::max_vertices" : "MeshLoadOptions::max_triangles"));
+                           component_type == nullptr ? "the vertex limit" : "the triangle limit"));
   }
   const std::uint64_t offset = Index(a, "byteOffset", where, 0);
   const std::uint64_t view_index = Index(a, "bufferView", where);

@@ -415,11 +415,11 @@ TEST_F(MeshHardeningTest, TriangleAndVertexLimitsAreConfigurable) {
       "4 0 2 3 1\n4 4 5 7 6\n4 0 1 5 4\n4 2 6 7 3\n4 1 3 7 5\n4 0 4 6 2\n";
   MeshLoadOptions o;
   o.max_triangles = 11;
-  ExpectIoError([&] { LoadMeshFromMemory(off.data(), off.size(), "off", o); }, "MeshLoadOptions::max_triangles");
+  ExpectIoError([&] { LoadMeshFromMemory(off.data(), off.size(), "off", o); }, "(the triangle limit)");
   o.max_triangles = 12;
   EXPECT_EQ(LoadMeshFromMemory(off.data(), off.size(), "off", o).num_triangles(), 12);
   o.max_vertices = 7;
-  ExpectIoError([&] { LoadMeshFromMemory(off.data(), off.size(), "off", o); }, "MeshLoadOptions::max_vertices");
+  ExpectIoError([&] { LoadMeshFromMemory(off.data(), off.size(), "off", o); }, "(the vertex limit)");
   for (const auto& [format, name] : {std::pair{MeshFormat::kStl, "stl"}, std::pair{MeshFormat::kObj, "obj"},
                                      std::pair{MeshFormat::kPly, "ply"}, std::pair{MeshFormat::kGlb, "glb"}}) {
     SCOPED_TRACE(name);
@@ -427,7 +427,7 @@ TEST_F(MeshHardeningTest, TriangleAndVertexLimitsAreConfigurable) {
     const std::string bytes = SaveMeshToMemory(cube, format);
     MeshLoadOptions t;
     t.max_triangles = 11;
-    ExpectIoError([&] { LoadMeshFromMemory(bytes.data(), bytes.size(), name, t); }, "max_triangles");
+    ExpectIoError([&] { LoadMeshFromMemory(bytes.data(), bytes.size(), name, t); }, "(the triangle limit)");
   }
   MeshLoadOptions bad;
   bad.max_triangles = 0;
@@ -450,7 +450,7 @@ TEST_F(MeshHardeningTest, GltfInstancingIsCappedByTheTriangleLimit) {
   EXPECT_EQ(LoadMeshFromMemory(many.data(), many.size(), "gltf").num_triangles(), 2000);
   MeshLoadOptions o;
   o.max_triangles = 1999;
-  ExpectIoError([&] { LoadMeshFromMemory(many.data(), many.size(), "gltf", o); }, "max_triangles");
+  ExpectIoError([&] { LoadMeshFromMemory(many.data(), many.size(), "gltf", o); }, "the triangle limit");
   // A node DAG doubling at each of 20 levels (2^20 instances) is not a tree: refused at once.
   std::string dag = "[";
   for (int i = 0; i < 20; ++i) dag += R"({"mesh":0,"children":[)" + std::to_string(i + 1) + "," + std::to_string(i + 1) + "]},";
