@@ -21,16 +21,6 @@ constexpr auto kFirstBackoff = std::chrono::milliseconds(50);
 constexpr auto kMaxBackoff = std::chrono::milliseconds(1000);
 constexpr auto kLogInterval = std::chrono::seconds(10);
 
-// The peer's IP as the per-address limits key it (an IPv4-mapped IPv6 address as IPv4).
-std::string AddressOf(const asio::ip::tcp::socket& socket) {
-  boost::system::error_code ec;
-  const auto ep = socket.remote_endpoint(ec);
-  if (ec) return "unknown";
-  auto addr = ep.address();
-  if (addr.is_v6() && addr.to_v6().is_v4_mapped())
-    addr = asio::ip::make_address_v4(asio::ip::v4_mapped, addr.to_v6());
-  return addr.to_string();
-}
 }  // namespace
 
 Listener::Listener(asio::io_context& io, const asio::ip::tcp::endpoint& endpoint, SessionServices services)
@@ -111,7 +101,7 @@ void Listener::DoAccept() {
     }
     self->backoff_ = std::chrono::milliseconds(0);
     std::string why;
-    PeerRegistry::Slot slot = self->peers_->TryAdmit(AddressOf(socket), &why);
+    PeerRegistry::Slot slot = self->peers_->TryAdmit(PeerAddressOf(socket), &why);
     if (!slot) {
       self->Refuse(socket, why);
     } else {

@@ -27,23 +27,12 @@ constexpr auto kCloseLinger = std::chrono::seconds(2);
 
 std::atomic<std::uint64_t> g_next_session_serial{1};
 
-// The peer's IP (an IPv4-mapped IPv6 address as IPv4), or "unknown".
-std::string AddressOf(const asio::ip::tcp::socket& socket) {
-  boost::system::error_code ec;
-  const auto ep = socket.remote_endpoint(ec);
-  if (ec) return "unknown";
-  auto addr = ep.address();
-  if (addr.is_v6() && addr.to_v6().is_v4_mapped())
-    addr = asio::ip::make_address_v4(asio::ip::v4_mapped, addr.to_v6());
-  return addr.to_string();
-}
-
 // "HOST:PORT" ("[HOST]:PORT" for IPv6), or "unknown".
 std::string PeerOf(const asio::ip::tcp::socket& socket) {
   boost::system::error_code ec;
   const auto ep = socket.remote_endpoint(ec);
   if (ec) return "unknown";
-  const std::string host = AddressOf(socket);
+  const std::string host = PeerAddressOf(socket);
   return (host.find(':') != std::string::npos ? "[" + host + "]" : host) + ":" + std::to_string(ep.port());
 }
 
@@ -55,13 +44,23 @@ struct BatchState {
 };
 }  // namespace
 
+std::string PeerAddressOf(const asio::ip::tcp::socket& socket) {
+  boost::system::error_code ec;
+  const auto ep = socket.remote_endpoint(ec);
+  if (ec) return "unknown";
+  auto addr = ep.address();
+  if (addr.is_v6() && addr.to_v6().is_v4_mapped())
+    addr = asio::ip::make_address_v4(asio::ip::v4_mapped, addr.to_v6());
+  return addr.to_string();
+}
+
 Session::Session(asio::ip::tcp::socket socket, SessionServices services, PeerRegistry::Slot slot)
     : socket_(std::move(socket)),
       services_(std::move(services)),
       slot_(std::move(slot)),
       serial_(g_next_session_serial.fetch_add(1)),
       peer_(PeerOf(socket_)),
-      address_(AddressOf(socket_)),
+      address_(PeerAddressOf(socket_)),
       read_buffer_(kReadChunkBytes),
       framer_(services_.state.config().max_request_bytes),
       idle_timer_(socket_.get_executor()),

@@ -45,6 +45,10 @@
 
 namespace imap::server {
 
+/// The peer's IP address as the per-address limits key it (an IPv4-mapped IPv6 address as
+/// IPv4), or "unknown" when the socket has no peer.
+std::string PeerAddressOf(const boost::asio::ip::tcp::socket& socket);
+
 class Dispatcher;
 class ServerState;
 class WorkerPool;
