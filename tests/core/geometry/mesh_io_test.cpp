@@ -17,6 +17,7 @@
 #include "core/common/check.h"
 #include "core/common/rng.h"
 #include "core/geometry/validation.h"
+#include "tests/core/geometry/canonical_faces.h"
 
 namespace imap::geometry {
 namespace {
@@ -36,23 +37,7 @@ Mesh UnitCube() {
   return m;
 }
 
-/// Triangles as position triples, each rotated to start at its smallest corner (orientation
-/// kept), sorted: equal for two meshes with the same faces whatever the indexing.
-std::vector<std::array<double, 9>> CanonicalFaces(const Mesh& m) {
-  std::vector<std::array<double, 9>> out;
-  for (int f = 0; f < m.num_triangles(); ++f) {
-    std::array<std::array<double, 3>, 3> c;
-    for (int k = 0; k < 3; ++k) c[k] = {m.corner(f, k).x(), m.corner(f, k).y(), m.corner(f, k).z()};
-    const int first = static_cast<int>(std::min_element(c.begin(), c.end()) - c.begin());
-    std::array<double, 9> row;
-    for (int k = 0; k < 3; ++k) {
-      for (int i = 0; i < 3; ++i) row[3 * k + i] = c[(first + k) % 3][i];
-    }
-    out.push_back(row);
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+using testing::CanonicalFaces;
 
 class MeshIoTest : public ::testing::Test {
  protected:

@@ -20,6 +20,7 @@
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/mesh_parse.h"
 #include "test_support.h"
+#include "tests/core/geometry/canonical_faces.h"
 
 namespace imap::geometry {
 namespace {
@@ -31,23 +32,7 @@ std::string Lower(std::string s) {
   return s;
 }
 
-/// Triangles as position triples, each rotated to start at its smallest corner (orientation
-/// kept), sorted.
-std::vector<std::array<double, 9>> CanonicalFaces(const Mesh& m) {
-  std::vector<std::array<double, 9>> out;
-  for (int f = 0; f < m.num_triangles(); ++f) {
-    std::array<std::array<double, 3>, 3> c;
-    for (int k = 0; k < 3; ++k) c[k] = {m.corner(f, k).x(), m.corner(f, k).y(), m.corner(f, k).z()};
-    const int first = static_cast<int>(std::min_element(c.begin(), c.end()) - c.begin());
-    std::array<double, 9> row;
-    for (int k = 0; k < 3; ++k) {
-      for (int i = 0; i < 3; ++i) row[3 * k + i] = c[(first + k) % 3][i];
-    }
-    out.push_back(row);
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+using testing::CanonicalFaces;
 
 /// Loads `bytes` of `format` with assimp through the same conversion as LoadMesh.
 Mesh LoadWithAssimp(const std::string& bytes, const std::string& format) {
