@@ -7,6 +7,8 @@ add_library(imap_protocol
   framing.cpp
   message.cpp
   params.cpp
+  types/update_scene.cpp
+  types/world.cpp
   wire_types.cpp)
 target_link_libraries(imap_protocol PUBLIC nlohmann_json::nlohmann_json)
 target_include_directories(imap_protocol PUBLIC

@@ -21,6 +21,7 @@ std::string_view ErrorName(int code) {
     case kRequestTooLarge: return "request_too_large";
     case kIoError: return "io_error";
     case kShuttingDown: return "shutting_down";
+    case kVersionConflict: return "version_conflict";
     default: return "unknown";
   }
 }

@@ -31,6 +31,7 @@ inline constexpr int kUnauthorized = -32010;     ///< missing or wrong "auth" to
 inline constexpr int kRequestTooLarge = -32011;  ///< the line exceeds the maximum length
 inline constexpr int kIoError = -32012;          ///< a file/mesh could not be read or parsed
 inline constexpr int kShuttingDown = -32013;     ///< the server is draining and takes no new work
+inline constexpr int kVersionConflict = -32014;  ///< UpdateScene if_version is not the scene's version
 
 /// Short symbolic name of a code ("invalid_params", "busy", ...); "unknown" otherwise.
 std::string_view ErrorName(int code);

@@ -9,6 +9,7 @@
 #include "protocol/message.h"
 #include "protocol/params.h"
 #include "server/rpc_error.h"
+#include "server/server_state.h"
 
 namespace imap::server {
 
@@ -23,6 +24,21 @@ void ThrowIfStopped(const StopToken& stop) {
   const StopReason reason = stop.reason();
   if (reason != StopReason::kNone) throw StoppedError(reason);
 }
+
+namespace {
+
+nlohmann::json SceneVersion(const RequestContext& ctx) {
+  return ctx.scene ? nlohmann::json(ctx.scene->version) : nlohmann::json(nullptr);
+}
+
+/// An error's data with "scene_version" added (an object; null data becomes one).
+nlohmann::json WithSceneVersion(nlohmann::json data, const RequestContext& ctx) {
+  if (data.is_null()) data = nlohmann::json::object();
+  if (data.is_object() && !data.contains("scene_version")) data["scene_version"] = SceneVersion(ctx);
+  return data;
+}
+
+}  // namespace
 
 void Dispatcher::Register(std::string name, Handler handler, Execution execution) {
   if (methods_.count(name)) throw std::invalid_argument("method registered twice: " + name);
@@ -45,16 +61,18 @@ nlohmann::json Dispatcher::Handle(const MethodEntry& entry, RequestContext& ctx)
   try {
     try {
       ThrowIfStopped(ctx.stop);  // e.g. the deadline passed while queued
+      ctx.scene = ctx.server.scene();
       nlohmann::json result = entry.handler(ctx);
+      if (result.is_object() && !result.contains("scene_version")) result["scene_version"] = SceneVersion(ctx);
       return protocol::MakeResult(ctx.id, std::move(result));
     } catch (const RpcError& e) {
-      return protocol::MakeError(ctx.id, e.code(), e.what(), e.data());
+      return protocol::MakeError(ctx.id, e.code(), e.what(), WithSceneVersion(e.data(), ctx));
     } catch (const protocol::ParamError& e) {
-      return protocol::MakeError(ctx.id, protocol::kInvalidParams, e.what());
+      return protocol::MakeError(ctx.id, protocol::kInvalidParams, e.what(), WithSceneVersion(nullptr, ctx));
     } catch (const imap::InvalidArgument& e) {
-      return protocol::MakeError(ctx.id, protocol::kInvalidParams, e.what());
+      return protocol::MakeError(ctx.id, protocol::kInvalidParams, e.what(), WithSceneVersion(nullptr, ctx));
     } catch (const imap::IoError& e) {
-      return protocol::MakeError(ctx.id, protocol::kIoError, e.what());
+      return protocol::MakeError(ctx.id, protocol::kIoError, e.what(), WithSceneVersion(nullptr, ctx));
     } catch (const nlohmann::json::exception& e) {
       // A handler read a field with the wrong type without the checked helpers: still
       // the caller's input, but a gap in our validation worth a log line.

@@ -4,6 +4,7 @@
 /// Handlers are functions `Json Handle<Method>(RequestContext&)` (server/handlers/).
 
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string_view>
 
@@ -12,6 +13,7 @@
 namespace imap::server {
 
 class ServerState;
+struct LoadedScene;
 
 /// One request as a handler sees it. Valid only during the call.
 struct RequestContext {
@@ -23,6 +25,10 @@ struct RequestContext {
   ServerState& server;           ///< shared services (config, scene, pool statistics)
   /// Cancels the in-flight request `id` of the same connection; false when there is none.
   std::function<bool(const nlohmann::json& id)> cancel_request;
+  /// The active scene when the request started (set by the dispatcher; null when none is
+  /// loaded): handlers plan in it, and the reply's scene_version is its version. LoadScene,
+  /// UpdateScene and UnloadScene set it to the scene they leave active.
+  std::shared_ptr<const LoadedScene> scene = nullptr;
 };
 
 }  // namespace imap::server

@@ -4,6 +4,7 @@
 
 #include <chrono>
 
+#include "core/common/check.h"
 #include "core/planning/motion_planner.h"
 #include "core/planning/roadmap_cache.h"
 #include "core/scene/scene_model.h"
@@ -20,7 +21,28 @@ SceneRoadmaps::SceneRoadmaps(std::shared_ptr<const scene::SceneModel> scene, Roa
     entries_[static_cast<std::size_t>(r)].robot = scene_->robots()[static_cast<std::size_t>(r)].name;
     entries_[static_cast<std::size_t>(r)].state = config_.enabled ? "queued" : "disabled";
   }
-  if (config_.enabled && n > 0) thread_ = std::thread([this] { Run(); });
+  if (config_.enabled && n > 0) {
+    if (config_.builds) ++*config_.builds;
+    thread_ = std::thread([this] { Run(); });
+  }
+}
+
+SceneRoadmaps::SceneRoadmaps(std::shared_ptr<const scene::SceneModel> scene, std::shared_ptr<const SceneRoadmaps> previous)
+    : scene_(std::move(scene)) {
+  IMAP_CHECK_ARG(previous != nullptr, "SceneRoadmaps: previous is null");
+  IMAP_CHECK_ARG(previous->scene_->robots().size() == scene_->robots().size(),
+                 "SceneRoadmaps: an edited scene has the robots of the previous one");
+  origin_ = previous->origin_ ? previous->origin_ : previous;
+  config_ = origin_->config_;
+  const std::size_t n = scene_->robots().size();
+  ready_.resize(n);
+  pending_.resize(n);
+  std::lock_guard lock(previous->mutex_);
+  for (std::size_t r = 0; r < n; ++r) {
+    // The previous set's own roadmap when it has one (it holds what its queries added),
+    // else what it was to rebind, else (neither) the origin's at the first Ready().
+    pending_[r] = previous->ready_[r] ? previous->ready_[r] : (previous->origin_ ? previous->pending_[r] : nullptr);
+  }
 }
 
 SceneRoadmaps::~SceneRoadmaps() {
@@ -28,7 +50,13 @@ SceneRoadmaps::~SceneRoadmaps() {
   if (thread_.joinable()) thread_.join();
 }
 
-void SceneRoadmaps::Stop() { stop_.RequestStop(StopReason::kCancelled); }
+void SceneRoadmaps::Stop() const {
+  if (origin_) {
+    origin_->Stop();
+    return;
+  }
+  stop_.RequestStop(StopReason::kCancelled);
+}
 
 void SceneRoadmaps::Run() {
   const StopToken stop = stop_.token();
@@ -95,10 +123,34 @@ void SceneRoadmaps::Run() {
 std::shared_ptr<planning::Roadmap> SceneRoadmaps::Ready(int robot) const {
   std::lock_guard lock(mutex_);
   if (robot < 0 || robot >= static_cast<int>(ready_.size())) return nullptr;
-  return ready_[static_cast<std::size_t>(robot)];
+  const std::size_t r = static_cast<std::size_t>(robot);
+  if (ready_[r] || !origin_) return ready_[r];
+  std::shared_ptr<planning::Roadmap> source = pending_[r] ? pending_[r] : origin_->Ready(robot);
+  if (!source) return nullptr;  // the origin is still building (or failed)
+  try {
+    ready_[r] = source->Rebind(scene_);
+    pending_[r].reset();
+  } catch (const std::exception& e) {
+    // Not expected (the edit kept the static scene); the caller plans without a roadmap.
+    spdlog::error("roadmap of '{}' could not follow the scene edit: {}", scene_->robots()[r].name, e.what());
+    return nullptr;
+  }
+  return ready_[r];
 }
 
 std::vector<SceneRoadmaps::Entry> SceneRoadmaps::Status() const {
+  if (origin_) {
+    std::vector<Entry> out = origin_->Status();
+    std::lock_guard lock(mutex_);
+    for (std::size_t r = 0; r < out.size(); ++r) {
+      const std::shared_ptr<planning::Roadmap>& own = ready_[r] ? ready_[r] : pending_[r];
+      if (own) {
+        out[r].stats = own->stats();
+        if (out[r].state != "ready") out[r].state = "ready";  // a build stopped after it was ready
+      }
+    }
+    return out;
+  }
   std::lock_guard lock(mutex_);
   std::vector<Entry> out = entries_;
   for (std::size_t r = 0; r < out.size(); ++r) {
@@ -108,6 +160,10 @@ std::vector<SceneRoadmaps::Entry> SceneRoadmaps::Status() const {
 }
 
 void SceneRoadmaps::Wait() const {
+  if (origin_) {
+    origin_->Wait();
+    return;
+  }
   std::unique_lock lock(mutex_);
   done_.wait(lock, [&] {
     for (const Entry& e : entries_) {

@@ -6,6 +6,7 @@
 /// ready. Stop() ends the background work early (the scene was replaced or evicted); destroying
 /// the set (its last request finished, or the server stops) stops the build and joins the thread.
 
+#include <atomic>
 #include <condition_variable>
 #include <filesystem>
 #include <memory>
@@ -32,6 +33,9 @@ struct RoadmapConfig {
   std::filesystem::path cache_dir;   ///< empty: no persistence
   /// Told of every save into cache_dir, failed or not (server/cache_health.h); may be null.
   std::shared_ptr<CacheHealth> cache_health;
+  /// Incremented once per roadmap set whose background work starts (a scene loaded, or an
+  /// edit of its static environment); may be null. Status reports it.
+  std::shared_ptr<std::atomic<long long>> builds;
 };
 
 /// The roadmaps of one loaded scene. Thread-safe.
@@ -50,11 +54,18 @@ class SceneRoadmaps {
 
   /// Starts the background thread (unless config.enabled is false).
   SceneRoadmaps(std::shared_ptr<const scene::SceneModel> scene, RoadmapConfig config);
+  /// The roadmaps of `scene`, an edit of `previous`'s scene that kept its static environment,
+  /// robots and mounts (movable objects, supports, configurations, attachments changed): no
+  /// background work of its own. Each robot's roadmap is `previous`'s (or, while that is still
+  /// being built, the one its build ends with), rebound to `scene` (Roadmap::Rebind) at the
+  /// first Ready() call; Status reports the build it comes from. Stop() stops that build.
+  SceneRoadmaps(std::shared_ptr<const scene::SceneModel> scene, std::shared_ptr<const SceneRoadmaps> previous);
   ~SceneRoadmaps();
   SceneRoadmaps(const SceneRoadmaps&) = delete;
   SceneRoadmaps& operator=(const SceneRoadmaps&) = delete;
 
   /// The ready roadmap of scene robot `robot`, or null (building, failed or disabled).
+  /// For an edited scene the first call per robot rebinds the roadmap (O(graph)).
   std::shared_ptr<planning::Roadmap> Ready(int robot) const;
   /// Every robot's state.
   std::vector<Entry> Status() const;
@@ -62,18 +73,23 @@ class SceneRoadmaps {
   void Wait() const;
   /// Asks the background work to stop soon (returns at once); roadmaps already ready stay
   /// usable, the others end "stopped". Idempotent.
-  void Stop();
+  void Stop() const;
 
  private:
   void Run();
 
   std::shared_ptr<const scene::SceneModel> scene_;
+  /// The set that builds (null when this one does): an edit's roadmaps come from it.
+  std::shared_ptr<const SceneRoadmaps> origin_;
+  /// Per robot, for an edited scene: the roadmap to rebind at the first Ready() (the previous
+  /// set's rebound one), null once rebound or when the origin's is to be used.
+  mutable std::vector<std::shared_ptr<planning::Roadmap>> pending_;
   RoadmapConfig config_;
   mutable std::mutex mutex_;
   mutable std::condition_variable done_;
   std::vector<Entry> entries_;
-  std::vector<std::shared_ptr<planning::Roadmap>> ready_;
-  StopSource stop_;
+  mutable std::vector<std::shared_ptr<planning::Roadmap>> ready_;
+  mutable StopSource stop_;
   std::thread thread_;
 };
 

@@ -5,9 +5,11 @@
 #include <chrono>
 #include <set>
 
+#include "core/scene/collision_checker.h"
 #include "core/scene/scene_file.h"
 #include "core/scene/scene_model.h"
 #include "core/scene/self_collision.h"
+#include "core/scene/world_checks.h"
 #include "core/tasks/exchange_cache.h"
 #include "server/cache_health.h"
 #include "server/roadmaps.h"
@@ -22,15 +24,20 @@ scene::SceneLoadOptions Options(const ServerConfig& config) {
   return options;
 }
 
-RoadmapConfig Roadmaps(const ServerState& state) {
+}  // namespace
+
+RoadmapConfig MakeRoadmapConfig(const ServerState& state) {
   const ServerConfig& config = state.config();
   RoadmapConfig r;
   r.enabled = config.roadmap != "none";
   r.options.kind = config.roadmap == "prm" ? planning::RoadmapKind::kPrm : planning::RoadmapKind::kVisibilityPrm;
   if (!config.cache_dir.empty()) r.cache_dir = config.cache_dir / "roadmaps";
   r.cache_health = state.shared_cache_health();
+  r.builds = state.roadmap_builds();
   return r;
 }
+
+namespace {
 
 /// Logs what the self-collision cache said for each robot model of `model` and records
 /// failed writes in the cache health.
@@ -53,8 +60,10 @@ std::shared_ptr<const LoadedScene> Summarize(std::shared_ptr<const scene::SceneM
   for (const auto& r : model->robots()) out->robots.push_back(r.name);
   for (const auto& o : model->objects()) out->objects.push_back(o.name);
   for (const auto& s : model->supports()) out->supports.push_back(s.name);
-  out->roadmaps = std::make_shared<SceneRoadmaps>(model, Roadmaps(state));
+  out->roadmaps = std::make_shared<SceneRoadmaps>(model, MakeRoadmapConfig(state));
   out->exchanges = std::make_shared<tasks::ExchangeCache>();
+  out->version = state.NextVersion(out->name);
+  out->world = std::make_shared<const scene::SceneState>(*model);
   out->model = std::move(model);
   return out;
 }
@@ -75,7 +84,7 @@ void CheckCacheFolders(ServerState& state) {
   const ServerConfig& config = state.config();
   const std::filesystem::path acm = Options(config).acm.cache_dir;
   if (!acm.empty()) state.cache_health().Probe(acm);
-  if (!config.cache_dir.empty() && config.roadmap != "none") state.cache_health().Probe(Roadmaps(state).cache_dir);
+  if (!config.cache_dir.empty() && config.roadmap != "none") state.cache_health().Probe(MakeRoadmapConfig(state).cache_dir);
 }
 
 void LoadStartupScene(ServerState& state) {
@@ -95,6 +104,8 @@ void LoadStartupScene(ServerState& state) {
                file.string(),
                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
                loaded->robots.size(), loaded->objects.size(), loaded->supports.size());
+  for (const scene::WorldWarning& w : scene::CheckWorld(*loaded->model, *loaded->world))
+    spdlog::warn("scene '{}': {}: {}", loaded->name, w.kind, w.message);
   state.PinScene(loaded->name);
   state.AddScene(std::move(loaded));
 }

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "server/roadmaps.h"
 #include "server/server_state.h"
 
 namespace imap::server {
@@ -20,6 +21,10 @@ std::shared_ptr<const LoadedScene> LoadSceneFile(const std::filesystem::path& fi
 /// Loads a scene from a JSON document (the scene file format); `source` names it in messages.
 std::shared_ptr<const LoadedScene> LoadSceneDocument(const nlohmann::json& doc, const std::string& source,
                                                      const ServerState& state);
+
+/// The warm-roadmap settings of the server's configuration (kind, cache folder, health, the
+/// build counter).
+RoadmapConfig MakeRoadmapConfig(const ServerState& state);
 
 /// Probes the cache folders in use (self-collision, and roadmaps unless --roadmap none): an
 /// unwritable one is logged once and shown by Status; stale temporaries are removed.

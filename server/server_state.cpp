@@ -52,4 +52,43 @@ void ServerState::AddScene(std::shared_ptr<const LoadedScene> scene, OnClash on_
   }
 }
 
+std::uint64_t ServerState::NextVersion(const std::string& name) const {
+  std::lock_guard lock(mutex_);
+  for (const auto& s : scenes_)
+    if (s->name == name) return s->version + 1;
+  return 1;
+}
+
+bool ServerState::ReplaceScene(const std::shared_ptr<const LoadedScene>& current, std::shared_ptr<const LoadedScene> next,
+                               bool stop_previous) {
+  IMAP_CHECK_ARG(current != nullptr && next != nullptr && current->name == next->name,
+                 "ServerState::ReplaceScene: an edit keeps the scene's name");
+  {
+    std::lock_guard lock(mutex_);
+    const auto it = std::find(scenes_.begin(), scenes_.end(), current);
+    if (it == scenes_.end()) return false;
+    *it = next;
+    if (active_ == current) active_ = next;
+  }
+  if (stop_previous && current->roadmaps) current->roadmaps->Stop();
+  return true;
+}
+
+std::optional<std::shared_ptr<const LoadedScene>> ServerState::RemoveScene(const std::string& name) {
+  std::shared_ptr<const LoadedScene> removed, active;
+  {
+    std::lock_guard lock(mutex_);
+    const auto it = std::find_if(scenes_.begin(), scenes_.end(), [&](const auto& s) { return s->name == name; });
+    if (it == scenes_.end()) return std::nullopt;
+    removed = *it;
+    scenes_.erase(it);
+    if (active_ == removed) active_ = scenes_.empty() ? nullptr : scenes_.back();
+    if (pinned_ == name) pinned_.clear();
+    active = active_;
+  }
+  if (removed->roadmaps) removed->roadmaps->Stop();
+  spdlog::info("scene '{}' unloaded; its background work is stopped", name);
+  return active;
+}
+
 }  // namespace imap::server

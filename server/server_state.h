@@ -5,8 +5,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +17,7 @@
 
 namespace imap::scene {
 class SceneModel;
+struct SceneState;
 }
 
 namespace imap::tasks {
@@ -39,6 +42,12 @@ struct LoadedScene {
   std::shared_ptr<SceneRoadmaps> roadmaps;
   /// Exchange configurations learnt by HandOver requests (core/tasks/exchange_cache.h).
   std::shared_ptr<tasks::ExchangeCache> exchanges;
+  /// 1 when loaded; +1 per UpdateScene (a scene replaced by LoadScene continues from the
+  /// replaced one's version + 1). Every reply carries the version its request used.
+  std::uint64_t version = 1;
+  /// The scene's current world, the edits applied: movable object poses, robot
+  /// configurations, attachments. Requests start from it (their `world` applied on top).
+  std::shared_ptr<const scene::SceneState> world;
 };
 
 /// Shared, thread-safe server services.
@@ -85,6 +94,26 @@ class ServerState {
   /// Marks the scene named `name` as never evicted (the start-up scene).
   void PinScene(const std::string& name);
 
+  /// The version a new scene named `name` starts at: 1, or the loaded one's version + 1.
+  std::uint64_t NextVersion(const std::string& name) const;
+
+  /// Serialises scene edits (UpdateScene): held while an edit reads the active scene,
+  /// builds its next version and ReplaceScene()s it.
+  std::mutex& edit_mutex() const { return edit_mutex_; }
+  /// Puts `next` (an edit of `current`, same name) in `current`'s place, active if `current`
+  /// was. False, changing nothing, when `current` is no longer loaded (replaced or evicted
+  /// meanwhile). `stop_previous` stops `current`'s background roadmap work (a static edit).
+  bool ReplaceScene(const std::shared_ptr<const LoadedScene>& current, std::shared_ptr<const LoadedScene> next,
+                    bool stop_previous);
+  /// Unloads the scene named `name` (pinned or not) and stops its background work; when it was
+  /// the active one, the most recently active of the others becomes active (none when it was
+  /// the last). Returns the active scene afterwards (null for none); nullopt when no scene of
+  /// that name is loaded.
+  std::optional<std::shared_ptr<const LoadedScene>> RemoveScene(const std::string& name);
+
+  /// Roadmap sets whose background work started (scene loads and static edits; Status).
+  const std::shared_ptr<std::atomic<long long>>& roadmap_builds() const { return roadmap_builds_; }
+
   /// Whether the cache folders can be written (logged once per folder; Status reports it).
   CacheHealth& cache_health() const { return *cache_health_; }
   /// The same, shared with background work that may outlive a request.
@@ -106,6 +135,8 @@ class ServerState {
   std::vector<std::shared_ptr<const LoadedScene>> scenes_;  ///< least recently active first
   std::shared_ptr<const LoadedScene> active_;
   std::string pinned_;
+  mutable std::mutex edit_mutex_;
+  const std::shared_ptr<std::atomic<long long>> roadmap_builds_ = std::make_shared<std::atomic<long long>>(0);
   const std::shared_ptr<CacheHealth> cache_health_ = std::make_shared<CacheHealth>();
 };
 

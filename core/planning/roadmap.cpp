@@ -419,6 +419,20 @@ std::size_t Roadmap::num_contexts() const {
   return contexts_.size();
 }
 
+std::unique_ptr<Roadmap> Roadmap::Rebind(std::shared_ptr<const scene::SceneModel> scene) const {
+  auto out = std::make_unique<Roadmap>(std::move(scene), robot_, options_);
+  IMAP_CHECK_ARG(out->key_ == key_,
+                 "Roadmap::Rebind: the scene's static environment, robot or mount differ from the roadmap's");
+  auto graph = std::make_unique<RoadmapGraph>(*out->space_);
+  std::shared_lock lock(mutex_);
+  const RoadmapGraph& g = *graph_;
+  for (int i = 0; i < g.num_nodes(); ++i) graph->AddNode(g.state(i), g.is_guard(i));
+  for (int e = 0; e < g.num_edges(); ++e) graph->AddEdge(g.edge(e).a, g.edge(e).b);
+  out->graph_ = std::move(graph);
+  out->added_nodes_ = added_nodes_;
+  return out;
+}
+
 RoadmapStats Roadmap::stats() const {
   std::shared_lock lock(mutex_);
   RoadmapStats s;

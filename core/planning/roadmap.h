@@ -199,6 +199,14 @@ class Roadmap {
   /// Replaces the graph (roadmap_cache.h). Takes the exclusive lock.
   void ReplaceGraph(std::unique_ptr<RoadmapGraph> graph);
 
+  /// A roadmap of the same robot for `scene`, an edit of this roadmap's scene that kept its
+  /// static environment, robots and mounts (movable objects or supports added, removed or
+  /// moved), holding a copy of this graph: its nodes, guards and edges stay valid against the
+  /// static environment, which is all they were checked against. Query memos and swept boxes
+  /// start empty. O(nodes + edges); takes the shared lock. Throws imap::InvalidArgument when
+  /// the new scene's key differs (its static environment changed: build a new roadmap).
+  std::unique_ptr<Roadmap> Rebind(std::shared_ptr<const scene::SceneModel> scene) const;
+
  private:
   std::shared_ptr<const scene::SceneModel> scene_;
   int robot_;

@@ -192,32 +192,6 @@ Body ParseBody(const Field& b, const std::filesystem::path& models_root) {
   return body;
 }
 
-/// Support polygon from the top face of the highest box of `body` (box must be upright).
-Support SupportFromBoxTop(const Field& f, const Body& body) {
-  Support s;
-  double best = -std::numeric_limits<double>::infinity();
-  for (const PlacedGeometry& g : body.shapes) {
-    const auto* box = dynamic_cast<const fcl::Boxd*>(g.geometry.get());
-    if (box == nullptr) continue;
-    const Eigen::Isometry3d X_WG = body.X_WB * g.X_BG;
-    if (std::abs(X_WG.linear()(2, 2)) < 1.0 - 1e-9) continue;  // not upright
-    const Eigen::Vector3d h = box->side / 2.0;
-    const double top = X_WG.translation().z() + h.z();
-    if (top <= best) continue;
-    best = top;
-    s.height = top;
-    s.polygon_W.clear();
-    for (const Eigen::Vector2d& c : {Eigen::Vector2d(-h.x(), -h.y()), Eigen::Vector2d(h.x(), -h.y()),
-                                    Eigen::Vector2d(h.x(), h.y()), Eigen::Vector2d(-h.x(), h.y())}) {
-      const Eigen::Vector3d p = X_WG * Eigen::Vector3d(c.x(), c.y(), h.z());
-      s.polygon_W.emplace_back(p.x(), p.y());
-    }
-    if (X_WG.linear()(2, 2) < 0) std::reverse(s.polygon_W.begin(), s.polygon_W.end());
-  }
-  if (s.polygon_W.empty()) f.Fail(fmt::format("body '{}' has no upright box to take a top from", body.name));
-  return s;
-}
-
 }  // namespace
 
 std::filesystem::path DefaultCacheDir() {
@@ -255,8 +229,9 @@ std::shared_ptr<const SceneModel> LoadSceneFromJson(const nlohmann::json& doc, c
         const std::string body = f["top_of"].string();
         const auto it = std::find_if(environment.begin(), environment.end(), [&](const Body& b) { return b.name == body; });
         if (it == environment.end()) f["top_of"].Fail(fmt::format("names no environment body '{}'", body));
-        s = SupportFromBoxTop(f, *it);
-        s.body = body;
+        std::optional<Support> top = SupportOnTopOf(*it);
+        if (!top) f.Fail(fmt::format("body '{}' has no upright box to take a top from", body));
+        s = std::move(*top);
       } else {
         const Field poly = f["polygon"];
         if (poly.size() < 3) poly.Fail("needs at least 3 [x, y] vertices");

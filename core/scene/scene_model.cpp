@@ -1,10 +1,13 @@
 #include "core/scene/scene_model.h"
 
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
+#include <fcl/geometry/shape/box.h>
 #include <fcl/narrowphase/collision_object.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "core/common/check.h"
@@ -55,6 +58,32 @@ void CheckBodiesInRange(const std::vector<Body>& bodies, const std::string& scen
 }
 
 }  // namespace
+
+std::optional<Support> SupportOnTopOf(const Body& body) {
+  Support s;
+  double best = -std::numeric_limits<double>::infinity();
+  for (const PlacedGeometry& g : body.shapes) {
+    const auto* box = dynamic_cast<const fcl::Boxd*>(g.geometry.get());
+    if (box == nullptr) continue;
+    const Eigen::Isometry3d X_WG = body.X_WB * g.X_BG;
+    if (std::abs(X_WG.linear()(2, 2)) < 1.0 - 1e-9) continue;  // not upright
+    const Eigen::Vector3d h = box->side / 2.0;
+    const double top = X_WG.translation().z() + h.z();
+    if (top <= best) continue;
+    best = top;
+    s.height = top;
+    s.polygon_W.clear();
+    for (const Eigen::Vector2d& c : {Eigen::Vector2d(-h.x(), -h.y()), Eigen::Vector2d(h.x(), -h.y()),
+                                    Eigen::Vector2d(h.x(), h.y()), Eigen::Vector2d(-h.x(), h.y())}) {
+      const Eigen::Vector3d p = X_WG * Eigen::Vector3d(c.x(), c.y(), h.z());
+      s.polygon_W.emplace_back(p.x(), p.y());
+    }
+    if (X_WG.linear()(2, 2) < 0) std::reverse(s.polygon_W.begin(), s.polygon_W.end());
+  }
+  if (s.polygon_W.empty()) return std::nullopt;
+  s.body = body.name;
+  return s;
+}
 
 bool Support::Contains(const Eigen::Vector2d& p) const {
   // Winding-number-free crossing test; boundary points count as inside.

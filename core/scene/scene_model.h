@@ -50,6 +50,11 @@ struct Support {
   bool Contains(const Eigen::Vector2d& p_W) const;
 };
 
+/// The support on top of `body` (at its pose X_WB): the top face of its highest upright box
+/// shape, `body` named as its carrier (the name is left for the caller to set); nullopt when
+/// the body has no upright box.
+std::optional<Support> SupportOnTopOf(const Body& body);
+
 /// A named pose in the world, optionally on a support.
 struct Place {
   std::string name;

@@ -15,12 +15,15 @@
 #include "core/scene/scene_model.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
+#include "protocol/types/world.h"
 #include "protocol/wire_types.h"
 #include "server/handlers/decomposition_json.h"
 #include "server/handlers/object_resolver.h"
 #include "server/request_context.h"
 #include "server/rpc_error.h"
 #include "server/server_state.h"
+#include "server/handlers/task_json.h"
+#include "server/world_state.h"
 
 namespace imap::server::handlers {
 
@@ -31,11 +34,6 @@ using Eigen::Isometry3d;
 using Eigen::Vector3d;
 
 json Vec(const Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
-json PoseJson(const Isometry3d& X) {
-  const Eigen::Quaterniond q(X.linear());
-  return {{"position", Vec(X.translation())},
-          {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
-}
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
 grasp::EndEffectorType ParseEndEffector(const std::string& s) {
@@ -242,7 +240,7 @@ json HandleGraspPlan(RequestContext& ctx) {
   protocol::CheckMembers(params, "params",
                          {"object", "end_effector", "robot", "hand", "obstacles", "max_grasps", "friction", "cone_edges",
                           "seed", "threads", "frames", "spread_steps", "standoff_steps", "stability", "clearance_weight",
-                          "density", "quality_metric", "robot_attempts", "decomposition"},
+                          "density", "quality_metric", "robot_attempts", "decomposition", "world"},
                          "GraspPlan");
   const protocol::ObjectSpec spec =
       protocol::ParseObjectSpec(protocol::RequireMember(params, "params", "object"), "params.object");
@@ -272,7 +270,7 @@ json HandleGraspPlan(RequestContext& ctx) {
       if (protocol::FindMember(params, key))
         throw protocol::ParamError(fmt::format("params.{} applies to the free hand only, not with params.robot", key));
     }
-    const auto loaded = ctx.server.scene();
+    const auto loaded = ctx.scene;
     if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
     const scene::SceneModel& model = *loaded->model;
     const auto r = model.FindRobot(*robot_name);
@@ -286,7 +284,14 @@ json HandleGraspPlan(RequestContext& ctx) {
                                                *want, *robot_name, grasp::ToString(robot_hand)));
       }
     }
-    const scene::SceneState state(model);
+    json warnings;
+    const scene::SceneState state = ParseWorld(*loaded, params, &warnings);
+    for (const scene::Attachment& a : state.attachments) {
+      if (a.object == *o)
+        throw protocol::ParamError(fmt::format("params.object: '{}' is attached to robot '{}'; grasps are planned for "
+                                               "a free object", spec.name, model.robots()[static_cast<std::size_t>(a.robot)].name));
+    }
+    CheckStartFree(model, state, *r, "params.world");
     const auto target = grasp::PrepareSceneGraspTarget(model, state, *o);
     if (decompose) {
       non_convex.decomposition = decomposition::Decompose(target->grasp_object->mesh, decompose->options, ctx.stop);
@@ -349,9 +354,13 @@ json HandleGraspPlan(RequestContext& ctx) {
       result["decomposition"]["components_tried"] = non_convex.ComponentsJson();
     }
     stats["elapsed_ms"] = Ms(t0, Clock::now());
+    result["warnings"] = std::move(warnings);
     result["stats"] = stats;
     return result;
   }
+  if (protocol::FindMember(params, "world"))
+    throw protocol::ParamError("params.world applies with params.robot only (the free hand takes the object's "
+                               "\"pose\" and \"obstacles\")");
 
   // Free-flying hand on any object spec; scene objects keep their scene neighbours as obstacles.
   const grasp::EndEffectorType type =
@@ -408,7 +417,11 @@ json HandleGraspPlan(RequestContext& ctx) {
                       {"torque_scale", res.torque_scale},
                       {"mass_approximate", !exact},
                       {"source", object.source}};
-  if (!exact) result["warnings"] = json::array({"the mesh is not a closed, outward solid: mass properties are approximate"});
+  result["warnings"] = json::array();
+  if (!exact) {
+    result["warnings"].push_back(protocol::Encode(protocol::Warning{
+        "approximate_mass", "the mesh is not a closed, outward solid: mass properties are approximate"}));
+  }
   stats["elapsed_ms"] = Ms(t0, Clock::now());
   result["stats"] = stats;
   return result;

@@ -11,11 +11,13 @@
 #include "core/tasks/hand_over.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
+#include "protocol/types/world.h"
 #include "protocol/wire_types.h"
 #include "server/handlers/task_json.h"
 #include "server/request_context.h"
 #include "server/rpc_error.h"
 #include "server/server_state.h"
+#include "server/world_state.h"
 
 namespace imap::server::handlers {
 
@@ -35,16 +37,27 @@ json HandleHandOver(RequestContext& ctx) {
   const json& params = protocol::RequireObject(ctx.params, "params");
   protocol::CheckMembers(params, "params",
                          {"giver", "receiver", "object", "planner", "time_limit", "seed", "resolution",
-                          "approach_distance", "lift_height", "object_poses", "exchange_region", "allow_fallback"},
+                          "approach_distance", "lift_height", "object_poses", "exchange_region", "allow_fallback", "world"},
                          "HandOver");
-  const auto loaded = ctx.server.scene();
+  const auto loaded = ctx.scene;
   if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
   const std::shared_ptr<const scene::SceneModel>& model = loaded->model;
   const int giver = GetRobotIndex(*model, params, "giver");
   const int receiver = GetRobotIndex(*model, params, "receiver");
   if (giver == receiver) throw protocol::ParamError("params.giver and params.receiver must be different robots");
   const int object = GetObjectIndex(*model, params, "object");
-  const scene::SceneState world = ParseWorld(*model, params);
+  json warnings;
+  const scene::SceneState world = ParseWorld(*loaded, params, &warnings);
+  for (const scene::Attachment& a : world.attachments) {
+    if (a.object == object && a.robot != giver)
+      throw protocol::ParamError(fmt::format("params.object: '{}' is attached to robot '{}', not to the giver",
+                                             model->objects()[static_cast<std::size_t>(object)].name,
+                                             model->robots()[static_cast<std::size_t>(a.robot)].name));
+    if (a.object == object)
+      throw protocol::ParamError(fmt::format("params.object: '{}' is attached to the giver; HandOver starts from the "
+                                             "object standing free (detach it in params.world or with UpdateScene)",
+                                             model->objects()[static_cast<std::size_t>(object)].name));
+  }
 
   tasks::HandOverOptions o;
   std::string giver_roadmap, receiver_roadmap;
@@ -71,6 +84,8 @@ json HandleHandOver(RequestContext& ctx) {
     o.exchange_region = Eigen::AlignedBox2d(lo, hi);
   }
 
+  CheckStartFree(*model, world, giver, "params.world");
+  CheckStartFree(*model, world, receiver, "params.world");
   tasks::HandOverPlan plan;
   try {
     plan = tasks::PlanHandOver(model, world, giver, receiver, object, o, ctx.stop);
@@ -103,6 +118,21 @@ json HandleHandOver(RequestContext& ctx) {
               {"final_object_pose", PoseJson(plan.X_WO_final)},
               {"trace", TraceJson(plan.trace)},
               {"stats", stats}};
+  // Where the world ends up: each robot where its last motion ends; the object held by the
+  // receiver at the exchange, or, for the fallback, standing where it was placed.
+  scene::SceneState final_world = world;
+  for (const int r : {giver, receiver}) {
+    final_world.q[static_cast<std::size_t>(r)] = FinalConfiguration(plan.motions, r, world.q[static_cast<std::size_t>(r)]);
+  }
+  final_world.X_WO[static_cast<std::size_t>(object)] = plan.X_WO_final;
+  if (!plan.fallback) {
+    protocol::World held;
+    held.attached[model->objects()[static_cast<std::size_t>(object)].name] =
+        protocol::WorldAttachment{model->robots()[static_cast<std::size_t>(receiver)].name, std::nullopt, std::nullopt};
+    ApplyWorld(*model, final_world, held, "final_world");
+  }
+  out["final_world"] = protocol::Encode(DescribeWorld(*model, final_world));
+  out["warnings"] = std::move(warnings);
   if (plan.fallback) {
     out["fallback_reason"] = plan.fallback_reason;
     out["receiver_configuration"] = Configuration(rm, plan.q_receiver);

@@ -5,6 +5,7 @@
 
 #include "core/common/check.h"
 #include "core/geometry/mesh_io.h"
+#include "core/scene/collision_checker.h"
 #include "core/scene/scene_model.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
@@ -97,7 +98,8 @@ ResolvedObject ResolveObject(const ObjectSpec& spec, const ServerState& state, c
                        nlohmann::json{{"scene_object", spec.name}});
       const scene::Body& body = scene->model->objects()[*index];
       out.mesh_W = *body.mesh;  // in the body frame B
-      out.X_WO = body.X_WB;     // its pose in the scene, unless the spec gives one
+      // Its pose in the scene's current world (edits applied), unless the spec gives one.
+      out.X_WO = scene->world ? scene::CalcObjectPose(*scene->model, *scene->world, *index) : body.X_WB;
       out.source = "scene_object:" + spec.name;
       if (spec.scale != 1.0) out.mesh_W.Scale(spec.scale);
       if (spec.pose) out.X_WO = ToIsometry(*spec.pose);

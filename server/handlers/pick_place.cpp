@@ -10,12 +10,14 @@
 #include "core/tasks/pick_place.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
+#include "protocol/types/world.h"
 #include "protocol/wire_types.h"
 #include "server/handlers/object_resolver.h"
 #include "server/handlers/task_json.h"
 #include "server/request_context.h"
 #include "server/rpc_error.h"
 #include "server/server_state.h"
+#include "server/world_state.h"
 
 namespace imap::server::handlers {
 
@@ -105,15 +107,23 @@ json HandlePickPlace(RequestContext& ctx) {
   const json& params = protocol::RequireObject(ctx.params, "params");
   protocol::CheckMembers(params, "params",
                          {"robot", "object", "place", "planner", "time_limit", "seed", "resolution", "approach_distance",
-                          "lift_height", "max_grasps", "place_candidates", "allow_regrasp", "object_poses"},
+                          "lift_height", "max_grasps", "place_candidates", "allow_regrasp", "object_poses", "world"},
                          "PickPlace");
-  const auto loaded = ctx.server.scene();
+  const auto loaded = ctx.scene;
   if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
   const std::shared_ptr<const scene::SceneModel>& model = loaded->model;
   const int robot = GetRobotIndex(*model, params, "robot");
   const int object = GetObjectIndex(*model, params, "object");
-  const scene::SceneState world = ParseWorld(*model, params);
+  json warnings;
+  const scene::SceneState world = ParseWorld(*loaded, params, &warnings);
   const tasks::PlaceTarget target = ParsePlace(*model, params);
+  for (const scene::Attachment& a : world.attachments) {
+    if (a.object == object)
+      throw protocol::ParamError(fmt::format("params.object: '{}' is attached to robot '{}'; PickPlace picks a free "
+                                             "object (detach it in params.world or with UpdateScene)",
+                                             model->objects()[static_cast<std::size_t>(object)].name,
+                                             model->robots()[static_cast<std::size_t>(a.robot)].name));
+  }
 
   tasks::PickPlaceOptions o;
   std::string roadmap_state;
@@ -125,6 +135,7 @@ json HandlePickPlace(RequestContext& ctx) {
       static_cast<int>(protocol::GetIntegerOr(params, "params", "place_candidates", 1, 64, o.place_candidates));
   o.allow_regrasp = protocol::GetBoolOr(params, "params", "allow_regrasp", o.allow_regrasp);
 
+  CheckStartFree(*model, world, robot, "params.world");
   tasks::PickPlacePlan plan;
   try {
     plan = tasks::PlanPickPlace(model, world, robot, object, target, o, ctx.stop);
@@ -149,6 +160,11 @@ json HandlePickPlace(RequestContext& ctx) {
                                                      : json(nullptr)}});
   }
   const robot::RobotModel& rm = model->robots()[static_cast<std::size_t>(robot)].model();
+  // Where the world ends up: the robot where its last motion ends, the object placed.
+  scene::SceneState final_world = world;
+  final_world.q[static_cast<std::size_t>(robot)] =
+      FinalConfiguration(plan.motions, robot, world.q[static_cast<std::size_t>(robot)]);
+  final_world.X_WO[static_cast<std::size_t>(object)] = plan.X_WO_final;
   return {{"robot", model->robots()[static_cast<std::size_t>(robot)].name},
           {"object", model->objects()[static_cast<std::size_t>(object)].name},
           {"joint_names", rm.q_names()},
@@ -161,6 +177,8 @@ json HandlePickPlace(RequestContext& ctx) {
                                 ? json(model->supports()[static_cast<std::size_t>(plan.final_support)].name)
                                 : json(nullptr)},
           {"trace", TraceJson(plan.trace)},
+          {"final_world", protocol::Encode(DescribeWorld(*model, final_world))},
+          {"warnings", std::move(warnings)},
           {"stats", stats}};
 }
 

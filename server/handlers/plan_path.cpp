@@ -13,6 +13,7 @@
 #include "core/scene/scene_model.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
+#include "protocol/types/world.h"
 #include "protocol/wire_types.h"
 #include "server/handlers/object_resolver.h"
 #include "server/handlers/task_json.h"
@@ -20,6 +21,7 @@
 #include "server/roadmaps.h"
 #include "server/rpc_error.h"
 #include "server/server_state.h"
+#include "server/world_state.h"
 
 namespace imap::server::handlers {
 
@@ -58,6 +60,13 @@ int FailureCode(planning::PlanStatus s) {
   }
 }
 
+/// The object `robot` carries in `state` (the first attached to it), or null.
+json AttachedTo(const scene::SceneModel& model, const scene::SceneState& state, int robot) {
+  for (const scene::Attachment& a : state.attachments)
+    if (a.robot == robot) return model.objects()[static_cast<std::size_t>(a.object)].name;
+  return nullptr;
+}
+
 }  // namespace
 
 json HandlePlanPath(RequestContext& ctx) {
@@ -65,9 +74,9 @@ json HandlePlanPath(RequestContext& ctx) {
   const json& params = protocol::RequireObject(ctx.params, "params");
   protocol::CheckMembers(params, "params",
                          {"robot", "goal", "start", "planner", "time_limit", "resolution", "seed", "simplify",
-                          "object_poses", "attach", "approach"},
+                          "object_poses", "attach", "approach", "world"},
                          "PlanPath");
-  const auto loaded = ctx.server.scene();
+  const auto loaded = ctx.scene;
   if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
   const std::shared_ptr<const scene::SceneModel>& model = loaded->model;
   const std::string robot_name = protocol::GetString(protocol::RequireMember(params, "params", "robot"), "params.robot");
@@ -78,7 +87,7 @@ json HandlePlanPath(RequestContext& ctx) {
   const robot::RobotModel& rm = model->robots()[static_cast<std::size_t>(*robot)].model();
 
   // The world: the scene's start state, objects moved as asked.
-  auto state = std::make_shared<scene::SceneState>(ParseWorld(*model, params));
+  auto state = std::make_shared<scene::SceneState>(ParseWorld(*loaded, params, nullptr));
   const Eigen::VectorXd current = state->q[static_cast<std::size_t>(*robot)];
   planning::PathRequest req;
   req.scene = model;
@@ -105,6 +114,11 @@ json HandlePlanPath(RequestContext& ctx) {
     }
   }
   req.state = state;
+  // Warnings of the world the request describes (its start and attachment included).
+  json warnings = json::array();
+  if (start != nullptr || protocol::FindMember(params, "world") || protocol::FindMember(params, "object_poses"))
+    warnings = WarningsJson(scene::CheckWorld(*model, *state));
+  CheckStartFree(*model, *state, *robot, start != nullptr ? "params.start" : "params.world");
 
   const std::string planner = protocol::GetStringOpt(params, "params", "planner").value_or("roadmap");
   req.planner = ParsePlanner(planner);
@@ -175,13 +189,18 @@ json HandlePlanPath(RequestContext& ctx) {
   }
   json waypoints = json::array();
   for (const Eigen::VectorXd& q : res.waypoints) waypoints.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+  // Where the world ends up: the robot at the goal, what it carries with it.
+  scene::SceneState final_world = *state;
+  if (!res.waypoints.empty()) final_world.q[static_cast<std::size_t>(*robot)] = res.waypoints.back();
   return {{"robot", robot_name},
           {"planner", planning::PlannerTypeName(req.planner)},
           {"solved_by", planning::PlannerTypeName(res.solved_by)},
           {"joint_names", res.joint_names},
           {"waypoints", std::move(waypoints)},
           {"length", res.length},
-          {"attached", attached.empty() ? json(nullptr) : json(attached)},
+          {"attached", AttachedTo(*model, *state, *robot)},
+          {"final_world", protocol::Encode(DescribeWorld(*model, final_world))},
+          {"warnings", std::move(warnings)},
           {"stats", std::move(stats)}};
 }
 

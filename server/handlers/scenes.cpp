@@ -7,7 +7,9 @@
 #include <string_view>
 
 #include "core/common/confined_file.h"
+#include "core/scene/collision_checker.h"
 #include "core/scene/scene_model.h"
+#include "core/scene/world_checks.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
 #include "protocol/wire_types.h"
@@ -15,13 +17,15 @@
 #include "server/rpc_error.h"
 #include "server/scene_loading.h"
 #include "server/server_state.h"
+#include "server/world_state.h"
 
 namespace imap::server::handlers {
 
 namespace {
 nlohmann::json Describe(const LoadedScene& s, bool active) {
   return {{"name", s.name},          {"source", s.source},     {"active", active},
-          {"robots", s.robots},      {"objects", s.objects},   {"supports", s.supports}};
+          {"robots", s.robots},      {"objects", s.objects},   {"supports", s.supports},
+          {"version", s.version}};
 }
 }  // namespace
 
@@ -71,8 +75,11 @@ nlohmann::json HandleLoadScene(RequestContext& ctx) {
     loaded = LoadSceneDocument(*doc, "<request>", ctx.server);
   }
   ThrowIfStopped(ctx.stop);  // a request cancelled meanwhile does not change the server
+  const std::vector<scene::WorldWarning> warnings = scene::CheckWorld(*loaded->model, *loaded->world);
   ctx.server.AddScene(loaded, on_clash, "params.scene.name");
+  ctx.scene = loaded;
   nlohmann::json out = Describe(*loaded, true);
+  out["warnings"] = WarningsJson(warnings);
   out["stats"] = {{"elapsed_ms", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()}};
   return out;
 }

@@ -60,6 +60,7 @@ nlohmann::json HandleStatus(RequestContext& ctx) {
       {"methods", s.dispatcher().methods()},
       {"scene", std::move(scene)},
       {"roadmaps", std::move(roadmaps)},
+      {"roadmap_builds", s.roadmap_builds()->load()},
       {"cache", std::move(cache)},
   };
 }

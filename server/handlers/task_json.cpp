@@ -5,11 +5,13 @@
 #include "core/common/check.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
+#include "protocol/types/world.h"
 #include "protocol/wire_types.h"
 #include "server/handlers/object_resolver.h"
 #include "server/roadmaps.h"
 #include "server/rpc_error.h"
 #include "server/server_state.h"
+#include "server/world_state.h"
 
 namespace imap::server::handlers {
 
@@ -25,18 +27,34 @@ planning::PlannerType ParsePlanner(const std::string& s) {
       "params.planner must be \"roadmap\", \"rrt_connect\", \"rrt\", \"prm\" or \"visibility_prm\", got \"{}\"", s));
 }
 
-scene::SceneState ParseWorld(const scene::SceneModel& scene, const json& params) {
-  scene::SceneState state(scene);
-  if (const json* poses = protocol::FindMember(params, "object_poses")) {
+scene::SceneState ParseWorld(const LoadedScene& loaded, const json& params, json* warnings) {
+  const scene::SceneModel& scene = *loaded.model;
+  scene::SceneState state = loaded.world ? *loaded.world : scene::SceneState(scene);
+  const json* world = protocol::FindMember(params, "world");
+  const json* poses = protocol::FindMember(params, "object_poses");
+  if (world != nullptr && poses != nullptr)
+    throw protocol::ParamError("params.object_poses is an alias of params.world.objects: give one of them, not both");
+  if (world != nullptr) ApplyWorld(scene, state, protocol::DecodeWorld(*world, "params.world"), "params.world");
+  if (poses != nullptr) {
     const json& o = protocol::RequireObject(*poses, "params.object_poses");
+    protocol::World w;
     for (auto it = o.begin(); it != o.end(); ++it) {
-      const auto obj = scene.FindObject(it.key());
-      if (!obj) throw RpcError(protocol::kNotFound, fmt::format("params.object_poses: no object '{}'", it.key()));
-      state.X_WO[static_cast<std::size_t>(*obj)] =
-          ToIsometry(protocol::ParsePose(it.value(), protocol::JoinField("params.object_poses", it.key())));
+      w.objects[it.key()].pose = protocol::ParsePose(it.value(), protocol::JoinField("params.object_poses", it.key()));
     }
+    ApplyWorld(scene, state, w, "params.object_poses");
+  }
+  if (warnings != nullptr) {
+    *warnings = json::array();
+    if (world != nullptr || poses != nullptr) *warnings = WarningsJson(scene::CheckWorld(scene, state));
   }
   return state;
+}
+
+Eigen::VectorXd FinalConfiguration(const std::vector<tasks::Motion>& motions, int robot, const Eigen::VectorXd& fallback) {
+  for (auto it = motions.rbegin(); it != motions.rend(); ++it) {
+    if (it->robot == robot && !it->waypoints.empty()) return it->waypoints.back();
+  }
+  return fallback;
 }
 
 int GetRobotIndex(const scene::SceneModel& scene, const json& params, const std::string& key) {

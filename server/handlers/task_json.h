@@ -26,9 +26,15 @@ namespace imap::server::handlers {
 /// "roadmap", "rrt_connect", "rrt", "prm", "visibility_prm" -> planner; ParamError otherwise.
 planning::PlannerType ParsePlanner(const std::string& s);
 
-/// The scene's start state with params.object_poses ({name: pose}) applied. RpcError kNotFound
-/// for an unknown object, ParamError for a bad pose.
-scene::SceneState ParseWorld(const scene::SceneModel& scene, const nlohmann::json& params);
+/// The world of a request: the scene's current world (its edits applied) with params.world
+/// (protocol/types/world.h) applied, or its alias params.object_poses ({name: pose}; not both).
+/// `warnings` (when not null) receives CheckWorld's findings when the request gave a world,
+/// nothing otherwise. RpcError kNotFound for an unknown robot or object, ParamError for bad
+/// values (server/world_state.h).
+scene::SceneState ParseWorld(const LoadedScene& loaded, const nlohmann::json& params, nlohmann::json* warnings);
+
+/// The robot's configuration at the end of the last of `motions` it makes, or `fallback`.
+Eigen::VectorXd FinalConfiguration(const std::vector<tasks::Motion>& motions, int robot, const Eigen::VectorXd& fallback);
 
 /// A robot or object index by name at `field`; RpcError kNotFound naming the scene otherwise.
 int GetRobotIndex(const scene::SceneModel& scene, const nlohmann::json& params, const std::string& key);
