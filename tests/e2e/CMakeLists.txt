@@ -2,7 +2,7 @@
 # library and the `imap` CLI; plus the HAProxy test (two replicas behind haproxy).
 file(GLOB _e2e_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(imap_e2e_tests ${_e2e_sources})
-target_link_libraries(imap_e2e_tests PRIVATE imap::client imap::geometry imap_test_support GTest::gtest GTest::gtest_main Threads::Threads)
+target_link_libraries(imap_e2e_tests PRIVATE imap::client imap::geometry imap::scene imap_test_support GTest::gtest GTest::gtest_main Threads::Threads)
 target_compile_definitions(imap_e2e_tests PRIVATE
   IMAP_E2E_IMAPD="$<TARGET_FILE:imapd>" IMAP_E2E_CLI="$<TARGET_FILE:imap>")
 target_include_directories(imap_e2e_tests PRIVATE ${PROJECT_SOURCE_DIR})

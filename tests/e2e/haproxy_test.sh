@@ -63,7 +63,45 @@ PY
 A=$(grep -c "method=Inspect" "$WORK/a.log" || true)
 B=$(grep -c "method=Inspect" "$WORK/b.log" || true)
 echo "replica a served $A, replica b served $B"
-[ "$A" -gt 0 ] && [ "$B" -gt 0 ] || { echo "FAIL: load was not spread over both replicas"; exit 1; }
+# balance source: one client host, one replica (its scene edits are there).
+[ $((A * B)) -eq 0 ] && [ $((A + B)) -eq 200 ] || { echo "FAIL: one client host was served by both replicas"; exit 1; }
+
+# Client hosts are spread over the replicas (loopback addresses 127.0.0.2..17 as 16 hosts);
+# two replicas answer a self-contained request (complete world, seed) bit for bit alike, and
+# scene edits stay in the replica that made them.
+python3 - "$FRONT" "$P1" "$P2" "$WORK/a.log" "$WORK/b.log" <<'PY'
+import json, socket, sys, time
+front, p1, p2 = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+def connect(port, source="127.0.0.1"):
+    s = socket.socket(); s.bind((source, 0)); s.connect(("127.0.0.1", port)); return s.makefile("rwb")
+def call(f, method, params, i=1):
+    f.write((json.dumps({"jsonrpc": "2.0", "id": i, "method": method, "params": params}) + "\n").encode()); f.flush()
+    return json.loads(f.readline())
+before = [open(p).read().count("method=Scenes") for p in sys.argv[4:6]]
+for h in range(2, 18):
+    f = connect(front, "127.0.0.%d" % h)
+    assert "result" in call(f, "Scenes", {}), h
+    f.close()
+time.sleep(0.5)
+after = [open(p).read().count("method=Scenes") for p in sys.argv[4:6]]
+served = [a - b for a, b in zip(after, before)]
+print("16 client hosts: replica a served %d, replica b %d" % tuple(served))
+assert sum(served) == 16 and min(served) > 0, served
+a, b = connect(p1), connect(p2)
+task = {"robot": "jido", "object": "glass", "place": {"support": "kitchen_table"}, "planner": "rrt_connect", "seed": 7}
+first = [call(f, "PickPlace", task)["result"] for f in (a, b)]
+world = first[0]["final_world"]
+back = dict(task, place={"support": "living_table"}, world=world)
+second = [call(f, "PickPlace", back, 2)["result"] for f in (a, b)]
+for r in first + second: r.pop("stats"); [t.pop("duration_ms") for t in r["trace"]]
+assert first[0] == first[1], "replicas disagree on the first plan"
+assert second[0] == second[1], "replicas disagree on the plan from a complete world"
+assert second[0]["motions"][0]["waypoints"][0] == first[0]["motions"][-1]["waypoints"][-1]
+edit = call(a, "UpdateScene", {"edits": [{"op": "set_world", "world": world}]}, 3)["result"]
+assert edit["version"] == 2, edit
+assert call(b, "Scenes", {}, 3)["result"]["scenes"][0]["version"] == 1
+print("haproxy: replicas agree bit for bit on a complete world; edits stay per replica")
+PY
 
 # One replica goes away: the proxy keeps serving through the other.
 kill -TERM "$P1_PID"

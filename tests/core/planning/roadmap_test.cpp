@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "core/common/rng.h"
+#include "core/common/check.h"
 #include "core/planning/roadmap_cache.h"
 #include "planning_test_util.h"
 
@@ -500,6 +501,75 @@ TEST(RoadmapTest, ReusedQueryContextGivesTheFreshContextsAnswer) {
   ASSERT_TRUE(c1.ok()) << c1.reason;
   EXPECT_EQ(c1.waypoints, c2.waypoints);
   EXPECT_EQ(c1.collision_checks, c2.collision_checks);
+}
+
+}  // namespace
+}  // namespace imap::planning
+
+namespace imap::planning {
+namespace {
+
+using testing::DefaultScene;
+
+/// The default scene with its movable objects and supports changed (`extra` appended): what a
+/// scene edit of movable things makes. The static environment and the robots are the same.
+std::shared_ptr<const scene::SceneModel> EditedDefaultScene(std::vector<scene::Body> extra, bool drop_first_object) {
+  const scene::SceneModel& s = *DefaultScene();
+  std::vector<scene::Body> objects = s.objects();
+  if (drop_first_object) objects.erase(objects.begin());
+  for (scene::Body& b : extra) objects.push_back(std::move(b));
+  return std::make_shared<const scene::SceneModel>(s.name(), s.environment(), std::move(objects), s.supports(),
+                                                   s.places(), s.robots());
+}
+
+TEST(RoadmapRebindTest, ARoadmapFollowsAnEditOfMovableObjectsWithItsGraph) {
+  auto roadmap = FreshDefaultRoadmap();
+  ASSERT_TRUE(PlanPath(Transit(roadmap)).ok());  // queries feed nodes back: they are kept too
+  // A crate in jido's way at (4, 1.6) and the mug gone.
+  scene::Body crate = DefaultScene()->objects()[1];
+  crate.name = "crate";
+  crate.X_WB.translation() = Eigen::Vector3d(4.0, 1.0, 0.0);
+  const auto edited = EditedDefaultScene({crate}, true);
+  const std::unique_ptr<Roadmap> rebound = roadmap->Rebind(edited);
+  EXPECT_EQ(&rebound->scene(), edited.get());
+  EXPECT_EQ(rebound->key(), roadmap->key());
+  const RoadmapStats a = roadmap->stats(), b = rebound->stats();
+  EXPECT_EQ(b.nodes, a.nodes);
+  EXPECT_EQ(b.edges, a.edges);
+  EXPECT_EQ(b.components, a.components);
+  EXPECT_EQ(b.guards, a.guards);
+  // Node for node, edge for edge.
+  std::vector<double> ra(static_cast<std::size_t>(roadmap->space().dimension())), rb(ra.size());
+  for (int i = 0; i < a.nodes; ++i) {
+    roadmap->space().ToReals(roadmap->graph().state(i), ra.data());
+    rebound->space().ToReals(rebound->graph().state(i), rb.data());
+    ASSERT_EQ(ra, rb) << "node " << i;
+    ASSERT_EQ(roadmap->graph().is_guard(i), rebound->graph().is_guard(i));
+  }
+  for (int e = 0; e < a.edges; ++e) {
+    ASSERT_EQ(roadmap->graph().edge(e).a, rebound->graph().edge(e).a);
+    ASSERT_EQ(roadmap->graph().edge(e).b, rebound->graph().edge(e).b);
+    ASSERT_EQ(roadmap->graph().edge(e).length, rebound->graph().edge(e).length);
+  }
+  // It plans in the edited world, around the crate, checked at a tenth of its resolution.
+  PathRequest r = Transit(nullptr);
+  r.scene = edited;
+  r.roadmap = std::shared_ptr<Roadmap>(rebound->Rebind(edited));
+  const PathResult res = PlanPath(r);
+  ASSERT_TRUE(res.ok()) << res.reason;
+  EXPECT_EQ(res.solved_by, PlannerType::kRoadmap);
+  EXPECT_EQ(testing::FirstInvalidSegment(edited, scene::SceneState(*edited), r.robot, res.waypoints, r.resolution / 10), -1);
+}
+
+TEST(RoadmapRebindTest, AnEditOfTheStaticEnvironmentCannotKeepTheRoadmap) {
+  auto roadmap = FreshDefaultRoadmap();
+  const scene::SceneModel& s = *DefaultScene();
+  std::vector<scene::Body> env = s.environment();
+  env.push_back(s.objects()[0]);
+  env.back().name = "new_obstacle";
+  const auto edited = std::make_shared<const scene::SceneModel>(s.name(), std::move(env), s.objects(), s.supports(),
+                                                                s.places(), s.robots());
+  EXPECT_THROW(roadmap->Rebind(edited), imap::InvalidArgument);
 }
 
 }  // namespace
