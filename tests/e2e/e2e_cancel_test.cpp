@@ -58,10 +58,12 @@ const HeavyRequest kHeavy[] = {
     {"DecomposeIad", "Decompose",
      R"({"object":{"shape":"torus","params":{"major_segments":256,"minor_segments":128}},
          "method":"iad","iad":{"max_depth":16,"max_parts":4096},"output":"summary"})"},
-    // Task planning: grasps, IK, placements, motions in the default scene.
+    // Task planning: grasps, IK, placements, motions in the default scene, every local path
+    // checked every 0.5 mm (the transfer motion alone runs for 20 s; at the default 2 cm the
+    // whole task is done in 0.6 s, within the deadline test's 400 ms on a fast core).
     {"PickPlace", "PickPlace",
      R"({"robot":"jido","object":"glass","place":{"support":"kitchen_table"},"planner":"rrt_connect",
-         "seed":2,"time_limit":600,"max_grasps":100})"},
+         "seed":2,"time_limit":600,"max_grasps":100,"resolution":0.0005})"},
     // An exchange region out of the scene's free space: the giver's transfer motion is
     // searched until the time limit.
     {"HandOver", "HandOver",

@@ -15,6 +15,7 @@
 #include "clients/client.h"
 #include "protocol/error_codes.h"
 #include "tests/e2e/imapd_process.h"
+#include "tests/test_support.h"
 
 namespace imap::e2e {
 namespace {
@@ -240,12 +241,26 @@ int Threads(pid_t pid) {
   return -1;
 }
 
+/// Threads of `pid` once they are at most `bound`, or the count after `timeout`. A joined thread
+/// can still be counted for a moment: the kernel wakes its joiner when the thread clears its id,
+/// before it leaves the thread group, and a loaded machine may not run the rest of its exit at once.
+int ThreadsOnceAtMost(pid_t pid, int bound, std::chrono::milliseconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  int n = Threads(pid);
+  while (n > bound && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    n = Threads(pid);
+  }
+  return n;
+}
+
 TEST(ScenesCacheTest, EvictedScenesStopTheirRoadmapThreads) {
   TempDir tmp;
   ImapdProcess server({"--empty-scene", "--roadmap", "visibility_prm", "--max-scenes", "3", "--cache-dir",
                        tmp.path().string()});
   Client c = Connect(server.port());
-  const int before = Threads(server.pid());
+  EXPECT_TRUE(c.call("Status")["roadmaps"].empty());
+  const int before = Threads(server.pid());  // no scene, so no roadmap thread
   ASSERT_GT(before, 0);
   for (int i = 0; i < 12; ++i) {
     std::string name = "r";
@@ -255,8 +270,17 @@ TEST(ScenesCacheTest, EvictedScenesStopTheirRoadmapThreads) {
     c.call("LoadScene", Json{{"scene", scene}});
   }
   EXPECT_EQ(c.call("Scenes")["scenes"].size(), 3u);
-  // One background roadmap thread per kept scene at most.
-  EXPECT_LE(Threads(server.pid()), before + 3);
+  // One background roadmap thread per kept scene at most. An evicted scene's build left running
+  // would hold its thread for seconds (a jido roadmap takes 2-8 s of one core, twelve share
+  // the machine), far longer than the wait.
+  const int after = ThreadsOnceAtMost(server.pid(), before + 3,
+                                      std::chrono::milliseconds(static_cast<int>(2000 * imap::testing::kTimeScale)));
+  EXPECT_LE(after, before + 3) << "threads before the scenes: " << before;
+  // The active scene's build has not finished either: builds sharing the machine with it, left
+  // running, would still be counted.
+  const Json roadmaps = c.call("Status")["roadmaps"];
+  ASSERT_EQ(roadmaps.size(), 1u) << roadmaps.dump();
+  EXPECT_TRUE(roadmaps[0]["state"] == "queued" || roadmaps[0]["state"] == "building") << roadmaps.dump();
   EXPECT_GE(CountLog(server, "evicted"), 9);
 }
 
