@@ -17,7 +17,7 @@
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 #include "tests/test_support.h"
 
 namespace imap::e2e {
@@ -74,20 +74,9 @@ const HeavyRequest kHeavy[] = {
      R"({"robot":"jido","goal":{"base_x":-19.0,"base_y":-19.0},"planner":"rrt_connect","seed":3,"time_limit":600})"},
 };
 
-class CancelE2eTest : public ::testing::TestWithParam<HeavyRequest> {
+class CancelE2eTest : public ImapdSuite<CancelE2eTest, ::testing::TestWithParam<HeavyRequest>> {
  protected:
-  static void SetUpTestSuite() { server_ = new ImapdProcess({"--workers", "2", "--max-timeout-ms", "3600000"}); }
-  static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
-  }
-  static Client Connect() {
-    ClientOptions o;
-    o.port = server_->port();
-    o.reply_timeout = std::chrono::seconds(120);
-    return Client(o);
-  }
-  static inline ImapdProcess* server_ = nullptr;
+  static void SetUpTestSuite() { StartImapd({"--workers", "2", "--max-timeout-ms", "3600000"}); }
 };
 
 TEST_P(CancelE2eTest, CancelStopsTheRequestWithinTheMargin) {
@@ -140,10 +129,7 @@ TEST(ShutdownE2eTest, SigtermCancelsWhatRunsWhenTheGraceEndsAndExitsWithinASecon
   constexpr int kGraceMs = 1000;
   ImapdProcess server(
       {"--workers", "2", "--shutdown-grace-ms", std::to_string(kGraceMs), "--max-timeout-ms", "3600000"});
-  ClientOptions o;
-  o.port = server.port();
-  o.reply_timeout = std::chrono::seconds(60);
-  Client c(o);
+  Client c = Connect(server.port(), std::chrono::seconds(60));
   // Two heavy requests, one per worker, and a third one queued behind them.
   std::vector<int64_t> ids;
   for (const int k : {0, 2, 3}) ids.push_back(c.send(kHeavy[k].method, Json::parse(kHeavy[k].params), 3600000.0));
@@ -168,9 +154,7 @@ TEST(ShutdownE2eTest, SigtermCancelsWhatRunsWhenTheGraceEndsAndExitsWithinASecon
 TEST(ShutdownE2eTest, SigtermExitsWithinASecondOfTheGraceWithAHeavyNotificationRunning) {
   constexpr int kGraceMs = 500;
   ImapdProcess server({"--workers", "1", "--shutdown-grace-ms", std::to_string(kGraceMs)});
-  ClientOptions o;
-  o.port = server.port();
-  Client c(o);
+  Client c = Connect(server.port(), /*reply_timeout=*/std::chrono::milliseconds(0));
   Json notification{{"jsonrpc", "2.0"}, {"method", kHeavy[2].method}, {"params", Json::parse(kHeavy[2].params)}};
   c.send_line(notification.dump());
   EXPECT_EQ(c.status().protocol, "imap/1");  // the notification was read; Status runs inline

@@ -6,18 +6,14 @@
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 
 namespace imap::e2e {
 namespace {
 
-class CliTest : public ::testing::Test {
+class CliTest : public ImapdSuite<CliTest> {
  protected:
-  static void SetUpTestSuite() { server_ = new ImapdProcess({"--workers", "2"}); }
-  static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
-  }
+  static void SetUpTestSuite() { StartImapd({"--workers", "2"}); }
   static std::string Imap(const std::string& args) {
     return CliPath() + " --port " + std::to_string(server_->port()) + " " + args;
   }
@@ -28,7 +24,6 @@ class CliTest : public ::testing::Test {
     while (std::getline(in, line)) lines.push_back(Json::parse(line));
     return lines;
   }
-  static inline ImapdProcess* server_ = nullptr;
 };
 
 TEST_F(CliTest, StatusHumanAndJson) {

@@ -11,7 +11,7 @@
 #include "core/geometry/validation.h"
 #include "protocol/base64.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 
 namespace imap {
 namespace {
@@ -19,29 +19,11 @@ namespace {
 namespace pc = imap::protocol;
 using Json = nlohmann::json;
 
-class DecomposeE2eTest : public ::testing::Test {
+using e2e::ErrorCode;
+
+class DecomposeE2eTest : public e2e::ImapdSuite<DecomposeE2eTest> {
  protected:
-  static void SetUpTestSuite() { server_ = new e2e::ImapdProcess({"--workers", "2"}); }
-  static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
-  }
-  static Client Connect() {
-    ClientOptions o;
-    o.port = server_->port();
-    o.reply_timeout = std::chrono::seconds(120);
-    return Client(o);
-  }
-  static int ErrorCode(Client& c, const char* method, const Json& params, std::string* message = nullptr) {
-    try {
-      c.call(method, params);
-    } catch (const RpcError& e) {
-      if (message) *message = e.what();
-      return e.code();
-    }
-    return 0;
-  }
-  static inline e2e::ImapdProcess* server_ = nullptr;
+  static void SetUpTestSuite() { StartImapd({"--workers", "2"}); }
 };
 
 geometry::Mesh MeshFromJson(const Json& j) {

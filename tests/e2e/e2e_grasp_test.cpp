@@ -8,7 +8,7 @@
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 
 namespace imap {
 namespace {
@@ -16,29 +16,11 @@ namespace {
 namespace pc = imap::protocol;
 using Json = nlohmann::json;
 
-class GraspE2eTest : public ::testing::Test {
+using e2e::ErrorCode;
+
+class GraspE2eTest : public e2e::ImapdSuite<GraspE2eTest> {
  protected:
-  static void SetUpTestSuite() { server_ = new e2e::ImapdProcess({"--workers", "2"}); }
-  static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
-  }
-  static Client Connect() {
-    ClientOptions o;
-    o.port = server_->port();
-    o.reply_timeout = std::chrono::seconds(120);
-    return Client(o);
-  }
-  static int ErrorCode(Client& c, const Json& params, std::string* message = nullptr) {
-    try {
-      c.call("GraspPlan", params);
-    } catch (const RpcError& e) {
-      if (message) *message = e.what();
-      return e.code();
-    }
-    return 0;
-  }
-  static inline e2e::ImapdProcess* server_ = nullptr;
+  static void SetUpTestSuite() { StartImapd({"--workers", "2"}); }
 };
 
 TEST_F(GraspE2eTest, FreeHandOnAPosedBoxGivesWorldFrameContactsOnItsSurface) {
@@ -113,23 +95,23 @@ TEST_F(GraspE2eTest, LInfinityQualityIsReportedAndNotBelowL1) {
 TEST_F(GraspE2eTest, BadRequestsNameTheField) {
   Client c = Connect();
   std::string msg;
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"friction":-1})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "GraspPlan", Json::parse(R"({"object":{"shape":"box"},"friction":-1})"), &msg), pc::kInvalidParams);
   EXPECT_NE(msg.find("friction"), std::string::npos) << msg;
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"end_effector":"claw"})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "GraspPlan", Json::parse(R"({"object":{"shape":"box"},"end_effector":"claw"})"), &msg), pc::kInvalidParams);
   EXPECT_NE(msg.find("end_effector"), std::string::npos) << msg;
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"robot":"jido"})"), &msg), pc::kInvalidParams);
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"scene_object":"bottle"},"robot":"r2d2"})"), &msg), pc::kNotFound);
+  EXPECT_EQ(ErrorCode(c, "GraspPlan", Json::parse(R"({"object":{"shape":"box"},"robot":"jido"})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "GraspPlan", Json::parse(R"({"object":{"scene_object":"bottle"},"robot":"r2d2"})"), &msg), pc::kNotFound);
   EXPECT_NE(msg.find("r2d2"), std::string::npos) << msg;
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"max_grasps":0})"), &msg), pc::kInvalidParams);
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({})"), &msg), pc::kInvalidParams);
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"quality_metric":"l2"})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "GraspPlan", Json::parse(R"({"object":{"shape":"box"},"max_grasps":0})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "GraspPlan", Json::parse(R"({})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "GraspPlan", Json::parse(R"({"object":{"shape":"box"},"quality_metric":"l2"})"), &msg), pc::kInvalidParams);
   EXPECT_NE(msg.find("quality_metric"), std::string::npos) << msg;
   // L-infinity with 64-edge cones would need 65^3 sums per grasp: refused before planning.
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box"},"quality_metric":"linf","cone_edges":64})"), &msg),
+  EXPECT_EQ(ErrorCode(c, "GraspPlan", Json::parse(R"({"object":{"shape":"box"},"quality_metric":"linf","cone_edges":64})"), &msg),
             pc::kInvalidParams);
   EXPECT_NE(msg.find("cone_edges"), std::string::npos) << msg;
   // An object too large for the hand: planning failed, with the statistics.
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"object":{"shape":"box","params":{"sx":1,"sy":1,"sz":1}}})"), &msg),
+  EXPECT_EQ(ErrorCode(c, "GraspPlan", Json::parse(R"({"object":{"shape":"box","params":{"sx":1,"sy":1,"sz":1}}})"), &msg),
             pc::kPlanningFailed);
 }
 

@@ -16,7 +16,7 @@
 #include "clients/client.h"
 #include "protocol/base64.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 #include "tests/test_support.h"
 
 namespace imap::e2e {
@@ -198,15 +198,7 @@ std::vector<Case> Corpus() {
   return c;
 }
 
-class MalformedCorpusTest : public ::testing::Test {
- protected:
-  static Client Connect(uint16_t port) {
-    ClientOptions o;
-    o.port = port;
-    o.reply_timeout = std::chrono::seconds(120);
-    return Client(o);
-  }
-};
+class MalformedCorpusTest : public ::testing::Test {};
 
 // An error reply with one of `codes`, and nothing of /etc/passwd or the environment in it.
 void ExpectError(const Json& reply, const Codes& codes, const std::string& name) {

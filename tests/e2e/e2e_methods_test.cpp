@@ -7,14 +7,14 @@
 #include "clients/client.h"
 #include "protocol/base64.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 
 namespace imap::e2e {
 namespace {
 
 namespace pc = imap::protocol;
 
-class MethodsTest : public ::testing::Test {
+class MethodsTest : public ImapdSuite<MethodsTest> {
  protected:
   static void SetUpTestSuite() {
     models_ = new TempDir();
@@ -53,30 +53,19 @@ endsolid t
 )";
     std::filesystem::create_symlink("/etc", models_->path() / "escape");
     // The default scene's assets live in deploy/models: a custom models root has none.
-    server_ = new ImapdProcess({"--workers", "2", "--empty-scene", "--models-root", models_->path().string()});
+    StartImapd({"--workers", "2", "--empty-scene", "--models-root", models_->path().string()});
   }
   static void TearDownTestSuite() {
-    delete server_;
+    StopImapd();
     delete models_;
   }
-  Client Connect() {
-    ClientOptions o;
-    o.port = server_->port();
-    o.reply_timeout = std::chrono::seconds(60);
-    return Client(o);
-  }
+  static Client Connect() { return ImapdSuite::Connect(std::chrono::seconds(60)); }
+  /// The error code of `method(params)` (0 when it succeeds); the message in last_message_.
   static int ErrorCode(Client& c, const std::string& method, const Json& params) {
-    try {
-      c.call(method, params);
-    } catch (const RpcError& e) {
-      last_message_ = e.what();
-      return e.code();
-    }
-    return 0;
+    return e2e::ErrorCode(c, method, params, &last_message_);
   }
 
   static inline TempDir* models_ = nullptr;
-  static inline ImapdProcess* server_ = nullptr;
   static inline std::string last_message_;
 };
 
@@ -248,19 +237,10 @@ TEST_F(MethodsTest, CancelStopsAnInFlightRequest) {
 }
 
 // The bundled default scene (deploy/scenes/default.json, assets in deploy/models).
-class SceneTest : public ::testing::Test {
+class SceneTest : public ImapdSuite<SceneTest> {
  protected:
-  static void SetUpTestSuite() { server_ = new ImapdProcess({"--workers", "1"}); }
-  static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
-  }
-  static Client Connect() {
-    ClientOptions o;
-    o.port = server_->port();
-    return Client(o);
-  }
-  static inline ImapdProcess* server_ = nullptr;
+  static void SetUpTestSuite() { StartImapd({"--workers", "1"}); }
+  static Client Connect() { return ImapdSuite::Connect(/*reply_timeout=*/std::chrono::milliseconds(0)); }
 };
 
 TEST_F(SceneTest, StatusAndScenesListTheDefaultSceneByName) {

@@ -21,7 +21,7 @@
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 
 namespace imap::e2e {
 namespace {
@@ -36,111 +36,7 @@ const char* kMediumInspect = R"({"object":{"shape":"icosphere","params":{"subdiv
 // Minutes of work: only ever cancelled.
 const char* kVerySlowInspect = R"({"object":{"shape":"icosphere","params":{"subdivisions":8}}})";
 
-Client Connect(uint16_t port, std::string token = "") {
-  ClientOptions o;
-  o.port = port;
-  o.token = std::move(token);
-  o.reply_timeout = seconds(60);
-  return Client(o);
-}
-
-/// A plain TCP connection to 127.0.0.1:port, optionally from another loopback address.
-class RawConnection {
- public:
-  explicit RawConnection(uint16_t port, const char* source = nullptr) {
-    fd_ = socket(AF_INET, SOCK_STREAM, 0);
-    if (fd_ < 0) throw std::runtime_error("socket failed");
-    if (source) {
-      sockaddr_in local{};
-      local.sin_family = AF_INET;
-      inet_pton(AF_INET, source, &local.sin_addr);
-      if (bind(fd_, reinterpret_cast<sockaddr*>(&local), sizeof local) != 0) throw std::runtime_error("bind failed");
-    }
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_port = htons(port);
-    inet_pton(AF_INET, "127.0.0.1", &addr.sin_addr);
-    if (connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) throw std::runtime_error("connect failed");
-  }
-  ~RawConnection() { Close(); }
-  RawConnection(const RawConnection&) = delete;
-  RawConnection& operator=(const RawConnection&) = delete;
-
-  void Close() {
-    if (fd_ >= 0) close(fd_);
-    fd_ = -1;
-  }
-  int fd() const { return fd_; }
-
-  /// Sends everything (blocking); false when the server closed the connection.
-  bool Send(const std::string& bytes) {
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-      const ssize_t n = send(fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
-      if (n <= 0) return false;
-      done += static_cast<std::size_t>(n);
-    }
-    return true;
-  }
-
-  /// The next line (without '\n'), or nullopt on EOF / timeout (`eof` tells which).
-  std::optional<std::string> ReadLine(milliseconds timeout = milliseconds(10000), bool* eof = nullptr) {
-    const auto until = Clock::now() + timeout;
-    for (;;) {
-      const std::size_t nl = buffer_.find('\n');
-      if (nl != std::string::npos) {
-        std::string line = buffer_.substr(0, nl);
-        buffer_.erase(0, nl + 1);
-        return line;
-      }
-      if (!Fill(until, eof)) return std::nullopt;
-    }
-  }
-
-  /// Everything until the server closes; `closed` false when `timeout` passed first.
-  std::string ReadToEof(milliseconds timeout, bool* closed) {
-    const auto until = Clock::now() + timeout;
-    bool eof = false;
-    while (Fill(until, &eof)) {
-    }
-    *closed = eof;
-    std::string all = std::move(buffer_);
-    buffer_.clear();
-    return all;
-  }
-
- private:
-  // Reads what is there (waiting until `until`); false on EOF, error or timeout.
-  bool Fill(Clock::time_point until, bool* eof) {
-    if (eof) *eof = false;
-    const auto left = std::chrono::duration_cast<milliseconds>(until - Clock::now()).count();
-    if (left <= 0) return false;
-    pollfd p{fd_, POLLIN, 0};
-    if (poll(&p, 1, static_cast<int>(left)) <= 0) return false;
-    char chunk[65536];
-    const ssize_t n = recv(fd_, chunk, sizeof chunk, 0);
-    if (n <= 0) {
-      if (eof) *eof = true;
-      return false;
-    }
-    buffer_.append(chunk, static_cast<std::size_t>(n));
-    return true;
-  }
-
-  int fd_ = -1;
-  std::string buffer_;
-};
-
-std::string StatusLine(int id, const std::string& auth = "") {
-  std::string line = R"({"jsonrpc":"2.0","id":)" + std::to_string(id) + R"(,"method":"Status")";
-  if (!auth.empty()) line += R"(,"auth":")" + auth + "\"";
-  return line + "}\n";
-}
-
-int ErrorCode(const std::string& line) {
-  const Json j = Json::parse(line);
-  return j.contains("error") ? j["error"]["code"].get<int>() : 0;
-}
+Client Connect(uint16_t port, std::string token = "") { return e2e::Connect(port, seconds(60), std::move(token)); }
 
 // utime + stime of a process [s].
 double CpuSeconds(pid_t pid) {
@@ -152,14 +48,6 @@ double CpuSeconds(pid_t pid) {
   for (int i = 3; i <= 15 && rest >> field; ++i)
     if (i == 14 || i == 15) ticks += std::stod(field);
   return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
-}
-
-std::size_t CountLog(const ImapdProcess& server, const std::string& pattern) {
-  const std::regex re(pattern);
-  std::size_t n = 0;
-  for (const auto& l : server.log())
-    if (std::regex_search(l, re)) ++n;
-  return n;
 }
 
 TEST(NetworkLimitsTest, HttpFromCurlIsAnsweredOnceAndNothingRuns) {

@@ -10,7 +10,7 @@
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 
 namespace imap {
 namespace {
@@ -18,47 +18,22 @@ namespace {
 namespace pc = imap::protocol;
 using Json = nlohmann::json;
 
-class PlanPathE2eTest : public ::testing::Test {
+using e2e::ErrorCode;
+
+class PlanPathE2eTest : public e2e::ImapdSuite<PlanPathE2eTest> {
  protected:
   static void SetUpTestSuite() {
     cache_ = std::filesystem::temp_directory_path() / ("imap_e2e_roadmaps_" + std::to_string(getpid()));
     std::filesystem::remove_all(cache_);
-    server_ = new e2e::ImapdProcess({"--workers", "2", "--roadmap", "visibility_prm", "--cache-dir", cache_.string()});
+    StartImapd({"--workers", "2", "--roadmap", "visibility_prm", "--cache-dir", cache_.string()});
   }
   static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
+    StopImapd();
     std::filesystem::remove_all(cache_);
   }
-  static Client Connect() {
-    ClientOptions o;
-    o.port = server_->port();
-    o.reply_timeout = std::chrono::seconds(120);
-    return Client(o);
-  }
-  /// Polls Status until every roadmap is ready (or 120 s).
-  static Json WaitForRoadmaps(Client& c) {
-    for (int i = 0; i < 1200; ++i) {
-      const Json s = c.call("Status", Json::object());
-      bool done = !s["roadmaps"].empty();
-      for (const Json& r : s["roadmaps"]) done = done && r["state"] == "ready";
-      if (done) return s["roadmaps"];
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    ADD_FAILURE() << "roadmaps not ready after 120 s";
-    return Json();
-  }
-  static int ErrorCode(Client& c, const Json& params, std::string* message = nullptr) {
-    try {
-      c.call("PlanPath", params);
-    } catch (const RpcError& e) {
-      if (message) *message = e.what();
-      return e.code();
-    }
-    return 0;
-  }
+  /// Status's roadmaps once every one has finished (or after 120 s, a failure).
+  static Json WaitForRoadmaps(Client& c) { return e2e::WaitForRoadmaps(c, std::chrono::seconds(120)); }
   static inline std::filesystem::path cache_;
-  static inline e2e::ImapdProcess* server_ = nullptr;
 };
 
 TEST_F(PlanPathE2eTest, WarmRoadmapAnswersTransitQueriesWithExactEnds) {
@@ -139,9 +114,7 @@ TEST_F(PlanPathE2eTest, ARestartLoadsTheCacheAndRebuildsACorruptFile) {
   const auto size = std::filesystem::file_size(files[0]);
   std::filesystem::resize_file(files[0], size / 2);
   e2e::ImapdProcess second({"--roadmap", "visibility_prm", "--cache-dir", cache_.string()});
-  ClientOptions o;
-  o.port = second.port();
-  Client c(o);
+  Client c = e2e::Connect(second.port(), /*reply_timeout=*/std::chrono::milliseconds(0));
   const Json roadmaps = WaitForRoadmaps(c);
   int loaded = 0, rebuilt = 0;
   for (const Json& r : roadmaps) {
@@ -160,16 +133,16 @@ TEST_F(PlanPathE2eTest, ARestartLoadsTheCacheAndRebuildsACorruptFile) {
 TEST_F(PlanPathE2eTest, BadRequestsAndImpossibleGoalsFailClearly) {
   Client c = Connect();
   std::string msg;
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"robot":"r2d2","goal":{}})"), &msg), pc::kNotFound);
+  EXPECT_EQ(ErrorCode(c, "PlanPath", Json::parse(R"({"robot":"r2d2","goal":{}})"), &msg), pc::kNotFound);
   EXPECT_NE(msg.find("r2d2"), std::string::npos) << msg;
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"robot":"jido","goal":{"elbow_of_doom":1}})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "PlanPath", Json::parse(R"({"robot":"jido","goal":{"elbow_of_doom":1}})"), &msg), pc::kInvalidParams);
   EXPECT_NE(msg.find("elbow_of_doom"), std::string::npos) << msg;
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"robot":"jido","goal":{"base_x":0},"planner":"a_star"})"), &msg),
+  EXPECT_EQ(ErrorCode(c, "PlanPath", Json::parse(R"({"robot":"jido","goal":{"base_x":0},"planner":"a_star"})"), &msg),
             pc::kInvalidParams);
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"robot":"jido"})"), &msg), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "PlanPath", Json::parse(R"({"robot":"jido"})"), &msg), pc::kInvalidParams);
   EXPECT_NE(msg.find("goal"), std::string::npos) << msg;
   // The base inside the living-room table, under the glass.
-  EXPECT_EQ(ErrorCode(c, Json::parse(R"({"robot":"jido","goal":{"base_x":1.3,"base_y":2.1},"planner":"rrt_connect",
+  EXPECT_EQ(ErrorCode(c, "PlanPath", Json::parse(R"({"robot":"jido","goal":{"base_x":1.3,"base_y":2.1},"planner":"rrt_connect",
       "time_limit":1})"), &msg),
             pc::kGoalInCollision)
       << msg;

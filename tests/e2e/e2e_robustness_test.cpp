@@ -1,8 +1,5 @@
 // End to end: malformed input, oversized lines, disconnects, busy, auth, concurrency,
 // shutdown. Each bad input gets the right error and the server keeps serving.
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 
 #include <gtest/gtest.h>
 
@@ -11,20 +8,14 @@
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 
 namespace imap::e2e {
 namespace {
 
 namespace pc = imap::protocol;
 
-Client Connect(uint16_t port, std::string token = "") {
-  ClientOptions o;
-  o.port = port;
-  o.token = std::move(token);
-  o.reply_timeout = std::chrono::seconds(60);
-  return Client(o);
-}
+Client Connect(uint16_t port, std::string token = "") { return e2e::Connect(port, std::chrono::seconds(60), std::move(token)); }
 
 Json ReadJson(Client& c) { return Json::parse(c.read_line()); }
 

@@ -14,7 +14,7 @@
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 #include "tests/test_support.h"
 
 namespace imap::e2e {
@@ -22,24 +22,6 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace pc = imap::protocol;
-
-Client Connect(uint16_t port) {
-  ClientOptions o;
-  o.port = port;
-  o.reply_timeout = std::chrono::seconds(120);
-  return Client(o);
-}
-
-/// The error code of `method(params)`, or 0 when it succeeded.
-int Code(Client& c, const std::string& method, const Json& params, std::string* message = nullptr) {
-  try {
-    c.call(method, params);
-  } catch (const RpcError& e) {
-    if (message) *message = e.what();
-    return e.code();
-  }
-  return 0;
-}
 
 Json Tiny(const std::string& name) {
   return Json{{"name", name}, {"environment", Json::array({{{"name", "floor"}, {"box", {2, 2, 0.02}}}})}};
@@ -53,15 +35,8 @@ std::vector<std::string> SceneNames(Client& c) {
   return out;
 }
 
-/// The log lines matching `pattern`, once one has arrived (or after 5 s): imapd writes a line
-/// before it answers, but the test reads its stderr on another thread, maybe after the reply.
-int CountLog(ImapdProcess& server, const std::string& pattern) {
-  server.WaitForLog(pattern, std::chrono::seconds(5));
-  const std::regex re(pattern);
-  int n = 0;
-  for (const std::string& l : server.log()) n += std::regex_search(l, re) ? 1 : 0;
-  return n;
-}
+/// How long CountLog waits for the first matching line.
+constexpr std::chrono::seconds kLogWait{5};
 
 TEST(ScenesCacheTest, ScenesAreCappedAndTheDefaultSceneIsNeverClobberedOrEvicted) {
   ImapdProcess server({"--max-scenes", "3"});
@@ -70,18 +45,18 @@ TEST(ScenesCacheTest, ScenesAreCappedAndTheDefaultSceneIsNeverClobberedOrEvicted
   EXPECT_EQ(SceneNames(c), (std::vector<std::string>{"default", "s5", "s6"}));
   EXPECT_EQ(c.call("Scenes")["active"], "s6");
   std::string message;
-  EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", Tiny("default")}}, &message), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "LoadScene", Json{{"scene", Tiny("default")}}, &message), pc::kInvalidParams);
   EXPECT_NE(message.find("\"replace\": true"), std::string::npos) << message;
-  EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", Tiny("s6")}}), pc::kInvalidParams);
-  EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", Tiny("s6")}, {"replace", "yes"}}), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "LoadScene", Json{{"scene", Tiny("s6")}}), pc::kInvalidParams);
+  EXPECT_EQ(ErrorCode(c, "LoadScene", Json{{"scene", Tiny("s6")}, {"replace", "yes"}}), pc::kInvalidParams);
   EXPECT_EQ(c.call("Scenes")["active"], "s6");  // unchanged by the refusals
-  EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", Tiny("s6")}, {"replace", true}}), 0);
+  EXPECT_EQ(ErrorCode(c, "LoadScene", Json{{"scene", Tiny("s6")}, {"replace", true}}), 0);
   // The default scene is still there, whole, and a file load brings it back.
   c.call("LoadScene", Json{{"file", "default.json"}});
   EXPECT_FALSE(c.call("Status")["scene"]["robots"].empty());
   EXPECT_EQ(SceneNames(c), (std::vector<std::string>{"default", "s5", "s6"}));
   // Asked explicitly, an inline scene may replace it.
-  EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", Tiny("default")}, {"replace", true}}), 0);
+  EXPECT_EQ(ErrorCode(c, "LoadScene", Json{{"scene", Tiny("default")}, {"replace", true}}), 0);
   EXPECT_TRUE(c.call("Status")["scene"]["robots"].empty());
 }
 
@@ -96,7 +71,7 @@ TEST(ScenesCacheTest, AnInlineSceneCannotReadOutsideTheModelsRoot) {
            Json{{"name", "x5"}, {"robots", Json::array({{{"name", "r"}, {"model", "../../../../../../etc/passwd"}}})}},
        }) {
     std::string message;
-    EXPECT_EQ(Code(c, "LoadScene", Json{{"scene", scene}}, &message), pc::kInvalidParams) << scene.dump();
+    EXPECT_EQ(ErrorCode(c, "LoadScene", Json{{"scene", scene}}, &message), pc::kInvalidParams) << scene.dump();
     EXPECT_EQ(message.find("root:"), std::string::npos) << message;
     EXPECT_EQ(message.find("PATH="), std::string::npos) << message;
     EXPECT_NE(message.find("<request>:"), std::string::npos) << message;
@@ -119,7 +94,7 @@ TEST(ScenesCacheTest, AnUnwritableCacheFolderIsLoggedOnceAndShownByStatus) {
   // A scene with a robot computes its self-collision matrix and fails to save it: no new line.
   const Json scene = {{"name", "one"}, {"robots", Json::array({{{"name", "jido"}, {"model", "robots/jido.json"}}})}};
   c.call("LoadScene", Json{{"scene", scene}});
-  EXPECT_EQ(CountLog(server, "is not writable"), 1);
+  EXPECT_EQ(CountLog(server, "is not writable", kLogWait), 1u);
   EXPECT_EQ(c.call("Status")["cache"]["writable"], false);
 }
 
@@ -157,25 +132,11 @@ TEST(ScenesCacheTest, ACorruptSelfCollisionCacheIsLoggedAndRebuiltAcrossRestarts
     Client c = Connect(server.port());
     const Json loaded = c.call("LoadScene", Json{{"scene", scene}});
     EXPECT_EQ(loaded["robots"], Json::array({"jido"}));
-    EXPECT_EQ(CountLog(server, "ignored self-collision cache"), 1) << corrupt.substr(0, 40);
+    EXPECT_EQ(CountLog(server, "ignored self-collision cache", kLogWait), 1u) << corrupt.substr(0, 40);
     EXPECT_EQ(Read(AcmFile(tmp.path())), good);  // rebuilt and written whole
   }
 }
 
-
-/// Polls Status until every roadmap of the active scene is ready (or 180 s); returns them.
-Json WaitForRoadmaps(Client& c) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(180);
-  while (std::chrono::steady_clock::now() < until) {
-    const Json s = c.call("Status");
-    bool done = !s["roadmaps"].empty();
-    for (const Json& r : s["roadmaps"]) done = done && (r["state"] == "ready" || r["state"] == "failed");
-    if (done) return s["roadmaps"];
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ADD_FAILURE() << "roadmaps not ready after 180 s";
-  return Json::array();
-}
 
 TEST(ScenesCacheTest, AnUnwritableRoadmapFolderIsShownByStatusAtStartUp) {
   TempDir tmp;
@@ -192,7 +153,7 @@ TEST(ScenesCacheTest, AnUnwritableRoadmapFolderIsShownByStatusAtStartUp) {
     }
   }
   EXPECT_EQ(unwritable, 1) << cache.dump();
-  EXPECT_EQ(CountLog(server, "is not writable"), 1);
+  EXPECT_EQ(CountLog(server, "is not writable", kLogWait), 1u);
 }
 
 TEST(ScenesCacheTest, ABitFlippedRoadmapCacheIsLoggedOnceAndRebuilt) {
@@ -226,7 +187,7 @@ TEST(ScenesCacheTest, ABitFlippedRoadmapCacheIsLoggedOnceAndRebuilt) {
   ASSERT_EQ(roadmaps.size(), 1u);
   EXPECT_EQ(roadmaps[0]["source"], "built");
   EXPECT_NE(roadmaps[0]["message"].get<std::string>().find("checksum"), std::string::npos) << roadmaps.dump();
-  EXPECT_EQ(CountLog(server, "ignored roadmap cache"), 1);
+  EXPECT_EQ(CountLog(server, "ignored roadmap cache", kLogWait), 1u);
   EXPECT_EQ(Read(file), good);  // rebuilt (deterministic) and written whole
   EXPECT_EQ(c.call("Status")["cache"]["writable"], true);
 }
@@ -281,7 +242,7 @@ TEST(ScenesCacheTest, EvictedScenesStopTheirRoadmapThreads) {
   const Json roadmaps = c.call("Status")["roadmaps"];
   ASSERT_EQ(roadmaps.size(), 1u) << roadmaps.dump();
   EXPECT_TRUE(roadmaps[0]["state"] == "queued" || roadmaps[0]["state"] == "building") << roadmaps.dump();
-  EXPECT_GE(CountLog(server, "evicted"), 9);
+  EXPECT_GE(CountLog(server, "evicted", kLogWait), 9u);
 }
 
 }  // namespace

@@ -10,7 +10,7 @@
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 
 namespace imap {
 namespace {
@@ -18,30 +18,14 @@ namespace {
 namespace pc = imap::protocol;
 using Json = nlohmann::json;
 
-class StrictParamsE2eTest : public ::testing::Test {
+class StrictParamsE2eTest : public e2e::ImapdSuite<StrictParamsE2eTest> {
  protected:
-  static void SetUpTestSuite() { server_ = new e2e::ImapdProcess({"--workers", "2"}); }
-  static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
-  }
-  static Client Connect() {
-    ClientOptions o;
-    o.port = server_->port();
-    o.reply_timeout = std::chrono::seconds(120);
-    return Client(o);
-  }
-  /// The error code of `method` (0 when it succeeds) and its message.
+  static void SetUpTestSuite() { StartImapd({"--workers", "2"}); }
+  /// The error code of `method` on a new connection (0 when it succeeds) and its message.
   static int Call(const std::string& method, const Json& params, std::string* message) {
     Client c = Connect();
-    try {
-      c.call(method, params);
-    } catch (const RpcError& e) {
-      *message = e.what();
-      return e.code();
-    }
-    *message = "";
-    return 0;
+    message->clear();
+    return e2e::ErrorCode(c, method, params, message);
   }
   /// Expects -32602 whose message contains `expected`.
   static void ExpectInvalid(const std::string& method, const std::string& params, const std::string& expected) {
@@ -55,7 +39,6 @@ class StrictParamsE2eTest : public ::testing::Test {
     const Json s = c.call("Status", Json::object());
     EXPECT_EQ(s["protocol"], "imap/1");
   }
-  static inline e2e::ImapdProcess* server_ = nullptr;
 };
 
 constexpr const char* kBox = R"({"shape":"box","params":{"sx":0.05,"sy":0.07,"sz":0.12}})";

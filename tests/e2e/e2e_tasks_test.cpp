@@ -7,7 +7,7 @@
 
 #include "clients/client.h"
 #include "protocol/error_codes.h"
-#include "tests/e2e/imapd_process.h"
+#include "tests/e2e/imapd_fixture.h"
 
 namespace imap {
 namespace {
@@ -15,32 +15,12 @@ namespace {
 namespace pc = imap::protocol;
 using Json = nlohmann::json;
 
-class TasksE2eTest : public ::testing::Test {
+using e2e::ErrorCode;
+
+class TasksE2eTest : public e2e::ImapdSuite<TasksE2eTest> {
  protected:
-  static void SetUpTestSuite() { server_ = new e2e::ImapdProcess({"--workers", "2"}); }
-  static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
-  }
-  static Client Connect() {
-    ClientOptions o;
-    o.port = server_->port();
-    o.reply_timeout = std::chrono::seconds(300);
-    return Client(o);
-  }
-  /// The error code of a call (0 on success); its message and data.
-  static int Error(Client& c, const std::string& method, const Json& params, std::string* message = nullptr,
-                   Json* data = nullptr) {
-    try {
-      c.call(method, params);
-    } catch (const RpcError& e) {
-      if (message) *message = e.what();
-      if (data) *data = e.data();
-      return e.code();
-    }
-    return 0;
-  }
-  static inline e2e::ImapdProcess* server_ = nullptr;
+  static void SetUpTestSuite() { StartImapd({"--workers", "2"}); }
+  static Client Connect() { return ImapdSuite::Connect(std::chrono::seconds(300)); }
 };
 
 TEST_F(TasksE2eTest, PickPlaceTheGlassOntoTheKitchenTable) {
@@ -81,29 +61,29 @@ TEST_F(TasksE2eTest, PickPlaceTheGlassOntoTheKitchenTable) {
 TEST_F(TasksE2eTest, PickPlaceErrorsNameTheField) {
   Client c = Connect();
   std::string msg;
-  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"r2d2","object":"glass","place":{"support":"counter"}})"), &msg),
+  EXPECT_EQ(ErrorCode(c, "PickPlace", Json::parse(R"({"robot":"r2d2","object":"glass","place":{"support":"counter"}})"), &msg),
             pc::kNotFound);
   EXPECT_NE(msg.find("params.robot: no robot 'r2d2'"), std::string::npos) << msg;
-  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"roof"}})"), &msg),
+  EXPECT_EQ(ErrorCode(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"roof"}})"), &msg),
             pc::kNotFound);
   EXPECT_NE(msg.find("params.place.support: no support 'roof'"), std::string::npos) << msg;
-  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{}})"), &msg),
+  EXPECT_EQ(ErrorCode(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{}})"), &msg),
             pc::kInvalidParams);
   EXPECT_NE(msg.find("params.place must have exactly one of"), std::string::npos) << msg;
-  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"counter"},
+  EXPECT_EQ(ErrorCode(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"counter"},
       "planner":"astar"})"), &msg), pc::kInvalidParams);
-  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"counter"},
+  EXPECT_EQ(ErrorCode(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"counter"},
       "time_limit":-1})"), &msg), pc::kInvalidParams);
   // A pose in the air is refused by the placement operator: the trace comes with the error.
   Json data;
-  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass",
+  EXPECT_EQ(ErrorCode(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass",
       "place":{"pose":{"position":[4,2,1.5]}}})"), &msg, &data), pc::kInvalidParams);
   EXPECT_NE(msg.find("does not rest on any support"), std::string::npos) << msg;
   EXPECT_EQ(data["failed_state"], "placements") << data;
   EXPECT_EQ(data["flag"], "invalid_input");
   EXPECT_EQ(data["trace"].size(), 2u) << data;
   // A tiny time limit: timed out, with the state that was stopped.
-  EXPECT_EQ(Error(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"counter"},
+  EXPECT_EQ(ErrorCode(c, "PickPlace", Json::parse(R"({"robot":"jido","object":"glass","place":{"support":"counter"},
       "time_limit":0.0001})"), &msg, &data), pc::kTimedOut);
   EXPECT_EQ(data["flag"], "stopped");
   // The server keeps serving.
@@ -133,7 +113,7 @@ TEST_F(TasksE2eTest, HandOverTheGlassFromJidoToJido2) {
   EXPECT_EQ(again["exchange_source"], "cache");
   EXPECT_EQ(again["exchange"]["object_pose"], r["exchange"]["object_pose"]);
   std::string msg;
-  EXPECT_EQ(Error(c, "HandOver", Json::parse(R"({"giver":"jido","receiver":"jido","object":"glass"})"), &msg),
+  EXPECT_EQ(ErrorCode(c, "HandOver", Json::parse(R"({"giver":"jido","receiver":"jido","object":"glass"})"), &msg),
             pc::kInvalidParams);
   EXPECT_NE(msg.find("different robots"), std::string::npos) << msg;
 }

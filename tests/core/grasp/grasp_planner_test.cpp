@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
-#include <numbers>
 
 #include "core/common/check.h"
 #include "core/geometry/mass_properties.h"
@@ -12,6 +11,7 @@
 #include "core/grasp/gripper3.h"
 #include "core/grasp/hand_body.h"
 #include "core/grasp/quality.h"
+#include "planner_hands.h"
 
 namespace imap::grasp {
 namespace {
@@ -19,21 +19,8 @@ namespace {
 using Eigen::Isometry3d;
 using Eigen::Vector3d;
 
-HandModel Gripper() {
-  HandModel h;
-  h.type = EndEffectorType::kGripper3;
-  h.gripper3.tip_radius = 0.008;
-  h.gripper3.tip_spacing = 0.03;
-  h.gripper3.max_opening = 0.14;
-  return h;
-}
-
-HandModel Barrett() {
-  HandModel h;
-  h.type = EndEffectorType::kBarrett;
-  h.multi = MakeBarrettHand(0.07, 0.058, 1.0 / 3.0, 2.44, std::numbers::pi, 0.008);
-  return h;
-}
+using testing::Barrett;
+using testing::Gripper;
 
 /// Re-checks a grasp independently: contacts on the surface, quality recomputed.
 void Recheck(const GraspObject& obj, const Grasp& g, const GraspPlannerOptions& opt) {

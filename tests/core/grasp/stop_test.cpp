@@ -8,20 +8,14 @@
 #include "core/common/stop_token.h"
 #include "core/geometry/shapes.h"
 #include "core/grasp/grasp_planner.h"
+#include "planner_hands.h"
 
 namespace imap::grasp {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-HandModel Gripper() {
-  HandModel h;
-  h.type = EndEffectorType::kGripper3;
-  h.gripper3.tip_radius = 0.008;
-  h.gripper3.tip_spacing = 0.03;
-  h.gripper3.max_opening = 0.14;
-  return h;
-}
+using testing::Gripper;
 
 GraspPlannerOptions ManyCandidates() {
   GraspPlannerOptions o;
