@@ -242,7 +242,7 @@ TEST(ScenesCacheTest, EvictedScenesStopTheirRoadmapThreads) {
   const Json roadmaps = c.call("Status")["roadmaps"];
   ASSERT_EQ(roadmaps.size(), 1u) << roadmaps.dump();
   EXPECT_TRUE(roadmaps[0]["state"] == "queued" || roadmaps[0]["state"] == "building") << roadmaps.dump();
-  EXPECT_GE(CountLog(server, "evicted", kLogWait), 9u);
+  EXPECT_GE(CountLogOnceAtLeast(server, "evicted", 9, kLogWait), 9u);
 }
 
 }  // namespace

@@ -82,6 +82,19 @@ inline std::size_t CountLog(ImapdProcess& server, const std::string& pattern,
   return n;
 }
 
+/// The log lines of `server` matching `pattern` once there are at least `n` of them, or their
+/// count after `timeout`: the reader thread may still be behind the lines written before a reply.
+inline std::size_t CountLogOnceAtLeast(ImapdProcess& server, const std::string& pattern, std::size_t n,
+                                       std::chrono::milliseconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  std::size_t count = CountLog(server, pattern);
+  while (count < n && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    count = CountLog(server, pattern);
+  }
+  return count;
+}
+
 /// Polls Status every 100 ms until every roadmap of the active scene has finished ("ready" or
 /// "failed"; at least one roadmap) and returns Status's `roadmaps`; after `timeout`, a test
 /// failure and an empty array.
