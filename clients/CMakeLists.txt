@@ -34,6 +34,14 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/protocol/version.h
   ${PROJECT_SOURCE_DIR}/protocol/wire_types.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/imap/protocol COMPONENT imap_client)
+install(FILES
+  ${PROJECT_SOURCE_DIR}/protocol/types/cancel.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/decompose.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/inspect.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/result_fields.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/scenes.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/status.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/imap/protocol/types COMPONENT imap_client)
 install(EXPORT imapTargets NAMESPACE imap:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imap COMPONENT imap_client)
 configure_package_config_file(imapConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/imapConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imap)

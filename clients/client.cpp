@@ -123,14 +123,6 @@ Json ResultOrThrow(protocol::Response&& r) {
   return std::move(*r.result);
 }
 
-template <typename T>
-std::optional<T> Opt(const Json& j, const char* key) {
-  const auto it = j.find(key);
-  if (it == j.end() || it->is_null()) return std::nullopt;
-  return it->get<T>();
-}
-
-protocol::Vec3 V3(const Json& j) { return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()}; }
 }  // namespace
 
 protocol::ObjectSpec ObjectFromLocalFile(const std::string& path) {
@@ -203,46 +195,33 @@ std::vector<Outcome> Client::call_many(const std::vector<Call>& calls, std::size
   return outcomes;
 }
 
-StatusReply Client::status() {
-  StatusReply s;
-  s.raw = call("Status");
-  s.version = s.raw.value("version", "");
-  s.protocol = s.raw.value("protocol", "");
-  s.uptime_s = s.raw.value("uptime_s", 0.0);
-  s.workers = s.raw.value("workers", 0);
-  if (s.raw.contains("methods")) s.methods = s.raw["methods"].get<std::vector<std::string>>();
-  if (const auto scene = s.raw.find("scene"); scene != s.raw.end() && scene->is_object()) {
-    s.scene_name = Opt<std::string>(*scene, "name");
-    s.robots = scene->value("robots", std::vector<std::string>{});
-    s.objects = scene->value("objects", std::vector<std::string>{});
-    s.supports = scene->value("supports", std::vector<std::string>{});
-  }
-  return s;
+protocol::StatusResult Client::status(std::optional<double> timeout_ms) {
+  return protocol::DecodeStatusResult(call("Status", protocol::Encode(protocol::StatusRequest{}), timeout_ms));
 }
 
-InspectReply Client::inspect(const protocol::ObjectSpec& object, double density, std::optional<double> timeout_ms) {
-  InspectReply r;
-  r.raw = call("Inspect", Json{{"object", protocol::ToJson(object)}, {"density", density}}, timeout_ms);
-  const Json& j = r.raw;
-  r.closed = j.at("closed").get<bool>();
-  r.oriented = j.at("oriented").get<bool>();
-  r.components = j.at("components").get<int>();
-  r.genus = Opt<int>(j, "genus");
-  r.triangles = j.at("triangles").get<int>();
-  r.vertices = j.at("vertices").get<int>();
-  r.bbox_min = V3(j.at("bbox").at("min"));
-  r.bbox_max = V3(j.at("bbox").at("max"));
-  r.volume = Opt<double>(j, "volume");
-  if (!j.at("center_of_mass").is_null()) r.center_of_mass = V3(j["center_of_mass"]);
-  if (!j.at("inertia").is_null())
-    r.inertia = std::array<protocol::Vec3, 3>{V3(j["inertia"][0]), V3(j["inertia"][1]), V3(j["inertia"][2])};
-  if (!j.at("principal_moments").is_null()) r.principal_moments = V3(j["principal_moments"]);
-  r.hull_volume = j.at("hull_volume").get<double>();
-  r.issues = j.at("issues").get<std::vector<std::string>>();
-  return r;
+protocol::ScenesResult Client::scenes(std::optional<double> timeout_ms) {
+  return protocol::DecodeScenesResult(call("Scenes", protocol::Encode(protocol::ScenesRequest{}), timeout_ms));
 }
 
-void Client::cancel(int64_t id) { call("Cancel", Json{{"id", id}}); }
+protocol::InspectResult Client::inspect(const protocol::InspectRequest& request, std::optional<double> timeout_ms) {
+  return protocol::DecodeInspectResult(call("Inspect", protocol::Encode(request), timeout_ms));
+}
+
+protocol::InspectResult Client::inspect(const protocol::ObjectSpec& object, double density,
+                                        std::optional<double> timeout_ms) {
+  return inspect(protocol::InspectRequest{object, density}, timeout_ms);
+}
+
+protocol::DecomposeResult Client::decompose(const protocol::DecomposeRequest& request,
+                                            std::optional<double> timeout_ms) {
+  return protocol::DecodeDecomposeResult(call("Decompose", protocol::Encode(request), timeout_ms));
+}
+
+protocol::CancelResult Client::cancel(const protocol::CancelRequest& request) {
+  return protocol::DecodeCancelResult(call("Cancel", protocol::Encode(request)));
+}
+
+protocol::CancelResult Client::cancel(int64_t id) { return cancel(protocol::CancelRequest{id}); }
 
 void Client::send_line(std::string_view line) { impl_->WriteLine(line); }
 std::string Client::read_line() { return impl_->ReadLine(); }

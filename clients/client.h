@@ -15,6 +15,11 @@
 #include <vector>
 
 #include "protocol/message.h"
+#include "protocol/types/cancel.h"
+#include "protocol/types/decompose.h"
+#include "protocol/types/inspect.h"
+#include "protocol/types/scenes.h"
+#include "protocol/types/status.h"
 #include "protocol/wire_types.h"
 
 namespace imap {
@@ -67,35 +72,6 @@ struct Outcome {
   bool ok() const { return result.has_value(); }
 };
 
-/// Typed Status reply.
-struct StatusReply {
-  std::string version;
-  std::string protocol;
-  double uptime_s = 0.0;
-  int workers = 0;
-  std::vector<std::string> methods;
-  std::optional<std::string> scene_name;
-  std::vector<std::string> robots, objects, supports;
-  Json raw;  ///< the full result
-};
-
-/// Typed Inspect reply (world frame, SI units). Mass properties are absent for a mesh that
-/// is not a closed outward solid.
-struct InspectReply {
-  bool closed = false, oriented = false;
-  int components = 0;
-  std::optional<int> genus;
-  int triangles = 0, vertices = 0;
-  protocol::Vec3 bbox_min{}, bbox_max{};
-  std::optional<double> volume;                ///< [m^3]
-  std::optional<protocol::Vec3> center_of_mass;  ///< [m]
-  std::optional<std::array<protocol::Vec3, 3>> inertia;  ///< rows, about the COM [kg m^2]
-  std::optional<protocol::Vec3> principal_moments;
-  double hull_volume = 0.0;  ///< [m^3]
-  std::vector<std::string> issues;
-  Json raw;
-};
-
 /// An object spec for a local mesh file, sent inline as {"data": base64, "format": ext}.
 /// Throws std::runtime_error when the file cannot be read or has no supported extension.
 protocol::ObjectSpec ObjectFromLocalFile(const std::string& path);
@@ -118,12 +94,20 @@ class Client {
   /// Runs `calls` pipelined with at most `window` in flight; outcomes in input order.
   std::vector<Outcome> call_many(const std::vector<Call>& calls, std::size_t window = 32);
 
-  /// Typed helpers for the offered methods.
-  StatusReply status();
-  InspectReply inspect(const protocol::ObjectSpec& object, double density = 1.0,
-                       std::optional<double> timeout_ms = {});
-  /// Cancels request `id` of this connection; throws RpcError(kNotFound) when none.
-  void cancel(int64_t id);
+  /// Typed calls (protocol/types): each sends the request's Encode and returns the decoded
+  /// result. Throw RpcError for an error reply, and protocol::ParamError (naming the member, e.g.
+  /// "result.stats.elapsed_ms") for a reply whose members do not have the documented types.
+  protocol::StatusResult status(std::optional<double> timeout_ms = {});
+  protocol::ScenesResult scenes(std::optional<double> timeout_ms = {});
+  protocol::InspectResult inspect(const protocol::InspectRequest& request, std::optional<double> timeout_ms = {});
+  /// Inspect of `object` at `density` [kg/m^3].
+  protocol::InspectResult inspect(const protocol::ObjectSpec& object, double density = 1.0,
+                                  std::optional<double> timeout_ms = {});
+  protocol::DecomposeResult decompose(const protocol::DecomposeRequest& request, std::optional<double> timeout_ms = {});
+  /// Cancels a request of this connection; throws RpcError(kNotFound) when it is not in flight.
+  protocol::CancelResult cancel(const protocol::CancelRequest& request);
+  /// Cancels request `id` (an id send() returned) of this connection.
+  protocol::CancelResult cancel(int64_t id);
 
   /// Low level, for tools and tests: writes `line` (a newline is added) / reads one line.
   void send_line(std::string_view line);

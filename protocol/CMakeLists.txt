@@ -7,6 +7,12 @@ add_library(imap_protocol
   framing.cpp
   message.cpp
   params.cpp
+  types/cancel.cpp
+  types/decompose.cpp
+  types/inspect.cpp
+  types/result_fields.cpp
+  types/scenes.cpp
+  types/status.cpp
   wire_types.cpp)
 target_link_libraries(imap_protocol PUBLIC nlohmann_json::nlohmann_json)
 target_include_directories(imap_protocol PUBLIC

@@ -211,7 +211,7 @@ json ToJson(const ObjectSpec& spec) {
       break;
     case ObjectSpec::Kind::kShape:
       j["shape"] = spec.shape;
-      j["params"] = spec.shape_params;
+      if (!spec.shape_params.empty()) j["params"] = spec.shape_params;
       break;
   }
   if (spec.pose) j["pose"] = ToJson(*spec.pose);

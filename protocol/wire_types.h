@@ -36,6 +36,7 @@ using Vec3 = std::array<double, 3>;
 /// A unit quaternion {"x","y","z","w"}.
 struct Quaternion {
   double x = 0.0, y = 0.0, z = 0.0, w = 1.0;
+  bool operator==(const Quaternion&) const = default;
 };
 
 /// {"position":[x,y,z],"orientation":{"x":..,"y":..,"z":..,"w":..}}: X_WB, the pose of a
@@ -43,6 +44,7 @@ struct Quaternion {
 struct Pose {
   Vec3 position{0.0, 0.0, 0.0};
   Quaternion orientation;
+  bool operator==(const Pose&) const = default;
 };
 
 /// A robot configuration keyed by joint name (base joints included) [m or rad].
@@ -52,6 +54,7 @@ using Configuration = std::map<std::string, double>;
 struct MeshData {
   std::vector<Vec3> vertices;
   std::vector<std::array<int32_t, 3>> triangles;
+  bool operator==(const MeshData&) const = default;
 };
 
 /// The object spec, the same in every method (PROTOCOL.md, "Object spec").
@@ -67,6 +70,7 @@ struct ObjectSpec {
   nlohmann::json shape_params = nlohmann::json::object();  ///< kShape: its parameters
   std::optional<Pose> pose;  ///< X_WO; identity when absent
   double scale = 1.0;        ///< uniform scale applied before the pose (> 0)
+  bool operator==(const ObjectSpec&) const = default;
 };
 
 /// Parsers; `field` is the JSON path used in error messages ("params.object").

@@ -11,13 +11,13 @@ int main(int argc, char** argv) {
   if (argc > 2) options.port = static_cast<uint16_t>(std::stoi(argv[2]));
   try {
     imap::Client client(options);
-    const imap::StatusReply status = client.status();
+    const imap::protocol::StatusResult status = client.status();
     std::cout << "connected to imapd " << status.version << " (" << status.protocol << "), " << status.workers
               << " workers\n";
     imap::protocol::ObjectSpec mug;
     mug.kind = imap::protocol::ObjectSpec::Kind::kShape;
     mug.shape = "mug";
-    const imap::InspectReply report = client.inspect(mug);
+    const imap::protocol::InspectResult report = client.inspect(mug);
     std::cout << "mug: " << report.triangles << " triangles, closed " << report.closed << ", genus "
               << (report.genus ? std::to_string(*report.genus) : "-") << ", volume "
               << (report.volume ? *report.volume : 0.0) << " m^3\n";

@@ -8,8 +8,7 @@
 #include "core/geometry/hull.h"
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/validation.h"
-#include "protocol/params.h"
-#include "protocol/wire_types.h"
+#include "protocol/types/inspect.h"
 #include "server/handlers/object_resolver.h"
 #include "server/request_context.h"
 #include "server/rpc_error.h"
@@ -20,10 +19,10 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
-json Mat(const Eigen::Matrix3d& m) {
-  json rows = json::array();
-  for (int r = 0; r < 3; ++r) rows.push_back(json::array({m(r, 0), m(r, 1), m(r, 2)}));
+protocol::Vec3 Vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+protocol::Mat3 Mat(const Eigen::Matrix3d& m) {
+  protocol::Mat3 rows;
+  for (int r = 0; r < 3; ++r) rows[r] = {m(r, 0), m(r, 1), m(r, 2)};
   return rows;
 }
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
@@ -31,14 +30,11 @@ double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::durati
 
 json HandleInspect(RequestContext& ctx) {
   const auto t0 = Clock::now();
-  const json& params = protocol::RequireObject(ctx.params, "params");
-  protocol::CheckMembers(params, "params", {"object", "density"}, "Inspect");
-  const protocol::ObjectSpec spec =
-      protocol::ParseObjectSpec(protocol::RequireMember(params, "params", "object"), "params.object");
-  const double density = protocol::GetPositiveNumberAtMostOr(params, "params", "density", protocol::kMaxDensity, 1.0);
+  const protocol::InspectRequest request = protocol::DecodeInspectRequest(ctx.params);
+  const double density = request.density.value_or(1.0);
   ThrowIfStopped(ctx.stop);
 
-  const ResolvedObject object = ResolveObject(spec, ctx.server, "params.object", &ctx.stop);
+  const ResolvedObject object = ResolveObject(request.object, ctx.server, "params.object", &ctx.stop);
   const geometry::Mesh& mesh = object.mesh_W;
   const auto t_load = Clock::now();
   ThrowIfStopped(ctx.stop);
@@ -47,33 +43,30 @@ json HandleInspect(RequestContext& ctx) {
   const auto t_validate = Clock::now();
   ThrowIfStopped(ctx.stop);
 
-  json result{
-      {"closed", report.closed},
-      {"oriented", report.oriented},
-      {"outward", report.outward},
-      {"components", report.components},
-      {"genus", report.genus ? json(*report.genus) : json(nullptr)},
-      {"triangles", report.num_triangles},
-      {"vertices", report.num_vertices},
-      {"bbox", {{"min", Vec(report.bbox.min)}, {"max", Vec(report.bbox.max)}}},
-      {"signed_volume", report.signed_volume},
-      {"density", density},
-  };
-  std::vector<std::string> issues = report.issues;
+  protocol::InspectResult result;
+  result.closed = report.closed;
+  result.oriented = report.oriented;
+  result.outward = report.outward;
+  result.components = report.components;
+  if (report.genus) result.genus = *report.genus;
+  result.triangles = report.num_triangles;
+  result.vertices = report.num_vertices;
+  result.bbox = {Vec(report.bbox.min), Vec(report.bbox.max)};
+  result.signed_volume = report.signed_volume;
+  result.density = density;
+  result.issues = report.issues;
 
   // Mass properties are exact only for a closed, outward surface: otherwise null + an issue.
   if (report.IsSolid()) {
     const geometry::MassProperties mp = geometry::CalcMassProperties(mesh, density);
-    result["volume"] = mp.volume;
-    result["mass"] = mp.mass;
-    result["center_of_mass"] = Vec(mp.center_of_mass);
-    result["inertia"] = Mat(mp.inertia);
-    result["principal_moments"] = Vec(mp.principal_moments);
-    result["principal_axes"] = Mat(mp.principal_axes);
+    result.volume = mp.volume;
+    result.mass = mp.mass;
+    result.center_of_mass = Vec(mp.center_of_mass);
+    result.inertia = Mat(mp.inertia);
+    result.principal_moments = Vec(mp.principal_moments);
+    result.principal_axes = Mat(mp.principal_axes);
   } else {
-    for (const char* key : {"volume", "mass", "center_of_mass", "inertia", "principal_moments", "principal_axes"})
-      result[key] = nullptr;
-    issues.push_back("mass properties not computed: the mesh is not a closed, outward-oriented solid");
+    result.issues.push_back("mass properties not computed: the mesh is not a closed, outward-oriented solid");
   }
   const auto t_mass = Clock::now();
   ThrowIfStopped(ctx.stop);
@@ -92,21 +85,16 @@ json HandleInspect(RequestContext& ctx) {
   const double diag = extent.norm();
   if (points.size() >= 4 && diag > 0.0 && extent.minCoeff() > 1e-9 * diag) {
     // abs(): the hull's orientation convention must not leak into a volume.
-    result["hull_volume"] = std::abs(geometry::CalcConvexHull(points).volume);
+    result.hull_volume = std::abs(geometry::CalcConvexHull(points).volume);
   } else {
-    result["hull_volume"] = 0.0;
-    issues.push_back(fmt::format("convex hull is flat: {} points, bbox extents ({:.3g}, {:.3g}, {:.3g}) m",
-                                 points.size(), extent.x(), extent.y(), extent.z()));
+    result.hull_volume = 0.0;
+    result.issues.push_back(fmt::format("convex hull is flat: {} points, bbox extents ({:.3g}, {:.3g}, {:.3g}) m",
+                                        points.size(), extent.x(), extent.y(), extent.z()));
   }
   const auto t_hull = Clock::now();
-  result["issues"] = issues;
-  result["source"] = object.source;
-  result["stats"] = {{"elapsed_ms", Ms(t0, t_hull)},
-                     {"load_ms", Ms(t0, t_load)},
-                     {"validate_ms", Ms(t_load, t_validate)},
-                     {"mass_ms", Ms(t_validate, t_mass)},
-                     {"hull_ms", Ms(t_mass, t_hull)}};
-  return result;
+  result.source = object.source;
+  result.stats = {Ms(t0, t_hull), Ms(t0, t_load), Ms(t_load, t_validate), Ms(t_validate, t_mass), Ms(t_mass, t_hull)};
+  return protocol::Encode(result);
 }
 
 }  // namespace imap::server::handlers

@@ -10,6 +10,7 @@
 #include "core/scene/scene_model.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
+#include "protocol/types/scenes.h"
 #include "protocol/wire_types.h"
 #include "server/request_context.h"
 #include "server/rpc_error.h"
@@ -26,12 +27,13 @@ nlohmann::json Describe(const LoadedScene& s, bool active) {
 }  // namespace
 
 nlohmann::json HandleScenes(RequestContext& ctx) {
-  protocol::CheckMembers(protocol::RequireObject(ctx.params, "params"), "params", std::span<const std::string_view>(),
-                         "Scenes");
+  protocol::DecodeScenesRequest(ctx.params);
   const auto active = ctx.server.scene();
-  nlohmann::json list = nlohmann::json::array();
-  for (const auto& s : ctx.server.scenes()) list.push_back(Describe(*s, s == active));
-  return {{"scenes", std::move(list)}, {"active", active ? nlohmann::json(active->name) : nlohmann::json(nullptr)}};
+  protocol::ScenesResult out;
+  for (const auto& s : ctx.server.scenes())
+    out.scenes.push_back({s->name, s->source, s == active, s->robots, s->objects, s->supports});
+  if (active) out.active = active->name;
+  return protocol::Encode(out);
 }
 
 nlohmann::json HandleLoadScene(RequestContext& ctx) {

@@ -1,9 +1,6 @@
 // Status: version, protocol, uptime, pool and queue, the loaded scene by name, roadmaps, and
-// whether the cache folders can be written.
-#include <span>
-#include <string_view>
-
-#include "protocol/params.h"
+// whether the cache folders can be written (protocol/types/status.h).
+#include "protocol/types/status.h"
 #include "protocol/version.h"
 #include "server/cache_health.h"
 #include "server/dispatcher.h"
@@ -13,55 +10,42 @@
 
 namespace imap::server::handlers {
 
-nlohmann::json HandleStatus(RequestContext& ctx) {
-  protocol::CheckMembers(protocol::RequireObject(ctx.params, "params"), "params", std::span<const std::string_view>(), "Status");
-  const ServerState& s = ctx.server;
-  nlohmann::json scene{{"name", nullptr}, {"robots", nlohmann::json::array()},
-                       {"objects", nlohmann::json::array()}, {"supports", nlohmann::json::array()}};
-  nlohmann::json roadmaps = nlohmann::json::array();
+namespace {
+
+protocol::StatusResult CalcStatus(const ServerState& s) {
+  protocol::StatusResult out;
+  out.version = protocol::kSoftwareVersion;
+  out.protocol = protocol::kProtocolVersion;
+  out.uptime_s = s.uptime_s();
+  out.workers = s.pool().threads();
+  out.queue = {static_cast<int64_t>(s.pool().queued()), static_cast<int64_t>(s.pool().active()),
+               static_cast<int64_t>(s.pool().queue_limit())};
+  out.connections = s.connections.load();
+  out.requests = {s.requests_in_flight.load(), s.requests_total.load()};
+  out.methods = s.dispatcher().methods();
   if (const auto loaded = s.scene()) {
-    scene = {{"name", loaded->name}, {"source", loaded->source}, {"robots", loaded->robots},
-             {"objects", loaded->objects}, {"supports", loaded->supports}};
+    out.scene = {loaded->name, loaded->source, loaded->robots, loaded->objects, loaded->supports};
     if (loaded->roadmaps) {
       for (const SceneRoadmaps::Entry& e : loaded->roadmaps->Status()) {
-        roadmaps.push_back({{"robot", e.robot},
-                            {"state", e.state},
-                            {"progress", e.progress},
-                            {"source", e.source},
-                            {"message", e.message},
-                            {"seconds", e.seconds},
-                            {"nodes", e.stats.nodes},
-                            {"edges", e.stats.edges},
-                            {"components", e.stats.components},
-                            {"guards", e.stats.guards},
-                            {"revalidated_edges", e.stats.revalidated_edges},
-                            {"invalidated_edges", e.stats.invalidated_edges}});
+        out.roadmaps.push_back({e.robot, e.state, e.progress, e.source, e.message, e.seconds, e.stats.nodes,
+                                e.stats.edges, e.stats.components, e.stats.guards, e.stats.revalidated_edges,
+                                e.stats.invalidated_edges});
       }
     }
   }
-  nlohmann::json folders = nlohmann::json::array();
-  bool writable = true;
-  std::string reason;
   for (const CacheHealth::Folder& f : s.cache_health().folders()) {
-    folders.push_back({{"dir", f.dir.string()}, {"writable", f.writable}, {"reason", f.reason}});
-    if (!f.writable && writable) reason = f.reason;
-    writable = writable && f.writable;
+    out.cache.folders.push_back({f.dir.string(), f.writable, f.reason});
+    if (!f.writable && out.cache.writable) out.cache.reason = f.reason;
+    out.cache.writable = out.cache.writable && f.writable;
   }
-  nlohmann::json cache{{"writable", writable}, {"folders", std::move(folders)}};
-  if (!writable) cache["reason"] = reason;
-  return {
-      {"version", protocol::kSoftwareVersion},
-      {"protocol", protocol::kProtocolVersion},
-      {"uptime_s", s.uptime_s()},
-      {"workers", s.pool().threads()},
-      {"queue", {{"queued", s.pool().queued()}, {"active", s.pool().active()}, {"limit", s.pool().queue_limit()}}},
-      {"connections", s.connections.load()},
-      {"requests", {{"in_flight", s.requests_in_flight.load()}, {"total", s.requests_total.load()}}},
-      {"methods", s.dispatcher().methods()},
-      {"scene", std::move(scene)},
-      {"roadmaps", std::move(roadmaps)},
-      {"cache", std::move(cache)},
-  };
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json HandleStatus(RequestContext& ctx) {
+  protocol::DecodeStatusRequest(ctx.params);
+  return protocol::Encode(CalcStatus(ctx.server));
 }
 
 }  // namespace imap::server::handlers

@@ -82,15 +82,15 @@ endsolid t
 
 TEST_F(MethodsTest, StatusReportsVersionProtocolAndEmptyScene) {
   Client c = Connect();
-  const StatusReply s = c.status();
+  const pc::StatusResult s = c.status();
   EXPECT_EQ(s.protocol, "imap/1");
   EXPECT_EQ(s.version, "0.1.0");
   EXPECT_EQ(s.workers, 2);
   EXPECT_GE(s.uptime_s, 0.0);
-  EXPECT_FALSE(s.scene_name);
-  EXPECT_TRUE(s.robots.empty());
-  EXPECT_TRUE(s.raw["roadmaps"].is_array());
-  EXPECT_EQ(s.raw["queue"]["limit"], 1024);
+  EXPECT_FALSE(s.scene.name);
+  EXPECT_TRUE(s.scene.robots.empty());
+  EXPECT_TRUE(s.roadmaps.empty());
+  EXPECT_EQ(s.queue.limit, 1024);
   EXPECT_EQ(s.methods, (std::vector<std::string>{"Cancel", "Decompose", "GraspPlan", "HandOver", "Inspect", "LoadScene", "PickPlace",
                                                   "PlanPath", "Scenes", "Status"}));
 }
@@ -114,7 +114,7 @@ TEST_F(MethodsTest, InspectBoxWithPoseGivesWorldFrameMassProperties) {
   const double h = std::sqrt(0.5);
   pose.orientation = {0.0, 0.0, h, h};  // 90 degrees about z: x <- -y
   box.pose = pose;
-  const InspectReply r = c.inspect(box, /*density=*/2.0);
+  const pc::InspectResult r = c.inspect(box, /*density=*/2.0);
   EXPECT_TRUE(r.closed);
   EXPECT_TRUE(r.oriented);
   EXPECT_EQ(r.components, 1);
@@ -123,7 +123,8 @@ TEST_F(MethodsTest, InspectBoxWithPoseGivesWorldFrameMassProperties) {
   EXPECT_EQ(r.vertices, 8);
   ASSERT_TRUE(r.volume && r.center_of_mass && r.inertia && r.principal_moments);
   EXPECT_NEAR(*r.volume, 6.0, 1e-12);
-  EXPECT_NEAR(r.raw["mass"].get<double>(), 12.0, 1e-12);
+  ASSERT_TRUE(r.mass);
+  EXPECT_NEAR(*r.mass, 12.0, 1e-12);
   EXPECT_NEAR((*r.center_of_mass)[0], 1.0, 1e-12);
   EXPECT_NEAR((*r.center_of_mass)[1], -2.0, 1e-12);
   EXPECT_NEAR((*r.center_of_mass)[2], 0.5, 1e-12);
@@ -136,12 +137,12 @@ TEST_F(MethodsTest, InspectBoxWithPoseGivesWorldFrameMassProperties) {
   EXPECT_NEAR((*r.principal_moments)[0], 5.0, 1e-9);
   EXPECT_NEAR((*r.principal_moments)[2], 13.0, 1e-9);
   // Rotated bbox: x extent 2 (was y), y extent 1.
-  EXPECT_NEAR(r.bbox_max[0] - r.bbox_min[0], 2.0, 1e-12);
-  EXPECT_NEAR(r.bbox_max[1] - r.bbox_min[1], 1.0, 1e-12);
+  EXPECT_NEAR(r.bbox.max[0] - r.bbox.min[0], 2.0, 1e-12);
+  EXPECT_NEAR(r.bbox.max[1] - r.bbox.min[1], 1.0, 1e-12);
   EXPECT_NEAR(r.hull_volume, 6.0, 1e-9);
   EXPECT_TRUE(r.issues.empty());
-  EXPECT_TRUE(r.raw["principal_axes"].is_array());
-  EXPECT_GE(r.raw["stats"]["elapsed_ms"].get<double>(), 0.0);
+  EXPECT_TRUE(r.principal_axes);
+  EXPECT_GE(r.stats.elapsed_ms, 0.0);
 }
 
 TEST_F(MethodsTest, InspectFileUnderTheModelsRootWithScale) {
@@ -265,15 +266,16 @@ class SceneTest : public ::testing::Test {
 
 TEST_F(SceneTest, StatusAndScenesListTheDefaultSceneByName) {
   Client c = Connect();
-  const StatusReply s = c.status();
-  EXPECT_EQ(s.scene_name, "default");
-  EXPECT_NE(std::find(s.robots.begin(), s.robots.end(), "jido"), s.robots.end());
-  EXPECT_NE(std::find(s.objects.begin(), s.objects.end(), "mug"), s.objects.end());
-  EXPECT_FALSE(s.supports.empty());
-  const Json scenes = c.call("Scenes");
-  EXPECT_EQ(scenes["active"], "default");
-  ASSERT_EQ(scenes["scenes"].size(), 1u);
-  EXPECT_EQ(scenes["scenes"][0]["objects"], s.raw["scene"]["objects"]);
+  const pc::StatusResult s = c.status();
+  EXPECT_EQ(s.scene.name, "default");
+  EXPECT_NE(std::find(s.scene.robots.begin(), s.scene.robots.end(), "jido"), s.scene.robots.end());
+  EXPECT_NE(std::find(s.scene.objects.begin(), s.scene.objects.end(), "mug"), s.scene.objects.end());
+  EXPECT_FALSE(s.scene.supports.empty());
+  const pc::ScenesResult scenes = c.scenes();
+  EXPECT_EQ(scenes.active, "default");
+  ASSERT_EQ(scenes.scenes.size(), 1u);
+  EXPECT_TRUE(scenes.scenes[0].active);
+  EXPECT_EQ(scenes.scenes[0].objects, s.scene.objects);
 }
 
 TEST_F(SceneTest, InspectSceneObjectIsInTheWorldFrameAtItsScenePose) {
@@ -302,7 +304,7 @@ TEST_F(SceneTest, LoadSceneFromADocumentBecomesActive) {
   const Json loaded = c.call("LoadScene", Json{{"scene", doc}});
   EXPECT_EQ(loaded["name"], "tiny");
   EXPECT_EQ(c.call("Scenes")["active"], "tiny");
-  EXPECT_EQ(c.status().scene_name, "tiny");
+  EXPECT_EQ(c.status().scene.name, "tiny");
   // Put the default back for the other tests.
   c.call("LoadScene", Json{{"file", "default.json"}});
 }
@@ -321,7 +323,7 @@ TEST_F(SceneTest, LoadSceneRefusesBadInput) {
   EXPECT_EQ(code(Json{{"file", "/etc/passwd"}}), pc::kInvalidParams);
   EXPECT_EQ(code(Json{{"file", "nothing.json"}}), pc::kNotFound);
   EXPECT_NE(code(Json{{"scene", {{"name", "bad"}, {"objects", 5}}}}), 0);
-  EXPECT_EQ(c.status().scene_name, "default");  // unchanged by failures
+  EXPECT_EQ(c.status().scene.name, "default");  // unchanged by failures
 }
 
 }  // namespace
