@@ -248,6 +248,53 @@ TEST_F(MethodsTest, CancelStopsAnInFlightRequest) {
   EXPECT_EQ(replies[slow].error->data["reason"], "cancelled");
 }
 
+TEST_F(MethodsTest, TypedCancelNamesTheRequestItStopped) {
+  Client c = Connect();
+  const int64_t slow = c.send("Inspect", Json::parse(R"({"object":{"shape":"icosphere","params":{"subdivisions":8}}})"));
+  const pc::CancelResult ack = c.cancel(slow);  // the Inspect's reply, if first, is kept for receive()
+  EXPECT_TRUE(ack.cancelled);
+  EXPECT_EQ(ack.id, slow);
+  const pc::Response stopped = c.receive();
+  EXPECT_EQ(stopped.id, slow);
+  ASSERT_TRUE(stopped.error);
+  EXPECT_EQ(stopped.error->code, pc::kCancelled);
+  try {
+    c.cancel(slow);  // no longer in flight
+    FAIL() << "a Cancel of a finished request succeeded";
+  } catch (const RpcError& e) {
+    EXPECT_EQ(e.code(), pc::kNotFound);
+  }
+}
+
+TEST_F(MethodsTest, TypedDecomposeReturnsWorldFramePartsAndExportedFiles) {
+  Client c = Connect();
+  pc::DecomposeRequest request;
+  request.object.kind = pc::ObjectSpec::Kind::kShape;
+  request.object.shape = "lshape";
+  request.object.pose = pc::Pose{{1.0, 2.0, 3.0}, {}};
+  request.export_ = pc::DecomposeRequest::Export{"stl", std::nullopt};
+  const pc::DecomposeResult r = c.decompose(request);
+  const pc::Decomposition& d = r.decomposition;
+  EXPECT_EQ(d.method, "acd");
+  EXPECT_EQ(r.source, "shape:lshape");
+  ASSERT_EQ(d.parts.size(), 2u);
+  ASSERT_TRUE(d.stats.elapsed_ms);
+  EXPECT_GE(*d.stats.elapsed_ms, d.stats.decompose_ms);
+  double volume = 0.0;
+  for (const pc::Decomposition::Part& p : d.parts) {
+    volume += p.volume;
+    ASSERT_TRUE(p.mesh);  // output inline by default
+    for (const pc::Vec3& v : p.mesh->vertices) EXPECT_NEAR(v[2], 3.0, 0.1);  // posed into W
+  }
+  EXPECT_NEAR(volume, d.stats.input_volume, 1e-9);
+  ASSERT_TRUE(r.files);
+  ASSERT_EQ(r.files->size(), 2u);
+  EXPECT_EQ((*r.files)[1].name, "part_1.stl");
+  EXPECT_EQ((*r.files)[1].part, 1);
+  // Binary STL: an 80-byte header, a triangle count, 50 bytes per triangle.
+  EXPECT_EQ((*r.files)[1].data.size(), 84u + 50u * static_cast<std::size_t>(d.parts[1].triangles));
+}
+
 // The bundled default scene (deploy/scenes/default.json, assets in deploy/models).
 class SceneTest : public ::testing::Test {
  protected:
