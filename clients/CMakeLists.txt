@@ -38,7 +38,6 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/protocol/types/cancel.h
   ${PROJECT_SOURCE_DIR}/protocol/types/decompose.h
   ${PROJECT_SOURCE_DIR}/protocol/types/inspect.h
-  ${PROJECT_SOURCE_DIR}/protocol/types/result_fields.h
   ${PROJECT_SOURCE_DIR}/protocol/types/scenes.h
   ${PROJECT_SOURCE_DIR}/protocol/types/status.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/imap/protocol/types COMPONENT imap_client)

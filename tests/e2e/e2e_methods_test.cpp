@@ -325,6 +325,30 @@ TEST_F(SceneTest, StatusAndScenesListTheDefaultSceneByName) {
   EXPECT_EQ(scenes.scenes[0].objects, s.scene.objects);
 }
 
+TEST_F(SceneTest, EveryReplyOfTheTypedMethodsIsExactlyTheEncodingOfItsType) {
+  Client c = Connect();
+  const Json status = c.call("Status");
+  ASSERT_FALSE(status["roadmaps"].empty());  // the default scene's robots
+  EXPECT_EQ(pc::Encode(pc::DecodeStatusResult(status)), status);
+  const Json scenes = c.call("Scenes");
+  EXPECT_EQ(pc::Encode(pc::DecodeScenesResult(scenes)), scenes);
+  for (const char* params : {R"({"object":{"scene_object":"mug"}})",
+                             R"({"object":{"mesh":{"vertices":[[0,0,0],[1,0,0],[0,1,0]],"triangles":[[0,1,2]]}}})"}) {
+    const Json inspect = c.call("Inspect", Json::parse(params));
+    EXPECT_EQ(pc::Encode(pc::DecodeInspectResult(inspect)), inspect) << params;
+  }
+  for (const char* params : {R"({"object":{"shape":"lshape"}})",
+                             R"({"object":{"shape":"bottle"},"method":"iad","output":"summary","export":{"format":"obj"}})",
+                             R"({"object":{"shape":"box"},"output":"summary","export":{"format":"glb","single_file":true}})"}) {
+    const Json decompose = c.call("Decompose", Json::parse(params));
+    EXPECT_EQ(pc::Encode(pc::DecodeDecomposeResult(decompose)), decompose) << params;
+  }
+  const int64_t slow = c.send("Inspect", Json::parse(R"({"object":{"shape":"icosphere","params":{"subdivisions":8}}})"));
+  const Json cancel = c.call("Cancel", Json{{"id", slow}});
+  EXPECT_EQ(pc::Encode(pc::DecodeCancelResult(cancel)), cancel);
+  EXPECT_EQ(c.receive().id, slow);
+}
+
 TEST_F(SceneTest, InspectSceneObjectIsInTheWorldFrameAtItsScenePose) {
   Client c = Connect();
   const Json in_scene = c.call("Inspect", Json::parse(R"({"object":{"scene_object":"mug"}})"));
