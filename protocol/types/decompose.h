@@ -39,7 +39,7 @@ enum class IadMode {
 
 /// "iad": IAD options; every member optional (the server's default when absent).
 struct IadOptions {
-  std::optional<IadMode> mode;
+  std::optional<IadMode> mode;           ///< per_axis when absent
   std::optional<std::vector<int>> axes;  ///< principal axes, each 0, 1 or 2 (0 = least moment)
   std::optional<int> max_depth;          ///< levels of cuts, 1..16
   std::optional<int> max_parts;          ///< 1..4096
@@ -103,7 +103,7 @@ struct Decomposition {
     double volume = 0.0;       ///< [m^3]
     double hull_volume = 0.0;  ///< of its convex hull [m^3]
     double concavity = 0.0;    ///< largest notch concavity [m]; 0 when convex
-    int64_t triangles = 0;
+    int64_t triangles = 0;     ///< of its mesh
     int64_t node = -1;         ///< its leaf in `tree`
     int64_t partition = 0;     ///< its partition (> 0 only for IAD per axis)
     std::optional<MeshData> mesh;  ///< in W; with output "inline" only
@@ -129,11 +129,11 @@ struct Decomposition {
     int64_t parent = -1;            ///< -1 for the root
     std::vector<int64_t> children;  ///< nodes made by cutting this one
     int64_t part = -1;              ///< index into `parts` for a leaf, else -1
-    int64_t partition = 0;
+    int64_t partition = 0;          ///< as Part::partition
     int64_t depth = 0;              ///< cuts from the root
     double volume = 0.0;            ///< [m^3]
     double concavity = 0.0;         ///< [m]; 0 when not measured (IAD)
-    int64_t triangles = 0;
+    int64_t triangles = 0;          ///< of its mesh
     std::optional<Cut> cut;         ///< set when the node was cut by a plane
     bool operator==(const Node&) const = default;
   };
@@ -153,9 +153,9 @@ struct Decomposition {
   std::string method;        ///< "acd", "iad" or "exact"
   std::string stop_reason;   ///< why it stopped ("converged", "max_parts", ...)
   int64_t partitions = 1;    ///< > 1 only for IAD per axis
-  std::vector<Part> parts;
+  std::vector<Part> parts;   ///< the final parts (the leaves of `tree`)
   std::vector<Node> tree;    ///< node 0 is the input
-  Stats stats;
+  Stats stats;               ///< counters and times
   std::optional<std::vector<std::string>> repaired;  ///< the repairs made when the input was repaired
   bool operator==(const Decomposition&) const = default;
 };
@@ -170,7 +170,7 @@ struct DecomposeResult {
     std::string data;             ///< the file bytes; base64 on the wire ("base64")
     bool operator==(const File&) const = default;
   };
-  Decomposition decomposition;
+  Decomposition decomposition;            ///< at the top level of result on the wire
   std::string source;                     ///< where the mesh came from ("shape:bottle", ...)
   std::optional<std::vector<File>> files; ///< with "export" only
   bool operator==(const DecomposeResult&) const = default;

@@ -51,9 +51,9 @@ struct InspectResult {
   bool outward = false;      ///< the normals point out (positive signed volume)
   int64_t components = 0;    ///< connected components
   std::optional<int64_t> genus;  ///< set only for a closed, oriented mesh
-  int64_t triangles = 0;
-  int64_t vertices = 0;
-  Bbox bbox;
+  int64_t triangles = 0;    ///< of the mesh as loaded
+  int64_t vertices = 0;     ///< of the mesh as loaded
+  Bbox bbox;                ///< of the posed mesh
   double signed_volume = 0.0;  ///< [m^3], negative for an inward-oriented mesh
   double density = 0.0;        ///< the density used [kg/m^3]
   std::optional<double> volume;             ///< [m^3]
@@ -65,7 +65,7 @@ struct InspectResult {
   double hull_volume = 0.0;                 ///< [m^3]; 0 for a flat point set (with an issue)
   std::vector<std::string> issues;          ///< what is wrong with the mesh, in words
   std::string source;                       ///< where the mesh came from ("shape:box", a file path, ...)
-  Stats stats;
+  Stats stats;              ///< stage times
   bool operator==(const InspectResult&) const = default;
 };
 

@@ -20,7 +20,7 @@ struct ScenesRequest {
 struct ScenesResult {
   /// One loaded scene.
   struct Scene {
-    std::string name;
+    std::string name;                   ///< unique among the loaded scenes
     std::string source;                 ///< the file it came from, or "<request>" for an inline one
     bool active = false;                ///< the one scene_object specs and Status refer to
     std::vector<std::string> robots;    ///< robot names, scene order

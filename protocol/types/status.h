@@ -44,7 +44,7 @@ struct StatusResult {
   };
   /// One warm roadmap of the active scene (core/planning), one per robot.
   struct Roadmap {
-    std::string robot;
+    std::string robot;       ///< the robot's name in the scene
     std::string state;       ///< "queued", "building", "ready", "failed", "stopped" or "disabled"
     double progress = 0.0;   ///< build progress in [0, 1]
     std::string source;      ///< "cache" or "built" once ready, else ""
@@ -77,13 +77,13 @@ struct StatusResult {
   std::string protocol;        ///< protocol version, "imap/1"
   double uptime_s = 0.0;       ///< since the start [s]
   int64_t workers = 0;         ///< planning threads
-  Queue queue;
+  Queue queue;                 ///< the planning queue
   int64_t connections = 0;     ///< open connections
-  Requests requests;
+  Requests requests;           ///< requests of every connection
   std::vector<std::string> methods;  ///< the offered methods, sorted
-  Scene scene;
+  Scene scene;                 ///< the active scene
   std::vector<Roadmap> roadmaps;     ///< the active scene's, one per robot; empty without roadmaps
-  Cache cache;
+  Cache cache;                 ///< the cache folders
   bool operator==(const StatusResult&) const = default;
 };
 

@@ -11,7 +11,8 @@ namespace imap::server::handlers {
 
 nlohmann::json HandleCancel(RequestContext& ctx) {
   const protocol::CancelRequest request = protocol::DecodeCancelRequest(ctx.params);
-  if (request.id == ctx.id) protocol::ThrowParamError("params.id", "must not be the Cancel request's own id", request.id);
+  if (request.id == ctx.id)
+    protocol::ThrowParamError("params.id", "must not be the Cancel request's own id", request.id);
   if (!ctx.cancel_request || !ctx.cancel_request(request.id))
     throw RpcError(protocol::kNotFound, "no request with id " + request.id.dump() + " in flight on this connection",
                    nlohmann::json{{"id", request.id}});
