@@ -7,6 +7,12 @@ add_library(imap_protocol
   framing.cpp
   message.cpp
   params.cpp
+  types/cancel.cpp
+  types/decompose.cpp
+  types/inspect.cpp
+  types/result_fields.cpp
+  types/scenes.cpp
+  types/status.cpp
   types/update_scene.cpp
   types/world.cpp
   wire_types.cpp)

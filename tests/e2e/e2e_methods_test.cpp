@@ -71,15 +71,15 @@ endsolid t
 
 TEST_F(MethodsTest, StatusReportsVersionProtocolAndEmptyScene) {
   Client c = Connect();
-  const StatusReply s = c.status();
+  const pc::StatusResult s = c.status();
   EXPECT_EQ(s.protocol, "imap/1");
   EXPECT_EQ(s.version, "0.1.0");
   EXPECT_EQ(s.workers, 2);
   EXPECT_GE(s.uptime_s, 0.0);
-  EXPECT_FALSE(s.scene_name);
-  EXPECT_TRUE(s.robots.empty());
-  EXPECT_TRUE(s.raw["roadmaps"].is_array());
-  EXPECT_EQ(s.raw["queue"]["limit"], 1024);
+  EXPECT_FALSE(s.scene.name);
+  EXPECT_TRUE(s.scene.robots.empty());
+  EXPECT_TRUE(s.roadmaps.empty());
+  EXPECT_EQ(s.queue.limit, 1024);
   EXPECT_EQ(s.methods, (std::vector<std::string>{"Cancel", "Decompose", "GraspPlan", "HandOver", "Inspect", "LoadScene", "PickPlace",
                                                   "PlanPath", "Scenes", "Status"}));
 }
@@ -103,7 +103,7 @@ TEST_F(MethodsTest, InspectBoxWithPoseGivesWorldFrameMassProperties) {
   const double h = std::sqrt(0.5);
   pose.orientation = {0.0, 0.0, h, h};  // 90 degrees about z: x <- -y
   box.pose = pose;
-  const InspectReply r = c.inspect(box, /*density=*/2.0);
+  const pc::InspectResult r = c.inspect(box, /*density=*/2.0);
   EXPECT_TRUE(r.closed);
   EXPECT_TRUE(r.oriented);
   EXPECT_EQ(r.components, 1);
@@ -112,7 +112,8 @@ TEST_F(MethodsTest, InspectBoxWithPoseGivesWorldFrameMassProperties) {
   EXPECT_EQ(r.vertices, 8);
   ASSERT_TRUE(r.volume && r.center_of_mass && r.inertia && r.principal_moments);
   EXPECT_NEAR(*r.volume, 6.0, 1e-12);
-  EXPECT_NEAR(r.raw["mass"].get<double>(), 12.0, 1e-12);
+  ASSERT_TRUE(r.mass);
+  EXPECT_NEAR(*r.mass, 12.0, 1e-12);
   EXPECT_NEAR((*r.center_of_mass)[0], 1.0, 1e-12);
   EXPECT_NEAR((*r.center_of_mass)[1], -2.0, 1e-12);
   EXPECT_NEAR((*r.center_of_mass)[2], 0.5, 1e-12);
@@ -125,12 +126,12 @@ TEST_F(MethodsTest, InspectBoxWithPoseGivesWorldFrameMassProperties) {
   EXPECT_NEAR((*r.principal_moments)[0], 5.0, 1e-9);
   EXPECT_NEAR((*r.principal_moments)[2], 13.0, 1e-9);
   // Rotated bbox: x extent 2 (was y), y extent 1.
-  EXPECT_NEAR(r.bbox_max[0] - r.bbox_min[0], 2.0, 1e-12);
-  EXPECT_NEAR(r.bbox_max[1] - r.bbox_min[1], 1.0, 1e-12);
+  EXPECT_NEAR(r.bbox.max[0] - r.bbox.min[0], 2.0, 1e-12);
+  EXPECT_NEAR(r.bbox.max[1] - r.bbox.min[1], 1.0, 1e-12);
   EXPECT_NEAR(r.hull_volume, 6.0, 1e-9);
   EXPECT_TRUE(r.issues.empty());
-  EXPECT_TRUE(r.raw["principal_axes"].is_array());
-  EXPECT_GE(r.raw["stats"]["elapsed_ms"].get<double>(), 0.0);
+  EXPECT_TRUE(r.principal_axes);
+  EXPECT_GE(r.stats.elapsed_ms, 0.0);
 }
 
 TEST_F(MethodsTest, InspectFileUnderTheModelsRootWithScale) {
@@ -236,6 +237,53 @@ TEST_F(MethodsTest, CancelStopsAnInFlightRequest) {
   EXPECT_EQ(replies[slow].error->data["reason"], "cancelled");
 }
 
+TEST_F(MethodsTest, TypedCancelNamesTheRequestItStopped) {
+  Client c = Connect();
+  const int64_t slow = c.send("Inspect", Json::parse(R"({"object":{"shape":"icosphere","params":{"subdivisions":8}}})"));
+  const pc::CancelResult ack = c.cancel(slow);  // the Inspect's reply, if first, is kept for receive()
+  EXPECT_TRUE(ack.cancelled);
+  EXPECT_EQ(ack.id, slow);
+  const pc::Response stopped = c.receive();
+  EXPECT_EQ(stopped.id, slow);
+  ASSERT_TRUE(stopped.error);
+  EXPECT_EQ(stopped.error->code, pc::kCancelled);
+  try {
+    c.cancel(slow);  // no longer in flight
+    FAIL() << "a Cancel of a finished request succeeded";
+  } catch (const RpcError& e) {
+    EXPECT_EQ(e.code(), pc::kNotFound);
+  }
+}
+
+TEST_F(MethodsTest, TypedDecomposeReturnsWorldFramePartsAndExportedFiles) {
+  Client c = Connect();
+  pc::DecomposeRequest request;
+  request.object.kind = pc::ObjectSpec::Kind::kShape;
+  request.object.shape = "lshape";
+  request.object.pose = pc::Pose{{1.0, 2.0, 3.0}, {}};
+  request.export_ = pc::DecomposeRequest::Export{"stl", std::nullopt};
+  const pc::DecomposeResult r = c.decompose(request);
+  const pc::Decomposition& d = r.decomposition;
+  EXPECT_EQ(d.method, "acd");
+  EXPECT_EQ(r.source, "shape:lshape");
+  ASSERT_EQ(d.parts.size(), 2u);
+  ASSERT_TRUE(d.stats.elapsed_ms);
+  EXPECT_GE(*d.stats.elapsed_ms, d.stats.decompose_ms);
+  double volume = 0.0;
+  for (const pc::Decomposition::Part& p : d.parts) {
+    volume += p.volume;
+    ASSERT_TRUE(p.mesh);  // output inline by default
+    for (const pc::Vec3& v : p.mesh->vertices) EXPECT_NEAR(v[2], 3.0, 0.1);  // posed into W
+  }
+  EXPECT_NEAR(volume, d.stats.input_volume, 1e-9);
+  ASSERT_TRUE(r.files);
+  ASSERT_EQ(r.files->size(), 2u);
+  EXPECT_EQ((*r.files)[1].name, "part_1.stl");
+  EXPECT_EQ((*r.files)[1].part, 1);
+  // Binary STL: an 80-byte header, a triangle count, 50 bytes per triangle.
+  EXPECT_EQ((*r.files)[1].data.size(), 84u + 50u * static_cast<std::size_t>(d.parts[1].triangles));
+}
+
 // The bundled default scene (deploy/scenes/default.json, assets in deploy/models).
 class SceneTest : public ImapdSuite<SceneTest> {
  protected:
@@ -245,15 +293,40 @@ class SceneTest : public ImapdSuite<SceneTest> {
 
 TEST_F(SceneTest, StatusAndScenesListTheDefaultSceneByName) {
   Client c = Connect();
-  const StatusReply s = c.status();
-  EXPECT_EQ(s.scene_name, "default");
-  EXPECT_NE(std::find(s.robots.begin(), s.robots.end(), "jido"), s.robots.end());
-  EXPECT_NE(std::find(s.objects.begin(), s.objects.end(), "mug"), s.objects.end());
-  EXPECT_FALSE(s.supports.empty());
+  const pc::StatusResult s = c.status();
+  EXPECT_EQ(s.scene.name, "default");
+  EXPECT_NE(std::find(s.scene.robots.begin(), s.scene.robots.end(), "jido"), s.scene.robots.end());
+  EXPECT_NE(std::find(s.scene.objects.begin(), s.scene.objects.end(), "mug"), s.scene.objects.end());
+  EXPECT_FALSE(s.scene.supports.empty());
+  const pc::ScenesResult scenes = c.scenes();
+  EXPECT_EQ(scenes.active, "default");
+  ASSERT_EQ(scenes.scenes.size(), 1u);
+  EXPECT_TRUE(scenes.scenes[0].active);
+  EXPECT_EQ(scenes.scenes[0].objects, s.scene.objects);
+}
+
+TEST_F(SceneTest, EveryReplyOfTheTypedMethodsIsExactlyTheEncodingOfItsType) {
+  Client c = Connect();
+  const Json status = c.call("Status");
+  ASSERT_FALSE(status["roadmaps"].empty());  // the default scene's robots
+  EXPECT_EQ(pc::Encode(pc::DecodeStatusResult(status)), status);
   const Json scenes = c.call("Scenes");
-  EXPECT_EQ(scenes["active"], "default");
-  ASSERT_EQ(scenes["scenes"].size(), 1u);
-  EXPECT_EQ(scenes["scenes"][0]["objects"], s.raw["scene"]["objects"]);
+  EXPECT_EQ(pc::Encode(pc::DecodeScenesResult(scenes)), scenes);
+  for (const char* params : {R"({"object":{"scene_object":"mug"}})",
+                             R"({"object":{"mesh":{"vertices":[[0,0,0],[1,0,0],[0,1,0]],"triangles":[[0,1,2]]}}})"}) {
+    const Json inspect = c.call("Inspect", Json::parse(params));
+    EXPECT_EQ(pc::Encode(pc::DecodeInspectResult(inspect)), inspect) << params;
+  }
+  for (const char* params : {R"({"object":{"shape":"lshape"}})",
+                             R"({"object":{"shape":"bottle"},"method":"iad","output":"summary","export":{"format":"obj"}})",
+                             R"({"object":{"shape":"box"},"output":"summary","export":{"format":"glb","single_file":true}})"}) {
+    const Json decompose = c.call("Decompose", Json::parse(params));
+    EXPECT_EQ(pc::Encode(pc::DecodeDecomposeResult(decompose)), decompose) << params;
+  }
+  const int64_t slow = c.send("Inspect", Json::parse(R"({"object":{"shape":"icosphere","params":{"subdivisions":8}}})"));
+  const Json cancel = c.call("Cancel", Json{{"id", slow}});
+  EXPECT_EQ(pc::Encode(pc::DecodeCancelResult(cancel)), cancel);
+  EXPECT_EQ(c.receive().id, slow);
 }
 
 TEST_F(SceneTest, InspectSceneObjectIsInTheWorldFrameAtItsScenePose) {
@@ -282,7 +355,7 @@ TEST_F(SceneTest, LoadSceneFromADocumentBecomesActive) {
   const Json loaded = c.call("LoadScene", Json{{"scene", doc}});
   EXPECT_EQ(loaded["name"], "tiny");
   EXPECT_EQ(c.call("Scenes")["active"], "tiny");
-  EXPECT_EQ(c.status().scene_name, "tiny");
+  EXPECT_EQ(c.status().scene.name, "tiny");
   // Put the default back for the other tests.
   c.call("LoadScene", Json{{"file", "default.json"}});
 }
@@ -301,7 +374,7 @@ TEST_F(SceneTest, LoadSceneRefusesBadInput) {
   EXPECT_EQ(code(Json{{"file", "/etc/passwd"}}), pc::kInvalidParams);
   EXPECT_EQ(code(Json{{"file", "nothing.json"}}), pc::kNotFound);
   EXPECT_NE(code(Json{{"scene", {{"name", "bad"}, {"objects", 5}}}}), 0);
-  EXPECT_EQ(c.status().scene_name, "default");  // unchanged by failures
+  EXPECT_EQ(c.status().scene.name, "default");  // unchanged by failures
 }
 
 }  // namespace
