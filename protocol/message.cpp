@@ -73,6 +73,16 @@ Incoming ParseRequest(const Json& message) {
       return Invalid(message, "\"timeout_ms\" must be a positive number, got " + timeout->dump());
     req.timeout_ms = timeout->get<double>();
   }
+  // "progress" is named by its path ("progress" or "params.progress") and answers -32602.
+  const bool progress_top = message.contains("progress");
+  if (auto progress = take("progress")) {
+    if (progress->is_boolean()) {
+      req.progress = progress->get<bool>();
+    } else if (!progress->is_null()) {
+      req.envelope_error = std::string(progress_top ? "progress" : "params.progress") +
+                           " must be a boolean (true or false), got " + progress->dump();
+    }
+  }
   return req;
 }
 

@@ -24,6 +24,13 @@ struct Request {
   std::optional<std::string> auth;
   /// Envelope extension: the deadline [ms], top-level "timeout_ms" (or params.timeout_ms, removed).
   std::optional<double> timeout_ms;
+  /// Envelope extension: send Progress notifications while it runs, top-level "progress" (or
+  /// params.progress, removed). Never honoured for a notification (nowhere to address them).
+  bool progress = false;
+  /// Set when an envelope member is malformed in a way the method's params would be
+  /// (-32602, e.g. `"progress": 1`): the message naming it. The request is refused with it
+  /// (a notification silently, as any notification whose params are invalid).
+  std::optional<std::string> envelope_error;
 };
 
 /// A JSON-RPC error object.

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string_view>
 
+#include "core/common/progress.h"
 #include "core/common/stop_token.h"
 
 namespace imap::server {
@@ -23,6 +24,9 @@ struct RequestContext {
   ServerState& server;           ///< shared services (config, scene, pool statistics)
   /// Cancels the in-flight request `id` of the same connection; false when there is none.
   std::function<bool(const nlohmann::json& id)> cancel_request;
+  /// Where the request's progress goes (server/progress.h): a no-op unless it was sent with
+  /// "progress": true. Handlers put it in the core options of long computations.
+  Progress progress = {};
 };
 
 }  // namespace imap::server

@@ -12,6 +12,7 @@
 
 #include "protocol/error_codes.h"
 #include "server/dispatcher.h"
+#include "server/progress.h"
 #include "server/server_state.h"
 #include "server/worker_pool.h"
 
@@ -24,6 +25,9 @@ namespace {
 constexpr std::size_t kReadChunkBytes = 64 * 1024;
 // How long a closing connection may take to write its last replies before it is dropped.
 constexpr auto kCloseLinger = std::chrono::seconds(2);
+// A Progress notification is dropped when the unsent replies would exceed this share of
+// --max-write-queue-bytes: progress never holds back a response or the reading of requests.
+constexpr std::size_t kProgressQueueShareDivisor = 4;
 
 std::atomic<std::uint64_t> g_next_session_serial{1};
 
@@ -364,6 +368,7 @@ void Session::StartRequest(protocol::Request request, std::shared_ptr<Charge> ch
     return reject(protocol::kShuttingDown, "shutting down: the server takes no new requests");
   const MethodEntry* entry = services_.dispatcher.Find(request.method);
   if (!entry) return reject(protocol::kMethodNotFound, "method not found: " + request.method);
+  if (request.envelope_error) return reject(protocol::kInvalidParams, *request.envelope_error);
   const std::string key = notification ? std::string() : request.id.dump();
   if (!notification && by_id_.count(key))
     return reject(protocol::kInvalidRequest, "id " + key + " is already in flight on this connection");
@@ -390,9 +395,25 @@ void Session::StartRequest(protocol::Request request, std::shared_ptr<Charge> ch
     finish(services_.dispatcher.Handle(*entry, ctx));
     return;
   }
-  auto job = [self = shared_from_this(), entry, req, token = source.token(), finish]() mutable {
+  // Progress (a request, not a notification, that asked for it): notifications go through
+  // this strand, so they precede the response, posted after Disable() below.
+  std::shared_ptr<ProgressReporter> progress;
+  if (req->progress && !notification) {
+    progress = std::make_shared<ProgressReporter>(
+        req->id,
+        [weak = weak_from_this(), serial](Json message) {
+          if (const auto self = weak.lock())
+            asio::post(self->socket_.get_executor(), [self, serial, message = std::move(message)] {
+              self->WriteProgress(serial, message);
+            });
+        },
+        t0);
+  }
+  auto job = [self = shared_from_this(), entry, req, token = source.token(), finish, progress]() mutable {
     RequestContext ctx{req->id, req->method, req->params, self->peer_, token, self->services_.state, nullptr};
+    if (progress) ctx.progress = progress->progress();
     Json response = self->services_.dispatcher.Handle(*entry, ctx);
+    if (progress) progress->Disable();
     asio::post(self->socket_.get_executor(),
                [finish = std::move(finish), response = std::move(response)]() mutable { finish(std::move(response)); });
   };
@@ -420,6 +441,18 @@ void Session::Finish(const std::string& method, const Json& id, std::uint64_t se
 }
 
 void Session::WriteLine(const Json& message) { WriteRaw(protocol::ToLine(message)); }
+
+void Session::WriteProgress(std::uint64_t serial, const Json& notification) {
+  // Once Finish ran the request's response is queued (or sent): nothing may follow it.
+  if (closed_ || running_.find(serial) == running_.end()) return;
+  std::string line = protocol::ToLine(notification);
+  const std::size_t limit = services_.state.config().max_write_queue_bytes / kProgressQueueShareDivisor;
+  if (write_queue_bytes_ + line.size() > limit) {
+    spdlog::debug("peer={}: progress notification dropped ({} bytes unsent)", peer_, write_queue_bytes_);
+    return;
+  }
+  WriteRaw(std::move(line));
+}
 
 void Session::WriteRaw(std::string bytes) {
   if (closed_) return;

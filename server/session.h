@@ -113,6 +113,9 @@ class Session : public std::enable_shared_from_this<Session> {
   bool CheckAuth(const protocol::Request& request, std::string* why);
   void RefuseHttp();
   void WriteLine(const Json& message);
+  /// Queues a Progress notification of request `serial` unless its response is already
+  /// queued or the unsent replies exceed a share of --max-write-queue-bytes (then dropped).
+  void WriteProgress(std::uint64_t serial, const Json& notification);
   void WriteRaw(std::string bytes);
   void DoWrite();
   void ArmIdleTimer();

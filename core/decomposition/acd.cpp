@@ -141,7 +141,7 @@ DecompositionResult DecomposeApproximateConvex(const Mesh& solid, const AcdOptio
 }
 
 DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& solid, const AcdOptions& options,
-                                                                const StopToken& stop) {
+                                                                const StopToken& stop, const Progress& progress) {
   const auto start = std::chrono::steady_clock::now();
   CheckOptions(options);
   DecompositionResult result;
@@ -179,6 +179,7 @@ DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& soli
     if (parent < 0) result.tree[root].concavity = item.analysis.concavity;
     pending.push_back(std::move(item));
   };
+  progress.Report("analysing", 0.0, "concavity of the input");
   {
     std::vector<Mesh> components;
     if (internal::SplitComponents(solid, components) == 1) {
@@ -213,8 +214,16 @@ DecompositionResult internal::DecomposeApproximateConvexOfSolid(const Mesh& soli
     for (std::size_t i = 1; i < pending.size(); ++i) {
       if (pending[i].analysis.concavity > pending[worst].analysis.concavity) worst = i;
     }
-    if (pending[worst].analysis.concavity <= lambda) break;
-    if (static_cast<int>(result.parts.size() + pending.size()) >= options.max_parts) {
+    const double concavity = pending[worst].analysis.concavity;
+    const std::size_t parts = result.parts.size() + pending.size();
+    if (progress.due()) {
+      progress.Report("cutting",
+                      std::max(static_cast<double>(parts) / options.max_parts, concavity > 0.0 ? lambda / concavity : 1.0),
+                      fmt::format("{} cuts, {} parts, largest concavity {:.3g} m (lambda {:.3g} m)", result.stats.cuts,
+                                  parts, concavity, lambda));
+    }
+    if (concavity <= lambda) break;
+    if (static_cast<int>(parts) >= options.max_parts) {
       reason = StopReason::kMaxParts;
       break;
     }

@@ -40,8 +40,9 @@ DecompositionResult DecomposeApproximateConvex(const geometry::Mesh& solid, cons
 namespace internal {
 /// DecomposeApproximateConvex without the solid check, for Decompose, which has
 /// validated (or repaired) the mesh already; `solid` must pass that check.
+/// `progress` as DecompositionOptions::progress.
 DecompositionResult DecomposeApproximateConvexOfSolid(const geometry::Mesh& solid, const AcdOptions& options,
-                                                      const StopToken& stop = {});
+                                                      const StopToken& stop = {}, const Progress& progress = {});
 }  // namespace internal
 
 }  // namespace imap::decomposition

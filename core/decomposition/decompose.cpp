@@ -55,6 +55,7 @@ DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOpt
                                                "options.repair is false",
                                                geometry::SummarizeMeshReport(report)));
     repaired = mesh;
+    options.progress.Report("repairing", 0.0, "repairing the input into a closed solid");
     repair = geometry::RepairMesh(repaired, options.repair_options, stop);
     if (repair->stopped) {
       DecompositionResult stopped;
@@ -73,11 +74,14 @@ DecompositionResult Decompose(const geometry::Mesh& mesh, const DecompositionOpt
   }
   DecompositionResult result;
   switch (options.method) {
-    case Method::kInertialAxis: result = DecomposeInertialAxes(*solid, options.iad, stop); break;
+    case Method::kInertialAxis: result = DecomposeInertialAxes(*solid, options.iad, stop, options.progress); break;
     case Method::kApproximateConvex:
-      result = internal::DecomposeApproximateConvexOfSolid(*solid, options.acd, stop);
+      result = internal::DecomposeApproximateConvexOfSolid(*solid, options.acd, stop, options.progress);
       break;
-    case Method::kExact: result = DecomposeExact(*solid, options.exact); break;
+    case Method::kExact:
+      options.progress.Report("exact", 0.0, "exact convex decomposition (CGAL)");
+      result = DecomposeExact(*solid, options.exact);
+      break;
   }
   result.repair = std::move(repair);
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 
+#include "core/common/progress.h"
 #include "core/common/stop_token.h"
 #include "core/geometry/mesh.h"
 #include "core/geometry/plane_split.h"
@@ -101,6 +102,10 @@ struct DecompositionOptions {
   /// it first with these repairs (repair.h); when false such an input is refused.
   bool repair = true;
   geometry::RepairOptions repair_options;
+  /// Progress reports: "repairing" (when the input needs it), then ACD "analysing" (the
+  /// input's concavity) and "cutting" before each cut, fraction max(parts / max_parts, lambda / largest concavity left); IAD "cutting" per
+  /// partition and "analysing" per part; exact "exact" once. Results do not depend on it.
+  Progress progress;
 };
 
 /// One part of the decomposition.

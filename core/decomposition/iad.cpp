@@ -48,7 +48,8 @@ bool CutThroughAxis(const Mesh& mesh, int axis, geometry::Plane& plane, geometry
 
 }  // namespace
 
-DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& options, const StopToken& stop) {
+DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& options, const StopToken& stop,
+                                          const Progress& progress) {
   const auto start = std::chrono::steady_clock::now();
   CheckOptions(options);
   internal::CheckSolid(solid, "DecomposeInertialAxes");
@@ -68,6 +69,7 @@ DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& o
     if (per_axis) {
       top = internal::AddNode(result, root, partition, volume, 0.0, solid.num_triangles());
     }
+    progress.Report("cutting", 0.5 * partition / result.num_partitions);
     std::deque<Pending> queue;  // breadth first: level by level
     queue.push_back({solid, top, volume});
     int parts = 1;
@@ -110,6 +112,11 @@ DecompositionResult DecomposeInertialAxes(const Mesh& solid, const IadOptions& o
   concavity_options.stop = stop;
   std::string error;
   for (Part& part : result.parts) {
+    if (progress.due()) {
+      const auto i = static_cast<double>(&part - result.parts.data());
+      progress.Report("analysing", 0.5 + 0.5 * i / static_cast<double>(result.parts.size()),
+                      fmt::format("concavity of part {} of {}", i + 1, result.parts.size()));
+    }
     stopped = stopped || stop.stop_requested();
     if (stopped) continue;
     if (!TryAnalyzeConcavity(part.mesh, concavity_options, analysis, &error)) {

@@ -19,7 +19,8 @@ namespace imap::decomposition {
 /// axis outside [0, 2] or repeated, max_depth < 1, max_parts < 1). Polls `stop` before each
 /// cut and each part's concavity analysis; once it fires the parts so far (the pending ones
 /// uncut, concavities not measured: 0) are returned with stop_reason kStopped.
+/// Reports to `progress` as DecompositionOptions::progress says.
 DecompositionResult DecomposeInertialAxes(const geometry::Mesh& solid, const IadOptions& options = {},
-                                          const StopToken& stop = {});
+                                          const StopToken& stop = {}, const Progress& progress = {});
 
 }  // namespace imap::decomposition

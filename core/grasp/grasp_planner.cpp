@@ -210,6 +210,7 @@ GraspPlanResult PlanGrasps(const GraspObject& object, const HandModel& hand, con
                            const GraspCollisionWorld* world_in, const StopToken& stop, const GraspFilter& filter) {
   CheckOptions(options);
   const auto t_start = Clock::now();
+  options.progress.Report("frames", 0.0, "generating candidate grasp frames");
   const std::vector<GraspFrame> frames = GenerateGraspFrames(object.mesh, object.mass, options.frames, stop);
   if (stop.stop_requested()) {
     GraspPlanResult stopped;
@@ -292,7 +293,19 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
   std::vector<Scratch> scratch(threads);
   std::vector<std::optional<Grasp>> slot(kChunk);
   bool stopped = false;
+  // Progress: candidates evaluated and grasps kept against their targets; the message is
+  // built only when a report would be sent.
+  const char* const progress_state = filter ? "reaching" : "evaluating";
+  auto report = [&](int evaluated) {
+    if (!options.progress.due()) return;
+    const double n = std::max<double>(1.0, static_cast<double>(candidates.size()));
+    const double f = std::max(evaluated / n, static_cast<double>(result.grasps.size()) / options.max_grasps);
+    options.progress.Report(progress_state, f,
+                            fmt::format("{} of {} candidates evaluated, {} of {} grasps kept", evaluated,
+                                        candidates.size(), result.grasps.size(), options.max_grasps));
+  };
   for (int begin = 0; begin < static_cast<int>(candidates.size()); begin += kChunk) {
+    report(begin);
     if (stop.stop_requested()) {
       stopped = true;
       break;
@@ -335,6 +348,7 @@ GraspPlanResult PlanGraspsOnFrames(const GraspObject& object, const HandModel& h
         result.grasps.push_back(std::move(*s));
       }
       if (verdict == FilterVerdict::kStop) filter_stopped = true;
+      if (filter) report(end);
     }
     if (stopped || filter_stopped || static_cast<int>(result.grasps.size()) >= options.max_grasps) break;
   }

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/progress.h"
 #include "core/common/stop_token.h"
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/mesh.h"
@@ -92,6 +93,11 @@ struct GraspPlannerOptions {
   /// rejects many hand grasps (unreachable, wrist blocked), and epsilon is the costliest
   /// free-hand term (a 6-D hull).
   bool quality_after_filter = false;
+  /// Progress reports (core/common/progress.h): "frames" while the candidate frames are
+  /// generated, then "evaluating" (free hand) or "reaching" (with a filter, e.g. the
+  /// whole-robot stage) after each chunk of candidates and each filtered grasp; fraction
+  /// max(candidates evaluated / candidates, grasps kept / max_grasps). Results do not depend on it.
+  Progress progress;
 };
 
 /// Quality terms of a grasp; total = epsilon * (1 - stability_penalty) + clearance_term.

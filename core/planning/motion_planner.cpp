@@ -167,6 +167,8 @@ PathResult PlanPath(const PathRequest& r) {
     return out;
   };
 
+  const Progress& progress = r.progress;
+  progress.Report("checking", 0.0, "checking the start and the goal");
   if (!validity.IsValidConfiguration(r.start))
     return finish(PlanStatus::kInvalidStart, "start in collision: " + DescribeCollision(scene, state, r.robot, r.start));
   if (!validity.IsValidConfiguration(r.goal))
@@ -175,7 +177,27 @@ PathResult PlanPath(const PathRequest& r) {
   const auto deadline = std::min(t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(r.time_limit)),
                                  r.stop.deadline());
   const StopToken& stop = r.stop;
-  const ob::PlannerTerminationCondition ptc([&] { return Clock::now() >= deadline || stop.stop_requested(); });
+  // Progress while a planner searches, from its termination condition (evaluated every
+  // iteration, by OMPL's PRM also on its helper thread). `growing` is set while our
+  // Visibility-PRM searches: it is single-threaded, so its graph may be read there.
+  const VisibilityPrm* growing = nullptr;
+  const char* searching_with = "";
+  const double budget = std::max(1e-9, std::chrono::duration<double>(deadline - t0).count());
+  auto report_search = [&] {
+    if (!progress.due()) return;
+    const double f = 0.1 + 0.7 * std::min(1.0, SecondsSince(t0) / budget);
+    if (growing != nullptr) {
+      progress.Report("searching", f,
+                      fmt::format("visibility_prm roadmap: {} nodes, {} components", growing->graph().num_nodes(),
+                                  growing->graph().num_components()));
+    } else {
+      progress.Report("searching", f, searching_with);
+    }
+  };
+  const ob::PlannerTerminationCondition ptc([&] {
+    report_search();
+    return Clock::now() >= deadline || stop.stop_requested();
+  });
 
   ob::ScopedState<> s(si), g(si);
   space.ToState(r.start, s.get());
@@ -187,6 +209,7 @@ PathResult PlanPath(const PathRequest& r) {
     qo.shortcut_attempts = r.simplify ? r.shortcut_attempts : 0;
     qo.feed_back = r.feed_back;
     qo.endpoints_valid = true;  // checked above in this world
+    progress.Report("connecting", 0.05, "connecting start and goal to the warm roadmap");
     RoadmapQuery q = r.roadmap->Query(si, space, validity, r.start, r.goal, qo, stop);
     out.revalidated_edges = q.revalidated_edges;
     if (q.found) {
@@ -204,7 +227,11 @@ PathResult PlanPath(const PathRequest& r) {
     std::unique_ptr<ob::Planner> planner = MakePlanner(type, si, space, validity, r);
     planner->setProblemDefinition(pdef);
     planner->setup();
+    searching_with = PlannerTypeName(type);
+    if (type == PlannerType::kVisibilityPrm) growing = static_cast<const VisibilityPrm*>(planner.get());
+    progress.Report("searching", 0.1, searching_with);
     const ob::PlannerStatus status = planner->solve(ptc);
+    growing = nullptr;
     if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
       if (type == PlannerType::kVisibilityPrm) {
         const auto& vp = static_cast<const VisibilityPrm&>(*planner);
@@ -235,10 +262,12 @@ PathResult PlanPath(const PathRequest& r) {
 
   const bool from_roadmap = r.planner == PlannerType::kRoadmap && out.solved_by == PlannerType::kRoadmap;
   if (r.simplify && !from_roadmap) {
+    progress.Report("shortcutting", 0.8, "shortcutting the path");
     Rng rng(Rng::Derive(r.seed, 2));
     ShortcutPath(*path, validity, rng, r.shortcut_attempts, stop);
   }
   // Never trust a planner: the returned path is re-checked at the validator's resolution.
+  progress.Report("validating", 0.9, "re-checking the path at the motion resolution");
   int bad = -1;
   if ((!from_roadmap || r.recheck_roadmap_paths) && !ValidatePath(*path, validity, resolution, &bad))
     return finish(PlanStatus::kNoPath, fmt::format("re-validation of the path failed at segment {}", bad));

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/progress.h"
 #include "core/common/stop_token.h"
 #include "core/planning/roadmap.h"
 #include "core/planning/roadmap_graph.h"
@@ -82,6 +83,11 @@ struct PathRequest {
   /// true re-checks those too.
   bool recheck_roadmap_paths = false;
   StopToken stop;
+  /// Progress reports: "checking" (start and goal), "connecting" (kRoadmap: the warm roadmap
+  /// query), "searching" (a planner within the time limit; fraction by the time used;
+  /// kVisibilityPrm: its roadmap's nodes and components), "shortcutting", "validating".
+  /// Results do not depend on it.
+  Progress progress;
 };
 
 /// The result; waypoints are full configurations, start and goal bit-exact.

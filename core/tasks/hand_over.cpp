@@ -398,7 +398,7 @@ HandOverPlan PlanHandOver(std::shared_ptr<const scene::SceneModel> scene, const 
                if (f == Flag::kSuccess) return State::kDone;
                return f == Flag::kStopped ? State::kFailed : State::kFallbackPlace;
              });
-  const MachineResult run = m.Run(State::kDecompose, c, plan.trace, stop, 64);
+  const MachineResult run = m.Run(State::kDecompose, c, plan.trace, stop, 64, options.progress);
   if (run.succeeded) {
     plan.status = {};
     plan.fallback = !c.no_double_grasp.empty();

@@ -56,6 +56,11 @@ struct HandOverOptions {
   bool allow_fallback = true;  ///< pick-and-place near the receiver when no double grasp exists
   PickPlaceOptions fallback;   ///< its settings (time limit: what remains)
   int fallback_candidates = 6; ///< placements near the receiver tried for the fallback
+  /// Progress reports: the controller's state names as it enters them (decomposition,
+  /// double_grasp, exchange_configurations, compatibility, giver_transit, giver_transfer,
+  /// receiver_transit, giver_release, fallback_placement, fallback_pick_place); fraction by
+  /// state (StateMachine::StateProgress).
+  Progress progress;
   HandOverOptions() {
     decomposition.acd.lambda = 0.01;
     loop.count = 3;

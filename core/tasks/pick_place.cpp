@@ -70,6 +70,7 @@ struct Context {
   MotionPlanner motions;
   HoldingData holding;
   PickPlacePlan& plan;
+  Progress grasp_progress;  ///< the grasp_set state's share of options.progress
   bool expired() const { return stop.stop_requested() || Clock::now() >= deadline; }
 
   ObjectPose pick;
@@ -105,6 +106,7 @@ void AddGrasps(const robot::RobotModel& model, const Isometry3d& X_WO, const std
 OperatorStatus RunGraspSet(Context& c) {
   grasp::GraspPlannerOptions go = c.options.grasp;
   go.seed = Rng::Derive(c.options.seed, 1);
+  go.progress = c.grasp_progress;
   const grasp::RobotGraspResult r = grasp::PlanRobotGrasps(*c.scene, c.start, c.robot, c.object, go, c.stop);
   if (c.stop.stop_requested()) return {Flag::kStopped, "grasp planning stopped"};
   if (r.grasps.empty()) {
@@ -356,7 +358,8 @@ PickPlacePlan PlanPickPlace(std::shared_ptr<const scene::SceneModel> scene, cons
     }
     return State::kDone;
   });
-  const MachineResult run = m.Run(State::kGraspSet, c, plan.trace, c.stop, 96);
+  c.grasp_progress = m.StateProgress(State::kGraspSet, options.progress);
+  const MachineResult run = m.Run(State::kGraspSet, c, plan.trace, c.stop, 96, options.progress);
   if (run.succeeded) {
     plan.status = {};
     for (std::size_t i = 0; i < plan.steps.size(); ++i) {

@@ -56,6 +56,10 @@ struct PickPlaceOptions {
   int place_candidates = 4;          ///< kSupport: stable placements tried at the destination
   bool allow_regrasp = true;         ///< false: fail when no grasp is compatible
   int intermediate_per_support = 2;  ///< regrasp: intermediate placements sampled per support
+  /// Progress reports: the controller's state names as it enters them (grasp_set,
+  /// placements, compatibility, regrasp, transit_to_grasp, transfer, release), the grasp
+  /// planner's reports inside grasp_set; fraction by state (StateMachine::StateProgress).
+  Progress progress;
 };
 
 /// Object pose of a plan step.

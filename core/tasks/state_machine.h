@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "core/common/check.h"
+#include "core/common/progress.h"
 #include "core/common/stop_token.h"
 #include "core/tasks/operator.h"
 
@@ -66,7 +67,8 @@ class StateMachine {
     IMAP_CHECK_ARG(states_.find(state) == states_.end(),
                    fmt::format("StateMachine::AddState: state '{}' added twice", name));
     names_[state] = name;
-    states_.emplace(state, Node{op, std::move(action), std::move(transitions), otherwise, {}});
+    const int order = static_cast<int>(states_.size());
+    states_.emplace(state, Node{op, std::move(action), std::move(transitions), otherwise, {}, order});
   }
 
   /// Adds a state whose next state is chooser(flag, context) after the action.
@@ -77,10 +79,24 @@ class StateMachine {
     states_.at(state).chooser = std::move(chooser);
   }
 
+  /// The share of a run's progress that state `state` covers: states count in the order they
+  /// were added, state k of n spanning fractions [k / n, (k + 1) / n], reported under the
+  /// state's name (an operator's nested computation reports into it). Throws
+  /// imap::InvalidArgument for a state never added.
+  Progress StateProgress(State state, const Progress& progress) const {
+    const auto it = states_.find(state);
+    IMAP_CHECK_ARG(it != states_.end(), "StateMachine::StateProgress: a state that was never added");
+    const double n = static_cast<double>(states_.size());
+    return progress.Sub(it->second.order / n, (it->second.order + 1) / n, names_.at(state));
+  }
+
   /// Runs from `start` until a terminal state, `max_steps` operator calls or a stop request
   /// (recorded as a kStopped entry of the state that would have run). Every step is appended
-  /// to `trace`. Throws imap::InvalidArgument when a reached state was never added.
-  MachineResult Run(State start, Context& context, Trace& trace, const StopToken& stop = {}, int max_steps = 64) const {
+  /// to `trace`. Entering a state reports its name to `progress` with the fraction at the
+  /// start of its span (StateProgress); a loop back to an earlier state reports a lower one,
+  /// which the listener clamps. Throws imap::InvalidArgument when a reached state was never added.
+  MachineResult Run(State start, Context& context, Trace& trace, const StopToken& stop = {}, int max_steps = 64,
+                    const Progress& progress = {}) const {
     MachineResult result;
     State s = start;
     while (s != success_ && s != failure_) {
@@ -93,6 +109,10 @@ class StateMachine {
                                          : fmt::format("step limit {} reached", max_steps)});
         s = failure_;
         break;
+      }
+      if (progress.due()) {
+        progress.Report(names_.at(s), node.order / static_cast<double>(states_.size()),
+                        fmt::format("step {}", result.steps + 1));
       }
       const auto t0 = std::chrono::steady_clock::now();
       OperatorStatus status = node.action(context);
@@ -118,6 +138,7 @@ class StateMachine {
     std::map<Flag, State> transitions;
     State otherwise;
     Chooser chooser;  ///< when set, decides instead of transitions/otherwise
+    int order = 0;    ///< position among the added states (progress)
   };
   State success_;
   State failure_;

@@ -34,7 +34,8 @@ json HandleDecompose(RequestContext& ctx) {
   protocol::CheckMembers(params, "params", known, "Decompose");
   const protocol::ObjectSpec spec =
       protocol::ParseObjectSpec(protocol::RequireMember(params, "params", "object"), "params.object");
-  const decomposition::DecompositionOptions options = ParseDecompositionOptions(params, "params");
+  decomposition::DecompositionOptions options = ParseDecompositionOptions(params, "params");
+  options.progress = ctx.progress;  // "progress": true
   const std::string output = protocol::GetStringOpt(params, "params", "output").value_or("inline");
   if (output != "inline" && output != "summary") {
     throw protocol::ParamError(fmt::format("params.output must be \"inline\" or \"summary\", got \"{}\"", output));

@@ -246,7 +246,8 @@ json HandleGraspPlan(RequestContext& ctx) {
                          "GraspPlan");
   const protocol::ObjectSpec spec =
       protocol::ParseObjectSpec(protocol::RequireMember(params, "params", "object"), "params.object");
-  const grasp::GraspPlannerOptions options = ParseOptions(params);
+  grasp::GraspPlannerOptions options = ParseOptions(params);
+  options.progress = ctx.progress;  // "progress": true
   const std::optional<std::string> robot_name = protocol::GetStringOpt(params, "params", "robot");
   const double density = protocol::GetPositiveNumberAtMostOr(params, "params", "density", protocol::kMaxDensity, 1.0);
   const std::optional<DecompositionRequest> decompose = ParseDecompositionRequest(params);

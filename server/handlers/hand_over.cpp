@@ -47,6 +47,7 @@ json HandleHandOver(RequestContext& ctx) {
   const scene::SceneState world = ParseWorld(*model, params);
 
   tasks::HandOverOptions o;
+  o.progress = ctx.progress;  // "progress": true
   std::string giver_roadmap, receiver_roadmap;
   o.giver_motion = ParseMotionOptions(*loaded, giver, params, &giver_roadmap);
   o.receiver_motion = ParseMotionOptions(*loaded, receiver, params, &receiver_roadmap);

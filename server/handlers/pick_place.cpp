@@ -116,6 +116,7 @@ json HandlePickPlace(RequestContext& ctx) {
   const tasks::PlaceTarget target = ParsePlace(*model, params);
 
   tasks::PickPlaceOptions o;
+  o.progress = ctx.progress;  // "progress": true
   std::string roadmap_state;
   o.motion = ParseMotionOptions(*loaded, robot, params, &roadmap_state);
   o.time_limit = protocol::GetPositiveNumberAtMostOr(params, "params", "time_limit", 600.0, o.time_limit);

@@ -124,6 +124,7 @@ json HandlePlanPath(RequestContext& ctx) {
   req.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(params, "params", "seed", 0, (1LL << 53), 1));
   req.simplify = protocol::GetBoolOr(params, "params", "simplify", req.simplify);
   req.stop = ctx.stop;
+  req.progress = ctx.progress;  // "progress": true
 
   // Approach: parsed in full before any planning.
   std::optional<planning::ApproachRequest> approach;

@@ -141,6 +141,37 @@ TEST(ParseRequestTest, EnvelopeExtensionsFromTopLevelOrParams) {
   EXPECT_NE(std::get<Json>(bad)["error"]["message"].get<std::string>().find("timeout_ms"), std::string::npos);
 }
 
+TEST(ParseRequestTest, ProgressIsABooleanEnvelopeMemberRemovedFromParams) {
+  const auto a = std::get<Request>(ParseRequest(Json::parse(R"({"jsonrpc":"2.0","id":1,"method":"A","progress":true})")));
+  EXPECT_TRUE(a.progress);
+  EXPECT_FALSE(a.envelope_error);
+  const auto b = std::get<Request>(
+      ParseRequest(Json::parse(R"({"jsonrpc":"2.0","id":1,"method":"A","params":{"progress":true,"x":1}})")));
+  EXPECT_TRUE(b.progress);
+  EXPECT_EQ(b.params, Json::parse(R"({"x":1})"));
+  const auto c = std::get<Request>(ParseRequest(Json::parse(R"({"jsonrpc":"2.0","id":1,"method":"A"})")));
+  EXPECT_FALSE(c.progress);
+  const auto off = std::get<Request>(
+      ParseRequest(Json::parse(R"({"jsonrpc":"2.0","id":1,"method":"A","progress":false,"params":{"progress":true}})")));
+  EXPECT_FALSE(off.progress);  // the top level wins; params.progress is removed all the same
+  EXPECT_EQ(off.params, Json::object());
+  const auto null = std::get<Request>(ParseRequest(Json::parse(R"({"jsonrpc":"2.0","id":1,"method":"A","progress":null})")));
+  EXPECT_FALSE(null.progress);  // null counts as absent
+  EXPECT_FALSE(null.envelope_error);
+}
+
+TEST(ParseRequestTest, ANonBooleanProgressIsAnInvalidParamNamingItsPath) {
+  const auto top = std::get<Request>(ParseRequest(Json::parse(R"({"jsonrpc":"2.0","id":1,"method":"A","progress":1})")));
+  ASSERT_TRUE(top.envelope_error);
+  EXPECT_EQ(*top.envelope_error, "progress must be a boolean (true or false), got 1");
+  EXPECT_FALSE(top.progress);
+  const auto inner = std::get<Request>(
+      ParseRequest(Json::parse(R"({"jsonrpc":"2.0","id":1,"method":"A","params":{"progress":"yes"}})")));
+  ASSERT_TRUE(inner.envelope_error);
+  EXPECT_EQ(*inner.envelope_error, R"(params.progress must be a boolean (true or false), got "yes")");
+  EXPECT_EQ(inner.params, Json::object());
+}
+
 TEST(ResponseTest, RoundTripsResultAndError) {
   auto r = ParseResponse(MakeResult(3, Json{{"a", 1}}));
   ASSERT_TRUE(r && r->result);

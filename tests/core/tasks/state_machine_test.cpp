@@ -158,3 +158,52 @@ TEST(StateMachineTest, AChooserReadsTheContext) {
 
 }  // namespace
 }  // namespace imap::tasks
+
+namespace imap::tasks {
+namespace {
+
+/// Records every report (always due).
+class StateSink final : public ProgressSink {
+ public:
+  bool due() const noexcept override { return true; }
+  void Report(std::string_view state, double fraction, std::string_view message) noexcept override {
+    states.emplace_back(state);
+    fractions.push_back(fraction);
+    messages.emplace_back(message);
+  }
+  std::vector<std::string> states;
+  std::vector<double> fractions;
+  std::vector<std::string> messages;
+};
+
+TEST(StateMachineTest, ReportsEachStateItEntersWithTheStartOfItsShare) {
+  const auto m = MakeMachine();
+  Ctx ctx;
+  Trace trace;
+  StateSink sink;
+  const MachineResult r = m.Run(S::kGrasp, ctx, trace, {}, 64, Progress(&sink));
+  EXPECT_TRUE(r.succeeded);
+  EXPECT_EQ(sink.states, (std::vector<std::string>{"grasp", "compatibility", "regrasp", "compatibility"}));
+  // Three states, added grasp, compatibility, regrasp: shares start at 0, 1/3, 2/3.
+  ASSERT_EQ(sink.fractions.size(), 4u);
+  EXPECT_DOUBLE_EQ(sink.fractions[0], 0.0);
+  EXPECT_DOUBLE_EQ(sink.fractions[1], 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(sink.fractions[2], 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(sink.fractions[3], 1.0 / 3.0);  // a loop back: the listener clamps it
+  EXPECT_EQ(sink.messages[3], "step 4");
+}
+
+TEST(StateMachineTest, StateProgressMapsANestedComputationIntoTheStatesShare) {
+  const auto m = MakeMachine();
+  StateSink sink;
+  const Progress p = m.StateProgress(S::kRegrasp, Progress(&sink));
+  p.Report("planning", 0.5, "");
+  ASSERT_EQ(sink.states.size(), 1u);
+  EXPECT_EQ(sink.states[0], "regrasp");
+  EXPECT_EQ(sink.messages[0], "planning");
+  EXPECT_DOUBLE_EQ(sink.fractions[0], 2.0 / 3.0 + 0.5 / 3.0);
+  EXPECT_THROW(m.StateProgress(S::kDone, Progress(&sink)), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace imap::tasks
