@@ -150,6 +150,20 @@ TEST_F(ProgressE2eTest, PickPlaceReportsTheControllerStates) {
     EXPECT_NE(std::find(states.begin(), states.end(), r.params["state"].get<std::string>()), states.end()) << r.params;
 }
 
+TEST_F(ProgressE2eTest, HandOverReportsTheControllerStates) {
+  Client c = Connect();
+  const Exchange e = SendAndCollect(c, Request(23, "HandOver", R"({"giver":"jido","receiver":"jido2","object":"glass",
+      "planner":"rrt_connect","seed":1,"time_limit":120})", true));
+  ExpectWellFormedProgress(e, "HandOver");
+  EXPECT_EQ(e.progress.front().params["state"], "decomposition");
+  const std::vector<std::string> states = {"decomposition",    "double_grasp",       "exchange_configurations",
+                                           "compatibility",    "giver_transit",      "giver_transfer",
+                                           "receiver_transit", "giver_release",      "fallback_placement",
+                                           "fallback_pick_place"};
+  for (const Received& r : e.progress)
+    EXPECT_NE(std::find(states.begin(), states.end(), r.params["state"].get<std::string>()), states.end()) << r.params;
+}
+
 TEST_F(ProgressE2eTest, PlanPathReportsWhileSearchingAndBeforeAnErrorResponse) {
   Client c = Connect();
   // A goal the planner does not reach: it searches until its time limit, then answers -32004.
@@ -167,7 +181,9 @@ TEST_F(ProgressE2eTest, PlanPathReportsWhileSearchingAndBeforeAnErrorResponse) {
     EXPECT_GE(p["fraction"].get<double>(), last) << p;
     EXPECT_LE(p["fraction"].get<double>(), 1.0) << p;
     last = p["fraction"].get<double>();
-    if (i > 0) EXPECT_GE(p["elapsed_ms"].get<double>() - e.progress[i - 1].params["elapsed_ms"].get<double>(), kIntervalMs);
+    if (i > 0) {
+      EXPECT_GE(p["elapsed_ms"].get<double>() - e.progress[i - 1].params["elapsed_ms"].get<double>(), kIntervalMs);
+    }
   }
 }
 
