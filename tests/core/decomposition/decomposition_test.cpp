@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+#include <vector>
+
 #include "core/common/check.h"
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/mesh_io.h"
@@ -103,6 +107,64 @@ TEST(DecomposeTest, RealMeshesDecomposeIntoValidParts) {
     o.method = Method::kInertialAxis;
     ExpectValidPartition(Decompose(mesh, o), r.stats.input_volume);
   }
+}
+
+}  // namespace
+}  // namespace imap::decomposition
+
+namespace imap::decomposition {
+namespace {
+
+/// Records every report; always due.
+class RecordingSink final : public ProgressSink {
+ public:
+  bool due() const noexcept override { return true; }
+  void Report(std::string_view state, double fraction, std::string_view message) noexcept override {
+    states.emplace_back(state);
+    fractions.push_back(fraction);
+    messages.emplace_back(message);
+  }
+  std::vector<std::string> states;
+  std::vector<double> fractions;
+  std::vector<std::string> messages;
+};
+
+TEST(DecomposeTest, AcdReportsItsCutsWithoutChangingTheParts) {
+  const geometry::Mesh torus = geometry::MakeTorus(0.1, 0.03, 32, 16);
+  DecompositionOptions o;
+  o.method = Method::kApproximateConvex;
+  const DecompositionResult quiet = Decompose(torus, o);
+  RecordingSink sink;
+  o.progress = Progress(&sink);
+  const DecompositionResult r = Decompose(torus, o);
+  ASSERT_EQ(r.parts.size(), quiet.parts.size());
+  for (std::size_t i = 0; i < r.parts.size(); ++i) EXPECT_EQ(r.parts[i].volume, quiet.parts[i].volume) << i;
+  ASSERT_GE(r.stats.cuts, 1);
+  ASSERT_FALSE(sink.states.empty());
+  EXPECT_EQ(sink.states.front(), "analysing");
+  EXPECT_EQ(r.stop_reason, StopReason::kConverged);
+  // A "cutting" report before each cut, and one when the loop ends.
+  EXPECT_GT(std::count(sink.states.begin(), sink.states.end(), "cutting"), r.stats.cuts);
+  for (double f : sink.fractions) {
+    EXPECT_GE(f, 0.0);
+    EXPECT_LE(f, 1.0);
+  }
+  EXPECT_DOUBLE_EQ(sink.fractions.back(), 1.0);  // converged: the largest concavity is within lambda
+  EXPECT_NE(sink.messages.back().find(std::to_string(r.stats.cuts) + " cuts"), std::string::npos) << sink.messages.back();
+}
+
+TEST(DecomposeTest, IadReportsPartitionsThenPartAnalyses) {
+  const geometry::Mesh bottle = geometry::MakeBottle();
+  DecompositionOptions o;
+  o.method = Method::kInertialAxis;
+  RecordingSink sink;
+  o.progress = Progress(&sink);
+  const DecompositionResult r = Decompose(bottle, o);
+  ASSERT_EQ(r.num_partitions, 3);
+  EXPECT_EQ(std::count(sink.states.begin(), sink.states.end(), "cutting"), 3);
+  EXPECT_EQ(std::count(sink.states.begin(), sink.states.end(), "analysing"), static_cast<long>(r.parts.size()));
+  EXPECT_TRUE(std::is_sorted(sink.fractions.begin(), sink.fractions.end()));
+  EXPECT_LT(sink.fractions.back(), 1.0);
 }
 
 }  // namespace

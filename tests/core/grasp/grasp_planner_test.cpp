@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
+#include <string>
+#include <vector>
 #include <numbers>
 
 #include "core/common/check.h"
@@ -211,6 +214,68 @@ TEST(GraspPlannerTest, BananaInsideAMugIsGraspedFromTheTop) {
     for (const Contact& ct : g.contacts) lowest = std::min(lowest, ct.point.z());
   }
   EXPECT_LT(lowest, rim);
+}
+
+}  // namespace
+}  // namespace imap::grasp
+
+namespace imap::grasp {
+namespace {
+
+/// Records every report; always due.
+class RecordingSink final : public ProgressSink {
+ public:
+  bool due() const noexcept override { return true; }
+  void Report(std::string_view state, double fraction, std::string_view message) noexcept override {
+    states.emplace_back(state);
+    fractions.push_back(fraction);
+    messages.emplace_back(message);
+  }
+  std::vector<std::string> states;
+  std::vector<double> fractions;
+  std::vector<std::string> messages;
+};
+
+TEST(GraspPlannerTest, ProgressReportsCandidatesWithoutChangingTheGrasps) {
+  const auto obj = MakeGraspObject(geometry::MakeBox(0.05, 0.07, 0.12), true);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 8;
+  const GraspPlanResult quiet = PlanGrasps(*obj, Gripper(), opt, nullptr);
+  RecordingSink sink;
+  opt.progress = Progress(&sink);
+  const GraspPlanResult r = PlanGrasps(*obj, Gripper(), opt, nullptr);
+  ASSERT_EQ(r.grasps.size(), quiet.grasps.size());
+  for (std::size_t i = 0; i < r.grasps.size(); ++i) {
+    EXPECT_EQ(r.grasps[i].candidate, quiet.grasps[i].candidate);
+    EXPECT_EQ(r.grasps[i].quality.total, quiet.grasps[i].quality.total);
+  }
+  ASSERT_GE(sink.states.size(), 2u);
+  EXPECT_EQ(sink.states.front(), "frames");
+  for (std::size_t i = 1; i < sink.states.size(); ++i) {
+    EXPECT_EQ(sink.states[i], "evaluating");  // no filter: the free hand
+    EXPECT_GE(sink.fractions[i], sink.fractions[i - 1]);
+    EXPECT_LE(sink.fractions[i], 1.0);
+  }
+  EXPECT_NE(sink.messages.back().find("of " + std::to_string(r.stats.candidates) + " candidates evaluated"),
+            std::string::npos)
+      << sink.messages.back();
+}
+
+TEST(GraspPlannerTest, WithAFilterProgressReportsReachingPerFilteredGrasp) {
+  const auto obj = MakeGraspObject(geometry::MakeBox(0.05, 0.07, 0.12), true);
+  GraspPlannerOptions opt;
+  opt.max_grasps = 4;
+  RecordingSink sink;
+  opt.progress = Progress(&sink);
+  int filtered = 0;
+  const GraspPlanResult r = PlanGrasps(*obj, Gripper(), opt, nullptr, {}, [&](const Grasp&) {
+    ++filtered;
+    return filtered % 2 == 0 ? FilterVerdict::kAccept : FilterVerdict::kReject;
+  });
+  ASSERT_EQ(r.grasps.size(), 4u);
+  // One after each filtered grasp, one at the start of each chunk.
+  EXPECT_GT(std::count(sink.states.begin(), sink.states.end(), "reaching"), filtered);
+  EXPECT_DOUBLE_EQ(sink.fractions.back(), 1.0);  // 4 of 4 grasps kept
 }
 
 }  // namespace
