@@ -3,6 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+#include <vector>
+
 #include "core/common/check.h"
 #include "planning_test_util.h"
 
@@ -185,6 +189,53 @@ TEST(MotionPlannerTest, MalformedRequestsThrowNamingTheField) {
   bad = r;
   bad.planner = PlannerType::kRoadmap;
   EXPECT_THAT([&] { PlanPath(bad); }, ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("PathRequest.roadmap is null")));
+}
+
+}  // namespace
+}  // namespace imap::planning
+
+namespace imap::planning {
+namespace {
+
+/// Records every report; always due.
+class RecordingSink final : public ProgressSink {
+ public:
+  bool due() const noexcept override { return true; }
+  void Report(std::string_view state, double fraction, std::string_view message) noexcept override {
+    states.emplace_back(state);
+    fractions.push_back(fraction);
+    messages.emplace_back(message);
+  }
+  std::vector<std::string> states;
+  std::vector<double> fractions;
+  std::vector<std::string> messages;
+};
+
+TEST(MotionPlannerTest, ProgressReportsThePhasesWithoutChangingThePath) {
+  for (PlannerType type : {PlannerType::kRrtConnect, PlannerType::kVisibilityPrm}) {
+    SCOPED_TRACE(PlannerTypeName(type));
+    PathRequest r = DefaultRequest(type);
+    r.space.plan_arm = type == PlannerType::kRrtConnect;  // Visibility-PRM: base only, quick
+    const PathResult quiet = PlanPath(r);
+    RecordingSink sink;
+    r.progress = Progress(&sink);
+    const PathResult res = PlanPath(r);
+    ASSERT_TRUE(quiet.ok() && res.ok()) << quiet.reason << res.reason;
+    EXPECT_EQ(res.waypoints, quiet.waypoints);
+    ASSERT_GE(sink.states.size(), 4u);
+    EXPECT_EQ(sink.states.front(), "checking");
+    EXPECT_EQ(sink.states[1], "searching");
+    EXPECT_EQ(sink.messages[1], PlannerTypeName(type));
+    EXPECT_EQ(sink.states.back(), "validating");
+    EXPECT_NE(std::find(sink.states.begin(), sink.states.end(), "shortcutting"), sink.states.end());
+    EXPECT_TRUE(std::is_sorted(sink.fractions.begin(), sink.fractions.end()));
+    if (type == PlannerType::kVisibilityPrm) {
+      // Reports from inside the search name the growing roadmap.
+      const auto it = std::find_if(sink.messages.begin(), sink.messages.end(),
+                                   [](const std::string& m) { return m.find(" nodes, ") != std::string::npos; });
+      EXPECT_NE(it, sink.messages.end());
+    }
+  }
 }
 
 }  // namespace
