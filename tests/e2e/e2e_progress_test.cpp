@@ -243,3 +243,24 @@ TEST(ProgressNotificationE2eTest, ANotificationWithProgressGetsNoNotification) {
 
 }  // namespace
 }  // namespace imap::e2e
+
+namespace imap::e2e {
+namespace {
+
+// The drop rule: with --max-write-queue-bytes 400 a notification (~200 bytes) never fits in
+// the quarter of it that progress may use, so every one is dropped; the response still comes.
+TEST(ProgressWriteQueueE2eTest, NotificationsAreDroppedBeyondTheirShareOfTheWriteQueue) {
+  ImapdProcess server({"--workers", "1", "--max-write-queue-bytes", "400"});
+  ClientOptions o;
+  o.port = server.port();
+  o.reply_timeout = std::chrono::seconds(180);
+  Client c(o);
+  const Exchange e = SendAndCollect(c, Request(71, "Decompose", kDecompose, true));
+  ASSERT_TRUE(e.response.contains("result")) << e.response.dump().substr(0, 300);
+  EXPECT_TRUE(e.progress.empty()) << e.progress.size() << " notifications";
+  EXPECT_TRUE(e.others.empty());
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+}  // namespace
+}  // namespace imap::e2e
