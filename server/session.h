@@ -21,7 +21,11 @@
 ///  - auth (with --token): tokens compared in constant time; a wrong or missing one is
 ///    counted for the peer address (PeerRegistry); after --max-auth-failures on this
 ///    connection it is closed; while the address is over --auth-failures-per-minute its
-///    requests are refused unchecked.
+///    requests are refused unchecked;
+///  - progress: a request (not a notification) sent with "progress": true gets a
+///    ProgressReporter (progress.h); its notifications are written on this strand, only while
+///    the request is in flight, and dropped when the unsent replies would exceed a quarter
+///    of --max-write-queue-bytes.
 /// End of input, a broken connection or a close cancels everything in flight (requests and
 /// notifications alike, StopReason::kDisconnected) and drops the lines not yet started.
 
