@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string_view>
 
+#include "core/common/progress.h"
 #include "core/common/stop_token.h"
 
 namespace imap::server {
@@ -29,6 +30,9 @@ struct RequestContext {
   /// loaded): handlers plan in it, and the reply's scene_version is its version. LoadScene,
   /// UpdateScene and UnloadScene set it to the scene they leave active.
   std::shared_ptr<const LoadedScene> scene = nullptr;
+  /// Where the request's progress goes (server/progress.h): a no-op unless it was sent with
+  /// "progress": true. Handlers put it in the core options of long computations.
+  Progress progress = {};
 };
 
 }  // namespace imap::server

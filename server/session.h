@@ -21,7 +21,11 @@
 ///  - auth (with --token): tokens compared in constant time; a wrong or missing one is
 ///    counted for the peer address (PeerRegistry); after --max-auth-failures on this
 ///    connection it is closed; while the address is over --auth-failures-per-minute its
-///    requests are refused unchecked.
+///    requests are refused unchecked;
+///  - progress: a request (not a notification) sent with "progress": true gets a
+///    ProgressReporter (progress.h); its notifications are written on this strand, only while
+///    the request is in flight, and dropped when the unsent replies would exceed a quarter
+///    of --max-write-queue-bytes.
 /// End of input, a broken connection or a close cancels everything in flight (requests and
 /// notifications alike, StopReason::kDisconnected) and drops the lines not yet started.
 
@@ -113,6 +117,9 @@ class Session : public std::enable_shared_from_this<Session> {
   bool CheckAuth(const protocol::Request& request, std::string* why);
   void RefuseHttp();
   void WriteLine(const Json& message);
+  /// Queues a Progress notification of request `serial` unless its response is already
+  /// queued or the unsent replies exceed a share of --max-write-queue-bytes (then dropped).
+  void WriteProgress(std::uint64_t serial, const Json& notification);
   void WriteRaw(std::string bytes);
   void DoWrite();
   void ArmIdleTimer();

@@ -51,8 +51,9 @@ std::vector<protocol::DecomposeResult::File> ExportFiles(const decomposition::De
 json HandleDecompose(RequestContext& ctx) {
   const auto t0 = Clock::now();
   const protocol::DecomposeRequest request = protocol::DecodeDecomposeRequest(ctx.params);
-  const decomposition::DecompositionOptions options = ToCore(request.options);
+  decomposition::DecompositionOptions options = ToCore(request.options);
   const ResolvedObject object = ResolveObject(request.object, ctx.server, "params.object", &ctx.stop);
+  options.progress = ctx.progress;  // "progress": true
   ThrowIfStopped(ctx.stop);
   // Decompose in the object frame O (parts posed back into W on output).
   const geometry::Mesh mesh_O = geometry::Transformed(object.mesh_W, object.X_WO.inverse());
