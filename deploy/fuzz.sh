@@ -47,6 +47,8 @@ WORK="$BUILD_DIR/corpus/$TARGET"
 FINDINGS="$BUILD_DIR/findings/$TARGET"
 mkdir -p "$WORK" "$FINDINGS"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=0}"
+# Known leaks of the libraries under test (urdfdom's, documented in the file).
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$ROOT/tests/fuzz/lsan.supp}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 status=0
 "$BUILD_DIR/tests/fuzz/imap_fuzz_$TARGET" -max_total_time="$SECONDS_TO_RUN" -timeout=10 -rss_limit_mb=2048 \

@@ -7,6 +7,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/deploy/setup.sh"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}"
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$ROOT/tests/fuzz/lsan.supp}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 if [ "${IMAP_SANITIZER_SUBSET:-0}" = "1" ] && [ "${IMAP_SANITIZE:-0}" != "1" ]; then
   SUB="${IMAP_SUBSET_BUILD_DIR:-$ROOT/build-asan-subset}"

@@ -63,7 +63,7 @@ nlohmann::json Dispatcher::Handle(const MethodEntry& entry, RequestContext& ctx)
       ThrowIfStopped(ctx.stop);  // e.g. the deadline passed while queued
       ctx.scene = ctx.server.scene();
       nlohmann::json result = entry.handler(ctx);
-      if (result.is_object() && !result.contains("scene_version")) result["scene_version"] = SceneVersion(ctx);
+      if (result.is_object()) result["scene_version"] = SceneVersion(ctx);
       return protocol::MakeResult(ctx.id, std::move(result));
     } catch (const RpcError& e) {
       return protocol::MakeError(ctx.id, e.code(), e.what(), WithSceneVersion(e.data(), ctx));

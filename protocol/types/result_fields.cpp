@@ -138,7 +138,7 @@ json ToJson(const std::array<Vec3, 3>& rows) {
 }
 
 void EncodeSceneVersion(json& result, const std::optional<int64_t>& version) {
-  if (version) result["scene_version"] = *version;
+  result["scene_version"] = version ? json(*version) : json(nullptr);
 }
 
 }  // namespace imap::protocol::result_fields

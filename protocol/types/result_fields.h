@@ -53,7 +53,7 @@ std::string StringAt(const nlohmann::json& obj, std::string_view field, std::str
 std::vector<std::string> StringsAt(const nlohmann::json& obj, std::string_view field, std::string_view key);
 Vec3 Vector3At(const nlohmann::json& obj, std::string_view field, std::string_view key);
 
-/// Adds "scene_version" to a result object when `version` is set.
+/// Sets "scene_version" of a result object: the version, or null when unset.
 void EncodeSceneVersion(nlohmann::json& result, const std::optional<int64_t>& version);
 
 /// Optional-member shorthands: nullopt when the member is absent or null.

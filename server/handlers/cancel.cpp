@@ -16,7 +16,10 @@ nlohmann::json HandleCancel(RequestContext& ctx) {
   if (!ctx.cancel_request || !ctx.cancel_request(request.id))
     throw RpcError(protocol::kNotFound, "no request with id " + request.id.dump() + " in flight on this connection",
                    nlohmann::json{{"id", request.id}});
-  return protocol::Encode(protocol::CancelResult{true, request.id});
+  protocol::CancelResult result;
+  result.cancelled = true;
+  result.id = request.id;
+  return protocol::Encode(result);
 }
 
 }  // namespace imap::server::handlers

@@ -81,7 +81,7 @@ TEST_F(MethodsTest, StatusReportsVersionProtocolAndEmptyScene) {
   EXPECT_TRUE(s.roadmaps.empty());
   EXPECT_EQ(s.queue.limit, 1024);
   EXPECT_EQ(s.methods, (std::vector<std::string>{"Cancel", "Decompose", "GraspPlan", "HandOver", "Inspect", "LoadScene", "PickPlace",
-                                                  "PlanPath", "Scenes", "Status"}));
+                                                  "PlanPath", "Scenes", "Status", "UnloadScene", "UpdateScene"}));
 }
 
 TEST_F(MethodsTest, MethodsWithoutACapabilityAreNotFound) {

@@ -25,7 +25,8 @@ function(imap_add_fuzz name source)
     imap_set_warnings(${_t})
   endforeach()
   add_test(NAME fuzz.replay.${name} COMMAND imap_fuzz_replay_${name} ${_inputs})
-  set_tests_properties(fuzz.replay.${name} PROPERTIES LABELS fuzz TIMEOUT 600)
+  set_tests_properties(fuzz.replay.${name} PROPERTIES LABELS fuzz TIMEOUT 600
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 endfunction()
 
 imap_add_fuzz(framing fuzz_framing.cpp)

@@ -163,9 +163,10 @@ TEST(TypesRoundTripTest, ResultsDecodeToWhatWasEncoded) {
   EXPECT_TRUE(Encode(empty)["scene"]["name"].is_null());
   EXPECT_FALSE(Encode(empty)["scene"].contains("source"));
 
-  const ScenesResult scenes{{{"default", "/s/default.json", false, {"jido"}, {"mug"}, {"table"}},
-                             {"tiny", "<request>", true, {}, {"cube"}, {}}},
-                            "tiny"};
+  const ScenesResult scenes{{{"default", "/s/default.json", false, {"jido"}, {"mug"}, {"table"}, 3},
+                             {"tiny", "<request>", true, {}, {"cube"}, {}, 1}},
+                            "tiny",
+                            2};
   EXPECT_EQ(DecodeScenesResult(Encode(scenes)), scenes);
   EXPECT_EQ(DecodeScenesResult(Encode(ScenesResult{})), ScenesResult{});
 
@@ -184,7 +185,7 @@ TEST(TypesRoundTripTest, ResultsDecodeToWhatWasEncoded) {
   EXPECT_EQ(DecodeDecomposeResult(Encode(FullDecompose())), FullDecompose());
   EXPECT_EQ(Encode(FullDecompose())["files"][0]["base64"], "c29saWQAAf8=");
 
-  const CancelResult cancel{true, "job-1"};
+  const CancelResult cancel{true, "job-1", 4};
   EXPECT_EQ(DecodeCancelResult(Encode(cancel)), cancel);
 }
 
@@ -310,7 +311,7 @@ TEST(TypesResultTest, WrongTypesAndMissingMembersAreNamedByPath) {
 
 TEST(TypesResultTest, UnknownResultMembersAreIgnored) {
   json status = Encode(FullStatus());
-  status["scene_version"] = 3;
+  status["future_member"] = 3;
   status["scene"]["attached"] = json::object();
   EXPECT_EQ(DecodeStatusResult(status), FullStatus());
   json decompose = Encode(FullDecompose());

@@ -94,6 +94,25 @@ TEST(RobotLoaderTest, MalformedXmlIsAnIoErrorNamingTheSource) {
   }
 }
 
+// urdfdom leaks what it parsed of a text it rejects: a text seen rejected is refused again
+// without being parsed (the message says so), a corrected one is parsed.
+TEST(RobotLoaderTest, ATextUrdfdomRejectedIsRefusedAgainWithoutParsing) {
+  const std::string bad = Wrap(
+      "<link name='a'><collision><origin xyz='0 ` 1'/><geometry><box size='1 1 1'/></geometry></collision></link>");
+  auto message = [](const std::string& xml) {
+    try {
+      LoadUrdfFromString(xml, ".", {}, {}, "bad.urdf");
+    } catch (const IoError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(loaded)");
+  };
+  EXPECT_THAT(message(bad), HasSubstr("rejected by urdfdom (see its log"));
+  EXPECT_THAT(message(bad), HasSubstr("rejected by urdfdom (as before"));
+  const std::string good = Wrap("<link name='a'><collision><origin xyz='0 0 1'/><geometry><box size='1 1 1'/></geometry></collision></link>");
+  EXPECT_EQ(message(good), "(loaded)");
+}
+
 TEST(RobotLoaderTest, RevoluteJointWithoutLimitNamesTheJoint) {
   const std::string xml = Wrap(
       "<link name='a'/><link name='b'/><joint name='elbow' type='revolute'><parent link='a'/>"
