@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <deque>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -39,6 +40,55 @@ JointType ToJointType(int urdf_type) {
 }
 
 /// urdfdom rejects these silently (to its log); say which joint and why.
+/// The numeric attributes urdfdom reads, by element: vectors of `n` numbers and scalars. A
+/// malformed one makes urdfdom drop the element it is in (a collision shape silently lost) or
+/// the whole model, leaking what it parsed before it: checked here first.
+struct NumericAttribute {
+  const char* element;
+  const char* attribute;
+  int count;  ///< numbers expected
+};
+constexpr NumericAttribute kNumericAttributes[] = {
+    {"origin", "xyz", 3},       {"origin", "rpy", 3},         {"axis", "xyz", 3},
+    {"box", "size", 3},         {"mesh", "scale", 3},         {"color", "rgba", 4},
+    {"cylinder", "radius", 1},  {"cylinder", "length", 1},    {"sphere", "radius", 1},
+    {"capsule", "radius", 1},   {"capsule", "length", 1},     {"limit", "lower", 1},
+    {"limit", "upper", 1},      {"limit", "effort", 1},       {"limit", "velocity", 1},
+    {"mimic", "multiplier", 1}, {"mimic", "offset", 1},       {"dynamics", "damping", 1},
+    {"dynamics", "friction", 1}, {"mass", "value", 1},        {"inertia", "ixx", 1},
+    {"inertia", "ixy", 1},      {"inertia", "ixz", 1},        {"inertia", "iyy", 1},
+    {"inertia", "iyz", 1},      {"inertia", "izz", 1},        {"safety_controller", "soft_lower_limit", 1},
+    {"safety_controller", "soft_upper_limit", 1}, {"safety_controller", "k_position", 1},
+    {"safety_controller", "k_velocity", 1}, {"calibration", "rising", 1}, {"calibration", "falling", 1},
+};
+
+/// True when `text` is exactly `count` finite numbers separated by white space.
+bool IsNumbers(const char* text, int count) {
+  const char* p = text;
+  for (int i = 0; i < count; ++i) {
+    while (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r') ++p;
+    char* end = nullptr;
+    const double v = std::strtod(p, &end);
+    if (end == p || !std::isfinite(v)) return false;
+    p = end;
+  }
+  while (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r') ++p;
+  return *p == '\0';
+}
+
+void CheckNumericAttributes(const TiXmlElement& e, const std::string& source) {
+  for (const NumericAttribute& a : kNumericAttributes) {
+    if (e.ValueStr() != a.element) continue;
+    const char* v = e.Attribute(a.attribute);
+    if (v != nullptr && !IsNumbers(v, a.count)) {
+      throw InvalidArgument(fmt::format("URDF '{}': line {}: <{} {}> must be {} finite number{}", source, e.Row(),
+                                        a.element, a.attribute, a.count, a.count == 1 ? "" : "s"));
+    }
+  }
+  for (const TiXmlElement* c = e.FirstChildElement(); c != nullptr; c = c->NextSiblingElement())
+    CheckNumericAttributes(*c, source);
+}
+
 void PrecheckXml(const std::string& xml, const std::string& source) {
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
@@ -49,6 +99,7 @@ void PrecheckXml(const std::string& xml, const std::string& source) {
   }
   const TiXmlElement* robot = doc.FirstChildElement("robot");
   if (robot == nullptr) throw IoError(fmt::format("URDF '{}': no <robot> element", source));
+  CheckNumericAttributes(*robot, source);
   for (const TiXmlElement* j = robot->FirstChildElement("joint"); j != nullptr;
        j = j->NextSiblingElement("joint")) {
     const char* type = j->Attribute("type");

@@ -94,23 +94,31 @@ TEST(RobotLoaderTest, MalformedXmlIsAnIoErrorNamingTheSource) {
   }
 }
 
-// urdfdom leaks what it parsed of a text it rejects: a text seen rejected is refused again
-// without being parsed (the message says so), a corrected one is parsed.
-TEST(RobotLoaderTest, ATextUrdfdomRejectedIsRefusedAgainWithoutParsing) {
-  const std::string bad = Wrap(
-      "<link name='a'><collision><origin xyz='0 ` 1'/><geometry><box size='1 1 1'/></geometry></collision></link>");
+// A malformed number would make urdfdom drop the element silently (a collision shape lost) or
+// the model, leaking what it parsed: refused first, naming the line and the attribute.
+TEST(RobotLoaderTest, AMalformedNumberIsRefusedNamingTheAttribute) {
   auto message = [](const std::string& xml) {
     try {
       LoadUrdfFromString(xml, ".", {}, {}, "bad.urdf");
-    } catch (const IoError& e) {
+    } catch (const std::exception& e) {
       return std::string(e.what());
     }
     return std::string("(loaded)");
   };
-  EXPECT_THAT(message(bad), HasSubstr("rejected by urdfdom (see its log"));
-  EXPECT_THAT(message(bad), HasSubstr("rejected by urdfdom (as before"));
-  const std::string good = Wrap("<link name='a'><collision><origin xyz='0 0 1'/><geometry><box size='1 1 1'/></geometry></collision></link>");
-  EXPECT_EQ(message(good), "(loaded)");
+  EXPECT_THAT(message(Wrap("<link name='a'><collision><origin xyz='0 ` 1'/><geometry><box size='1 1 1'/></geometry>"
+                           "</collision></link>")),
+              HasSubstr("bad.urdf': line 1: <origin xyz> must be 3 finite numbers"));
+  EXPECT_THAT(message(Wrap("<link name='a'><collision><geometry><box size='1 1'/></geometry></collision></link>")),
+              HasSubstr("<box size> must be 3 finite numbers"));
+  EXPECT_THAT(message(Wrap("<link name='a'><collision><geometry><cylinder radius='nan' length='1'/></geometry>"
+                           "</collision></link>")),
+              HasSubstr("<cylinder radius> must be 1 finite number"));
+  EXPECT_THAT(message(Wrap("<link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/>"
+                           "<child link='b'/><limit lower='-1' upper='1e999' effort='1' velocity='1'/></joint>")),
+              HasSubstr("<limit upper> must be 1 finite number"));
+  EXPECT_EQ(message(Wrap("<link name='a'><collision><origin xyz=' 0 0  1 '/><geometry><box size='1 1 1'/></geometry>"
+                         "</collision></link>")),
+            "(loaded)");
 }
 
 TEST(RobotLoaderTest, RevoluteJointWithoutLimitNamesTheJoint) {
