@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <set>
 
 #include "core/common/check.h"
 #include "core/geometry/shapes.h"
@@ -31,6 +32,10 @@ struct Work {
   scene::SceneState state;
   bool model_changed = false;
   bool static_changed = false;
+  /// What the edits touched, by name, for the world checks (all when `check_all`).
+  std::set<std::string> robots, objects;
+  bool check_all = false;
+  bool check_all_objects = false;
 };
 
 /// The parts of a model, to change and rebuild from.
@@ -128,7 +133,35 @@ const scene::Attachment* AttachmentOf(const Work& w, int object) {
   return nullptr;
 }
 
+/// Records what `e` changes for the world checks of the result.
+void Touch(Work& w, const SceneEdit& e) {
+  switch (e.op) {
+    case Op::kAddObject:
+      if (e.movable) w.objects.insert(e.name);
+      else w.check_all = true;
+      return;
+    case Op::kMoveObject: w.objects.insert(e.name); return;
+    case Op::kSetConfiguration: w.robots.insert(e.robot); return;
+    case Op::kAttach: w.robots.insert(e.robot); w.objects.insert(e.object_name); return;
+    case Op::kDetach: w.objects.insert(e.object_name); return;
+    case Op::kRemoveObject:
+    case Op::kAddSupport:
+    case Op::kRemoveSupport: w.check_all_objects = true; return;
+    case Op::kAddObstacle:
+    case Op::kRemoveObstacle: w.check_all = true; return;
+    case Op::kSetWorld:
+      for (const auto& [name, r] : e.world.robots) w.robots.insert(name);
+      for (const auto& [name, o] : e.world.objects) w.objects.insert(name);
+      for (const auto& [name, a] : e.world.attached) {
+        w.objects.insert(name);
+        if (a) w.robots.insert(a->robot);
+      }
+      return;
+  }
+}
+
 void Apply(Work& w, const SceneEdit& e, const std::string& field, const ServerState& server, const StopToken& stop) {
+  Touch(w, e);
   switch (e.op) {
     case Op::kAddObject:
     case Op::kAddObstacle: {
@@ -255,7 +288,7 @@ std::shared_ptr<const LoadedScene> ApplySceneEdits(const std::shared_ptr<const L
                                                    const StopToken& stop, bool* rebuild,
                                                    std::vector<scene::WorldWarning>* warnings) {
   IMAP_CHECK_ARG(current && current->model && current->world, "ApplySceneEdits: no scene");
-  Work w{current->model, *current->world};
+  Work w{current->model, *current->world, false, false, {}, {}, false, false};
   for (std::size_t i = 0; i < edits.size(); ++i) {
     const std::string field = protocol::IndexField("params.edits", i);
     try {
@@ -284,7 +317,18 @@ std::shared_ptr<const LoadedScene> ApplySceneEdits(const std::shared_ptr<const L
     next->roadmaps = std::make_shared<SceneRoadmaps>(w.model, current->roadmaps);
   }
   *rebuild = w.static_changed;
-  *warnings = scene::CheckWorld(*w.model, *next->world);
+  // The warnings of what the edits touched (of everything after a static edit).
+  scene::WorldCheckScope scope;
+  if (!w.check_all) {
+    scope.exact = true;
+    for (const std::string& r : w.robots)
+      if (const auto i = w.model->FindRobot(r)) scope.robots.push_back(*i);
+    for (int o = 0; o < static_cast<int>(w.model->objects().size()); ++o) {
+      if (w.check_all_objects || w.objects.contains(w.model->objects()[static_cast<std::size_t>(o)].name))
+        scope.objects.push_back(o);
+    }
+  }
+  *warnings = scene::CheckWorld(*w.model, *next->world, {}, scope);
   return next;
 }
 

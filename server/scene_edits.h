@@ -22,7 +22,9 @@ namespace imap::server {
 /// having changed nothing — RpcError kNotFound for an unknown name, ParamError for a name
 /// clash, an unknown joint or link, a move of an attached object or bad geometry (each naming
 /// params.edits[i]), IoError for an unreadable mesh, the stop error when `stop` fires while a
-/// mesh is read. `warnings` receives CheckWorld's findings for the new world.
+/// mesh is read. `warnings` receives CheckWorld's findings for what the edits touched in the
+/// new world (the robots and objects they name; every object after a support or object
+/// removal; everything after a static edit).
 std::shared_ptr<const LoadedScene> ApplySceneEdits(const std::shared_ptr<const LoadedScene>& current,
                                                    const std::vector<protocol::SceneEdit>& edits,
                                                    const ServerState& server, const StopToken& stop, bool* rebuild,

@@ -109,8 +109,8 @@ std::vector<PlacedInWorld> PartShapes(const SceneModel& scene, const SceneState&
 
 std::string Millimetres(double metres) { return fmt::format("{:.1f} mm", 1e3 * metres); }
 
-bool InScope(const std::vector<int>& scope, int i) {
-  return scope.empty() || std::find(scope.begin(), scope.end(), i) != scope.end();
+bool InScope(const std::vector<int>& scope, int i, bool exact) {
+  return (!exact && scope.empty()) || std::find(scope.begin(), scope.end(), i) != scope.end();
 }
 
 std::string DescribePair(const SceneModel& scene, const SceneState& state, const CollisionPair& p) {
@@ -158,7 +158,7 @@ std::vector<WorldWarning> CheckWorld(const SceneModel& scene, const SceneState& 
 
   // Robots: limits, then every collision of the robot and what it holds.
   for (int r = 0; r < static_cast<int>(scene.robots().size()); ++r) {
-    if (!InScope(scope.robots, r)) continue;
+    if (!InScope(scope.robots, r, scope.exact)) continue;
     const RobotInstance& ri = scene.robots()[static_cast<std::size_t>(r)];
     const robot::RobotModel& m = ri.model();
     const Eigen::VectorXd& q = state.q[static_cast<std::size_t>(r)];
@@ -181,7 +181,7 @@ std::vector<WorldWarning> CheckWorld(const SceneModel& scene, const SceneState& 
   std::vector<bool> attached(scene.objects().size(), false);
   for (const Attachment& a : state.attachments) attached[static_cast<std::size_t>(a.object)] = true;
   for (int o = 0; o < static_cast<int>(scene.objects().size()); ++o) {
-    if (attached[static_cast<std::size_t>(o)] || !InScope(scope.objects, o)) continue;
+    if (attached[static_cast<std::size_t>(o)] || !InScope(scope.objects, o, scope.exact)) continue;
     const Body& body = scene.objects()[static_cast<std::size_t>(o)];
     const Eigen::Isometry3d& X_WO = state.X_WO[static_cast<std::size_t>(o)];
     double min_z = std::numeric_limits<double>::infinity(), max_z = -min_z;
@@ -229,6 +229,24 @@ std::vector<WorldWarning> CheckWorld(const SceneModel& scene, const SceneState& 
       }
     }
     const std::vector<PlacedInWorld> shapes = BodyShapes(body, X_WO);
+    // A scoped object against the robots not in scope (those in scope were checked whole).
+    {
+      for (int r = 0; r < static_cast<int>(scene.robots().size()); ++r) {
+        if (InScope(scope.robots, r, scope.exact)) continue;
+        const RobotInstance& ri = scene.robots()[static_cast<std::size_t>(r)];
+        if (state.q[static_cast<std::size_t>(r)].size() != ri.model().num_q()) continue;
+        robot::RobotData rd(ri.model());
+        robot::CalcForwardKinematics(ri.model(), state.q[static_cast<std::size_t>(r)], rd, ri.X_WM);
+        for (int l = 0; l < ri.model().num_links(); ++l) {
+          if (const auto depth = Penetration(shapes, LinkShapes(ri, rd, l))) {
+            out.push_back({"robot_in_collision",
+                           fmt::format("{} is in collision: {}/{} - object/{}{}", ri.name, ri.name,
+                                       ri.model().links()[static_cast<std::size_t>(l)].name, body.name,
+                                       *depth > 0.0 ? ", depth " + Millimetres(*depth) : "")});
+          }
+        }
+      }
+    }
     for (int e = 0; e < static_cast<int>(scene.environment().size()); ++e) {
       const Body& env = scene.environment()[static_cast<std::size_t>(e)];
       if (support != nullptr && !support->body.empty() && env.name == support->body) continue;
@@ -251,7 +269,7 @@ std::vector<WorldWarning> CheckWorld(const SceneModel& scene, const SceneState& 
 
   // Attachments: the object touches the hand holding it.
   for (const Attachment& a : state.attachments) {
-    if (!InScope(scope.objects, a.object) && !InScope(scope.robots, a.robot)) continue;
+    if (!InScope(scope.objects, a.object, scope.exact) && !InScope(scope.robots, a.robot, scope.exact)) continue;
     const RobotInstance& ri = scene.robots()[static_cast<std::size_t>(a.robot)];
     const Body& body = scene.objects()[static_cast<std::size_t>(a.object)];
     if (state.q[static_cast<std::size_t>(a.robot)].size() != ri.model().num_q()) continue;

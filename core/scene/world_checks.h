@@ -34,10 +34,15 @@ struct WorldCheckOptions {
   int max_pairs = 8;
 };
 
-/// Which parts CheckWorld looks at; empty lists mean all.
+/// Which parts CheckWorld looks at. A robot in scope is checked whole (limits, collisions
+/// with everything); an object in scope is checked against its support, the environment, the
+/// other free objects and the robots not in scope, and its attachment. An empty list means
+/// all unless `exact`.
 struct WorldCheckScope {
   std::vector<int> robots;   ///< scene robot indices
   std::vector<int> objects;  ///< scene object indices (attached or not)
+  /// True for "only what is listed": an empty list then means none, not all.
+  bool exact = false;
 };
 
 /// The warnings of `state` in `scene`, robots first (limits, then collisions with everything:

@@ -163,6 +163,20 @@ TEST(WorldChecksTest, ScopeRestrictsTheChecks) {
   only_cube2.robots = {0};
   EXPECT_THAT(CheckWorld(*Scene(), state, {}, only_cube2), ::testing::IsEmpty());
   EXPECT_EQ(CheckWorld(*Scene(), state).size(), 1u);
+  // Exactly one object: checked against the robots too, which are not checked whole.
+  state = SceneState(*Scene());
+  state.X_WO[static_cast<std::size_t>(Scene()->GetObject("cube"))].translation() = Eigen::Vector3d(0.53, 0.0, 0.3);
+  state.q[0][0] = 0.53;  // jido in the wall (not looked at), the cube in its base
+  WorldCheckScope cube;
+  cube.objects = {Scene()->GetObject("cube")};
+  cube.exact = true;
+  const auto w = CheckWorld(*Scene(), state, {}, cube);
+  bool named = false;
+  for (const WorldWarning& x : w) {
+    EXPECT_THAT(x.message, ::testing::Not(HasSubstr("environment/wall"))) << "jido was checked whole";
+    named = named || (x.kind == "robot_in_collision" && x.message.find("jido/base_link - object/cube") != std::string::npos);
+  }
+  EXPECT_TRUE(named) << ::testing::PrintToString(Kinds(w));
 }
 
 }  // namespace
