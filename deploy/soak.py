@@ -36,6 +36,14 @@ GOOD = [
     ("HandOver", {"giver": "jido", "receiver": "jido2", "object": "glass"}),
     ("Cancel", {"id": 999999}),
     ("LoadScene", {"file": "default.json"}),  # the start-up scene again: same objects, fresh models
+    # Scene edits that leave the scene as it is: a move in place, an object added and removed
+    # (a new scene model each time, the roadmaps following it).
+    ("UpdateScene", {"edits": [{"op": "move_object", "name": "mug", "pose": {"position": [1.75, 1.85, 0.75]}}]}),
+    ("UpdateScene", {"edits": [{"op": "add_object", "name": "soak_cube", "object": {"shape": "cube"},
+                                "pose": {"position": [4.0, 2.0, 0.5]}},
+                               {"op": "remove_object", "name": "soak_cube"}]}),
+    ("PickPlace", {"robot": "jido", "object": "glass", "place": {"support": "kitchen_table"},
+                   "world": {"robots": {"jido": {"configuration": {"base_x": 1.0, "base_y": 1.0}}}}}),
 ]
 
 TETRA_OFF = b"OFF\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"
@@ -58,6 +66,11 @@ def bad_requests(rng):
         ("LoadScene", {"file": "../../etc/passwd"}),
         ("LoadScene", {"scene": {"name": "default"}}),
         ("Cancel", {"id": {"a": 1}}),
+        ("UpdateScene", {"edits": [{"op": "move_objct", "name": "mug"}]}),
+        ("UpdateScene", {"edits": [], "if_version": 0}),
+        ("UpdateScene", {"edits": [{"op": "remove_object", "name": "nothing"}]}),
+        ("UnloadScene", {"name": "nothing"}),
+        ("PlanPath", {"robot": "jido", "goal": {"base_x": 3.0}, "world": {"robots": {"jido": {"configuration": {"base_x": 1.5, "base_y": 2.0}}}}}),
     ]
 
 

@@ -12,6 +12,8 @@
 #include <cstdint>
 #include <string>
 
+#include "core/common/rejected_texts.h"
+
 namespace imap::geometry::mesh_parse {
 namespace {
 
@@ -125,12 +127,20 @@ void AppendNode(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d&
 // follows instead.
 constexpr unsigned kImportFlags = 0;
 
+/// Texts assimp rejected: it leaks what it parsed of them (core/common/rejected_texts.h).
+RejectedTexts& Rejected() {
+  static RejectedTexts rejected;
+  return rejected;
+}
+
 }  // namespace
 
 Mesh LoadMeshWithAssimp(std::string_view bytes, std::string_view format, const ParseContext& ctx) {
   const std::string fmt_lower = Lower(format);
   const std::string file = "mesh." + fmt_lower;
   if (fmt_lower == "dae") CheckColladaForAssimp(bytes, ctx);
+  const std::uint64_t key = RejectedTexts::Key(bytes);
+  if (Rejected().Contains(key)) Fail(ctx, "the " + fmt_lower + " importer rejected this file before");
   Assimp::Importer importer;
   // Robotics convention (ROS, URDF): keep COLLADA Z-up geometry as stored instead of
   // rotating it to assimp's Y-up. <unit meter=…> is still applied.
@@ -140,9 +150,13 @@ Mesh LoadMeshWithAssimp(std::string_view bytes, std::string_view format, const P
   try {
     scene = importer.ReadFile(file, kImportFlags);
   } catch (const std::exception& e) {
+    Rejected().Add(key);
     Fail(ctx, DescribeAssimpError(fmt_lower, e.what()));
   }
-  if (scene == nullptr) Fail(ctx, DescribeAssimpError(fmt_lower, importer.GetErrorString()));
+  if (scene == nullptr) {
+    Rejected().Add(key);
+    Fail(ctx, DescribeAssimpError(fmt_lower, importer.GetErrorString()));
+  }
   RawMesh raw;
   MeshBuilder b(ctx, raw);
   if (scene->mRootNode != nullptr) AppendNode(*scene, *scene->mRootNode, Eigen::Matrix4d::Identity(), 0, b);

@@ -9,11 +9,11 @@
 #include <cstdint>
 #include <cstdlib>
 #include <deque>
-#include <mutex>
 #include <nlohmann/json.hpp>
 
 #include "core/common/check.h"
 #include "core/common/confined_file.h"
+#include "core/common/rejected_texts.h"
 #include "core/geometry/mesh_io.h"
 #include "core/robot/json_fields.h"
 
@@ -261,37 +261,9 @@ RobotModel Build(const urdf::ModelInterface& urdf_model, const std::filesystem::
   return RobotModel(std::move(name), std::move(links), std::move(joints), std::move(description));
 }
 
-/// URDF texts urdfdom rejected, by hash (FNV-1a 64 of the text and its length): urdfdom 3.0
-/// leaks the part of the model it parsed before the element it rejects (an upstream bug), so a
-/// text seen rejected is refused again without being parsed. At most kMaxRejected are kept
-/// (the oldest forgotten first), which bounds what a daemon loading bad robot files leaks.
-class RejectedUrdfs {
- public:
-  static constexpr std::size_t kMaxRejected = 256;
-
-  static std::uint64_t Key(const std::string& text) {
-    std::uint64_t h = 1469598103934665603ULL;
-    for (const char c : text) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ULL;
-    return h ^ (static_cast<std::uint64_t>(text.size()) * 0x9E3779B97F4A7C15ULL);
-  }
-  bool Contains(std::uint64_t key) const {
-    std::lock_guard lock(mutex_);
-    return std::find(keys_.begin(), keys_.end(), key) != keys_.end();
-  }
-  void Add(std::uint64_t key) {
-    std::lock_guard lock(mutex_);
-    if (std::find(keys_.begin(), keys_.end(), key) != keys_.end()) return;
-    if (keys_.size() == kMaxRejected) keys_.pop_front();
-    keys_.push_back(key);
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::deque<std::uint64_t> keys_;
-};
-
-RejectedUrdfs& Rejected() {
-  static RejectedUrdfs rejected;
+/// URDF texts urdfdom rejected (it leaks what it parsed of them: core/common/rejected_texts.h).
+RejectedTexts& Rejected() {
+  static RejectedTexts rejected;
   return rejected;
 }
 
@@ -322,7 +294,7 @@ RobotModel LoadUrdfFromString(const std::string& urdf_xml, const std::filesystem
                               const PackageMap& packages, RobotDescription description,
                               const std::string& source_name) {
   PrecheckXml(urdf_xml, source_name);
-  const std::uint64_t key = RejectedUrdfs::Key(urdf_xml);
+  const std::uint64_t key = RejectedTexts::Key(urdf_xml);
   if (Rejected().Contains(key))
     throw IoError(fmt::format("URDF '{}': rejected by urdfdom (as before; see its log then for the element)", source_name));
   const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(urdf_xml);

@@ -285,6 +285,24 @@ TEST_F(MeshHardeningTest, ColladaCountsAssimpWouldTrustPastTheDataAreRefused) {
   }
 }
 
+// assimp leaks what it parsed of a COLLADA file it rejects (the mesh_dae fuzzer's finding: a tag
+// name garbled to bytes > 0x7f): a text it rejected is refused again without being parsed.
+TEST_F(MeshHardeningTest, AColladaTextAssimpRejectedIsRefusedAgainWithoutParsing) {
+  std::string dae = kTetraDae;
+  const std::string from = R"(<param name="Y")";
+  ASSERT_NE(dae.find(from), std::string::npos);
+  dae.replace(dae.find(from), from.size(), "<p\xff\xff\xff\xff name=\"Y\"");
+  dae.erase(dae.find("</library_geometries>"));  // and cut: assimp refuses it
+  const fs::path p = Write("root/bad.dae", dae);
+  std::string first, second;
+  try { LoadMesh(p); } catch (const IoError& e) { first = e.what(); }
+  try { LoadMesh(p); } catch (const IoError& e) { second = e.what(); }
+  ASSERT_FALSE(first.empty()) << "assimp read it";
+  EXPECT_THAT(first, ::testing::Not(HasSubstr("rejected this file before")));
+  EXPECT_THAT(second, HasSubstr("the dae importer rejected this file before"));
+  EXPECT_EQ(LoadMesh(Write("root/good.dae", std::string(kTetraDae))).num_triangles(), 4);
+}
+
 // ---- defect 3: only regular files, bounded in size ---------------------------------------
 
 TEST_F(MeshHardeningTest, FifoMeshFileIsRefusedWithoutBlocking) {
