@@ -2,7 +2,8 @@
 // the bundled default scene. The first byte picks the method (index into the registered
 // methods, sorted by name); the rest is the params value, read as on the wire
 // (protocol::ParseLine). Each call runs under a 50 ms deadline, so the target exercises param
-// checking and the start of planning, not whole plans.
+// checking and the start of planning, not whole plans. Scene edits, loads and unloads are
+// undone after each input.
 //
 // A finding is a crash, a sanitizer report, a reply that is not a JSON-RPC response, or an
 // "internal error" (-32603): the dispatcher maps every documented refusal to its own code, so
@@ -45,8 +46,12 @@ struct Services {
     config.workers = 1;
     state = std::make_unique<s::ServerState>(config, *pool, dispatcher);
     s::LoadStartupScene(*state);
+    startup = state->scene();
     methods = dispatcher.methods();
   }
+  /// The default scene as loaded: put back after an input that edited, replaced or unloaded
+  /// it, so that every input starts from the same server.
+  std::shared_ptr<const s::LoadedScene> startup;
 };
 
 Services& GetServices() {
@@ -84,5 +89,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } else if (!response.contains("result")) {
     Finding(method + " gave neither result nor error", response);
   }
+  if (services.state->scene() != services.startup) services.state->AddScene(services.startup);
   return 0;
 }
