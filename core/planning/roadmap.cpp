@@ -393,6 +393,20 @@ std::unique_ptr<Roadmap::QueryContext> Roadmap::TakeContext(const Eigen::VectorX
       return out;
     }
   }
+  // None for this world: the oldest kept one for the same fixed entries and attachments,
+  // moved into it (what a new context costs is its set-up, not its world).
+  std::unique_ptr<QueryContext> reused;
+  {
+    std::lock_guard<std::mutex> lock(contexts_mutex_);
+    for (auto it = contexts_.begin(); it != contexts_.end(); ++it) {
+      if (!(*it)->space->MatchesTemplate(q)) continue;
+      reused = std::move(*it);
+      contexts_.erase(it);
+      break;
+    }
+  }
+  if (reused && reused->validity->Retarget(state)) return reused;
+  if (reused) ReturnContext(std::move(reused));
   const scene::RobotInstance& ri = scene_->robots()[static_cast<std::size_t>(robot_)];
   auto out = std::make_unique<QueryContext>();
   out->space = std::make_unique<RobotSpace>(ri.collision->robot, q, options_.space);

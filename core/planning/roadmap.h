@@ -144,7 +144,9 @@ class Roadmap {
   static constexpr std::size_t kMaxContexts = 8;
   /// A context for configuration `q` (full, size num_q: its non-planned entries are the space's
   /// fixed entries) in world `state`: a kept one whose space has bit-identical fixed entries and
-  /// whose world is the same (SameQueryWorld), taken out of the pool, or a new one. The caller
+  /// whose world is the same (SameQueryWorld), taken out of the pool; else the oldest kept one
+  /// with those fixed entries and the same attachments, moved into `state`
+  /// (RobotValidity::Retarget); else a new one. The caller
   /// has it alone until ReturnContext (num_checks() then continues from earlier uses). Throws
   /// as RobotSpace / RobotValidity for a bad q or state.
   std::unique_ptr<QueryContext> TakeContext(const Eigen::VectorXd& q, const scene::SceneState& state);

@@ -657,6 +657,13 @@ void RobotValidity::BuildCertificateData() const {
                               Eigen::Vector2d(0.5 * box->side.x(), 0.5 * box->side.y()), c.z() - 0.5 * box->side.z(),
                               c.z() + 0.5 * box->side.z(), env_boxes_.back()});
     }
+  BuildWorldBoxes();
+  cert_built_ = true;
+}
+
+void RobotValidity::BuildWorldBoxes() const {
+  robot_boxes_.clear();
+  object_boxes_.clear();
   // Other robots at their configurations; movable objects at their poses, or following the
   // link of the other robot holding them (the robot's own are not obstacles).
   std::vector<std::vector<Eigen::Isometry3d>> X_WL(scene_->robots().size());
@@ -680,6 +687,20 @@ void RobotValidity::BuildCertificateData() const {
     if (ours) continue;
     for (const scene::PlacedGeometry& g : scene_->objects()[o].shapes) object_boxes_.push_back(WorldBox(X_WO, g));
   }
+}
+
+bool RobotValidity::Retarget(const scene::SceneState& state) {
+  if (state.q.size() != state_.q.size() || state.X_WO.size() != state_.X_WO.size() ||
+      state.attachments.size() != state_.attachments.size())
+    return false;
+  for (std::size_t i = 0; i < state.attachments.size(); ++i) {
+    const scene::Attachment& a = state.attachments[i];
+    const scene::Attachment& b = state_.attachments[i];
+    if (a.object != b.object || a.robot != b.robot || a.link != b.link || a.X_LO.matrix() != b.X_LO.matrix()) return false;
+  }
+  state_ = state;
+  if (cert_built_) BuildWorldBoxes();
+  return true;
 }
 
 bool RobotValidity::Certifiable(const scene::CollisionFilter& filter) const {

@@ -85,6 +85,11 @@ class RobotValidity {
 
   const scene::SceneModel& scene() const { return *scene_; }
   const scene::SceneState& state() const { return state_; }
+  /// Makes this the validity in world `state` — other robots' configurations and movable
+  /// objects' poses changed, the same attachments (bit for bit) — as a new RobotValidity
+  /// for it would be, keeping its per-thread collision scratch. False, changing nothing, when
+  /// the attachments or the sizes differ. Not thread-safe: the caller has it alone.
+  bool Retarget(const scene::SceneState& state);
   int robot() const { return robot_; }
   const RobotSpace& space() const { return space_; }
   const scene::CollisionFilter& filter() const { return filter_; }
@@ -185,6 +190,9 @@ class RobotValidity {
   };
   struct Motion;  // displacement bounds of one local path (validity.cpp)
   void BuildCertificateData() const;
+  // The certificates' boxes of what moves between worlds: other robots, movable objects.
+  void BuildWorldBoxes() const;
+  mutable bool cert_built_ = false;  // BuildCertificateData ran (under cert_once_)
   bool Certifiable(const scene::CollisionFilter& filter) const;
   Motion CalcMotion(const ompl::base::State* s1, const ompl::base::State* s2, Scratch& sc) const;
   struct ShapePose;  // the robot's shapes at one state (validity.cpp)

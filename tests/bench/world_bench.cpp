@@ -124,7 +124,8 @@ BENCHMARK(BM_CheckWorld)->Unit(benchmark::kMicrosecond);
 
 /// Warm transit queries of jido (start pose to a base pose across the flat, in turn), in the
 /// start world (arg 0) or after a move of the glass to a new place on the living table before
-/// every query (arg 1: each query in a world the roadmap has not seen).
+/// every query (arg 1: each query in a world the roadmap has not seen), or between two poses
+/// (arg 2: worlds the roadmap has seen).
 void BM_WarmPlanPathAfterMove(benchmark::State& st) {
   const bool move = st.range(0) == 1;
   const auto roadmap = Warm();
@@ -138,6 +139,7 @@ void BM_WarmPlanPathAfterMove(benchmark::State& st) {
   for (auto _ : st) {
     auto world = std::make_shared<scene::SceneState>(*s);
     if (move) world->X_WO[static_cast<std::size_t>(glass)].translation().x() = 1.0 + 0.0007 * static_cast<double>(k % 900);
+    if (st.range(0) == 2) world->X_WO[static_cast<std::size_t>(glass)].translation().x() = k % 2 == 0 ? 1.1 : 1.2;
     planning::PathRequest r;
     r.scene = s;
     r.robot = 0;
@@ -158,8 +160,8 @@ void BM_WarmPlanPathAfterMove(benchmark::State& st) {
   std::sort(ms.begin(), ms.end());
   st.counters["median_ms"] = ms.empty() ? 0.0 : ms[ms.size() / 2];
   st.counters["failures"] = failures;
-  st.SetLabel(move ? "glass moved before each query" : "unchanged world");
+  st.SetLabel(st.range(0) == 2 ? "glass between two poses" : move ? "glass moved before each query" : "unchanged world");
 }
-BENCHMARK(BM_WarmPlanPathAfterMove)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(200);
+BENCHMARK(BM_WarmPlanPathAfterMove)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(200);
 
 }  // namespace

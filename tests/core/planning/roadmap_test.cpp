@@ -443,12 +443,21 @@ TEST(RoadmapTest, QueryContextsAreReusedOnlyForTheirWorldAndFixedEntries) {
   roadmap->ReturnContext(std::move(c2));
   roadmap->ReturnContext(std::move(c3));
   EXPECT_EQ(roadmap->num_contexts(), 2u);
-  // A moved object, or another fixed entry: new contexts.
+  // A moved object: the oldest kept context, moved into that world (Retarget).
   scene::SceneState moved = w;
   moved.X_WO[0].translation().y() += 0.25;
   auto c4 = roadmap->TakeContext(q, moved);
-  EXPECT_NE(c4.get(), first);
+  EXPECT_EQ(c4.get(), first);
+  EXPECT_EQ(roadmap->num_contexts(), 1u);
   EXPECT_TRUE(SameQueryWorld(c4->validity->state(), moved, 0));
+  // Another attachment: not that one (its bounds depend on what the robot holds) but a new one.
+  scene::SceneState holding = w;
+  scene::AttachInPlace(*scene, holding, 0, 0, scene->robots()[0].model().description().tool.link);
+  auto held = roadmap->TakeContext(q, holding);
+  EXPECT_TRUE(SameQueryWorld(held->validity->state(), holding, 0));
+  EXPECT_EQ(roadmap->num_contexts(), 1u);
+  held.reset();
+  // Another fixed entry: a new context.
   const std::vector<int>& planned = roadmap->space().planned();
   int fixed = -1;
   for (int i = 0; i < q.size() && fixed < 0; ++i)
@@ -460,16 +469,22 @@ TEST(RoadmapTest, QueryContextsAreReusedOnlyForTheirWorldAndFixedEntries) {
   auto c5 = roadmap->TakeContext(q_other, w);
   EXPECT_TRUE(c5->space->MatchesTemplate(q_other));
   EXPECT_FALSE(c5->space->MatchesTemplate(q));
-  EXPECT_EQ(roadmap->num_contexts(), 2u);
+  EXPECT_EQ(roadmap->num_contexts(), 1u);
   roadmap->ReturnContext(std::move(c4));
   roadmap->ReturnContext(std::move(c5));
   roadmap->ReturnContext(nullptr);
-  EXPECT_EQ(roadmap->num_contexts(), 4u);
+  EXPECT_EQ(roadmap->num_contexts(), 3u);
+  // Worlds in turn reuse the kept contexts: the pool does not grow ...
   for (int k = 0; k < 2 * static_cast<int>(Roadmap::kMaxContexts); ++k) {
     scene::SceneState elsewhere = w;
     elsewhere.X_WO[0].translation().z() += 0.01 * (k + 1);
     roadmap->ReturnContext(roadmap->TakeContext(q, elsewhere));
   }
+  EXPECT_EQ(roadmap->num_contexts(), 3u);
+  // ... and contexts taken at once are new ones, at most kMaxContexts kept.
+  std::vector<std::unique_ptr<Roadmap::QueryContext>> taken;
+  for (int k = 0; k < 2 * static_cast<int>(Roadmap::kMaxContexts); ++k) taken.push_back(roadmap->TakeContext(q, w));
+  for (auto& c : taken) roadmap->ReturnContext(std::move(c));
   EXPECT_EQ(roadmap->num_contexts(), Roadmap::kMaxContexts);
 }
 
@@ -493,6 +508,28 @@ TEST(RoadmapTest, ReusedQueryContextGivesTheFreshContextsAnswer) {
   EXPECT_EQ(b.waypoints, a.waypoints);
   EXPECT_GT(b.collision_checks, 0);
   EXPECT_LE(b.collision_checks, a.collision_checks);  // verdicts the earlier query memoised
+  // A context moved into another world (the glass on the way, Retarget) answers as a fresh
+  // one made for it, on roadmaps of the same history (nothing fed back).
+  auto moved = std::make_shared<scene::SceneState>(*earlier.scene);
+  moved->X_WO[static_cast<std::size_t>(earlier.scene->GetObject("glass"))].translation() = Eigen::Vector3d(3.0, 1.0, 0.0);
+  auto retargeted = FreshDefaultRoadmap();
+  PathRequest before = Transit(retargeted);
+  before.feed_back = false;
+  ASSERT_TRUE(PlanPath(before).ok());
+  ASSERT_EQ(retargeted->num_contexts(), 1u);
+  PathRequest in_moved = Transit(retargeted);
+  in_moved.state = moved;
+  in_moved.feed_back = false;
+  PathRequest in_moved_fresh = Transit(FreshDefaultRoadmap());
+  in_moved_fresh.state = moved;
+  in_moved_fresh.feed_back = false;
+  const PathResult m = PlanPath(in_moved);
+  const PathResult mf = PlanPath(in_moved_fresh);
+  ASSERT_TRUE(m.ok() && mf.ok()) << m.reason << " / " << mf.reason;
+  EXPECT_EQ(retargeted->num_contexts(), 1u);  // the one context, moved
+  EXPECT_EQ(m.waypoints, mf.waypoints);
+  EXPECT_EQ(m.collision_checks, mf.collision_checks);
+  EXPECT_EQ(FirstInvalidSegment(earlier.scene, *moved, earlier.robot, m.waypoints, earlier.resolution / 10), -1);
   // A cold planner's answer (own context) and the roadmap's fallback seeds are unaffected too.
   PathRequest cold = Transit(nullptr);
   cold.planner = PlannerType::kRrtConnect;
