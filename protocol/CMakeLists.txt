@@ -9,10 +9,15 @@ add_library(imap_protocol
   params.cpp
   types/cancel.cpp
   types/decompose.cpp
+  types/hand_over.cpp
   types/inspect.cpp
+  types/load_scene.cpp
+  types/pick_place.cpp
+  types/plan_path.cpp
   types/result_fields.cpp
   types/scenes.cpp
   types/status.cpp
+  types/task.cpp
   types/update_scene.cpp
   types/world.cpp
   wire_types.cpp)

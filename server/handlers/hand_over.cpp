@@ -11,6 +11,7 @@
 #include "core/tasks/hand_over.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
+#include "protocol/types/hand_over.h"
 #include "protocol/types/world.h"
 #include "protocol/wire_types.h"
 #include "server/handlers/task_json.h"
@@ -25,29 +26,19 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-json Configuration(const robot::RobotModel& model, const Eigen::VectorXd& q) {
-  json out = json::object();
-  for (int i = 0; i < model.num_q(); ++i) out[model.q_name(i)] = q[i];
-  return out;
-}
 }  // namespace
 
 json HandleHandOver(RequestContext& ctx) {
   const auto t0 = Clock::now();
-  const json& params = protocol::RequireObject(ctx.params, "params");
-  protocol::CheckMembers(params, "params",
-                         {"giver", "receiver", "object", "planner", "time_limit", "seed", "resolution",
-                          "approach_distance", "lift_height", "object_poses", "exchange_region", "allow_fallback", "world"},
-                         "HandOver");
+  const protocol::HandOverRequest request = protocol::DecodeHandOverRequest(ctx.params);
   const auto loaded = ctx.scene;
   if (!loaded || !loaded->model) throw RpcError(protocol::kNotFound, "no scene is loaded");
   const std::shared_ptr<const scene::SceneModel>& model = loaded->model;
-  const int giver = GetRobotIndex(*model, params, "giver");
-  const int receiver = GetRobotIndex(*model, params, "receiver");
-  if (giver == receiver) throw protocol::ParamError("params.giver and params.receiver must be different robots");
-  const int object = GetObjectIndex(*model, params, "object");
-  json warnings;
-  const scene::SceneState world = ParseWorld(*loaded, params, &warnings);
+  const int giver = RobotIndex(*model, request.giver, "params.giver");
+  const int receiver = RobotIndex(*model, request.receiver, "params.receiver");
+  const int object = ObjectIndex(*model, request.object, "params.object");
+  protocol::HandOverResult result;
+  const scene::SceneState world = ParseWorld(*loaded, request.world, request.object_poses, &result.warnings);
   for (const scene::Attachment& a : world.attachments) {
     if (a.object == object && a.robot != giver)
       throw protocol::ParamError(fmt::format("params.object: '{}' is attached to robot '{}', not to the giver",
@@ -61,29 +52,14 @@ json HandleHandOver(RequestContext& ctx) {
 
   tasks::HandOverOptions o;
   o.progress = ctx.progress;  // "progress": true
-  std::string giver_roadmap, receiver_roadmap;
-  o.giver_motion = ParseMotionOptions(*loaded, giver, params, &giver_roadmap);
-  o.receiver_motion = ParseMotionOptions(*loaded, receiver, params, &receiver_roadmap);
-  o.time_limit = protocol::GetPositiveNumberAtMostOr(params, "params", "time_limit", 600.0, o.time_limit);
-  o.seed = static_cast<std::uint64_t>(protocol::GetIntegerOr(params, "params", "seed", 0, (1LL << 53), 1));
-  o.allow_fallback = protocol::GetBoolOr(params, "params", "allow_fallback", o.allow_fallback);
+  o.giver_motion = ToMotionOptions(*loaded, giver, request.motion, &result.stats.giver_roadmap);
+  o.receiver_motion = ToMotionOptions(*loaded, receiver, request.motion, &result.stats.receiver_roadmap);
+  o.time_limit = request.time_limit.value_or(o.time_limit);
+  o.seed = static_cast<std::uint64_t>(request.seed.value_or(1));
+  o.allow_fallback = request.allow_fallback.value_or(o.allow_fallback);
   o.exchange_cache = loaded->exchanges;
-  if (const json* region = protocol::FindMember(params, "exchange_region")) {
-    const json& r = protocol::RequireObject(*region, "params.exchange_region");
-    protocol::CheckMembers(r, "params.exchange_region", {"min", "max"});
-    auto xy = [&](const char* key) {
-      const json& v = protocol::RequireMember(r, "params.exchange_region", key);
-      const std::string f = protocol::JoinField("params.exchange_region", key);
-      if (!v.is_array() || v.size() != 2) throw protocol::ParamError(f + " must be [x, y]");
-      return Eigen::Vector2d(
-          protocol::GetNumberIn(v[0], f + "[0]", -protocol::kMaxCoordinate, protocol::kMaxCoordinate),
-          protocol::GetNumberIn(v[1], f + "[1]", -protocol::kMaxCoordinate, protocol::kMaxCoordinate));
-    };
-    const Eigen::Vector2d lo = xy("min"), hi = xy("max");
-    if (!(lo.array() < hi.array()).all())
-      throw protocol::ParamError("params.exchange_region.min must be below params.exchange_region.max");
-    o.exchange_region = Eigen::AlignedBox2d(lo, hi);
-  }
+  if (const auto& r = request.exchange_region)
+    o.exchange_region = Eigen::AlignedBox2d(Eigen::Vector2d(r->min[0], r->min[1]), Eigen::Vector2d(r->max[0], r->max[1]));
 
   CheckStartFree(*model, world, giver, "params.world");
   CheckStartFree(*model, world, receiver, "params.world");
@@ -93,32 +69,27 @@ json HandleHandOver(RequestContext& ctx) {
   } catch (const InvalidArgument& e) {
     throw protocol::ParamError(e.what());
   }
-  const json stats = {{"planning_time_ms", 1e3 * plan.planning_time},
-                      {"roadmaps", {{"giver", giver_roadmap}, {"receiver", receiver_roadmap}}},
-                      {"elapsed_ms", std::chrono::duration<double, std::milli>(Clock::now() - t0).count()}};
-  if (!plan.ok()) ThrowTaskFailure(plan.status, plan.trace, ctx.stop, {{"stats", stats}});
+  result.stats.planning_time_ms = 1e3 * plan.planning_time;
+  result.stats.elapsed_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (!plan.ok()) ThrowTaskFailure(plan.status, plan.trace, ctx.stop, {{"stats", protocol::Encode(result.stats)}});
   const robot::RobotModel& gm = model->robots()[static_cast<std::size_t>(giver)].model();
   const robot::RobotModel& rm = model->robots()[static_cast<std::size_t>(receiver)].model();
-  json exchange = nullptr;
   if (plan.exchange) {
-    exchange = {{"object_pose", PoseJson(plan.exchange->X_WO)},
-                {"giver_configuration", Configuration(gm, plan.exchange->q_a)},
-                {"receiver_configuration", Configuration(rm, plan.exchange->q_b)}};
+    result.exchange = protocol::HandOverResult::Exchange{ToWirePose(plan.exchange->X_WO),
+                                                         ToWireConfiguration(gm, plan.exchange->q_a),
+                                                         ToWireConfiguration(rm, plan.exchange->q_b)};
   }
-  json out = {{"giver", model->robots()[static_cast<std::size_t>(giver)].name},
-              {"receiver", model->robots()[static_cast<std::size_t>(receiver)].name},
-              {"object", model->objects()[static_cast<std::size_t>(object)].name},
-              {"joint_names", {{model->robots()[static_cast<std::size_t>(giver)].name, gm.q_names()},
-                               {model->robots()[static_cast<std::size_t>(receiver)].name, rm.q_names()}}},
-              {"fallback", plan.fallback},
-              {"motions", MotionsJson(*model, plan.motions)},
-              {"giver_grasp", HeldGraspJson(*model, giver, plan.giver_grasp)},
-              {"receiver_grasp", HeldGraspJson(*model, receiver, plan.receiver_grasp)},
-              {"exchange", std::move(exchange)},
-              {"exchange_source", plan.exchange_source.empty() ? json(nullptr) : json(plan.exchange_source)},
-              {"final_object_pose", PoseJson(plan.X_WO_final)},
-              {"trace", TraceJson(plan.trace)},
-              {"stats", stats}};
+  result.giver = request.giver;
+  result.receiver = request.receiver;
+  result.object = request.object;
+  result.joint_names = {{request.giver, gm.q_names()}, {request.receiver, rm.q_names()}};
+  result.fallback = plan.fallback;
+  result.motions = ToWire(*model, plan.motions);
+  result.giver_grasp = ToWire(*model, giver, plan.giver_grasp);
+  result.receiver_grasp = ToWire(*model, receiver, plan.receiver_grasp);
+  if (!plan.exchange_source.empty()) result.exchange_source = plan.exchange_source;
+  result.final_object_pose = ToWirePose(plan.X_WO_final);
+  result.trace = ToWire(plan.trace);
   // Where the world ends up: each robot where its last motion ends; the object held by the
   // receiver at the exchange, or, for the fallback, standing where it was placed.
   scene::SceneState final_world = world;
@@ -128,20 +99,16 @@ json HandleHandOver(RequestContext& ctx) {
   final_world.X_WO[static_cast<std::size_t>(object)] = plan.X_WO_final;
   if (!plan.fallback) {
     protocol::World held;
-    held.attached[model->objects()[static_cast<std::size_t>(object)].name] =
-        protocol::WorldAttachment{model->robots()[static_cast<std::size_t>(receiver)].name, std::nullopt, std::nullopt};
+    held.attached[request.object] = protocol::WorldAttachment{request.receiver, std::nullopt, std::nullopt};
     ApplyWorld(*model, final_world, held, "final_world");
   }
-  out["final_world"] = protocol::Encode(DescribeWorld(*model, final_world));
-  out["warnings"] = std::move(warnings);
+  result.final_world = DescribeWorld(*model, final_world);
   if (plan.fallback) {
-    out["fallback_reason"] = plan.fallback_reason;
-    out["receiver_configuration"] = Configuration(rm, plan.q_receiver);
-    out["final_support"] = plan.final_support >= 0
-                               ? json(model->supports()[static_cast<std::size_t>(plan.final_support)].name)
-                               : json(nullptr);
+    result.fallback_reason = plan.fallback_reason;
+    result.receiver_configuration = ToWireConfiguration(rm, plan.q_receiver);
+    if (plan.final_support >= 0) result.final_support = model->supports()[static_cast<std::size_t>(plan.final_support)].name;
   }
-  return out;
+  return protocol::Encode(result);
 }
 
 }  // namespace imap::server::handlers

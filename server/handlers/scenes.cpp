@@ -12,6 +12,7 @@
 #include "core/scene/world_checks.h"
 #include "protocol/error_codes.h"
 #include "protocol/params.h"
+#include "protocol/types/load_scene.h"
 #include "protocol/types/scenes.h"
 #include "protocol/wire_types.h"
 #include "server/request_context.h"
@@ -21,14 +22,6 @@
 #include "server/world_state.h"
 
 namespace imap::server::handlers {
-
-namespace {
-nlohmann::json Describe(const LoadedScene& s, bool active) {
-  return {{"name", s.name},          {"source", s.source},     {"active", active},
-          {"robots", s.robots},      {"objects", s.objects},   {"supports", s.supports},
-          {"version", s.version}};
-}
-}  // namespace
 
 nlohmann::json HandleScenes(RequestContext& ctx) {
   protocol::DecodeScenesRequest(ctx.params);
@@ -43,22 +36,12 @@ nlohmann::json HandleScenes(RequestContext& ctx) {
 
 nlohmann::json HandleLoadScene(RequestContext& ctx) {
   const auto t0 = std::chrono::steady_clock::now();
-  const nlohmann::json& params = protocol::RequireObject(ctx.params, "params");
-  protocol::CheckMembers(params, "params", {"file", "scene", "replace"}, "LoadScene");
-  const nlohmann::json* file = protocol::FindMember(params, "file");
-  const nlohmann::json* doc = protocol::FindMember(params, "scene");
-  if ((file != nullptr) == (doc != nullptr))
-    throw protocol::ParamError(
-        "params must have exactly one of \"file\" (relative to the scenes directory) and \"scene\" (a scene document)");
-  const nlohmann::json* replace_value = protocol::FindMember(params, "replace");
-  const bool replace = replace_value != nullptr && protocol::GetBool(*replace_value, "params.replace");
+  const protocol::LoadSceneRequest request = protocol::DecodeLoadSceneRequest(ctx.params);
+  const bool replace = request.replace.value_or(false);
   std::shared_ptr<const LoadedScene> loaded;
   ServerState::OnClash on_clash = ServerState::OnClash::kReplace;
-  if (file) {
-    const std::string rel = protocol::GetString(*file, "params.file");
-    if (!protocol::IsSafeRelativePath(rel))
-      protocol::ThrowParamError("params.file",
-                                "must be a path relative to the scenes directory (no absolute path, no \"..\")", *file);
+  if (request.file) {
+    const std::string& rel = *request.file;
     const std::filesystem::path path = ctx.server.config().scenes_dir / rel;
     if (!std::filesystem::is_regular_file(path))
       throw RpcError(protocol::kNotFound, "params.file: no scene file \"" + rel + "\" in the scenes directory");
@@ -66,25 +49,32 @@ nlohmann::json HandleLoadScene(RequestContext& ctx) {
     loaded = LoadSceneFile(ResolveConfinedFile(ctx.server.config().scenes_dir, rel, "params.file", kMaxDocumentBytes),
                            ctx.server);
   } else {
-    protocol::RequireObject(*doc, "params.scene");
+    const nlohmann::json& doc = *request.scene;
     if (!replace) {
       on_clash = ServerState::OnClash::kRefuse;
       // Refused before the (costly) load; AddScene checks again under its lock.
-      const nlohmann::json* name = protocol::FindMember(*doc, "name");
+      const nlohmann::json* name = protocol::FindMember(doc, "name");
       if (name != nullptr && name->is_string() && ctx.server.HasScene(name->get<std::string>()))
         throw protocol::ParamError("params.scene.name: a scene named \"" + name->get<std::string>() +
                                    "\" is already loaded; send \"replace\": true to replace it");
     }
-    loaded = LoadSceneDocument(*doc, "<request>", ctx.server);
+    loaded = LoadSceneDocument(doc, "<request>", ctx.server);
   }
   ThrowIfStopped(ctx.stop);  // a request cancelled meanwhile does not change the server
   const std::vector<scene::WorldWarning> warnings = scene::CheckWorld(*loaded->model, *loaded->world);
   ctx.server.AddScene(loaded, on_clash, "params.scene.name");
   ctx.scene = loaded;
-  nlohmann::json out = Describe(*loaded, true);
-  out["warnings"] = WarningsJson(warnings);
-  out["stats"] = {{"elapsed_ms", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()}};
-  return out;
+  protocol::LoadSceneResult out;
+  out.name = loaded->name;
+  out.source = loaded->source;
+  out.active = true;
+  out.robots = loaded->robots;
+  out.objects = loaded->objects;
+  out.supports = loaded->supports;
+  out.version = static_cast<int64_t>(loaded->version);
+  for (const scene::WorldWarning& w : warnings) out.warnings.push_back({w.kind, w.message});
+  out.elapsed_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return protocol::Encode(out);
 }
 
 }  // namespace imap::server::handlers

@@ -27,27 +27,38 @@ planning::PlannerType ParsePlanner(const std::string& s) {
       "params.planner must be \"roadmap\", \"rrt_connect\", \"rrt\", \"prm\" or \"visibility_prm\", got \"{}\"", s));
 }
 
-scene::SceneState ParseWorld(const LoadedScene& loaded, const json& params, json* warnings) {
+scene::SceneState ParseWorld(const LoadedScene& loaded, const std::optional<protocol::World>& world,
+                             const std::optional<protocol::ObjectPoses>& object_poses,
+                             std::vector<protocol::Warning>* warnings) {
   const scene::SceneModel& scene = *loaded.model;
   scene::SceneState state = loaded.world ? *loaded.world : scene::SceneState(scene);
-  const json* world = protocol::FindMember(params, "world");
-  const json* poses = protocol::FindMember(params, "object_poses");
-  if (world != nullptr && poses != nullptr)
-    throw protocol::ParamError("params.object_poses is an alias of params.world.objects: give one of them, not both");
-  if (world != nullptr) ApplyWorld(scene, state, protocol::DecodeWorld(*world, "params.world"), "params.world");
-  if (poses != nullptr) {
-    const json& o = protocol::RequireObject(*poses, "params.object_poses");
+  if (world) ApplyWorld(scene, state, *world, "params.world");
+  if (object_poses) {
     protocol::World w;
-    for (auto it = o.begin(); it != o.end(); ++it) {
-      w.objects[it.key()].pose = protocol::ParsePose(it.value(), protocol::JoinField("params.object_poses", it.key()));
-    }
+    for (const auto& [name, pose] : *object_poses) w.objects[name].pose = pose;
     ApplyWorld(scene, state, w, "params.object_poses");
   }
   if (warnings != nullptr) {
-    *warnings = json::array();
-    if (world != nullptr || poses != nullptr) *warnings = WarningsJson(scene::CheckWorld(scene, state));
+    warnings->clear();
+    if (world || object_poses) *warnings = ToWire(scene::CheckWorld(scene, state));
   }
   return state;
+}
+
+scene::SceneState ParseWorld(const LoadedScene& loaded, const json& params, json* warnings) {
+  std::optional<protocol::World> world;
+  std::optional<protocol::ObjectPoses> poses;
+  protocol::DecodeWorldMembers(params, &world, &poses);
+  std::vector<protocol::Warning> w;
+  scene::SceneState state = ParseWorld(loaded, world, poses, warnings != nullptr ? &w : nullptr);
+  if (warnings != nullptr) *warnings = protocol::Encode(w);
+  return state;
+}
+
+std::vector<protocol::Warning> ToWire(const std::vector<scene::WorldWarning>& warnings) {
+  std::vector<protocol::Warning> out;
+  for (const scene::WorldWarning& w : warnings) out.push_back({w.kind, w.message});
+  return out;
 }
 
 Eigen::VectorXd FinalConfiguration(const std::vector<tasks::Motion>& motions, int robot, const Eigen::VectorXd& fallback) {
@@ -57,26 +68,22 @@ Eigen::VectorXd FinalConfiguration(const std::vector<tasks::Motion>& motions, in
   return fallback;
 }
 
-int GetRobotIndex(const scene::SceneModel& scene, const json& params, const std::string& key) {
-  const std::string field = "params." + key;
-  const std::string name = protocol::GetString(protocol::RequireMember(params, "params", key), field);
+int RobotIndex(const scene::SceneModel& scene, const std::string& name, const std::string& field) {
   const auto r = scene.FindRobot(name);
   if (!r) throw RpcError(protocol::kNotFound, fmt::format("{}: no robot '{}' in scene '{}'", field, name, scene.name()));
   return *r;
 }
 
-int GetObjectIndex(const scene::SceneModel& scene, const json& params, const std::string& key) {
-  const std::string field = "params." + key;
-  const std::string name = protocol::GetString(protocol::RequireMember(params, "params", key), field);
+int ObjectIndex(const scene::SceneModel& scene, const std::string& name, const std::string& field) {
   const auto o = scene.FindObject(name);
   if (!o) throw RpcError(protocol::kNotFound, fmt::format("{}: no object '{}' in scene '{}'", field, name, scene.name()));
   return *o;
 }
 
-tasks::MotionOptions ParseMotionOptions(const LoadedScene& loaded, int robot, const json& params,
-                                        std::string* roadmap_state) {
+tasks::MotionOptions ToMotionOptions(const LoadedScene& loaded, int robot, const protocol::MotionParams& params,
+                                     std::string* roadmap_state) {
   tasks::MotionOptions o;
-  o.planner = ParsePlanner(protocol::GetStringOpt(params, "params", "planner").value_or("roadmap"));
+  o.planner = ParsePlanner(params.planner.value_or("roadmap"));
   *roadmap_state = "none";
   if (o.planner == planning::PlannerType::kRoadmap) {
     o.roadmap = loaded.roadmaps ? loaded.roadmaps->Ready(robot) : nullptr;
@@ -87,59 +94,62 @@ tasks::MotionOptions ParseMotionOptions(const LoadedScene& loaded, int robot, co
       *roadmap_state = "ready";
     }
   }
-  // The motion check step: below 0.1 mm a path costs millions of checks, above 0.5 m it misses obstacles.
-  o.resolution = protocol::GetNumberInOr(params, "params", "resolution", 1e-4, 0.5, o.resolution);
-  o.approach_distance = protocol::GetNumberInOr(params, "params", "approach_distance", 0.0, 1.0, o.approach_distance);
-  o.lift_height = protocol::GetPositiveNumberAtMostOr(params, "params", "lift_height", 0.5, o.lift_height);
+  o.resolution = params.resolution.value_or(o.resolution);
+  o.approach_distance = params.approach_distance.value_or(o.approach_distance);
+  o.lift_height = params.lift_height.value_or(o.lift_height);
   return o;
 }
 
-json PoseJson(const Eigen::Isometry3d& X) {
+protocol::Pose ToWirePose(const Eigen::Isometry3d& X) {
   const Eigen::Quaterniond q(X.linear());
   const Eigen::Vector3d& p = X.translation();
-  return {{"position", {p.x(), p.y(), p.z()}}, {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
+  return protocol::Pose{{p.x(), p.y(), p.z()}, {q.x(), q.y(), q.z(), q.w()}};
 }
 
-json MotionsJson(const scene::SceneModel& scene, const std::vector<tasks::Motion>& motions) {
-  json out = json::array();
+json PoseJson(const Eigen::Isometry3d& X) { return protocol::ToJson(ToWirePose(X)); }
+
+std::vector<protocol::Motion> ToWire(const scene::SceneModel& scene, const std::vector<tasks::Motion>& motions) {
+  std::vector<protocol::Motion> out;
+  out.reserve(motions.size());
   for (const tasks::Motion& m : motions) {
-    json waypoints = json::array();
-    for (const Eigen::VectorXd& q : m.waypoints) waypoints.push_back(std::vector<double>(q.data(), q.data() + q.size()));
-    json j = {{"type", std::string(tasks::ToString(m.kind))},
-              {"robot", scene.robots()[static_cast<std::size_t>(m.robot)].name},
-              {"object", m.object >= 0 ? json(scene.objects()[static_cast<std::size_t>(m.object)].name) : json(nullptr)},
-              {"grasp", m.grasp},
-              {"length", m.length},
-              {"waypoints", std::move(waypoints)}};
+    protocol::Motion w;
+    w.type = std::string(tasks::ToString(m.kind));
+    w.robot = scene.robots()[static_cast<std::size_t>(m.robot)].name;
+    if (m.object >= 0) w.object = scene.objects()[static_cast<std::size_t>(m.object)].name;
+    w.grasp = m.grasp;
+    w.length = m.length;
+    for (const Eigen::VectorXd& q : m.waypoints) w.waypoints.emplace_back(q.data(), q.data() + q.size());
     if (m.kind == tasks::MotionKind::kTransit || m.kind == tasks::MotionKind::kTransfer)
-      j["solved_by"] = planning::PlannerTypeName(m.solved_by);
-    if (m.support >= 0) j["support"] = scene.supports()[static_cast<std::size_t>(m.support)].name;
-    out.push_back(std::move(j));
+      w.solved_by = planning::PlannerTypeName(m.solved_by);
+    if (m.support >= 0) w.support = scene.supports()[static_cast<std::size_t>(m.support)].name;
+    out.push_back(std::move(w));
   }
   return out;
 }
 
-json HeldGraspJson(const scene::SceneModel& scene, int robot, const tasks::HeldGrasp& grasp) {
+protocol::HeldGrasp ToWire(const scene::SceneModel& scene, int robot, const tasks::HeldGrasp& grasp) {
   const robot::RobotModel& model = scene.robots()[static_cast<std::size_t>(robot)].model();
-  json hand = json::object();
-  for (const auto& [i, v] : grasp.hand_q) hand[model.q_name(i)] = v;
-  const Eigen::Vector3d& a = grasp.approach_T;
-  return {{"id", grasp.id},
-          {"robot", scene.robots()[static_cast<std::size_t>(robot)].name},
-          {"tool_in_object", PoseJson(grasp.X_OT)},
-          {"approach", {a.x(), a.y(), a.z()}},
-          {"hand", std::move(hand)}};
+  protocol::HeldGrasp g;
+  g.id = grasp.id;
+  g.robot = scene.robots()[static_cast<std::size_t>(robot)].name;
+  g.tool_in_object = ToWirePose(grasp.X_OT);
+  g.approach = {grasp.approach_T.x(), grasp.approach_T.y(), grasp.approach_T.z()};
+  for (const auto& [i, v] : grasp.hand_q) g.hand[model.q_name(i)] = v;
+  return g;
 }
 
-json TraceJson(const tasks::Trace& trace) {
-  json out = json::array();
+std::vector<protocol::TraceEntry> ToWire(const tasks::Trace& trace) {
+  std::vector<protocol::TraceEntry> out;
   for (const tasks::TraceEntry& e : trace.entries()) {
-    out.push_back({{"state", e.state},
-                   {"operator", std::string(tasks::ToString(e.op))},
-                   {"flag", std::string(tasks::ToString(e.flag))},
-                   {"duration_ms", e.duration_ms},
-                   {"reason", e.reason}});
+    out.push_back({e.state, std::string(tasks::ToString(e.op)), std::string(tasks::ToString(e.flag)), e.duration_ms,
+                   e.reason});
   }
+  return out;
+}
+
+protocol::Configuration ToWireConfiguration(const robot::RobotModel& model, const Eigen::VectorXd& q) {
+  protocol::Configuration out;
+  for (int i = 0; i < model.num_q(); ++i) out[model.q_name(i)] = q[i];
   return out;
 }
 
@@ -151,7 +161,7 @@ void ThrowTaskFailure(const tasks::OperatorStatus& status, const tasks::Trace& t
     data["failed_state"] = f->state;
     data["failed_operator"] = std::string(tasks::ToString(f->op));
   }
-  data["trace"] = TraceJson(trace);
+  data["trace"] = protocol::Encode(ToWire(trace));
   int code = protocol::kPlanningFailed;
   if (status.flag == tasks::Flag::kStopped) code = protocol::kTimedOut;
   if (status.flag == tasks::Flag::kInvalidInput) code = protocol::kInvalidParams;

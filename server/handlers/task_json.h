@@ -13,9 +13,12 @@
 #include "core/planning/motion_planner.h"
 #include "core/scene/collision_checker.h"
 #include "core/scene/scene_model.h"
+#include "core/scene/world_checks.h"
 #include "core/tasks/holding.h"
 #include "core/tasks/operator.h"
 #include "core/tasks/task_motions.h"
+#include "protocol/types/task.h"
+#include "protocol/types/world.h"
 
 namespace imap::server {
 struct LoadedScene;
@@ -32,31 +35,41 @@ planning::PlannerType ParsePlanner(const std::string& s);
 /// nothing otherwise. RpcError kNotFound for an unknown robot or object, ParamError for bad
 /// values (server/world_state.h).
 scene::SceneState ParseWorld(const LoadedScene& loaded, const nlohmann::json& params, nlohmann::json* warnings);
+/// The same for a typed request's `world` and `object_poses` (the decoder refused both).
+scene::SceneState ParseWorld(const LoadedScene& loaded, const std::optional<protocol::World>& world,
+                             const std::optional<protocol::ObjectPoses>& object_poses,
+                             std::vector<protocol::Warning>* warnings);
+
+/// The wire form of CheckWorld's findings.
+std::vector<protocol::Warning> ToWire(const std::vector<scene::WorldWarning>& warnings);
 
 /// The robot's configuration at the end of the last of `motions` it makes, or `fallback`.
 Eigen::VectorXd FinalConfiguration(const std::vector<tasks::Motion>& motions, int robot, const Eigen::VectorXd& fallback);
 
-/// A robot or object index by name at `field`; RpcError kNotFound naming the scene otherwise.
-int GetRobotIndex(const scene::SceneModel& scene, const nlohmann::json& params, const std::string& key);
-int GetObjectIndex(const scene::SceneModel& scene, const nlohmann::json& params, const std::string& key);
+/// A robot or object index by name (given at `field`, "params.robot"); RpcError kNotFound
+/// naming the scene otherwise.
+int RobotIndex(const scene::SceneModel& scene, const std::string& name, const std::string& field);
+int ObjectIndex(const scene::SceneModel& scene, const std::string& name, const std::string& field);
 
-/// The motion options of params (planner, resolution, approach_distance, lift_height) for
+/// The motion options of a request (planner, resolution, approach_distance, lift_height) for
 /// `robot`, its warm roadmap when planner == "roadmap" and it is ready (else RRT-Connect and
 /// *roadmap_state = "not_ready"; "ready" or "none" otherwise).
-tasks::MotionOptions ParseMotionOptions(const LoadedScene& loaded, int robot, const nlohmann::json& params,
-                                        std::string* roadmap_state);
+tasks::MotionOptions ToMotionOptions(const LoadedScene& loaded, int robot, const protocol::MotionParams& params,
+                                     std::string* roadmap_state);
 
+/// X as a wire pose {"position", "orientation"}.
+protocol::Pose ToWirePose(const Eigen::Isometry3d& X);
 /// {"position": [x, y, z], "orientation": {x, y, z, w}}.
 nlohmann::json PoseJson(const Eigen::Isometry3d& X);
 
-/// The motions: [{type, robot, object, grasp, support, solved_by, length, waypoints}].
-nlohmann::json MotionsJson(const scene::SceneModel& scene, const std::vector<tasks::Motion>& motions);
-
-/// A grasp of `robot`: {id, tool_in_object (pose of T in O), approach (in T), hand {joint: value}}.
-nlohmann::json HeldGraspJson(const scene::SceneModel& scene, int robot, const tasks::HeldGrasp& grasp);
-
-/// [{state, operator, flag, duration_ms, reason}].
-nlohmann::json TraceJson(const tasks::Trace& trace);
+/// The motions by name (protocol/types/task.h).
+std::vector<protocol::Motion> ToWire(const scene::SceneModel& scene, const std::vector<tasks::Motion>& motions);
+/// A grasp of `robot`: its id, X_OT, approach (in T) and hand {joint: value}.
+protocol::HeldGrasp ToWire(const scene::SceneModel& scene, int robot, const tasks::HeldGrasp& grasp);
+/// The FSM trace.
+std::vector<protocol::TraceEntry> ToWire(const tasks::Trace& trace);
+/// A robot's configuration by joint name, every joint.
+protocol::Configuration ToWireConfiguration(const robot::RobotModel& model, const Eigen::VectorXd& q);
 
 /// Throws the RpcError of a failed task: kCancelled (StoppedError) when the request was
 /// cancelled, kTimedOut when the time limit stopped it, kInvalidParams for invalid input,

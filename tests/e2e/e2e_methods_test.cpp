@@ -7,6 +7,10 @@
 #include "clients/client.h"
 #include "protocol/base64.h"
 #include "protocol/error_codes.h"
+#include "protocol/types/hand_over.h"
+#include "protocol/types/load_scene.h"
+#include "protocol/types/pick_place.h"
+#include "protocol/types/plan_path.h"
 #include "tests/e2e/imapd_fixture.h"
 
 namespace imap::e2e {
@@ -329,6 +333,35 @@ TEST_F(SceneTest, EveryReplyOfTheTypedMethodsIsExactlyTheEncodingOfItsType) {
   EXPECT_EQ(c.receive().id, slow);
 }
 
+TEST_F(SceneTest, EveryReplyOfThePlanningMethodsIsExactlyTheEncodingOfItsType) {
+  Client c = Connect();
+  // PlanPath: on the warm roadmap or cold, from a given start, and carrying the bottle from a
+  // grasp of it (attached, so final_world has an attachment).
+  for (const char* params : {R"({"robot":"jido","goal":{"base_x":6.0,"base_y":1.5}})",
+                             R"({"robot":"jido","start":{"base_x":6.0,"base_y":1.5},"goal":{"base_x":5.5,"base_y":1.6},
+                                 "planner":"rrt_connect","seed":4,"simplify":false,
+                                 "object_poses":{"glass":{"position":[6.8,1.4,0.75]}}})"}) {
+    const Json r = c.call("PlanPath", Json::parse(params));
+    EXPECT_EQ(pc::Encode(pc::DecodePlanPathResult(r)), r) << params;
+  }
+  const Json g = c.call("GraspPlan", {{"robot", "jido"}, {"object", {{"scene_object", "bottle"}}}, {"max_grasps", 1}});
+  const Json world = {{"robots", {{"jido", {{"configuration", g["grasps"][0]["robot_configuration"]}}}}},
+                      {"attached", {{"bottle", {{"robot", "jido"}}}}}};
+  const Json carry = c.call("PlanPath", {{"robot", "jido"}, {"goal", {{"base_x", 6.0}, {"base_y", 2.0}}},
+                                         {"world", world}, {"planner", "rrt_connect"}, {"seed", 2}});
+  ASSERT_EQ(carry["attached"], "bottle");
+  EXPECT_EQ(pc::Encode(pc::DecodePlanPathResult(carry)), carry);
+
+  const Json pick = c.call("PickPlace", Json::parse(R"({"robot":"jido","object":"glass",
+      "place":{"support":"kitchen_table"},"planner":"rrt_connect","seed":2,"time_limit":120})"));
+  ASSERT_FALSE(pick["motions"].empty());
+  EXPECT_EQ(pc::Encode(pc::DecodePickPlaceResult(pick)), pick);
+  const Json hand = c.call("HandOver", Json::parse(R"({"giver":"jido","receiver":"jido2","object":"glass",
+      "planner":"rrt_connect","seed":1,"time_limit":200})"));
+  ASSERT_FALSE(hand["motions"].empty());
+  EXPECT_EQ(pc::Encode(pc::DecodeHandOverResult(hand)), hand);
+}
+
 TEST_F(SceneTest, InspectSceneObjectIsInTheWorldFrameAtItsScenePose) {
   Client c = Connect();
   const Json in_scene = c.call("Inspect", Json::parse(R"({"object":{"scene_object":"mug"}})"));
@@ -356,8 +389,12 @@ TEST_F(SceneTest, LoadSceneFromADocumentBecomesActive) {
   EXPECT_EQ(loaded["name"], "tiny");
   EXPECT_EQ(c.call("Scenes")["active"], "tiny");
   EXPECT_EQ(c.status().scene.name, "tiny");
+  // The reply is exactly the encoding of its type (warnings included: the cube floats).
+  ASSERT_FALSE(loaded["warnings"].empty());
+  EXPECT_EQ(pc::Encode(pc::DecodeLoadSceneResult(loaded)), loaded);
   // Put the default back for the other tests.
-  c.call("LoadScene", Json{{"file", "default.json"}});
+  const Json back = c.call("LoadScene", Json{{"file", "default.json"}});
+  EXPECT_EQ(pc::Encode(pc::DecodeLoadSceneResult(back)), back);
 }
 
 TEST_F(SceneTest, LoadSceneRefusesBadInput) {

@@ -1,10 +1,11 @@
 // The typed protocol layer (protocol/types): every type round-trips through its codec, request
 // decoders are strict (unknown members with a suggestion, types, ranges), result decoders check
 // types by path and ignore unknown members, and every example of PROTOCOL.md for Status, Scenes,
-// Inspect, Decompose and Cancel round-trips exactly: Encode(Decode(example)) == example.
+// Inspect, Decompose, Cancel, LoadScene, PlanPath, PickPlace and HandOver round-trips exactly: Encode(Decode(example)) == example.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -15,7 +16,11 @@
 #include "protocol/params.h"
 #include "protocol/types/cancel.h"
 #include "protocol/types/decompose.h"
+#include "protocol/types/hand_over.h"
 #include "protocol/types/inspect.h"
+#include "protocol/types/load_scene.h"
+#include "protocol/types/pick_place.h"
+#include "protocol/types/plan_path.h"
 #include "protocol/types/scenes.h"
 #include "protocol/types/status.h"
 #include "test_support.h"
@@ -324,6 +329,342 @@ TEST(TypesResultTest, UnknownResultMembersAreIgnored) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// The planning methods: PlanPath, PickPlace, HandOver, GraspPlan.
+
+World FullWorld() {
+  World w;
+  w.robots["jido"].configuration = {{"base_x", 0.5}, {"arm_joint1", -1.25}};
+  w.objects["glass"].pose = Pose{{1.0, 2.0, 0.75}, {0.0, 0.0, 0.6, 0.8}};
+  w.objects["bottle"].pose = Pose{{1.5, 2.0, 0.75}, {0.0, 0.0, 0.0, 1.0}};
+  w.attached["bottle"] = WorldAttachment{"jido", "gripper_palm", Pose{{0.0, 0.0, 0.1}, {0.0, 0.0, 0.0, 1.0}}};
+  w.attached["glass"] = std::nullopt;
+  return w;
+}
+
+PlanPathRequest FullPlanPathRequest() {
+  PlanPathRequest r;
+  r.robot = "jido";
+  r.goal = {{"base_x", 6.0}, {"base_y", 1.5}};
+  r.start = Configuration{{"base_x", 0.5}};
+  r.planner = "prm";
+  r.time_limit = 2.5;
+  r.resolution = 0.01;
+  r.seed = 42;
+  r.simplify = false;
+  r.attach = PlanPathRequest::Attach{"bottle", "gripper_palm"};
+  r.approach = PlanPathRequest::Approach{0.05, Vec3{0.0, 0.0, 2.0}, "glass"};
+  r.world = FullWorld();
+  return r;
+}
+
+PlanPathResult FullPlanPath() {
+  PlanPathResult r;
+  r.robot = "jido";
+  r.planner = "roadmap";
+  r.solved_by = "rrt_connect";
+  r.joint_names = {"base_x", "base_y"};
+  r.waypoints = {{0.5, 0.5}, {3.0, 1.0}, {6.0, 1.5}};
+  r.length = 5.54;
+  r.attached = "bottle";
+  r.final_world = FullWorld();
+  r.final_world.attached.erase("glass");
+  r.warnings = {{"robot_in_collision", "jido/base_link - environment/table, depth 3.0 mm"}};
+  r.stats = {0.44, 10, 2, {"ready", 64, 80, 3, 30}, 0.51};
+  r.scene_version = 3;
+  return r;
+}
+
+TEST(TypesPlanningRoundTripTest, PlanPathRequestsAndResultsDecodeToWhatWasEncoded) {
+  EXPECT_EQ(DecodePlanPathRequest(Encode(FullPlanPathRequest())), FullPlanPathRequest());
+  PlanPathRequest minimal;
+  minimal.robot = "jido";
+  minimal.goal = {{"base_x", 1.0}};
+  EXPECT_EQ(Encode(minimal), json::parse(R"({"robot":"jido","goal":{"base_x":1.0}})"));
+  EXPECT_EQ(DecodePlanPathRequest(Encode(minimal)), minimal);
+  PlanPathRequest aliased = minimal;
+  aliased.object_poses = ObjectPoses{{"glass", Pose{{1.0, 2.0, 0.75}, {}}}};
+  EXPECT_EQ(DecodePlanPathRequest(Encode(aliased)), aliased);
+
+  EXPECT_EQ(DecodePlanPathResult(Encode(FullPlanPath())), FullPlanPath());
+  PlanPathResult bare = FullPlanPath();
+  bare.attached.reset();
+  bare.scene_version.reset();
+  bare.warnings.clear();
+  EXPECT_TRUE(Encode(bare)["attached"].is_null());
+  EXPECT_EQ(DecodePlanPathResult(Encode(bare)), bare);
+}
+
+TEST(TypesPlanningStrictRequestTest, PlanPathRefusesUnknownMembersWrongTypesAndRanges) {
+  const auto decode = [](const char* text) { DecodePlanPathRequest(json::parse(text)); };
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{},"planer":"prm"})"); }),
+            "params.planer is not a parameter of PlanPath; did you mean planner?");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{},"attach":{"object":"x","lnk":"a"}})"); }),
+            "params.attach.lnk is not a member of params.attach; did you mean link?");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{},"approach":{"distanc":0.1}})"); }),
+            "params.approach.distanc is not a member of params.approach; did you mean distance?");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido"})"); }), "params.goal is required");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":7,"goal":{}})"); }), "params.robot must be a string, got 7");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{"base_x":"1"}})"); }),
+            "params.goal.base_x must be a number in [-10000, 10000], got \"1\"");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{},"planner":"astar"})"); }),
+            "params.planner must be \"roadmap\", \"rrt_connect\", \"rrt\", \"prm\" or \"visibility_prm\", got \"astar\"");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{},"resolution":1})"); }),
+            "params.resolution must be a number in [0.0001, 0.5], got 1");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{},"time_limit":601})"); }),
+            "params.time_limit must be a number in (0, 600], got 601");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{},"seed":-1})"); }),
+            "params.seed must be an integer in [0, 9007199254740992], got -1");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{},"approach":{"direction":[0,0,0]}})"); }),
+            "params.approach.direction must be a vector of length in (1e-9, 1e4], got [0,0,0]");
+  EXPECT_EQ(MessageOf([&] {
+              decode(R"({"robot":"jido","goal":{},"world":{"objects":{}},"object_poses":{}})");
+            }),
+            "params.object_poses is an alias of params.world.objects: give one of them, not both");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{},"world":{"robot":{}}})"); }),
+            "params.world.robot is not a member of params.world; did you mean robots?");
+}
+
+TEST(TypesPlanningResultTest, PlanPathResultTypesAreCheckedByPathAndUnknownMembersIgnored) {
+  json r = Encode(FullPlanPath());
+  r["stats"]["roadmap"]["nodes"] = "64";
+  EXPECT_EQ(MessageOf([&] { DecodePlanPathResult(r); }), "result.stats.roadmap.nodes must be an integer, got \"64\"");
+  r = Encode(FullPlanPath());
+  r["waypoints"][1][0] = true;
+  EXPECT_EQ(MessageOf([&] { DecodePlanPathResult(r); }), "result.waypoints[1][0] must be a number, got true");
+  r = Encode(FullPlanPath());
+  r["final_world"]["objects"]["glass"]["pose"]["orientation"].erase("w");
+  EXPECT_EQ(MessageOf([&] { DecodePlanPathResult(r); }), "result.final_world.objects.glass.pose.orientation.w is required");
+  r = Encode(FullPlanPath());
+  r["future"] = 1;
+  r["final_world"]["future"] = 1;
+  r["stats"]["roadmap"]["future"] = 1;
+  EXPECT_EQ(DecodePlanPathResult(r), FullPlanPath());
+}
+
+std::vector<Motion> FullMotions() {
+  return {{"transit", "jido", std::nullopt, -1, "roadmap", std::nullopt, 4.1, {{0.0, 0.5}, {1.0, 0.5}}},
+          {"lift", "jido", "glass", 2, std::nullopt, "living_table", 0.04, {{1.0, 0.5}, {1.0, 0.54}}},
+          {"transfer", "jido", "glass", 2, "rrt_connect", std::nullopt, 2.5, {{1.0, 0.54}, {3.0, 0.54}}}};
+}
+
+HeldGrasp FullHeldGrasp(const std::string& robot) {
+  return {2, robot, Pose{{0.0, 0.01, 0.1}, {0.0, 0.6, 0.0, 0.8}}, {0.0, 0.0, 1.0}, {{"gripper_joint", 0.035}}};
+}
+
+std::vector<TraceEntry> FullTrace() {
+  return {{"grasp_set", "grasp_set", "success", 6.25, ""}, {"transfer", "transfer", "failure", 1.5, "no path"}};
+}
+
+PickPlaceRequest FullPickPlaceRequest() {
+  PickPlaceRequest r;
+  r.robot = "jido";
+  r.object = "glass";
+  r.place.support = "kitchen_table";
+  r.place.region = std::vector<std::array<double, 2>>{{0.0, 0.0}, {1.0, 0.0}, {1.0, 1.0}};
+  r.motion = {"rrt", 0.01, 0.05, 0.02};
+  r.time_limit = 30.0;
+  r.seed = 7;
+  r.max_grasps = 20;
+  r.place_candidates = 8;
+  r.allow_regrasp = false;
+  r.world = FullWorld();
+  return r;
+}
+
+PickPlaceResult FullPickPlace() {
+  PickPlaceResult r;
+  r.robot = "jido";
+  r.object = "glass";
+  r.joint_names = {"base_x", "gripper_joint"};
+  r.motions = FullMotions();
+  r.grasps = {FullHeldGrasp("jido")};
+  r.placements = {{"pick", Pose{{1.0, 2.0, 0.75}, {}}, "living_table"}, {"intermediate", Pose{}, std::nullopt}};
+  r.intermediate_placements = 1;
+  r.final_object_pose = Pose{{6.0, 1.0, 0.8}, {0.0, 0.0, 0.6, 0.8}};
+  r.final_support = "kitchen_table";
+  r.trace = FullTrace();
+  r.final_world = FullWorld();
+  r.final_world.attached.clear();
+  r.warnings = {{"object_floating", "glass floats 8.0 mm above living_table"}};
+  r.stats = {950.5, "ready", 10, 951.0};
+  r.scene_version = 2;
+  return r;
+}
+
+HandOverRequest FullHandOverRequest() {
+  HandOverRequest r;
+  r.giver = "jido";
+  r.receiver = "human";
+  r.object = "bottle";
+  r.motion = {"roadmap", 0.02, 0.1, 0.04};
+  r.time_limit = 60.0;
+  r.seed = 9;
+  r.object_poses = ObjectPoses{{"bottle", Pose{{1.5, 2.0, 0.75}, {}}}};
+  r.exchange_region = HandOverRequest::Region{{-1.0, -2.0}, {3.0, 4.0}};
+  r.allow_fallback = false;
+  return r;
+}
+
+HandOverResult FullHandOver() {
+  HandOverResult r;
+  r.giver = "jido";
+  r.receiver = "human";
+  r.object = "bottle";
+  r.joint_names = {{"jido", {"base_x", "gripper_joint"}}, {"human", {"base_x", "hand"}}};
+  r.fallback = false;
+  r.motions = FullMotions();
+  r.giver_grasp = FullHeldGrasp("jido");
+  r.receiver_grasp = FullHeldGrasp("human");
+  r.exchange = HandOverResult::Exchange{Pose{{2.0, 2.0, 1.1}, {}}, {{"base_x", 1.0}}, {{"base_x", 3.0}}};
+  r.exchange_source = "learnt";
+  r.final_object_pose = Pose{{2.0, 2.0, 1.1}, {}};
+  r.trace = FullTrace();
+  r.final_world = FullWorld();
+  r.final_world.attached.erase("glass");
+  r.stats = {120.5, "ready", "not_ready", 121.0};
+  r.scene_version = 4;
+  return r;
+}
+
+HandOverResult FallbackHandOver() {
+  HandOverResult r = FullHandOver();
+  r.fallback = true;
+  r.exchange.reset();
+  r.exchange_source.reset();
+  r.fallback_reason = "no double grasp: the object is too small for two hands";
+  r.receiver_configuration = Configuration{{"base_x", 2.5}, {"hand", 0.3}};
+  r.final_support = "coffee_table";
+  return r;
+}
+
+TEST(TypesPlanningRoundTripTest, TaskRequestsAndResultsDecodeToWhatWasEncoded) {
+  EXPECT_EQ(DecodePickPlaceRequest(Encode(FullPickPlaceRequest())), FullPickPlaceRequest());
+  PickPlaceRequest at_place;
+  at_place.robot = "jido";
+  at_place.object = "glass";
+  at_place.place.place = "sink";
+  at_place.place.radius = 0.2;
+  EXPECT_EQ(Encode(at_place), json::parse(R"({"robot":"jido","object":"glass","place":{"place":"sink","radius":0.2}})"));
+  EXPECT_EQ(DecodePickPlaceRequest(Encode(at_place)), at_place);
+  PickPlaceRequest at_pose = at_place;
+  at_pose.place = {Pose{{1.0, 2.0, 0.8}, {}}, "kitchen_table", std::nullopt, std::nullopt, std::nullopt};
+  EXPECT_EQ(DecodePickPlaceRequest(Encode(at_pose)), at_pose);
+  EXPECT_EQ(DecodeHandOverRequest(Encode(FullHandOverRequest())), FullHandOverRequest());
+
+  EXPECT_EQ(DecodePickPlaceResult(Encode(FullPickPlace())), FullPickPlace());
+  PickPlaceResult unsupported = FullPickPlace();
+  unsupported.final_support.reset();
+  EXPECT_TRUE(Encode(unsupported)["final_support"].is_null());
+  EXPECT_EQ(DecodePickPlaceResult(Encode(unsupported)), unsupported);
+  EXPECT_EQ(DecodeHandOverResult(Encode(FullHandOver())), FullHandOver());
+  EXPECT_FALSE(Encode(FullHandOver()).contains("fallback_reason"));
+  EXPECT_FALSE(Encode(FullHandOver()).contains("final_support"));
+  EXPECT_EQ(DecodeHandOverResult(Encode(FallbackHandOver())), FallbackHandOver());
+  EXPECT_TRUE(Encode(FallbackHandOver())["exchange"].is_null());
+  HandOverResult on_nothing = FallbackHandOver();
+  on_nothing.final_support.reset();
+  EXPECT_TRUE(Encode(on_nothing)["final_support"].is_null());
+  EXPECT_EQ(DecodeHandOverResult(Encode(on_nothing)), on_nothing);
+}
+
+TEST(TypesPlanningRoundTripTest, MotionsGraspsAndTraceEncodeAsTheRepliesCarryThem) {
+  const json transit = Encode(FullMotions()[0]);
+  EXPECT_TRUE(transit["object"].is_null());
+  EXPECT_EQ(transit["solved_by"], "roadmap");
+  EXPECT_FALSE(transit.contains("support"));
+  const json lift = Encode(FullMotions()[1]);
+  EXPECT_FALSE(lift.contains("solved_by"));
+  EXPECT_EQ(lift["support"], "living_table");
+  EXPECT_EQ(Encode(FullTrace()[1]), json::parse(R"({"state":"transfer","operator":"transfer","flag":"failure",
+                                                    "duration_ms":1.5,"reason":"no path"})"));
+  EXPECT_EQ(Encode(FullHeldGrasp("jido"))["hand"], json::parse(R"({"gripper_joint":0.035})"));
+}
+
+TEST(TypesPlanningStrictRequestTest, PickPlaceAndHandOverRefuseUnknownMembersWrongTypesAndRanges) {
+  const auto pick = [](const char* text) { DecodePickPlaceRequest(json::parse(text)); };
+  const auto hand = [](const char* text) { DecodeHandOverRequest(json::parse(text)); };
+  EXPECT_EQ(MessageOf([&] { pick(R"({"robot":"jido","object":"glass","place":{"support":"t"},"max_grasp":3})"); }),
+            "params.max_grasp is not a parameter of PickPlace; did you mean max_grasps?");
+  EXPECT_EQ(MessageOf([&] { pick(R"({"robot":"jido","object":"glass","place":{"suport":"t"}})"); }),
+            "params.place.suport is not a member of params.place; did you mean support?");
+  EXPECT_EQ(MessageOf([&] { pick(R"({"robot":"jido","object":"glass","place":{"support":"t","place":"p"}})"); }),
+            "params.place must have exactly one of \"pose\" (with an optional \"support\"), \"support\" or \"place\"");
+  EXPECT_EQ(MessageOf([&] { pick(R"({"robot":"jido","object":"glass","place":{"support":"t","radius":1}})"); }),
+            "params.place.radius is not a member of params.place (a support) (known: support, region)");
+  EXPECT_EQ(MessageOf([&] { pick(R"({"robot":"jido","object":"glass","place":{"support":"t","region":[[0,0],[1,0]]}})"); }),
+            "params.place.region must be an array of at least 3 [x, y] points");
+  EXPECT_EQ(MessageOf([&] { pick(R"({"robot":"jido","object":"glass","place":{"place":"p","radius":6}})"); }),
+            "params.place.radius must be a number in (0, 5], got 6");
+  EXPECT_EQ(MessageOf([&] { pick(R"({"robot":"jido","object":"glass","place":{"support":"t"},"max_grasps":101})"); }),
+            "params.max_grasps must be an integer in [1, 100], got 101");
+  EXPECT_EQ(MessageOf([&] { pick(R"({"robot":"jido","object":"glass","place":{"support":"t"},"lift_height":0})"); }),
+            "params.lift_height must be a number in (0, 0.5], got 0");
+  EXPECT_EQ(MessageOf([&] { pick(R"({"robot":"jido","place":{"support":"t"}})"); }), "params.object is required");
+  EXPECT_EQ(MessageOf([&] { hand(R"({"giver":"jido","receiver":"human","object":"b","alow_fallback":true})"); }),
+            "params.alow_fallback is not a parameter of HandOver; did you mean allow_fallback?");
+  EXPECT_EQ(MessageOf([&] { hand(R"({"giver":"jido","receiver":"jido","object":"b"})"); }),
+            "params.giver and params.receiver must be different robots");
+  EXPECT_EQ(MessageOf([&] { hand(R"({"giver":"jido","receiver":"human","object":"b","exchange_region":{"min":[1,1],"max":[0,2]}})"); }),
+            "params.exchange_region.min must be below params.exchange_region.max");
+  EXPECT_EQ(MessageOf([&] { hand(R"({"giver":"jido","receiver":"human","object":"b","exchange_region":{"min":[1],"max":[0,2]}})"); }),
+            "params.exchange_region.min must be [x, y]");
+  EXPECT_EQ(MessageOf([&] { hand(R"({"giver":"jido","receiver":"human","object":"b","approach_distance":2})"); }),
+            "params.approach_distance must be a number in [0, 1], got 2");
+}
+
+TEST(TypesPlanningResultTest, TaskResultTypesAreCheckedByPathAndUnknownMembersIgnored) {
+  json r = Encode(FullPickPlace());
+  r["motions"][1]["grasp"] = "2";
+  EXPECT_EQ(MessageOf([&] { DecodePickPlaceResult(r); }), "result.motions[1].grasp must be an integer, got \"2\"");
+  r = Encode(FullPickPlace());
+  r["grasps"][0]["hand"]["gripper_joint"] = nullptr;
+  EXPECT_EQ(MessageOf([&] { DecodePickPlaceResult(r); }), "result.grasps[0].hand.gripper_joint must be a number, got null");
+  json h = Encode(FullHandOver());
+  h["stats"]["roadmaps"].erase("receiver");
+  EXPECT_EQ(MessageOf([&] { DecodeHandOverResult(h); }), "result.stats.roadmaps.receiver is required");
+  h = Encode(FullHandOver());
+  h["trace"][0]["duration_ms"] = "6";
+  EXPECT_EQ(MessageOf([&] { DecodeHandOverResult(h); }), "result.trace[0].duration_ms must be a number, got \"6\"");
+  r = Encode(FullPickPlace());
+  r["motions"][0]["colour"] = "red";
+  r["stats"]["future"] = 1;
+  EXPECT_EQ(DecodePickPlaceResult(r), FullPickPlace());
+  h = Encode(FullHandOver());
+  h["exchange"]["future"] = 1;
+  h["future"] = 1;
+  EXPECT_EQ(DecodeHandOverResult(h), FullHandOver());
+}
+
+TEST(TypesLoadSceneTest, RequestsAndResultsRoundTripAndRequestsAreStrict) {
+  const LoadSceneRequest by_file{"kitchen.json", std::nullopt, std::nullopt};
+  EXPECT_EQ(DecodeLoadSceneRequest(Encode(by_file)), by_file);
+  const LoadSceneRequest inline_scene{std::nullopt, json::parse(R"({"name":"tiny","robots":[]})"), true};
+  EXPECT_EQ(DecodeLoadSceneRequest(Encode(inline_scene)), inline_scene);
+  const LoadSceneResult result{"tiny", "<request>", true, {"jido"}, {"cube"}, {"table"}, 3,
+                               {{"object_off_support", "cube stands on no support"}}, 3.25, 3};
+  EXPECT_EQ(DecodeLoadSceneResult(Encode(result)), result);
+  json future = Encode(result);
+  future["stats"]["parse_ms"] = 1.0;
+  future["roadmaps"] = json::array();
+  EXPECT_EQ(DecodeLoadSceneResult(future), result);
+  future["version"] = "3";
+  EXPECT_EQ(MessageOf([&] { DecodeLoadSceneResult(future); }), "result.version must be an integer, got \"3\"");
+
+  EXPECT_EQ(MessageOf([] { DecodeLoadSceneRequest(json::parse(R"({"fil":"a.json"})")); }),
+            "params.fil is not a parameter of LoadScene; did you mean file?");
+  const std::string exactly_one =
+      "params must have exactly one of \"file\" (relative to the scenes directory) and \"scene\" (a scene document)";
+  EXPECT_EQ(MessageOf([] { DecodeLoadSceneRequest(json::object()); }), exactly_one);
+  EXPECT_EQ(MessageOf([] { DecodeLoadSceneRequest(json::parse(R"({"file":"a.json","scene":{}})")); }), exactly_one);
+  EXPECT_EQ(MessageOf([] { DecodeLoadSceneRequest(json::parse(R"({"file":"../etc/a.json"})")); }),
+            "params.file must be a path relative to the scenes directory (no absolute path, no \"..\"), got \"../etc/a.json\"");
+  EXPECT_EQ(MessageOf([] { DecodeLoadSceneRequest(json::parse(R"({"scene":{},"replace":"yes"})")); }),
+            "params.replace must be a boolean, got \"yes\"");
+  EXPECT_TRUE(StartsWith(MessageOf([] { DecodeLoadSceneRequest(json::parse(R"({"scene":[]})")); }),
+                         "params.scene must be an object"));
+}
+
+// ---------------------------------------------------------------------------------------------
 // PROTOCOL.md examples.
 
 // The ```json blocks of the "### <Method>" sections of PROTOCOL.md named in `sections`, parsed.
@@ -375,6 +716,14 @@ TEST(TypesProtocolDocTest, EveryExampleOfTheseMethodsRoundTripsExactly) {
        [](const json& r) { return Encode(DecodeDecomposeResult(r)); }},
       {"Cancel", [](const json& p) { return Encode(DecodeCancelRequest(p)); },
        [](const json& r) { return Encode(DecodeCancelResult(r)); }},
+      {"PlanPath", [](const json& p) { return Encode(DecodePlanPathRequest(p)); },
+       [](const json& r) { return Encode(DecodePlanPathResult(r)); }},
+      {"LoadScene", [](const json& p) { return Encode(DecodeLoadSceneRequest(p)); },
+       [](const json& r) { return Encode(DecodeLoadSceneResult(r)); }},
+      {"PickPlace", [](const json& p) { return Encode(DecodePickPlaceRequest(p)); },
+       [](const json& r) { return Encode(DecodePickPlaceResult(r)); }},
+      {"HandOver", [](const json& p) { return Encode(DecodeHandOverRequest(p)); },
+       [](const json& r) { return Encode(DecodeHandOverResult(r)); }},
   };
   std::vector<std::string> methods;
   for (const MethodCodec& c : codecs) methods.push_back(c.method);
