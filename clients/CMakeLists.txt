@@ -37,9 +37,17 @@ install(FILES
 install(FILES
   ${PROJECT_SOURCE_DIR}/protocol/types/cancel.h
   ${PROJECT_SOURCE_DIR}/protocol/types/decompose.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/grasp_plan.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/hand_over.h
   ${PROJECT_SOURCE_DIR}/protocol/types/inspect.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/load_scene.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/pick_place.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/plan_path.h
   ${PROJECT_SOURCE_DIR}/protocol/types/scenes.h
   ${PROJECT_SOURCE_DIR}/protocol/types/status.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/task.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/update_scene.h
+  ${PROJECT_SOURCE_DIR}/protocol/types/world.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/imap/protocol/types COMPONENT imap_client)
 install(EXPORT imapTargets NAMESPACE imap:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imap COMPONENT imap_client)
 configure_package_config_file(imapConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/imapConfig.cmake

@@ -203,6 +203,36 @@ protocol::ScenesResult Client::scenes(std::optional<double> timeout_ms) {
   return protocol::DecodeScenesResult(call("Scenes", protocol::Encode(protocol::ScenesRequest{}), timeout_ms));
 }
 
+protocol::GraspPlanResult Client::grasp_plan(const protocol::GraspPlanRequest& request, std::optional<double> timeout_ms) {
+  return protocol::DecodeGraspPlanResult(call("GraspPlan", protocol::Encode(request), timeout_ms));
+}
+
+protocol::PlanPathResult Client::plan_path(const protocol::PlanPathRequest& request, std::optional<double> timeout_ms) {
+  return protocol::DecodePlanPathResult(call("PlanPath", protocol::Encode(request), timeout_ms));
+}
+
+protocol::PickPlaceResult Client::pick_place(const protocol::PickPlaceRequest& request, std::optional<double> timeout_ms) {
+  return protocol::DecodePickPlaceResult(call("PickPlace", protocol::Encode(request), timeout_ms));
+}
+
+protocol::HandOverResult Client::hand_over(const protocol::HandOverRequest& request, std::optional<double> timeout_ms) {
+  return protocol::DecodeHandOverResult(call("HandOver", protocol::Encode(request), timeout_ms));
+}
+
+protocol::LoadSceneResult Client::load_scene(const protocol::LoadSceneRequest& request, std::optional<double> timeout_ms) {
+  return protocol::DecodeLoadSceneResult(call("LoadScene", protocol::Encode(request), timeout_ms));
+}
+
+protocol::UpdateSceneResult Client::update_scene(const protocol::UpdateSceneRequest& request,
+                                                 std::optional<double> timeout_ms) {
+  return protocol::DecodeUpdateSceneResult(call("UpdateScene", protocol::Encode(request), timeout_ms));
+}
+
+protocol::UnloadSceneResult Client::unload_scene(const protocol::UnloadSceneRequest& request,
+                                                 std::optional<double> timeout_ms) {
+  return protocol::DecodeUnloadSceneResult(call("UnloadScene", protocol::Encode(request), timeout_ms));
+}
+
 protocol::InspectResult Client::inspect(const protocol::InspectRequest& request, std::optional<double> timeout_ms) {
   return protocol::DecodeInspectResult(call("Inspect", protocol::Encode(request), timeout_ms));
 }

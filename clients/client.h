@@ -17,9 +17,15 @@
 #include "protocol/message.h"
 #include "protocol/types/cancel.h"
 #include "protocol/types/decompose.h"
+#include "protocol/types/grasp_plan.h"
+#include "protocol/types/hand_over.h"
 #include "protocol/types/inspect.h"
+#include "protocol/types/load_scene.h"
+#include "protocol/types/pick_place.h"
+#include "protocol/types/plan_path.h"
 #include "protocol/types/scenes.h"
 #include "protocol/types/status.h"
+#include "protocol/types/update_scene.h"
 #include "protocol/wire_types.h"
 
 namespace imap {
@@ -104,6 +110,15 @@ class Client {
   protocol::InspectResult inspect(const protocol::ObjectSpec& object, double density = 1.0,
                                   std::optional<double> timeout_ms = {});
   protocol::DecomposeResult decompose(const protocol::DecomposeRequest& request, std::optional<double> timeout_ms = {});
+  protocol::GraspPlanResult grasp_plan(const protocol::GraspPlanRequest& request, std::optional<double> timeout_ms = {});
+  protocol::PlanPathResult plan_path(const protocol::PlanPathRequest& request, std::optional<double> timeout_ms = {});
+  protocol::PickPlaceResult pick_place(const protocol::PickPlaceRequest& request, std::optional<double> timeout_ms = {});
+  protocol::HandOverResult hand_over(const protocol::HandOverRequest& request, std::optional<double> timeout_ms = {});
+  protocol::LoadSceneResult load_scene(const protocol::LoadSceneRequest& request, std::optional<double> timeout_ms = {});
+  protocol::UpdateSceneResult update_scene(const protocol::UpdateSceneRequest& request,
+                                           std::optional<double> timeout_ms = {});
+  protocol::UnloadSceneResult unload_scene(const protocol::UnloadSceneRequest& request,
+                                           std::optional<double> timeout_ms = {});
   /// Cancels a request of this connection; throws RpcError(kNotFound) when it is not in flight.
   protocol::CancelResult cancel(const protocol::CancelRequest& request);
   /// Cancels request `id` (an id send() returned) of this connection.

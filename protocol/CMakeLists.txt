@@ -9,6 +9,7 @@ add_library(imap_protocol
   params.cpp
   types/cancel.cpp
   types/decompose.cpp
+  types/grasp_plan.cpp
   types/hand_over.cpp
   types/inspect.cpp
   types/load_scene.cpp

@@ -7,6 +7,7 @@
 #include "clients/client.h"
 #include "protocol/base64.h"
 #include "protocol/error_codes.h"
+#include "protocol/types/grasp_plan.h"
 #include "protocol/types/hand_over.h"
 #include "protocol/types/load_scene.h"
 #include "protocol/types/pick_place.h"
@@ -345,6 +346,20 @@ TEST_F(SceneTest, EveryReplyOfThePlanningMethodsIsExactlyTheEncodingOfItsType) {
     EXPECT_EQ(pc::Encode(pc::DecodePlanPathResult(r)), r) << params;
   }
   const Json g = c.call("GraspPlan", {{"robot", "jido"}, {"object", {{"scene_object", "bottle"}}}, {"max_grasps", 1}});
+  ASSERT_TRUE(g.contains("robot"));
+  EXPECT_EQ(pc::Encode(pc::DecodeGraspPlanResult(g)), g);
+  // GraspPlan of a free hand, plain and on a decomposition (components and summary).
+  for (const char* params : {R"({"object":{"shape":"box","params":{"sx":0.05,"sy":0.07,"sz":0.12}},"max_grasps":2})",
+                             R"({"object":{"shape":"lshape"},"max_grasps":1,"decomposition":{"method":"acd"}})",
+                             R"({"object":{"mesh":{"vertices":[[0,0,0],[0.1,0,0],[0,0.1,0],[0,0,0.1]],
+                                 "triangles":[[0,2,1],[0,1,3],[0,3,2],[1,2,3],[0,1,2]]}},"max_grasps":1})"}) {
+    const Json free = c.call("GraspPlan", Json::parse(params));
+    EXPECT_EQ(pc::Encode(pc::DecodeGraspPlanResult(free)), free) << params;
+  }
+  const Json decomposed = c.call("GraspPlan", {{"robot", "jido"}, {"object", {{"scene_object", "bottle"}}},
+                                               {"max_grasps", 1}, {"decomposition", {{"method", "acd"}}}});
+  ASSERT_TRUE(decomposed["decomposition"].contains("components_tried"));
+  EXPECT_EQ(pc::Encode(pc::DecodeGraspPlanResult(decomposed)), decomposed);
   const Json world = {{"robots", {{"jido", {{"configuration", g["grasps"][0]["robot_configuration"]}}}}},
                       {"attached", {{"bottle", {{"robot", "jido"}}}}}};
   const Json carry = c.call("PlanPath", {{"robot", "jido"}, {"goal", {{"base_x", 6.0}, {"base_y", 2.0}}},
@@ -360,6 +375,68 @@ TEST_F(SceneTest, EveryReplyOfThePlanningMethodsIsExactlyTheEncodingOfItsType) {
       "planner":"rrt_connect","seed":1,"time_limit":200})"));
   ASSERT_FALSE(hand["motions"].empty());
   EXPECT_EQ(pc::Encode(pc::DecodeHandOverResult(hand)), hand);
+}
+
+TEST_F(SceneTest, TypedCallsOfThePlanningAndSceneMethodsReturnTheDecodedReplies) {
+  Client c = Connect();
+  pc::PlanPathRequest path;
+  path.robot = "jido";
+  path.goal = {{"base_x", 6.0}, {"base_y", 1.5}};
+  path.planner = "rrt_connect";
+  path.seed = 3;
+  const pc::PlanPathResult p = c.plan_path(path);
+  EXPECT_EQ(p.robot, "jido");
+  EXPECT_EQ(p.solved_by, "rrt_connect");
+  ASSERT_GE(p.waypoints.size(), 2u);
+  EXPECT_EQ(p.waypoints.back().size(), p.joint_names.size());
+  EXPECT_NEAR(p.final_world.robots.at("jido").configuration.at("base_x"), 6.0, 1e-9);
+  EXPECT_NEAR(p.final_world.robots.at("jido").configuration.at("base_y"), 1.5, 1e-9);
+
+  pc::GraspPlanRequest grasp;
+  grasp.object.kind = pc::ObjectSpec::Kind::kSceneObject;
+  grasp.object.name = "bottle";
+  grasp.robot = "jido";
+  grasp.max_grasps = 1;
+  const pc::GraspPlanResult g = c.grasp_plan(grasp);
+  ASSERT_EQ(g.grasps.size(), 1u);
+  EXPECT_TRUE(g.grasps[0].robot_configuration.has_value());
+  EXPECT_EQ(g.object.name, "bottle");
+
+  pc::PickPlaceRequest pick;
+  pick.robot = "jido";
+  pick.object = "glass";
+  pick.place.support = "kitchen_table";
+  pick.motion.planner = "rrt_connect";
+  pick.seed = 2;
+  pick.time_limit = 120;
+  const pc::PickPlaceResult pp = c.pick_place(pick);
+  EXPECT_EQ(pp.final_support, "kitchen_table");
+  ASSERT_FALSE(pp.motions.empty());
+  EXPECT_EQ(pp.motions.front().type, "transit");
+  EXPECT_EQ(pp.final_world.objects.at("glass").pose.position, pp.final_object_pose.position);
+
+  pc::LoadSceneRequest load;
+  load.scene = Json::parse(R"({"name":"typed","environment":[{"name":"floor","box":[2,2,0.02]}],
+      "supports":[],"objects":[{"name":"cube","box":[0.1,0.1,0.1],"pose":{"xyz":[0,0,0.5]}}],"robots":[]})");
+  load.replace = true;
+  const pc::LoadSceneResult loaded = c.load_scene(load);
+  EXPECT_EQ(loaded.name, "typed");
+  EXPECT_EQ(loaded.objects, std::vector<std::string>{"cube"});
+  EXPECT_FALSE(loaded.warnings.empty());  // the cube floats
+  pc::UpdateSceneRequest update;
+  pc::SceneEdit move;
+  move.op = pc::SceneEdit::Op::kMoveObject;
+  move.name = "cube";
+  move.pose = pc::Pose{{0.0, 0.0, 0.06}, {}};
+  update.edits = {move};
+  update.if_version = loaded.version;
+  const pc::UpdateSceneResult updated = c.update_scene(update);
+  EXPECT_EQ(updated.version, static_cast<std::uint64_t>(loaded.version) + 1);
+  EXPECT_FALSE(updated.rebuild);
+  const pc::UnloadSceneResult unloaded = c.unload_scene(pc::UnloadSceneRequest{"typed"});
+  EXPECT_EQ(unloaded.unloaded, "typed");
+  if (unloaded.active != "default") c.load_scene(pc::LoadSceneRequest{"default.json", std::nullopt, std::nullopt});
+  EXPECT_EQ(c.status().scene.name, "default");
 }
 
 TEST_F(SceneTest, InspectSceneObjectIsInTheWorldFrameAtItsScenePose) {

@@ -1,7 +1,8 @@
 // The typed protocol layer (protocol/types): every type round-trips through its codec, request
 // decoders are strict (unknown members with a suggestion, types, ranges), result decoders check
 // types by path and ignore unknown members, and every example of PROTOCOL.md for Status, Scenes,
-// Inspect, Decompose, Cancel, LoadScene, PlanPath, PickPlace and HandOver round-trips exactly: Encode(Decode(example)) == example.
+// Inspect, Decompose, Cancel, LoadScene, GraspPlan, PlanPath, PickPlace and HandOver round-trips
+// exactly: Encode(Decode(example)) == example.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include "protocol/params.h"
 #include "protocol/types/cancel.h"
 #include "protocol/types/decompose.h"
+#include "protocol/types/grasp_plan.h"
 #include "protocol/types/hand_over.h"
 #include "protocol/types/inspect.h"
 #include "protocol/types/load_scene.h"
@@ -664,6 +666,161 @@ TEST(TypesLoadSceneTest, RequestsAndResultsRoundTripAndRequestsAreStrict) {
                          "params.scene must be an object"));
 }
 
+GraspPlanRequest FullFreeHandGraspPlanRequest() {
+  GraspPlanRequest r;
+  r.object = ShapeSpec();
+  r.end_effector = "barrett";
+  r.hand = std::map<std::string, double>{{"coupling", 0.5}, {"inner_max", 2.0}, {"tip_radius", 0.02}};
+  ObjectSpec wall;
+  wall.kind = ObjectSpec::Kind::kShape;
+  wall.shape = "box";
+  r.obstacles = std::vector<ObjectSpec>{wall};
+  r.max_grasps = 5;
+  r.friction = 0.8;
+  r.cone_edges = 6;
+  r.seed = 11;
+  r.threads = 2;
+  r.frames = GraspPlanRequest::Frames{2, 0.3, 8, 4};
+  r.spread_steps = 4;
+  r.standoff_steps = 2;
+  r.stability = GraspPlanRequest::Stability{0.0, 0.25, 1.0};
+  r.clearance_weight = 0.5;
+  r.density = 900.0;
+  r.quality_metric = "linf";
+  r.robot_attempts = 100;
+  GraspPlanRequest::Decompose d;
+  d.options.method = DecompositionMethod::kAcd;
+  d.options.max_parts = 4;
+  d.strategy = "complete";
+  d.try_whole_first = true;
+  r.decomposition = d;
+  return r;
+}
+
+GraspPlanResult FullGraspPlan(bool robot) {
+  GraspPlanResult r;
+  r.friction = 0.5;
+  r.cone_edges = 8;
+  r.quality_metric = "l1";
+  GraspPlanResult::Grasp g;
+  g.quality = {0.05, 0.25, 0.01, 0.0475, robot ? std::optional<double>(0.12) : std::nullopt};
+  g.contacts = {{{1.0, 2.0, 0.5}, {0.0, -1.0, 0.0}, {1.0, 0.0, 0.0}, 6}, {{1.0, 1.9, 0.5}, {0.0, 1.0, 0.0}, {1.0, 0.0, 0.0}, 9}};
+  g.fingertips = {{1.0, 2.01, 0.5}, {1.0, 1.89, 0.5}};
+  g.frame = Pose{{1.0, 1.95, 0.5}, {0.0, 0.0, 0.6, 0.8}};
+  g.hand_pose = Pose{{1.0, 1.95, 0.38}, {0.0, 0.0, 0.6, 0.8}};
+  g.hand_joints = {{"opening", 0.09}};
+  g.candidate = 4;
+  g.component = 2;
+  if (robot) {
+    g.robot_configuration = Configuration{{"base_x", 0.5}, {"gripper", 0.03}};
+    g.tool_pose = Pose{{1.0, 1.95, 0.38}, {}};
+    g.fingertip_gap = 4e-5;
+  }
+  r.grasps = {g};
+  r.end_effector = "gripper3";
+  r.object = {robot ? std::optional<std::string>("glass") : std::nullopt, Pose{{1.0, 2.0, 0.5}, {}}, {1.0, 2.0, 0.5},
+              13.5, !robot, robot ? std::nullopt : std::optional<std::string>("shape:box")};
+  const std::vector<GraspPlanResult::ComponentTried> tried = {{2, 12, 0.001, 1, 30, 2.5}};
+  r.decomposition = GraspPlanResult::DecompositionSummary{FullDecompose().decomposition, "iterative",
+                                                          robot ? std::optional(tried) : std::nullopt};
+  r.decomposition->decomposition.parts[0].mesh.reset();  // the summary carries no meshes
+  r.warnings = {{"approximate_mass", "the mesh is not a closed, outward solid: mass properties are approximate"}};
+  r.stats.candidates = 1080;
+  r.stats.evaluated = 64;
+  r.stats.contacts_found = 54;
+  r.stats.force_closure = 50;
+  r.stats.collision_free = 32;
+  r.stats.rejected = {{"hand_hits_object", 18}, {"not_force_closure", 4}};
+  r.stats.frames_ms = 0.75;
+  r.stats.generate_ms = 1.25;
+  r.stats.force_closure_ms = 0.125;
+  r.stats.collision_ms = 1.5;
+  r.stats.quality_ms = 10.25;
+  r.stats.planner_ms = 14.5;
+  r.stats.elapsed_ms = 28.75;
+  if (robot) {
+    r.robot = "rover";
+    r.stats.robot = GraspPlanResult::RobotStats{6, 4, 1, 0, 2, 1, 3, 4.5, 33.0};
+  } else {
+    r.stats.components_tried = tried;
+  }
+  r.scene_version = 5;
+  return r;
+}
+
+TEST(TypesPlanningRoundTripTest, GraspPlanRequestsAndBothResultShapesDecodeToWhatWasEncoded) {
+  EXPECT_EQ(DecodeGraspPlanRequest(Encode(FullFreeHandGraspPlanRequest())), FullFreeHandGraspPlanRequest());
+  GraspPlanRequest robot;
+  robot.object.kind = ObjectSpec::Kind::kSceneObject;
+  robot.object.name = "glass";
+  robot.robot = "jido";
+  robot.end_effector = "gripper3";
+  robot.world = FullWorld();
+  robot.max_grasps = 1;
+  EXPECT_EQ(DecodeGraspPlanRequest(Encode(robot)), robot);
+
+  for (const bool with_robot : {false, true}) {
+    SCOPED_TRACE(with_robot ? "robot" : "free hand");
+    const GraspPlanResult r = FullGraspPlan(with_robot);
+    EXPECT_EQ(DecodeGraspPlanResult(Encode(r)), r);
+    const json j = Encode(r);
+    EXPECT_EQ(j.contains("robot"), with_robot);
+    EXPECT_EQ(j["object"].contains("source"), !with_robot);
+    EXPECT_EQ(j["stats"].contains("components_tried"), !with_robot);
+    EXPECT_EQ(j["decomposition"].contains("components_tried"), with_robot);
+    EXPECT_EQ(j["grasps"][0]["quality"].contains("clearance"), with_robot);
+  }
+}
+
+TEST(TypesPlanningStrictRequestTest, GraspPlanRefusesUnknownMembersWrongTypesRangesAndMisplacedMembers) {
+  const auto decode = [](const char* text) { DecodeGraspPlanRequest(json::parse(text)); };
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"max_grasp":3})"); }),
+            "params.max_grasp is not a parameter of GraspPlan; did you mean max_grasps?");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"max_grasps":0})"); }),
+            "params.max_grasps must be an integer in [1, 1000], got 0");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"quality_metric":"l2"})"); }),
+            "params.quality_metric must be \"l1\" or \"linf\", got \"l2\"");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"end_effector":"claw"})"); }),
+            "params.end_effector must be \"gripper3\", \"barrett\" or \"human_hand\", got \"claw\"");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"frames":{"roll_step":2}})"); }),
+            "params.frames.roll_step is not a member of params.frames; did you mean roll_steps?");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"hand":{"coupling":2}})"); }),
+            "params.hand.coupling is not a member of params.hand (gripper3) (known: tip_radius, tip_spacing, "
+            "max_opening, min_opening, finger_length)");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"end_effector":"barrett","hand":{"coupling":11}})"); }),
+            "params.hand.coupling must be a number in (0, 10], got 11");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"decomposition":{"strategy":"greedy"}})"); }),
+            "params.decomposition.strategy must be \"iterative\" or \"complete\", got \"greedy\"");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"robot":"jido"})"); }),
+            "params.object must be {\"scene_object\": NAME} when params.robot is given");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"scene_object":"glass","scale":2},"robot":"jido"})"); }),
+            "params.object.scale does not apply with params.robot (the scene object is grasped as the scene has it)");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"scene_object":"glass"},"robot":"jido","density":2})"); }),
+            "params.density applies to the free hand only, not with params.robot");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"world":{}})"); }),
+            "params.world applies with params.robot only (the free hand takes the object's \"pose\" and \"obstacles\")");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"object":{"shape":"box"},"obstacles":{}})"); }),
+            "params.obstacles must be an array of object specs");
+}
+
+TEST(TypesPlanningResultTest, GraspPlanResultTypesAreCheckedByPathAndUnknownMembersIgnored) {
+  json r = Encode(FullGraspPlan(true));
+  r["grasps"][0]["contacts"][1]["face"] = 1.5;
+  EXPECT_EQ(MessageOf([&] { DecodeGraspPlanResult(r); }), "result.grasps[0].contacts[1].face must be an integer, got 1.5");
+  r = Encode(FullGraspPlan(true));
+  r["stats"]["robot"].erase("robot_ms");
+  EXPECT_EQ(MessageOf([&] { DecodeGraspPlanResult(r); }), "result.stats.robot.robot_ms is required");
+  r = Encode(FullGraspPlan(false));
+  r["stats"]["rejected"]["not_force_closure"] = "4";
+  EXPECT_EQ(MessageOf([&] { DecodeGraspPlanResult(r); }),
+            "result.stats.rejected.not_force_closure must be an integer, got \"4\"");
+  r = Encode(FullGraspPlan(false));
+  r["grasps"][0]["future"] = 1;
+  r["object"]["future"] = 1;
+  r["decomposition"]["future"] = 1;
+  EXPECT_EQ(DecodeGraspPlanResult(r), FullGraspPlan(false));
+}
+
 // ---------------------------------------------------------------------------------------------
 // PROTOCOL.md examples.
 
@@ -722,6 +879,8 @@ TEST(TypesProtocolDocTest, EveryExampleOfTheseMethodsRoundTripsExactly) {
        [](const json& r) { return Encode(DecodeLoadSceneResult(r)); }},
       {"PickPlace", [](const json& p) { return Encode(DecodePickPlaceRequest(p)); },
        [](const json& r) { return Encode(DecodePickPlaceResult(r)); }},
+      {"GraspPlan", [](const json& p) { return Encode(DecodeGraspPlanRequest(p)); },
+       [](const json& r) { return Encode(DecodeGraspPlanResult(r)); }},
       {"HandOver", [](const json& p) { return Encode(DecodeHandOverRequest(p)); },
        [](const json& r) { return Encode(DecodeHandOverResult(r)); }},
   };
