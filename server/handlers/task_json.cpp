@@ -45,16 +45,6 @@ scene::SceneState ParseWorld(const LoadedScene& loaded, const std::optional<prot
   return state;
 }
 
-scene::SceneState ParseWorld(const LoadedScene& loaded, const json& params, json* warnings) {
-  std::optional<protocol::World> world;
-  std::optional<protocol::ObjectPoses> poses;
-  protocol::DecodeWorldMembers(params, &world, &poses);
-  std::vector<protocol::Warning> w;
-  scene::SceneState state = ParseWorld(loaded, world, poses, warnings != nullptr ? &w : nullptr);
-  if (warnings != nullptr) *warnings = protocol::Encode(w);
-  return state;
-}
-
 std::vector<protocol::Warning> ToWire(const std::vector<scene::WorldWarning>& warnings) {
   std::vector<protocol::Warning> out;
   for (const scene::WorldWarning& w : warnings) out.push_back({w.kind, w.message});
@@ -105,8 +95,6 @@ protocol::Pose ToWirePose(const Eigen::Isometry3d& X) {
   const Eigen::Vector3d& p = X.translation();
   return protocol::Pose{{p.x(), p.y(), p.z()}, {q.x(), q.y(), q.z(), q.w()}};
 }
-
-json PoseJson(const Eigen::Isometry3d& X) { return protocol::ToJson(ToWirePose(X)); }
 
 std::vector<protocol::Motion> ToWire(const scene::SceneModel& scene, const std::vector<tasks::Motion>& motions) {
   std::vector<protocol::Motion> out;

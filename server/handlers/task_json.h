@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// Wire helpers shared by the planning methods (PlanPath, PickPlace, HandOver): the world of a
-/// request (scene start state with objects moved), the planner choice with the scene's warm
-/// roadmaps, and the JSON of task plans (motions, grasps, trace).
+/// Core <-> wire helpers shared by the planning methods (GraspPlan, PlanPath, PickPlace,
+/// HandOver): the world of a request (the scene's current world with the request's applied),
+/// the planner choice with the scene's warm roadmaps, and task plans (motions, grasps, trace)
+/// as the wire types of protocol/types/task.h.
 
 #include <Eigen/Geometry>
 #include <memory>
@@ -29,13 +30,11 @@ namespace imap::server::handlers {
 /// "roadmap", "rrt_connect", "rrt", "prm", "visibility_prm" -> planner; ParamError otherwise.
 planning::PlannerType ParsePlanner(const std::string& s);
 
-/// The world of a request: the scene's current world (its edits applied) with params.world
-/// (protocol/types/world.h) applied, or its alias params.object_poses ({name: pose}; not both).
-/// `warnings` (when not null) receives CheckWorld's findings when the request gave a world,
-/// nothing otherwise. RpcError kNotFound for an unknown robot or object, ParamError for bad
-/// values (server/world_state.h).
-scene::SceneState ParseWorld(const LoadedScene& loaded, const nlohmann::json& params, nlohmann::json* warnings);
-/// The same for a typed request's `world` and `object_poses` (the decoder refused both).
+/// The world of a request: the scene's current world (its edits applied) with the request's
+/// `world` (protocol/types/world.h) applied, or its alias `object_poses` (the decoder refused
+/// both). `warnings` (when not null) receives CheckWorld's findings when the request gave a
+/// world, nothing otherwise. RpcError kNotFound for an unknown robot or object, ParamError for
+/// bad values (server/world_state.h).
 scene::SceneState ParseWorld(const LoadedScene& loaded, const std::optional<protocol::World>& world,
                              const std::optional<protocol::ObjectPoses>& object_poses,
                              std::vector<protocol::Warning>* warnings);
@@ -59,8 +58,6 @@ tasks::MotionOptions ToMotionOptions(const LoadedScene& loaded, int robot, const
 
 /// X as a wire pose {"position", "orientation"}.
 protocol::Pose ToWirePose(const Eigen::Isometry3d& X);
-/// {"position": [x, y, z], "orientation": {x, y, z, w}}.
-nlohmann::json PoseJson(const Eigen::Isometry3d& X);
 
 /// The motions by name (protocol/types/task.h).
 std::vector<protocol::Motion> ToWire(const scene::SceneModel& scene, const std::vector<tasks::Motion>& motions);
