@@ -19,8 +19,8 @@ PlanPathRequest DecodePlanPathRequest(const json& params) {
   PlanPathRequest r;
   r.robot = GetString(RequireMember(p, "params", "robot"), "params.robot");
   DecodeWorldMembers(p, &r.world, &r.object_poses);
-  if (const json* s = FindMember(p, "start")) r.start = ParseConfiguration(*s, "params.start");
-  r.goal = ParseConfiguration(RequireMember(p, "params", "goal"), "params.goal");
+  if (const json* s = FindMember(p, "start")) r.start = ParseConfiguration(RequireObject(*s, "params.start"), "params.start");
+  r.goal = ParseConfiguration(RequireObject(RequireMember(p, "params", "goal"), "params.goal"), "params.goal");
   if (const json* a = FindMember(p, "attach")) {
     const json& o = RequireObject(*a, "params.attach");
     CheckMembers(o, "params.attach", {"object", "link"});

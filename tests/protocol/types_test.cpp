@@ -406,6 +406,7 @@ TEST(TypesPlanningStrictRequestTest, PlanPathRefusesUnknownMembersWrongTypesAndR
             "params.approach.distanc is not a member of params.approach; did you mean distance?");
   EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido"})"); }), "params.goal is required");
   EXPECT_EQ(MessageOf([&] { decode(R"({"robot":7,"goal":{}})"); }), "params.robot must be a string, got 7");
+  EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":[1,2]})"); }), "params.goal must be an object, got [1,2]");
   EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{"base_x":"1"}})"); }),
             "params.goal.base_x must be a number in [-10000, 10000], got \"1\"");
   EXPECT_EQ(MessageOf([&] { decode(R"({"robot":"jido","goal":{},"planner":"astar"})"); }),
