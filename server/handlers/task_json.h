@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// Wire helpers shared by the planning methods (PlanPath, PickPlace, HandOver): the world of a
-/// request (scene start state with objects moved), the planner choice with the scene's warm
-/// roadmaps, and the JSON of task plans (motions, grasps, trace).
+/// Core <-> wire helpers shared by the planning methods (GraspPlan, PlanPath, PickPlace,
+/// HandOver): the world of a request (the scene's current world with the request's applied),
+/// the planner choice with the scene's warm roadmaps, and task plans (motions, grasps, trace)
+/// as the wire types of protocol/types/task.h.
 
 #include <Eigen/Geometry>
 #include <memory>
@@ -13,9 +14,12 @@
 #include "core/planning/motion_planner.h"
 #include "core/scene/collision_checker.h"
 #include "core/scene/scene_model.h"
+#include "core/scene/world_checks.h"
 #include "core/tasks/holding.h"
 #include "core/tasks/operator.h"
 #include "core/tasks/task_motions.h"
+#include "protocol/types/task.h"
+#include "protocol/types/world.h"
 
 namespace imap::server {
 struct LoadedScene;
@@ -26,37 +30,43 @@ namespace imap::server::handlers {
 /// "roadmap", "rrt_connect", "rrt", "prm", "visibility_prm" -> planner; ParamError otherwise.
 planning::PlannerType ParsePlanner(const std::string& s);
 
-/// The world of a request: the scene's current world (its edits applied) with params.world
-/// (protocol/types/world.h) applied, or its alias params.object_poses ({name: pose}; not both).
-/// `warnings` (when not null) receives CheckWorld's findings when the request gave a world,
-/// nothing otherwise. RpcError kNotFound for an unknown robot or object, ParamError for bad
-/// values (server/world_state.h).
-scene::SceneState ParseWorld(const LoadedScene& loaded, const nlohmann::json& params, nlohmann::json* warnings);
+/// The world of a request: the scene's current world (its edits applied) with the request's
+/// `world` (protocol/types/world.h) applied, or its alias `object_poses` (the decoder refused
+/// both). `warnings` (when not null) receives CheckWorld's findings when the request gave a
+/// world, nothing otherwise. RpcError kNotFound for an unknown robot or object, ParamError for
+/// bad values (server/world_state.h).
+scene::SceneState ParseWorld(const LoadedScene& loaded, const std::optional<protocol::World>& world,
+                             const std::optional<protocol::ObjectPoses>& object_poses,
+                             std::vector<protocol::Warning>* warnings);
+
+/// The wire form of CheckWorld's findings.
+std::vector<protocol::Warning> ToWire(const std::vector<scene::WorldWarning>& warnings);
 
 /// The robot's configuration at the end of the last of `motions` it makes, or `fallback`.
 Eigen::VectorXd FinalConfiguration(const std::vector<tasks::Motion>& motions, int robot, const Eigen::VectorXd& fallback);
 
-/// A robot or object index by name at `field`; RpcError kNotFound naming the scene otherwise.
-int GetRobotIndex(const scene::SceneModel& scene, const nlohmann::json& params, const std::string& key);
-int GetObjectIndex(const scene::SceneModel& scene, const nlohmann::json& params, const std::string& key);
+/// A robot or object index by name (given at `field`, "params.robot"); RpcError kNotFound
+/// naming the scene otherwise.
+int RobotIndex(const scene::SceneModel& scene, const std::string& name, const std::string& field);
+int ObjectIndex(const scene::SceneModel& scene, const std::string& name, const std::string& field);
 
-/// The motion options of params (planner, resolution, approach_distance, lift_height) for
+/// The motion options of a request (planner, resolution, approach_distance, lift_height) for
 /// `robot`, its warm roadmap when planner == "roadmap" and it is ready (else RRT-Connect and
 /// *roadmap_state = "not_ready"; "ready" or "none" otherwise).
-tasks::MotionOptions ParseMotionOptions(const LoadedScene& loaded, int robot, const nlohmann::json& params,
-                                        std::string* roadmap_state);
+tasks::MotionOptions ToMotionOptions(const LoadedScene& loaded, int robot, const protocol::MotionParams& params,
+                                     std::string* roadmap_state);
 
-/// {"position": [x, y, z], "orientation": {x, y, z, w}}.
-nlohmann::json PoseJson(const Eigen::Isometry3d& X);
+/// X as a wire pose {"position", "orientation"}.
+protocol::Pose ToWirePose(const Eigen::Isometry3d& X);
 
-/// The motions: [{type, robot, object, grasp, support, solved_by, length, waypoints}].
-nlohmann::json MotionsJson(const scene::SceneModel& scene, const std::vector<tasks::Motion>& motions);
-
-/// A grasp of `robot`: {id, tool_in_object (pose of T in O), approach (in T), hand {joint: value}}.
-nlohmann::json HeldGraspJson(const scene::SceneModel& scene, int robot, const tasks::HeldGrasp& grasp);
-
-/// [{state, operator, flag, duration_ms, reason}].
-nlohmann::json TraceJson(const tasks::Trace& trace);
+/// The motions by name (protocol/types/task.h).
+std::vector<protocol::Motion> ToWire(const scene::SceneModel& scene, const std::vector<tasks::Motion>& motions);
+/// A grasp of `robot`: its id, X_OT, approach (in T) and hand {joint: value}.
+protocol::HeldGrasp ToWire(const scene::SceneModel& scene, int robot, const tasks::HeldGrasp& grasp);
+/// The FSM trace.
+std::vector<protocol::TraceEntry> ToWire(const tasks::Trace& trace);
+/// A robot's configuration by joint name, every joint.
+protocol::Configuration ToWireConfiguration(const robot::RobotModel& model, const Eigen::VectorXd& q);
 
 /// Throws the RpcError of a failed task: kCancelled (StoppedError) when the request was
 /// cancelled, kTimedOut when the time limit stopped it, kInvalidParams for invalid input,
