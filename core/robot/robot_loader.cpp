@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <deque>
+#include <string_view>
 #include <nlohmann/json.hpp>
 
 #include "core/common/check.h"
@@ -89,7 +90,40 @@ void CheckNumericAttributes(const TiXmlElement& e, const std::string& source) {
     CheckNumericAttributes(*c, source);
 }
 
+/// Offset of the first byte of `text` that is not part of a well-formed UTF-8 sequence
+/// (overlong forms, surrogates and code points above U+10FFFF included), or npos. TinyXML 2.6
+/// reads past the end of its buffer on some malformed sequences in names (the urdf fuzzer's
+/// finding), so they never reach it; XML requires well-formed text anyway.
+std::size_t FirstInvalidUtf8(std::string_view text) {
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n;) {
+    const unsigned char c = p[i];
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    int len = 0;
+    std::uint32_t cp = 0;
+    if (c >= 0xC2 && c <= 0xDF) { len = 2; cp = c & 0x1Fu; }
+    else if (c >= 0xE0 && c <= 0xEF) { len = 3; cp = c & 0x0Fu; }
+    else if (c >= 0xF0 && c <= 0xF4) { len = 4; cp = c & 0x07u; }
+    else return i;
+    if (i + static_cast<std::size_t>(len) > n) return i;
+    for (int k = 1; k < len; ++k) {
+      if ((p[i + static_cast<std::size_t>(k)] & 0xC0u) != 0x80u) return i;
+      cp = (cp << 6) | (p[i + static_cast<std::size_t>(k)] & 0x3Fu);
+    }
+    if ((len == 3 && (cp < 0x800 || (cp >= 0xD800 && cp <= 0xDFFF))) || (len == 4 && (cp < 0x10000 || cp > 0x10FFFF)))
+      return i;
+    i += static_cast<std::size_t>(len);
+  }
+  return std::string_view::npos;
+}
+
 void PrecheckXml(const std::string& xml, const std::string& source) {
+  if (const std::size_t bad = FirstInvalidUtf8(xml); bad != std::string_view::npos)
+    throw IoError(fmt::format("URDF '{}': not UTF-8 text (malformed byte at offset {})", source, bad));
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
   if (doc.Error()) {

@@ -121,6 +121,26 @@ TEST(RobotLoaderTest, AMalformedNumberIsRefusedNamingTheAttribute) {
             "(loaded)");
 }
 
+// TinyXML 2.6 reads past its buffer on some malformed UTF-8 in names (the urdf fuzzer's finding,
+// tests/fuzz/crashes/urdf): such text is refused before it is parsed.
+TEST(RobotLoaderTest, TextThatIsNotUtf8IsRefusedBeforeParsing) {
+  auto message = [](const std::string& xml) {
+    try {
+      LoadUrdfFromString(xml, ".", {}, {}, "bad.urdf");
+    } catch (const IoError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(loaded)");
+  };
+  EXPECT_THAT(message("<?xml version=\"1.0\"?><robot name=\"\xff\xff\xff\xffr\"><link name=\"a\"/></robot>"),
+              HasSubstr("bad.urdf': not UTF-8 text (malformed byte at offset 34)"));
+  for (const char* bad : {"\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xe2\x82", "\x80"}) {
+    EXPECT_THAT(message(Wrap(std::string("<link name='a") + bad + "'/>")), HasSubstr("not UTF-8 text")) << bad;
+  }
+  // Well-formed multi-byte names pass (2, 3 and 4 bytes).
+  EXPECT_EQ(message(Wrap("<link name='b\xc3\xa9\xe2\x82\xac\xf0\x9f\xa4\x96'/>")), "(loaded)");
+}
+
 TEST(RobotLoaderTest, RevoluteJointWithoutLimitNamesTheJoint) {
   const std::string xml = Wrap(
       "<link name='a'/><link name='b'/><joint name='elbow' type='revolute'><parent link='a'/>"
