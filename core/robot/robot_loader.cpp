@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <deque>
+#include <map>
 #include <string_view>
 #include <nlohmann/json.hpp>
 
@@ -121,7 +122,9 @@ std::size_t FirstInvalidUtf8(std::string_view text) {
   return std::string_view::npos;
 }
 
-void PrecheckXml(const std::string& xml, const std::string& source) {
+/// Checks `xml` before urdfdom reads it; returns the number of <collision> elements of each
+/// link by name (urdfdom skips a collision it cannot read without failing: compared after).
+std::map<std::string, int> PrecheckXml(const std::string& xml, const std::string& source) {
   if (const std::size_t bad = FirstInvalidUtf8(xml); bad != std::string_view::npos)
     throw IoError(fmt::format("URDF '{}': not UTF-8 text (malformed byte at offset {})", source, bad));
   TiXmlDocument doc;
@@ -144,6 +147,14 @@ void PrecheckXml(const std::string& xml, const std::string& source) {
                                         name ? name : "?", t));
     }
   }
+  std::map<std::string, int> collisions;
+  for (const TiXmlElement* l = robot->FirstChildElement("link"); l != nullptr; l = l->NextSiblingElement("link")) {
+    const char* name = l->Attribute("name");
+    int n = 0;
+    for (const TiXmlElement* c = l->FirstChildElement("collision"); c != nullptr; c = c->NextSiblingElement("collision")) ++n;
+    if (name != nullptr) collisions[name] += n;
+  }
+  return collisions;
 }
 
 class MeshCache {
@@ -327,7 +338,7 @@ std::filesystem::path ResolveUri(const std::string& uri, const std::filesystem::
 RobotModel LoadUrdfFromString(const std::string& urdf_xml, const std::filesystem::path& base_dir,
                               const PackageMap& packages, RobotDescription description,
                               const std::string& source_name) {
-  PrecheckXml(urdf_xml, source_name);
+  const std::map<std::string, int> collisions = PrecheckXml(urdf_xml, source_name);
   const std::uint64_t key = RejectedTexts::Key(urdf_xml);
   if (Rejected().Contains(key))
     throw IoError(fmt::format("URDF '{}': rejected by urdfdom (as before; see its log then for the element)", source_name));
@@ -335,6 +346,19 @@ RobotModel LoadUrdfFromString(const std::string& urdf_xml, const std::filesystem
   if (!model) {
     Rejected().Add(key);
     throw IoError(fmt::format("URDF '{}': rejected by urdfdom (see its log for the element)", source_name));
+  }
+  // urdfdom skips a <collision> it cannot read (a misspelt <geometry>, an unknown shape):
+  // a robot missing collision geometry must not load.
+  for (const auto& [name, link] : model->links_) {
+    const auto it = collisions.find(name);
+    const int expected = it == collisions.end() ? 0 : it->second;
+    const int read = static_cast<int>(link->collision_array.size());
+    if (read < expected) {
+      Rejected().Add(key);
+      throw InvalidArgument(fmt::format("URDF '{}': link '{}': {} of its {} <collision> elements cannot be read (a "
+                                        "missing or misspelt <geometry>, or an unknown shape; urdfdom's log names it)",
+                                        source_name, name, expected - read, expected));
+    }
   }
   return Build(*model, base_dir, packages, std::move(description), source_name);
 }

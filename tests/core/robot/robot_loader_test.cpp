@@ -121,6 +121,18 @@ TEST(RobotLoaderTest, AMalformedNumberIsRefusedNamingTheAttribute) {
             "(loaded)");
 }
 
+// urdfdom skips a <collision> it cannot read and loads the link without it: refused.
+TEST(RobotLoaderTest, ACollisionUrdfdomCannotReadIsRefusedNotDropped) {
+  try {
+    LoadUrdfFromString(Wrap("<link name='a'><collision><geometry><box size='1 1 1'/></geometry></collision>"
+                            "<collision><gaometry><box size='1 1 1'/></gaometry></collision></link>"),
+                       ".", {}, {}, "typo.urdf");
+    FAIL() << "loaded without the second collision";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("URDF 'typo.urdf': link 'a': 1 of its 2 <collision> elements cannot be read"));
+  }
+}
+
 // TinyXML 2.6 reads past its buffer on some malformed UTF-8 in names (the urdf fuzzer's finding,
 // tests/fuzz/crashes/urdf): such text is refused before it is parsed.
 TEST(RobotLoaderTest, TextThatIsNotUtf8IsRefusedBeforeParsing) {
