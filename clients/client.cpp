@@ -100,8 +100,14 @@ struct Client::Impl {
       stashed.pop_front();
       return r;
     }
-    const std::string line = ReadLine();
-    const Json message = Json::parse(line, nullptr, /*allow_exceptions=*/false);
+    std::string line = ReadLine();
+    Json message = Json::parse(line, nullptr, /*allow_exceptions=*/false);
+    // Server notifications (Progress, for a request sent with "progress": true) carry a method
+    // and no id: they are not replies, and are skipped.
+    while (message.is_object() && message.contains("method") && !message.contains("id")) {
+      line = ReadLine();
+      message = Json::parse(line, nullptr, /*allow_exceptions=*/false);
+    }
     if (message.is_discarded()) throw ConnectionError("the server sent invalid JSON: " + line.substr(0, 200));
     std::string why;
     auto response = protocol::ParseResponse(message, &why);

@@ -96,6 +96,8 @@ class Client {
   /// Pipelining: sends a request without waiting; returns its id.
   int64_t send(std::string_view method, Json params = Json::object(), std::optional<double> timeout_ms = {});
   /// The next reply, whatever its id (replies come in completion order).
+  /// The next reply. Server notifications (Progress, sent for a request whose params or
+  /// envelope ask "progress": true) are skipped here and in every call.
   protocol::Response receive();
   /// Runs `calls` pipelined with at most `window` in flight; outcomes in input order.
   std::vector<Outcome> call_many(const std::vector<Call>& calls, std::size_t window = 32);

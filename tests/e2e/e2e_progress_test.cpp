@@ -128,6 +128,16 @@ TEST_F(ProgressE2eTest, DecomposeReportsCutsBeforeItsResponse) {
   EXPECT_TRUE(after.others.empty()) << after.others.front().dump().substr(0, 300);
 }
 
+// The client library skips the notifications: a call asking for progress gets its result.
+TEST_F(ProgressE2eTest, TheClientLibrarySkipsProgressNotifications) {
+  Client c = Connect();
+  Json params = Json::parse(kDecompose);
+  params["progress"] = true;
+  const Json r = c.call("Decompose", params);
+  EXPECT_GT(r["parts"].size(), 1u) << r.dump().substr(0, 300);
+  EXPECT_EQ(c.call("Status")["scene"]["name"], "default");  // nothing stray left to read
+}
+
 TEST_F(ProgressE2eTest, GraspPlanReportsCandidates) {
   Client c = Connect();
   const Exchange e = SendAndCollect(c, Request("grasps", "GraspPlan", kGraspPlan, true));
