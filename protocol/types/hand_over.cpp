@@ -114,8 +114,7 @@ HandOverResult DecodeHandOverResult(const json& result) {
   const json& names = rf::Object(rf::Member(r, "result", "joint_names"), "result.joint_names");
   for (const auto& [robot, v] : names.items()) o.joint_names[robot] = rf::Strings(v, JoinField("result.joint_names", robot));
   o.fallback = rf::BoolAt(r, "result", "fallback");
-  const json& motions = rf::Array(rf::Member(r, "result", "motions"), "result.motions");
-  for (std::size_t i = 0; i < motions.size(); ++i) o.motions.push_back(DecodeMotion(motions[i], IndexField("result.motions", i)));
+  o.motions = DecodeMotions(rf::Member(r, "result", "motions"), "result.motions");
   o.giver_grasp = DecodeHeldGrasp(rf::Member(r, "result", "giver_grasp"), "result.giver_grasp");
   o.receiver_grasp = DecodeHeldGrasp(rf::Member(r, "result", "receiver_grasp"), "result.receiver_grasp");
   if (const json* e = rf::OptionalMember(r, "exchange")) {
@@ -128,8 +127,7 @@ HandOverResult DecodeHandOverResult(const json& result) {
   }
   o.exchange_source = rf::OptionalStringAt(r, "result", "exchange_source");
   o.final_object_pose = DecodeResultPose(rf::Member(r, "result", "final_object_pose"), "result.final_object_pose");
-  const json& trace = rf::Array(rf::Member(r, "result", "trace"), "result.trace");
-  for (std::size_t i = 0; i < trace.size(); ++i) o.trace.push_back(DecodeTraceEntry(trace[i], IndexField("result.trace", i)));
+  o.trace = DecodeTrace(rf::Member(r, "result", "trace"), "result.trace");
   o.final_world = DecodeResultWorld(rf::Member(r, "result", "final_world"), "result.final_world");
   o.warnings = DecodeWarnings(rf::Member(r, "result", "warnings"), "result.warnings");
   const char* sf = "result.stats";

@@ -129,8 +129,7 @@ PickPlaceResult DecodePickPlaceResult(const json& result) {
   o.robot = rf::StringAt(r, "result", "robot");
   o.object = rf::StringAt(r, "result", "object");
   o.joint_names = rf::StringsAt(r, "result", "joint_names");
-  const json& motions = rf::Array(rf::Member(r, "result", "motions"), "result.motions");
-  for (std::size_t i = 0; i < motions.size(); ++i) o.motions.push_back(DecodeMotion(motions[i], IndexField("result.motions", i)));
+  o.motions = DecodeMotions(rf::Member(r, "result", "motions"), "result.motions");
   const json& grasps = rf::Array(rf::Member(r, "result", "grasps"), "result.grasps");
   for (std::size_t i = 0; i < grasps.size(); ++i) o.grasps.push_back(DecodeHeldGrasp(grasps[i], IndexField("result.grasps", i)));
   const json& placements = rf::Array(rf::Member(r, "result", "placements"), "result.placements");
@@ -143,8 +142,7 @@ PickPlaceResult DecodePickPlaceResult(const json& result) {
   o.intermediate_placements = rf::IntegerAt(r, "result", "intermediate_placements");
   o.final_object_pose = DecodeResultPose(rf::Member(r, "result", "final_object_pose"), "result.final_object_pose");
   o.final_support = rf::OptionalStringAt(r, "result", "final_support");
-  const json& trace = rf::Array(rf::Member(r, "result", "trace"), "result.trace");
-  for (std::size_t i = 0; i < trace.size(); ++i) o.trace.push_back(DecodeTraceEntry(trace[i], IndexField("result.trace", i)));
+  o.trace = DecodeTrace(rf::Member(r, "result", "trace"), "result.trace");
   o.final_world = DecodeResultWorld(rf::Member(r, "result", "final_world"), "result.final_world");
   o.warnings = DecodeWarnings(rf::Member(r, "result", "warnings"), "result.warnings");
   const char* sf = "result.stats";

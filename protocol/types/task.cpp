@@ -208,6 +208,20 @@ json Encode(const std::vector<Warning>& warnings) {
   return out;
 }
 
+std::vector<Motion> DecodeMotions(const json& j, std::string_view field) {
+  const json& a = rf::Array(j, field);
+  std::vector<Motion> out;
+  for (std::size_t i = 0; i < a.size(); ++i) out.push_back(DecodeMotion(a[i], IndexField(field, i)));
+  return out;
+}
+
+std::vector<TraceEntry> DecodeTrace(const json& j, std::string_view field) {
+  const json& a = rf::Array(j, field);
+  std::vector<TraceEntry> out;
+  for (std::size_t i = 0; i < a.size(); ++i) out.push_back(DecodeTraceEntry(a[i], IndexField(field, i)));
+  return out;
+}
+
 std::vector<Warning> DecodeWarnings(const json& j, std::string_view field) {
   const json& a = rf::Array(j, field);
   std::vector<Warning> out;

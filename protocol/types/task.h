@@ -108,6 +108,9 @@ nlohmann::json Encode(const std::vector<Motion>& motions);
 nlohmann::json Encode(const std::vector<TraceEntry>& trace);
 nlohmann::json Encode(const std::vector<Warning>& warnings);
 std::vector<Warning> DecodeWarnings(const nlohmann::json& j, std::string_view field);
+/// The arrays of motions and trace entries a task result carries (`field` names the array).
+std::vector<Motion> DecodeMotions(const nlohmann::json& j, std::string_view field);
+std::vector<TraceEntry> DecodeTrace(const nlohmann::json& j, std::string_view field);
 std::vector<Waypoint> DecodeWaypoints(const nlohmann::json& j, std::string_view field);
 nlohmann::json EncodeWaypoints(const std::vector<Waypoint>& waypoints);
 

@@ -13,6 +13,7 @@
 #include "core/geometry/validation.h"
 #include "decomposition_test_util.h"
 #include "test_support.h"
+#include "tests/core/common/recording_sink.h"
 
 namespace imap::decomposition {
 namespace {
@@ -115,19 +116,7 @@ TEST(DecomposeTest, RealMeshesDecomposeIntoValidParts) {
 namespace imap::decomposition {
 namespace {
 
-/// Records every report; always due.
-class RecordingSink final : public ProgressSink {
- public:
-  bool due() const noexcept override { return true; }
-  void Report(std::string_view state, double fraction, std::string_view message) noexcept override {
-    states.emplace_back(state);
-    fractions.push_back(fraction);
-    messages.emplace_back(message);
-  }
-  std::vector<std::string> states;
-  std::vector<double> fractions;
-  std::vector<std::string> messages;
-};
+using RecordingSink = imap::testing::RecordingSink;
 
 TEST(DecomposeTest, AcdReportsItsCutsWithoutChangingTheParts) {
   const geometry::Mesh torus = geometry::MakeTorus(0.1, 0.03, 32, 16);

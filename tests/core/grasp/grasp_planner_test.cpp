@@ -16,6 +16,7 @@
 #include "core/grasp/hand_body.h"
 #include "core/grasp/quality.h"
 #include "planner_hands.h"
+#include "tests/core/common/recording_sink.h"
 
 namespace imap::grasp {
 namespace {
@@ -210,19 +211,7 @@ TEST(GraspPlannerTest, BananaInsideAMugIsGraspedFromTheTop) {
 namespace imap::grasp {
 namespace {
 
-/// Records every report; always due.
-class RecordingSink final : public ProgressSink {
- public:
-  bool due() const noexcept override { return true; }
-  void Report(std::string_view state, double fraction, std::string_view message) noexcept override {
-    states.emplace_back(state);
-    fractions.push_back(fraction);
-    messages.emplace_back(message);
-  }
-  std::vector<std::string> states;
-  std::vector<double> fractions;
-  std::vector<std::string> messages;
-};
+using RecordingSink = imap::testing::RecordingSink;
 
 TEST(GraspPlannerTest, ProgressReportsCandidatesWithoutChangingTheGrasps) {
   const auto obj = MakeGraspObject(geometry::MakeBox(0.05, 0.07, 0.12), true);

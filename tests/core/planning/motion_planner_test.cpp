@@ -9,6 +9,7 @@
 
 #include "core/common/check.h"
 #include "planning_test_util.h"
+#include "tests/core/common/recording_sink.h"
 
 namespace imap::planning {
 namespace {
@@ -197,19 +198,7 @@ TEST(MotionPlannerTest, MalformedRequestsThrowNamingTheField) {
 namespace imap::planning {
 namespace {
 
-/// Records every report; always due.
-class RecordingSink final : public ProgressSink {
- public:
-  bool due() const noexcept override { return true; }
-  void Report(std::string_view state, double fraction, std::string_view message) noexcept override {
-    states.emplace_back(state);
-    fractions.push_back(fraction);
-    messages.emplace_back(message);
-  }
-  std::vector<std::string> states;
-  std::vector<double> fractions;
-  std::vector<std::string> messages;
-};
+using RecordingSink = imap::testing::RecordingSink;
 
 TEST(MotionPlannerTest, ProgressReportsThePhasesWithoutChangingThePath) {
   for (PlannerType type : {PlannerType::kRrtConnect, PlannerType::kVisibilityPrm}) {

@@ -1,4 +1,5 @@
 #include "core/tasks/state_machine.h"
+#include "tests/core/common/recording_sink.h"
 
 #include <gtest/gtest.h>
 
@@ -162,19 +163,7 @@ TEST(StateMachineTest, AChooserReadsTheContext) {
 namespace imap::tasks {
 namespace {
 
-/// Records every report (always due).
-class StateSink final : public ProgressSink {
- public:
-  bool due() const noexcept override { return true; }
-  void Report(std::string_view state, double fraction, std::string_view message) noexcept override {
-    states.emplace_back(state);
-    fractions.push_back(fraction);
-    messages.emplace_back(message);
-  }
-  std::vector<std::string> states;
-  std::vector<double> fractions;
-  std::vector<std::string> messages;
-};
+using StateSink = imap::testing::RecordingSink;
 
 TEST(StateMachineTest, ReportsEachStateItEntersWithTheStartOfItsShare) {
   const auto m = MakeMachine();
