@@ -36,6 +36,8 @@ struct Work {
   std::set<std::string> robots, objects;
   bool check_all = false;
   bool check_all_objects = false;
+  /// Triangles of the bodies the edits added so far (at most the server's mesh limit).
+  long long added_triangles = 0;
 };
 
 /// The parts of a model, to change and rebuild from.
@@ -167,6 +169,12 @@ void Apply(Work& w, const SceneEdit& e, const std::string& field, const ServerSt
     case Op::kAddObstacle: {
       CheckNewName(*w.model, e.name, field);
       scene::Body body = MakeBody(e, server, field, stop);
+      // One request adds at most one mesh limit of geometry, whatever its number of edits.
+      w.added_triangles += static_cast<long long>(body.mesh->triangles.size());
+      if (w.added_triangles > server.config().max_mesh_triangles) {
+        throw protocol::ParamError(fmt::format("{}: the edits add more than {} triangles in all (the triangle limit)",
+                                               field, server.config().max_mesh_triangles));
+      }
       Parts p = PartsOf(*w.model);
       const bool movable = e.op == Op::kAddObject && e.movable;
       (movable ? p.objects : p.environment).push_back(std::move(body));
@@ -288,8 +296,9 @@ std::shared_ptr<const LoadedScene> ApplySceneEdits(const std::shared_ptr<const L
                                                    const StopToken& stop, bool* rebuild,
                                                    std::vector<scene::WorldWarning>* warnings) {
   IMAP_CHECK_ARG(current && current->model && current->world, "ApplySceneEdits: no scene");
-  Work w{current->model, *current->world, false, false, {}, {}, false, false};
+  Work w{current->model, *current->world, false, false, {}, {}, false, false, 0};
   for (std::size_t i = 0; i < edits.size(); ++i) {
+    ThrowIfStopped(stop);  // a long list of edits ends at the deadline, changing nothing
     const std::string field = protocol::IndexField("params.edits", i);
     try {
       Apply(w, edits[i], field, server, stop);

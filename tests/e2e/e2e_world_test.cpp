@@ -349,6 +349,26 @@ TEST(WorldE2eTest, EditsVersionsAndUnloadAnswerAsDocumented) {
   EXPECT_TRUE(c.call("Scenes")["scenes"].empty());
 }
 
+// Small requests cannot add unbounded geometry: one UpdateScene adds at most the triangle
+// limit in all, and nothing when it is refused.
+TEST(WorldE2eTest, OneUpdateSceneAddsAtMostTheTriangleLimitInAll) {
+  e2e::ImapdProcess server({"--workers", "2", "--max-mesh-triangles", "5000"});
+  Client c = Connect(server);
+  Json edits = Json::array();
+  const char* names[] = {"s0", "s1", "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9"};
+  for (int i = 0; i < 10; ++i) {  // 10 spheres of 1280 triangles: 12 800 > 5000
+    edits.push_back({{"op", "add_object"}, {"name", names[i]},
+                     {"object", {{"shape", "icosphere"}, {"params", {{"radius", 0.05}, {"subdivisions", 3}}}}},
+                     {"pose", {{"position", {1.0 + 0.2 * i, 3.0, 0.05}}}}});
+  }
+  const CallError e = ErrorOf(c, "UpdateScene", {{"edits", edits}});
+  EXPECT_EQ(e.code, pc::kInvalidParams);
+  EXPECT_THAT(e.message, HasSubstr("params.edits[3]: the edits add more than 5000 triangles in all"));
+  EXPECT_THAT(c.call("Scenes")["scenes"][0]["objects"], ::testing::Not(::testing::Contains("s0")));
+  edits.erase(edits.begin() + 3, edits.end());
+  EXPECT_EQ(c.call("UpdateScene", {{"edits", edits}})["version"], 2);
+}
+
 TEST(WorldE2eTest, AStartInCollisionIsNamedByEveryPlanningMethod) {
   e2e::ImapdProcess server({"--workers", "2"});
   Client c = Connect(server);
