@@ -86,13 +86,17 @@ std::uint64_t HashOptions(const RoadmapOptions& o) {
   return h.value();
 }
 
-/// What the roadmap did not check: a hash of the query's world.
-std::uint64_t HashQueryWorld(const RobotValidity& v, int robot) {
+/// What the roadmap did not check: a hash of the query's world, with the movable objects'
+/// poses (`with_poses`) or without them (the part two worlds that differ only by where objects
+/// are share; Roadmap::Query inherits verdicts between such worlds).
+std::uint64_t HashQueryWorld(const RobotValidity& v, int robot, bool with_poses = true) {
   Fnv1a h;
   const scene::SceneState& st = v.state();
-  for (const Eigen::Isometry3d& X : st.X_WO)
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c) h.Dbl(X.matrix()(r, c));
+  h.U64(st.X_WO.size());
+  if (with_poses)
+    for (const Eigen::Isometry3d& X : st.X_WO)
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) h.Dbl(X.matrix()(r, c));
   for (std::size_t r = 0; r < st.q.size(); ++r) {
     if (static_cast<int>(r) == robot) continue;
     for (int i = 0; i < st.q[r].size(); ++i) h.Dbl(st.q[r][i]);
@@ -345,23 +349,42 @@ const Roadmap::Sweep& Roadmap::NodeSweep(int v) {
   return sw;
 }
 
-Roadmap::WorldMemo& Roadmap::WorldFor(std::uint64_t signature) {
+Roadmap::WorldMemo& Roadmap::WorldFor(std::uint64_t signature, bool* made) {
   ++use_clock_;
+  if (made) *made = false;
   for (WorldMemo& w : worlds_) {
     if (w.signature != signature) continue;
     w.last_used = use_clock_;
     return w;
   }
+  if (made) *made = true;
   if (worlds_.size() >= kMaxWorlds) {
-    const auto oldest = std::min_element(worlds_.begin(), worlds_.end(), [](const WorldMemo& a, const WorldMemo& b) {
-      return a.last_used < b.last_used;
+    // The least recently used, but never the one with the most verdicts (the best donor).
+    const auto richest = std::max_element(worlds_.begin(), worlds_.end(), [](const WorldMemo& a, const WorldMemo& b) {
+      return a.verdicts.size() < b.verdicts.size();
     });
+    auto oldest = worlds_.end();
+    for (auto it = worlds_.begin(); it != worlds_.end(); ++it)
+      if (it != richest && (oldest == worlds_.end() || it->last_used < oldest->last_used)) oldest = it;
     worlds_.erase(oldest);
   }
   WorldMemo& w = worlds_.emplace_back();
   w.signature = signature;
   w.last_used = use_clock_;
   return w;
+}
+
+bool Roadmap::SweepClear(const Sweep& sw, const std::vector<Eigen::AlignedBox3d>& moved) const {
+  const std::size_t per_chunk = static_cast<std::size_t>(1 + sweep_links_);
+  for (std::size_t c = 0; c * per_chunk < sw.boxes.size(); ++c) {
+    const Eigen::AlignedBox3d* boxes = sw.boxes.data() + c * per_chunk;
+    for (const Eigen::AlignedBox3d& d : moved) {
+      if (!boxes[0].intersects(d)) continue;
+      for (std::size_t l = 1; l < per_chunk; ++l)
+        if (!boxes[l].isEmpty() && boxes[l].intersects(d)) return false;
+    }
+  }
+  return true;
 }
 
 bool SameQueryWorld(const scene::SceneState& a, const scene::SceneState& b, int robot) {
@@ -479,7 +502,13 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   const bool same_robot = query_space.MatchesTemplate(space_->q_template()) && validity.state().attachments.empty();
   const bool keep = same_robot && options.feed_back;
   const std::uint64_t signature = HashQueryWorld(validity, robot_);
-  WorldMemo& memo = WorldFor(signature);
+  // The world used last before this one (a parent candidate for a world first seen).
+  const WorldMemo* last = nullptr;
+  for (const WorldMemo& w : worlds_)
+    if (last == nullptr || w.last_used > last->last_used) last = &w;
+  const std::uint64_t last_signature = last != nullptr ? last->signature : 0;
+  bool made = false;
+  WorldMemo& memo = WorldFor(signature, &made);
   const int mark_nodes = g.num_nodes(), mark_edges = g.num_edges();
   g.SaveComponents(saved_components_);
 
@@ -495,6 +524,9 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
   const scene::SceneState& world = validity.state();
   if (!memo.dynamic_ready) {
     memo.dynamic_ready = true;
+    memo.base = HashQueryWorld(validity, robot_, /*with_poses=*/false);
+    memo.X_WO.assign(world.X_WO.begin(), world.X_WO.end());
+    memo.object_boxes.assign(scene_->objects().size(), Eigen::AlignedBox3d());
     for (std::size_t o = 0; o < scene_->objects().size(); ++o) {
       const bool attached = std::any_of(world.attachments.begin(), world.attachments.end(),
                                         [o](const scene::Attachment& at) { return at.object == static_cast<int>(o); });
@@ -528,6 +560,11 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
         box = Eigen::AlignedBox3d(c - e, c + e);
       }
       memo.boxes.push_back(box);
+      if (!box.isEmpty()) {
+        memo.object_boxes[o] = box;
+        memo.object_boxes[o].min().array() -= 0.01;
+        memo.object_boxes[o].max().array() += 0.01;
+      }
     }
     for (std::size_t k = 0; k < scene_->robots().size(); ++k) {
       if (static_cast<int>(k) == robot_) continue;
@@ -539,6 +576,49 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
     for (Eigen::AlignedBox3d& box : memo.boxes) {
       box.min().array() -= 0.01;
       box.max().array() += 0.01;
+    }
+  }
+  // The kept worlds this one can inherit verdicts from, the most recently used first, each
+  // with the boxes (in it and in this world) of the objects placed differently. Stable:
+  // worlds_ does not change during the query.
+  struct Donor {
+    const WorldMemo* memo;
+    std::vector<Eigen::AlignedBox3d> moved;
+  };
+  std::vector<Donor> donors;
+  if (same_robot) {
+    for (const WorldMemo& w : worlds_) {
+      if (&w == &memo || !w.dynamic_ready || w.base != memo.base || w.X_WO.size() != memo.X_WO.size() ||
+          w.object_boxes.size() != memo.object_boxes.size())
+        continue;
+      Donor d{&w, {}};
+      for (std::size_t o = 0; o < memo.X_WO.size(); ++o) {
+        if (w.X_WO[o].matrix() == memo.X_WO[o].matrix()) continue;
+        d.moved.push_back(w.object_boxes[o]);
+        d.moved.push_back(memo.object_boxes[o]);
+      }
+      donors.push_back(std::move(d));
+    }
+    std::sort(donors.begin(), donors.end(),
+              [](const Donor& a, const Donor& b) { return a.memo->last_used > b.memo->last_used; });
+  }
+  // A world first seen takes the blocked nodes and edges of the world used last that the moves
+  // cannot have freed, for seeding the search.
+  if (made && !donors.empty() && donors.front().memo->signature == last_signature) {
+    const Donor& d = donors.front();
+    for (const int v : d.memo->blocked_nodes) {
+      if (v >= g.num_nodes() || !SweepClear(NodeSweep(v), d.moved)) continue;
+      memo.verdicts[(static_cast<std::uint64_t>(v) << 32) | static_cast<std::uint32_t>(v)] = 2;
+      memo.blocked_nodes.push_back(v);
+    }
+    for (const int e : d.memo->blocked_edges) {
+      if (e >= mark_edges || static_cast<std::size_t>(e) >= edge_sweeps_.size() ||
+          edge_sweeps_[static_cast<std::size_t>(e)].boxes.empty() ||
+          !SweepClear(edge_sweeps_[static_cast<std::size_t>(e)], d.moved))
+        continue;
+      const int a = std::min(g.edge(e).a, g.edge(e).b), b = std::max(g.edge(e).a, g.edge(e).b);
+      memo.verdicts[(static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b)] = 2;
+      memo.blocked_edges.push_back(e);
     }
   }
   const std::vector<DynamicCylinder>& dynamic = memo.cylinders;
@@ -622,9 +702,41 @@ RoadmapQuery Roadmap::Query(const ob::SpaceInformationPtr& si, const RobotSpace&
       memo.blocked_edges.push_back(e);
     }
   };
-  auto verdict = [&](int a, int b) {
-    const auto it = memo.verdicts.find(key(a, b));
-    return it == memo.verdicts.end() ? 0 : it->second;
+  // The verdict memoised in this world, or inherited from a donor world where the moves
+  // cannot change it (the node's or the edge's sweep misses the moved objects' boxes).
+  auto verdict = [&](int a, int b) -> int {
+    const std::uint64_t k = key(a, b);
+    if (const auto it = memo.verdicts.find(k); it != memo.verdicts.end()) return it->second;
+    if (donors.empty() || std::max(a, b) >= mark_nodes) return 0;
+    const Sweep* sw = nullptr;
+    int e = -1;
+    bool looked = false;  // sw found (or found missing)
+    char v = 0;
+    for (const Donor& d : donors) {
+      const auto it = d.memo->verdicts.find(k);
+      if (it == d.memo->verdicts.end()) continue;
+      if (!looked) {
+        looked = true;
+        // (A sweep costs one FK per state of the local path, about what one dynamic check of
+        // it costs, and serves every later world.)
+        if (a == b) {
+          sw = &NodeSweep(a);
+        } else if (e = g.FindEdge(a, b); e >= 0 && e < mark_edges) {
+          sw = &EdgeSweep(e);
+        }
+      }
+      if (sw == nullptr) return 0;
+      if (!SweepClear(*sw, d.moved)) continue;
+      v = it->second;
+      break;
+    }
+    if (v == 0) return 0;
+    memo.verdicts.emplace(k, v);
+    if (v == 2) {
+      if (a == b) memo.blocked_nodes.push_back(a);
+      else memo.blocked_edges.push_back(e);
+    }
+    return v;
   };
   // Edges older than this query are roadmap edges: valid against self and environment at the
   // resolution (built, or fed back from a query in some world with the full filter).

@@ -227,7 +227,13 @@ class Roadmap {
   // (the start world pre-validated by the daemon, the worlds a task alternates between), each
   // with what the static roadmap did not see, as the pre-tests use it (computed once per
   // world): vertical cylinders and boxes bounding the movable objects that are not attached
-  // and the other robots. Guarded by mutex_ (exclusive).
+  // and the other robots. A query whose robot is the roadmap's (same_robot in Query) inherits,
+  // lazily, the verdicts of the kept worlds that differ from its world only by where movable
+  // objects are (same `base` signature), the most recently used first: a verdict about a
+  // roadmap node or an edge with a swept box holds in both worlds when no box of the sweep
+  // meets either world's box of an object placed differently. The world with the most
+  // verdicts (the pre-validated one, mostly) is never the one evicted. Guarded by mutex_
+  // (exclusive).
   static constexpr std::size_t kMaxWorlds = 8;
   struct DynamicCylinder {
     Eigen::Vector2d c;  // axis position in the xy plane [m]
@@ -235,6 +241,7 @@ class Roadmap {
   };
   struct WorldMemo {
     std::uint64_t signature = 0;
+    std::uint64_t base = 0;  // HashQueryWorld without the movable objects' poses
     std::uint64_t last_used = 0;
     std::unordered_map<std::uint64_t, char> verdicts;
     std::vector<int> blocked_nodes;
@@ -242,8 +249,11 @@ class Roadmap {
     bool dynamic_ready = false;
     std::vector<DynamicCylinder> cylinders;
     std::vector<Eigen::AlignedBox3d> boxes;
+    std::vector<Eigen::Isometry3d, Eigen::aligned_allocator<Eigen::Isometry3d>> X_WO;  // movable objects' poses
+    std::vector<Eigen::AlignedBox3d> object_boxes;  // per movable object, as in `boxes` (empty: attached)
   };
-  WorldMemo& WorldFor(std::uint64_t signature);  // found or made (the least recently used evicted)
+  // Found or made (the least recently used evicted); `made` tells which.
+  WorldMemo& WorldFor(std::uint64_t signature, bool* made = nullptr);
   std::vector<WorldMemo> worlds_;
   RoadmapGraph::Components saved_components_;  // a query's scratch (its start's components)
   std::uint64_t use_clock_ = 0;
@@ -271,6 +281,8 @@ class Roadmap {
   void ComputeSweep(const ompl::base::State* a, const ompl::base::State* b, Sweep& out) const;
   const Sweep& EdgeSweep(int e);
   const Sweep& NodeSweep(int v);
+  // True when no box of `sw` meets a box of `moved` (whole robot first, then per link).
+  bool SweepClear(const Sweep& sw, const std::vector<Eigen::AlignedBox3d>& moved) const;
   std::vector<SweepShape> sweep_shapes_;
   int sweep_links_ = 0;
   std::vector<Sweep> edge_sweeps_;  // per edge (empty boxes: not computed yet)

@@ -528,7 +528,8 @@ TEST(RoadmapTest, ReusedQueryContextGivesTheFreshContextsAnswer) {
   ASSERT_TRUE(m.ok() && mf.ok()) << m.reason << " / " << mf.reason;
   EXPECT_EQ(retargeted->num_contexts(), 1u);  // the one context, moved
   EXPECT_EQ(m.waypoints, mf.waypoints);
-  EXPECT_EQ(m.collision_checks, mf.collision_checks);
+  // The moved world inherits the verdicts of the one before that the move cannot change.
+  EXPECT_LE(m.collision_checks, mf.collision_checks);
   EXPECT_EQ(FirstInvalidSegment(earlier.scene, *moved, earlier.robot, m.waypoints, earlier.resolution / 10), -1);
   // A cold planner's answer (own context) and the roadmap's fallback seeds are unaffected too.
   PathRequest cold = Transit(nullptr);
@@ -538,6 +539,56 @@ TEST(RoadmapTest, ReusedQueryContextGivesTheFreshContextsAnswer) {
   ASSERT_TRUE(c1.ok()) << c1.reason;
   EXPECT_EQ(c1.waypoints, c2.waypoints);
   EXPECT_EQ(c1.collision_checks, c2.collision_checks);
+}
+
+// A world first seen inherits the verdicts of the worlds before it that differ only by where
+// movable objects are, where the moves cannot change them: a box walked along the path in
+// steps (onto it, next to it, away), each world answered by one roadmap in turn (inheriting
+// from the worlds before), by a fresh pre-validated copy (inheriting from the start world
+// only) and by a fresh copy that saw no world (nothing to inherit). The answers are the same
+// and sound at a tenth of the resolution; inheriting re-checks fewer edges than not.
+TEST(RoadmapTest, VerdictsInheritedAcrossObjectMovesGiveTheFreshRoadmapsAnswer) {
+  auto chained = FreshDefaultRoadmap();
+  PrevalidateRoadmap(*chained);
+  PathRequest r = Transit(chained);
+  r.feed_back = false;  // the graphs stay as loaded: the answers must be equal
+  const PathResult base = PlanPath(r);
+  ASSERT_TRUE(base.ok()) << base.reason;
+  const int box = r.scene->GetObject("box");
+  const Eigen::VectorXd& w = base.waypoints[base.waypoints.size() / 2];
+  int chained_checked = 0, fresh_checked = 0, cold_checked = 0, answered = 0, blocked_old_path = 0;
+  for (int step = 0; step < 10; ++step) {
+    // From 0.8 m beside the middle waypoint onto it and past it, 0.16 m per step.
+    auto moved = std::make_shared<scene::SceneState>(*r.scene);
+    moved->X_WO[static_cast<std::size_t>(box)] =
+        Eigen::Translation3d(w[0], w[1] - 0.8 + 0.16 * step, 0.106) * Eigen::Isometry3d::Identity();
+    blocked_old_path += FirstInvalidSegment(r.scene, *moved, r.robot, base.waypoints, r.resolution) != -1;
+    PathRequest a = r;
+    a.state = moved;
+    auto fresh = FreshDefaultRoadmap();
+    PrevalidateRoadmap(*fresh);
+    PathRequest b = a;
+    b.roadmap = fresh;
+    PathRequest c = a;
+    c.roadmap = FreshDefaultRoadmap();
+    const PathResult ra = PlanPath(a);
+    const PathResult rb = PlanPath(b);
+    const PathResult rc = PlanPath(c);
+    ASSERT_EQ(ra.ok(), rb.ok()) << "step " << step << ": " << ra.reason << " / " << rb.reason;
+    ASSERT_EQ(ra.ok(), rc.ok()) << "step " << step << ": " << ra.reason << " / " << rc.reason;
+    EXPECT_EQ(ra.waypoints, rb.waypoints) << "step " << step;
+    EXPECT_EQ(ra.waypoints, rc.waypoints) << "step " << step;
+    chained_checked += ra.revalidated_edges;
+    fresh_checked += rb.revalidated_edges;
+    cold_checked += rc.revalidated_edges;
+    if (!ra.ok()) continue;
+    ++answered;
+    EXPECT_EQ(FirstInvalidSegment(r.scene, *moved, r.robot, ra.waypoints, r.resolution / 10), -1) << "step " << step;
+  }
+  EXPECT_GE(blocked_old_path, 2);  // some steps put the box on the first world's path
+  EXPECT_GE(answered, 8);
+  EXPECT_LE(chained_checked, fresh_checked);
+  EXPECT_LT(2 * chained_checked, cold_checked);
 }
 
 }  // namespace
