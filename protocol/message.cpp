@@ -160,6 +160,13 @@ Json MakeError(const Json& id, int code, std::string_view message, Json data) {
   return Json{{"jsonrpc", kJsonRpcVersion}, {"id", id}, {"error", std::move(error)}};
 }
 
+Json ToJson(Response response) {
+  if (response.error)
+    return MakeError(response.id, response.error->code, response.error->message, std::move(response.error->data));
+  if (response.result) return MakeResult(response.id, std::move(*response.result));
+  return MakeError(response.id, kInternalError, "internal error");
+}
+
 Json MakeNotification(std::string_view method, Json params) {
   return Json{{"jsonrpc", kJsonRpcVersion}, {"method", method}, {"params", std::move(params)}};
 }

@@ -83,6 +83,9 @@ Incoming ParseRequest(const Json& message);
 Json MakeResult(const Json& id, Json result);
 /// An error response; `data` omitted when null.
 Json MakeError(const Json& id, int code, std::string_view message, Json data = nullptr);
+/// The wire form of `response`: MakeResult or MakeError (exactly one of result / error must be
+/// set; with neither, an internal error).
+Json ToJson(Response response);
 /// A notification {"jsonrpc":"2.0","method":method,"params":params}.
 Json MakeNotification(std::string_view method, Json params);
 /// A request object; `id` null makes a notification.

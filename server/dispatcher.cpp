@@ -57,38 +57,42 @@ std::vector<std::string> Dispatcher::methods() const {
   return names;
 }
 
-nlohmann::json Dispatcher::Handle(const MethodEntry& entry, RequestContext& ctx) const noexcept {
+protocol::Response Dispatcher::Handle(const MethodEntry& entry, RequestContext& ctx) const noexcept {
+  auto error = [&ctx](int code, std::string message, nlohmann::json data) {
+    return protocol::Response{ctx.id, std::nullopt, protocol::ErrorObject{code, std::move(message), std::move(data)}};
+  };
   try {
     try {
       ThrowIfStopped(ctx.stop);  // e.g. the deadline passed while queued
       ctx.scene = ctx.server.scene();
       nlohmann::json result = entry.handler(ctx);
       if (result.is_object()) result["scene_version"] = SceneVersion(ctx);
-      return protocol::MakeResult(ctx.id, std::move(result));
+      return protocol::Response{ctx.id, std::move(result), std::nullopt};
     } catch (const RpcError& e) {
-      return protocol::MakeError(ctx.id, e.code(), e.what(), WithSceneVersion(e.data(), ctx));
+      return error(e.code(), e.what(), WithSceneVersion(e.data(), ctx));
     } catch (const protocol::ParamError& e) {
-      return protocol::MakeError(ctx.id, protocol::kInvalidParams, e.what(), WithSceneVersion(nullptr, ctx));
+      return error(protocol::kInvalidParams, e.what(), WithSceneVersion(nullptr, ctx));
     } catch (const imap::InvalidArgument& e) {
-      return protocol::MakeError(ctx.id, protocol::kInvalidParams, e.what(), WithSceneVersion(nullptr, ctx));
+      return error(protocol::kInvalidParams, e.what(), WithSceneVersion(nullptr, ctx));
     } catch (const imap::IoError& e) {
-      return protocol::MakeError(ctx.id, protocol::kIoError, e.what(), WithSceneVersion(nullptr, ctx));
+      return error(protocol::kIoError, e.what(), WithSceneVersion(nullptr, ctx));
     } catch (const nlohmann::json::exception& e) {
       // A handler read a field with the wrong type without the checked helpers: still
       // the caller's input, but a gap in our validation worth a log line.
       spdlog::warn("request {} ({}) unchecked json access: {}", ctx.id.dump(), entry.name, e.what());
-      return protocol::MakeError(ctx.id, protocol::kInvalidParams, std::string("invalid params: ") + e.what());
+      return error(protocol::kInvalidParams, std::string("invalid params: ") + e.what(), nullptr);
     } catch (const std::exception& e) {
       spdlog::error("request {} ({}) failed: {}", ctx.id.dump(), entry.name, e.what());
-      return protocol::MakeError(ctx.id, protocol::kInternalError, "internal error");
+      return error(protocol::kInternalError, "internal error", nullptr);
     } catch (...) {
       spdlog::error("request {} ({}) failed: unknown exception", ctx.id.dump(), entry.name);
-      return protocol::MakeError(ctx.id, protocol::kInternalError, "internal error");
+      return error(protocol::kInternalError, "internal error", nullptr);
     }
   } catch (...) {
     // Building the error itself failed (e.g. out of memory): the minimal reply.
-    return nlohmann::json{{"jsonrpc", "2.0"}, {"id", nullptr},
-                          {"error", {{"code", protocol::kInternalError}, {"message", "internal error"}}}};
+    protocol::Response minimal;
+    minimal.error = protocol::ErrorObject{protocol::kInternalError, "internal error", nullptr};
+    return minimal;
   }
 }
 

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "protocol/message.h"
 #include "server/request_context.h"
 
 namespace imap::server {
@@ -43,9 +44,9 @@ class Dispatcher {
   /// Names of the offered methods, sorted.
   std::vector<std::string> methods() const;
 
-  /// Runs `entry` for `ctx`, returns the full response ({"jsonrpc","id","result"|"error"}).
-  /// Never throws. A request already stopped (deadline passed in the queue) is not run.
-  nlohmann::json Handle(const MethodEntry& entry, RequestContext& ctx) const noexcept;
+  /// Runs `entry` for `ctx`, returns the response (its wire form: protocol::ToJson). Never
+  /// throws. A request already stopped (deadline passed in the queue) is not run.
+  protocol::Response Handle(const MethodEntry& entry, RequestContext& ctx) const noexcept;
 
  private:
   std::map<std::string, MethodEntry> methods_;

@@ -354,9 +354,9 @@ void Session::StartRequest(protocol::Request request, std::shared_ptr<Charge> ch
   const ServerConfig& config = services_.state.config();
   const bool notification = request.is_notification;
   auto reject = [&](int code, const std::string& message) {
-    Json response = protocol::MakeError(request.id, code, message);
-    LogRequest(request.method, request.id, 0.0, response);
-    done(notification ? Json() : std::move(response));
+    protocol::Response response{request.id, std::nullopt, protocol::ErrorObject{code, message, nullptr}};
+    LogRequest(request.method, request.id, 0.0, response.error ? &*response.error : nullptr);
+    done(notification ? Json() : protocol::ToJson(std::move(response)));
   };
   if (std::string why; !CheckAuth(request, &why)) {
     reject(protocol::kUnauthorized, why);
@@ -385,7 +385,7 @@ void Session::StartRequest(protocol::Request request, std::shared_ptr<Charge> ch
 
   auto req = std::make_shared<protocol::Request>(std::move(request));
   auto finish = [self = shared_from_this(), req, serial, t0, charge = std::move(charge),
-                 done = std::move(done)](Json response) {
+                 done = std::move(done)](protocol::Response response) {
     self->Finish(req->method, req->id, serial, req->is_notification, t0, std::move(response), done);
   };
 
@@ -412,22 +412,25 @@ void Session::StartRequest(protocol::Request request, std::shared_ptr<Charge> ch
   auto job = [self = shared_from_this(), entry, req, token = source.token(), finish, progress]() mutable {
     RequestContext ctx{req->id, req->method, req->params, self->peer_, token, self->services_.state, nullptr};
     if (progress) ctx.progress = progress->progress();
-    Json response = self->services_.dispatcher.Handle(*entry, ctx);
+    protocol::Response response = self->services_.dispatcher.Handle(*entry, ctx);
     if (progress) progress->Disable();
     asio::post(self->socket_.get_executor(),
                [finish = std::move(finish), response = std::move(response)]() mutable { finish(std::move(response)); });
   };
   if (!services_.pool.TrySubmit(std::move(job), serial_)) {
-    finish(protocol::MakeError(req->id, protocol::kBusy,
-                               "busy: the work queue is full (" + std::to_string(services_.pool.queue_limit()) +
-                                   " queued); retry later"));
+    finish(protocol::Response{req->id, std::nullopt,
+                              protocol::ErrorObject{protocol::kBusy,
+                                                    "busy: the work queue is full (" +
+                                                        std::to_string(services_.pool.queue_limit()) +
+                                                        " queued); retry later",
+                                                    nullptr}});
   }
 }
 
 void Session::Finish(const std::string& method, const Json& id, std::uint64_t serial, bool notification,
-                     Clock::time_point t0, Json response, const Completion& done) {
+                     Clock::time_point t0, protocol::Response response, const Completion& done) {
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-  LogRequest(method, id, ms, response);
+  LogRequest(method, id, ms, response.error ? &*response.error : nullptr);
   running_.erase(serial);
   if (!notification) {
     const auto it = by_id_.find(id.dump());
@@ -436,7 +439,7 @@ void Session::Finish(const std::string& method, const Json& id, std::uint64_t se
   --requests_;
   --services_.state.requests_in_flight;
   ++services_.state.requests_total;
-  done(notification ? Json() : std::move(response));
+  done(notification ? Json() : protocol::ToJson(std::move(response)));
   ProcessPending();
 }
 
@@ -574,15 +577,29 @@ bool Session::CancelById(const Json& id) {
   return true;
 }
 
-void Session::LogRequest(const std::string& method, const Json& id, double ms, const Json& response) const {
-  const auto error = response.is_object() ? response.find("error") : response.end();
-  if (!response.is_object() || error == response.end()) {
+void Session::LogRequest(const std::string& method, const Json& id, double ms,
+                         const protocol::ErrorObject* error) const {
+  if (error == nullptr) {
     spdlog::info("request id={} method={} peer={} ms={:.2f} outcome=ok", id.dump(), method, peer_, ms);
     return;
   }
-  const int code = error->value("code", 0);
   spdlog::info("request id={} method={} peer={} ms={:.2f} outcome=error code={} ({}) message=\"{}\"", id.dump(), method,
-               peer_, ms, code, protocol::ErrorName(code), error->value("message", std::string()));
+               peer_, ms, error->code, protocol::ErrorName(error->code), error->message);
+}
+
+void Session::LogRequest(const std::string& method, const Json& id, double ms, const Json& response) const {
+  const auto error = response.is_object() ? response.find("error") : response.end();
+  if (!response.is_object() || error == response.end() || !error->is_object()) {
+    LogRequest(method, id, ms, static_cast<const protocol::ErrorObject*>(nullptr));
+    return;
+  }
+  const auto code = error->find("code");
+  const auto message = error->find("message");
+  const protocol::ErrorObject e{code != error->end() && code->is_number_integer() ? code->get<int>() : 0,
+                                message != error->end() && message->is_string() ? message->get<std::string>()
+                                                                                 : std::string(),
+                                nullptr};
+  LogRequest(method, id, ms, &e);
 }
 
 }  // namespace imap::server

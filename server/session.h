@@ -113,7 +113,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void HandleParsed(PendingLine line);
   void StartRequest(protocol::Request request, std::shared_ptr<Charge> charge, Completion done);
   void Finish(const std::string& method, const Json& id, std::uint64_t serial, bool notification,
-              std::chrono::steady_clock::time_point t0, Json response, const Completion& done);
+              std::chrono::steady_clock::time_point t0, protocol::Response response, const Completion& done);
   bool CheckAuth(const protocol::Request& request, std::string* why);
   void RefuseHttp();
   void WriteLine(const Json& message);
@@ -131,6 +131,9 @@ class Session : public std::enable_shared_from_this<Session> {
   void DropInput(StopReason reason);
   void CancelInflight(StopReason reason);
   bool CancelById(const Json& id);
+  // One log line per answered request; `error` null for a result.
+  void LogRequest(const std::string& method, const Json& id, double ms, const protocol::ErrorObject* error) const;
+  // The same for an error reply the framing layer built (JSON; no re-parse of anything else).
   void LogRequest(const std::string& method, const Json& id, double ms, const Json& response) const;
 
   boost::asio::ip::tcp::socket socket_;

@@ -21,7 +21,7 @@ class DispatcherTest : public ::testing::Test {
     const MethodEntry* entry = dispatcher_.Find(method);
     EXPECT_NE(entry, nullptr);
     RequestContext ctx{id_, method, params_, "test:0", stop, state_, nullptr};
-    return dispatcher_.Handle(*entry, ctx);
+    return protocol::ToJson(dispatcher_.Handle(*entry, ctx));
   }
   void Add(const std::string& name, Handler h) { dispatcher_.Register(name, std::move(h), Execution::kInline); }
 
@@ -56,6 +56,34 @@ TEST_F(DispatcherTest, MapsEachExceptionKindToItsCode) {
   EXPECT_EQ(bug["error"]["code"], protocol::kInternalError);
   EXPECT_EQ(bug["error"]["message"], "internal error");  // no internals leak to clients
   EXPECT_EQ(Run("Json")["error"]["code"], protocol::kInvalidParams);
+}
+
+// The typed response carries what the session logs (code, message) without reading JSON,
+// and its wire form is exactly the JSON-RPC response.
+TEST_F(DispatcherTest, ResponseIsTypedAndItsWireFormIsTheJsonRpcResponse) {
+  Add("Ok", [](RequestContext&) { return json{{"x", 1}}; });
+  Add("Rpc", [](RequestContext&) -> json { throw RpcError(protocol::kNoIkSolution, "no IK", json{{"arm", "left"}}); });
+  RequestContext ok_ctx{id_, "Ok", params_, "test:0", StopToken{}, state_, nullptr};
+  const protocol::Response ok = dispatcher_.Handle(*dispatcher_.Find("Ok"), ok_ctx);
+  ASSERT_TRUE(ok.result.has_value());
+  EXPECT_FALSE(ok.error.has_value());
+  EXPECT_EQ((*ok.result)["x"], 1);
+  EXPECT_EQ(ok.id, 7);
+  EXPECT_EQ(protocol::ToJson(ok), (json{{"jsonrpc", "2.0"}, {"id", 7}, {"result", *ok.result}}));
+  RequestContext rpc_ctx{id_, "Rpc", params_, "test:0", StopToken{}, state_, nullptr};
+  const protocol::Response rpc = dispatcher_.Handle(*dispatcher_.Find("Rpc"), rpc_ctx);
+  ASSERT_TRUE(rpc.error.has_value());
+  EXPECT_FALSE(rpc.result.has_value());
+  EXPECT_EQ(rpc.error->code, protocol::kNoIkSolution);
+  EXPECT_EQ(rpc.error->message, "no IK");
+  EXPECT_EQ(rpc.error->data["arm"], "left");
+  const json wire = protocol::ToJson(rpc);
+  EXPECT_EQ(wire["jsonrpc"], "2.0");
+  EXPECT_EQ(wire["id"], 7);
+  EXPECT_EQ(wire["error"]["code"], protocol::kNoIkSolution);
+  EXPECT_EQ(wire["error"]["message"], "no IK");
+  EXPECT_EQ(wire["error"]["data"], rpc.error->data);
+  EXPECT_FALSE(wire.contains("result"));
 }
 
 TEST_F(DispatcherTest, StoppedRequestIsNotRun) {

@@ -23,7 +23,7 @@ class StrictParamsTest : public ::testing::Test {
     const MethodEntry* entry = dispatcher_.Find(method);
     EXPECT_NE(entry, nullptr) << method;
     RequestContext ctx{id_, method, params, "test:0", StopToken{}, state_, nullptr};
-    return dispatcher_.Handle(*entry, ctx);
+    return protocol::ToJson(dispatcher_.Handle(*entry, ctx));
   }
 
   Dispatcher dispatcher_;
