@@ -88,6 +88,7 @@ class Imapd:
             with self._cv:
                 self.lines.append(line.rstrip("\n"))
                 self._cv.notify_all()
+        self.proc.stderr.close()
         with self._cv:
             self._eof = True
             self._cv.notify_all()

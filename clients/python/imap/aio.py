@@ -201,7 +201,7 @@ class AsyncClient:
             if call is not None:
                 call._finish(msg)
 
-    async def start(self, method: str, *args: Any, **kwargs: Any) -> AsyncCall:
+    async def start(self, method: str, /, *args: Any, **kwargs: Any) -> AsyncCall:
         """Sends a request (a Python or wire method name) and returns its AsyncCall without
         waiting for the reply; params checked as by the typed methods."""
         spec = m.lookup(method)

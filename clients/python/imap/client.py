@@ -253,7 +253,7 @@ class Client:
 
     # -- requests
 
-    def start(self, method: str, *args: Any, **kwargs: Any) -> Call:
+    def start(self, method: str, /, *args: Any, **kwargs: Any) -> Call:
         """Sends a request without waiting; returns its Call. `method` is a Python name
         ("grasp_plan") or a wire name ("GraspPlan"); the params are checked as the typed methods
         check them (TypeError for an unknown one, naming the closest)."""
