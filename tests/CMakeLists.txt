@@ -15,6 +15,7 @@ imap_add_test_area(geometry core/geometry LIBS imap::geometry CGAL::CGAL fcl)
 imap_add_test_area(protocol protocol LIBS imap::protocol)
 imap_add_test_area(server server LIBS imap::server)
 add_subdirectory(e2e)
+add_subdirectory(python)  # the Python client and the docs' examples against a live imapd
 imap_add_test_area(robot core/robot LIBS imap::robot)
 imap_add_test_area(scene core/scene LIBS imap::scene)
 imap_add_test_area(grasp core/grasp LIBS imap::grasp)
