@@ -6,12 +6,16 @@ client."""
 from __future__ import annotations
 
 import asyncio
+import os
 import re
+import signal
+import subprocess
+import sys
 import threading
 import time
 import unittest
 
-from imapd_process import Imapd
+from imapd_process import PACKAGE_DIR, Imapd
 
 import imap
 from imap import methods
@@ -366,6 +370,38 @@ class ConcurrencyTest(ServerTest):
         sock.shutdown(2)  # the connection breaks under the client
         self.assertTrue(wait_until(lambda: self.client._sock is None, 5.0))
         self.assertEqual(self.client.status().scene.name, "default")
+
+
+class InterruptTest(unittest.TestCase):
+    def test_ctrl_c_in_a_blocking_call_cancels_the_request_on_the_server(self) -> None:
+        script = (
+            "import sys, imap\n"
+            "c = imap.Client(port=int(sys.argv[1]))\n"
+            "print('started', flush=True)\n"
+            "try:\n"
+            "    c.decompose(object={'shape': 'torus', 'params': {'major_segments': 128, 'minor_segments': 64}},\n"
+            "                method='acd', lambda_=1e-6, max_parts=4096, output='summary')\n"
+            "except KeyboardInterrupt:\n"
+            "    print('interrupted', flush=True)\n")
+        env = dict(os.environ, PYTHONPATH=str(PACKAGE_DIR), PYTHONDONTWRITEBYTECODE="1")
+        with Imapd() as server:
+            proc = subprocess.Popen([sys.executable, "-c", script, str(server.port)], stdout=subprocess.PIPE,
+                                    text=True, env=env)
+            try:
+                self.assertEqual(proc.stdout.readline().strip(), "started")
+                time.sleep(0.5)
+                proc.send_signal(signal.SIGINT)
+                out, _ = proc.communicate(timeout=30)
+            finally:
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.wait()
+            self.assertEqual(out.strip(), "interrupted")
+            # Stopped by the Cancel the client sent, not by the disconnect at its exit.
+            self.assertTrue(wait_until(lambda: "method=Decompose" in server.log(), 10.0))
+            decompose = [line for line in server.log().splitlines() if "method=Decompose" in line]
+            self.assertEqual(len(decompose), 1)
+            self.assertIn('message="cancelled (cancelled)"', decompose[0])
 
 
 class ConnectionTest(unittest.TestCase):

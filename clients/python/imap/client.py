@@ -308,12 +308,14 @@ class Client:
             self._cancel_quietly(call)
             raise
 
-    def _cancel_quietly(self, call: Call) -> None:
+    def _cancel_quietly(self, call: Call, wait: float = 2.0) -> None:
+        """Sends Cancel for `call` and waits at most `wait` s for the server's answer to it, so
+        that the server has stopped the request when the caller sees the exception."""
         if call.done():
             return
         try:
-            self._send("Cancel", {"id": call.id}, m.BY_NAME["cancel"], None, None)
-        except (OSError, ConnectionClosed):
+            self._send("Cancel", {"id": call.id}, m.BY_NAME["cancel"], None, None).exception(wait)
+        except (OSError, ConnectionClosed, TimeoutError):
             pass
 
     def cancel(self, id: Union[int, str, Call]) -> t.CancelResult:
