@@ -18,18 +18,23 @@ Markers, HTML comments right before a block (invisible when rendered), adjust on
 - `<!-- doctest: imapd --empty-scene -->`: the server is started with these flags;
 - `<!-- doctest: before REQUEST -->`: REQUEST (JSON) is sent first on the same connection and
   not waited for (a request for a Cancel example to stop);
-- `<!-- doctest: error CODE -->`: the example's reply must be this error (no reply shown).
+- `<!-- doctest: error CODE -->`: the example's reply must be this error (no reply shown);
+- `<!-- doctest: loose PATH ... -->`: members of the documented result not checked inside and
+  allowed to be absent: maps keyed by names that vary (joints, rejection reasons) and members
+  present only sometimes (`result.cache.reason`); `[]` stands for every array element and `*`
+  for any member name (`result.grasps[].hand`, `result.final_world.robots.*.configuration`).
 
 Checks: a documented result must be answered with a result (an error fails, with its message),
-a documented error with an error of the same code; the reply's id is the request's; every
-top-level member of the documented result is in the reply with the same JSON type (a number is a
-number; a documented null accepts any value), and the reply has no top-level member the
-documented result lacks. Each example runs on a fresh imapd (bundled default scene, models root,
+a documented error with an error of the same code; the reply's id is the request's; every member
+of the documented result, at every depth (an array by its first element), is in the reply with
+the same JSON type (a number is a number; a documented null accepts any value; an empty array in
+either is not looked into), and the reply has no top-level member the documented result lacks. Each example runs on a fresh imapd (bundled default scene, models root,
 --roadmap none), so examples that change the scene do not affect the others.
 """
 
 from __future__ import annotations
 
+import fnmatch
 import json
 import os
 import re
@@ -62,6 +67,7 @@ class Example:
     imapd_args: List[str] = field(default_factory=list)
     before: List[Dict[str, Any]] = field(default_factory=list)
     error: Optional[int] = None
+    loose: List[str] = field(default_factory=list)
 
     def where(self) -> str:
         return f"{self.document}:{self.line}"
@@ -100,6 +106,8 @@ def apply_markers(ex: Example, markers: List[tuple]) -> None:
             ex.before.append(json.loads(arg))
         elif kind == "error":
             ex.error = int(arg)
+        elif kind == "loose":
+            ex.loose += arg.split()
         elif kind != "python":
             raise AssertionError(f"{ex.where()}: unknown doctest marker {kind!r}")
 
@@ -192,14 +200,31 @@ def exchange(port: int, lines: List[Dict[str, Any]], want_id: Any) -> Dict[str, 
     raise AssertionError("the connection closed before the reply")
 
 
-def shape_faults(documented: Dict[str, Any], actual: Dict[str, Any]) -> List[str]:
-    faults = []
-    for key, doc_value in documented.items():
-        if key not in actual:
-            faults.append(f"result.{key} is documented but missing from the reply")
-        elif doc_value is not None and json_type(actual[key]) != json_type(doc_value):
-            faults.append(f"result.{key} is documented as {json_type(doc_value)} but the reply has "
-                          f"{json_type(actual[key])}")
+def shape_faults(documented: Dict[str, Any], actual: Dict[str, Any], loose: List[str] = ()) -> List[str]:
+    """What in `actual` (a reply's result) does not have the shape of `documented`."""
+    faults: List[str] = []
+
+    def is_loose(path: str) -> bool:
+        return any(fnmatch.fnmatchcase(path, pattern.replace("[]", "[[]]")) for pattern in loose)
+
+    def check(doc: Any, act: Any, path: str) -> None:
+        if doc is None:
+            return
+        if json_type(act) != json_type(doc):
+            faults.append(f"{path} is documented as {json_type(doc)} but the reply has {json_type(act)}")
+        elif isinstance(doc, dict):
+            for key, value in doc.items():
+                sub = f"{path}.{key}"
+                if is_loose(sub):
+                    continue
+                if key not in act:
+                    faults.append(f"{sub} is documented but missing from the reply")
+                else:
+                    check(value, act[key], sub)
+        elif isinstance(doc, list) and doc and act and not is_loose(path + "[]"):
+            check(doc[0], act[0], path + "[]")
+
+    check(documented, actual, "result")
     for key in actual:
         if key not in documented:
             faults.append(f"result.{key} is in the reply but not in the documented result")
@@ -233,7 +258,7 @@ def run_example(ex: Example) -> List[str]:
     if "error" in reply:
         return faults + [f"documented as a result, the server answered the error {reply['error']}"]
     if documented is not None:
-        faults += shape_faults(documented["result"], reply["result"])
+        faults += shape_faults(documented["result"], reply["result"], ex.loose)
     return faults
 
 
@@ -261,6 +286,17 @@ class DocsTest(unittest.TestCase):
                          ["result.a is documented as number but the reply has string",
                           "result.b is documented but missing from the reply",
                           "result.d is in the reply but not in the documented result"])
+
+    def test_nested_members_are_checked_unless_loose(self) -> None:
+        doc = {"s": {"n": 1, "m": {"k": "x"}}, "g": [{"q": {"e": 1.0}, "h": {"j1": 0.1}}]}
+        act = {"s": {"n": 2, "m": {"k": 3}}, "g": [{"q": {}, "h": {"j2": 0.2}}]}
+        self.assertEqual(shape_faults(doc, act), [
+            "result.s.m.k is documented as string but the reply has number",
+            "result.g[].q.e is documented but missing from the reply",
+            "result.g[].h.j1 is documented but missing from the reply"])
+        self.assertEqual(shape_faults(doc, act, ["result.s.m.k", "result.g[].q.e", "result.g[].h"]), [])
+        self.assertEqual(shape_faults({"w": {"r": {"a": {"c": {"x": 1}}}}}, {"w": {"r": {"a": {"c": {}}}}},
+                                      ["result.w.r.*.c"]), [])
 
     def test_the_extractor_pairs_requests_with_their_replies(self) -> None:
         by_method = {}
