@@ -56,9 +56,12 @@ class AsyncCall:
             raise
 
     def done(self) -> bool:
+        """True once the reply (or the connection's end) came."""
         return self._future.done()
 
     async def cancel(self) -> bool:
+        """Asks the server to stop this request (a Cancel on the same connection); True when it
+        did (awaiting the call then raises RpcError cancelled), False when it had answered."""
         if self.done():
             return False
         try:

@@ -41,6 +41,7 @@ class MethodSpec:
 
     @property
     def params(self) -> Tuple[str, ...]:
+        """Every param (wire names), the required ones first."""
         return self.required + self.optional
 
 
@@ -170,6 +171,7 @@ def signature(spec: MethodSpec) -> inspect.Signature:
 
 
 def docstring(spec: MethodSpec, asynchronous: bool) -> str:
+    """The docstring of a generated method."""
     params = ", ".join(_py_name(p) for p in spec.params) or "none"
     verb = "Awaits" if asynchronous else "Sends"
     return (f"{spec.wire}: {spec.doc}\n\n"

@@ -126,6 +126,7 @@ class Quaternion:
     w: float = 1.0
 
     def to_json(self) -> Dict[str, float]:
+        """The wire form (JSON-ready)."""
         return {"x": self.x, "y": self.y, "z": self.z, "w": self.w}
 
 
@@ -137,6 +138,7 @@ class Pose:
     orientation: Quaternion = field(default_factory=Quaternion)
 
     def to_json(self) -> Dict[str, Any]:
+        """The wire form (JSON-ready)."""
         return {"position": [float(v) for v in to_wire(self.position)], "orientation": self.orientation.to_json()}
 
 
@@ -154,6 +156,7 @@ class WorldRobot:
     configuration: Dict[str, float] = field(default_factory=dict)
 
     def to_json(self) -> Dict[str, Any]:
+        """The wire form (JSON-ready)."""
         return {"configuration": to_wire(self.configuration)}
 
 
@@ -163,6 +166,7 @@ class WorldObject:
     pose: Pose = field(default_factory=Pose)
 
     def to_json(self) -> Dict[str, Any]:
+        """The wire form (JSON-ready)."""
         return {"pose": self.pose.to_json()}
 
 
@@ -175,6 +179,7 @@ class WorldAttachment:
     X_LO: Optional[Pose] = None
 
     def to_json(self) -> Dict[str, Any]:
+        """The wire form (JSON-ready)."""
         out: Dict[str, Any] = {"robot": self.robot}
         if self.link is not None:
             out["link"] = self.link
@@ -194,6 +199,7 @@ class World:
     attached: Dict[str, Optional[WorldAttachment]] = field(default_factory=dict)
 
     def to_json(self) -> Dict[str, Any]:
+        """The wire form (JSON-ready)."""
         out: Dict[str, Any] = {}
         if self.robots:
             out["robots"] = {k: v.to_json() for k, v in self.robots.items()}
