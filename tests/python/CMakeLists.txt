@@ -10,6 +10,9 @@ if(NOT IMAP_PYTHON3)
 endif()
 
 set(_py_env IMAP_IMAPD=$<TARGET_FILE:imapd> IMAP_SOURCE_DIR=${PROJECT_SOURCE_DIR} PYTHONDONTWRITEBYTECODE=1)
+if(IMAP_SANITIZE)
+  list(APPEND _py_env IMAP_TEST_TIME_SCALE=8)  # as the C++ tests (tests/CMakeLists.txt)
+endif()
 foreach(_suite client examples install)
   add_test(NAME python.${_suite}
     COMMAND ${CMAKE_COMMAND} -E env ${_py_env} ${IMAP_PYTHON3} -m unittest -v test_${_suite}

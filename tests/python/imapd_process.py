@@ -5,7 +5,8 @@ none` unless asked, the bundled default scene and models root), and collects its
 The imapd binary is $IMAP_IMAPD (ctest passes $<TARGET_FILE:imapd>), else build/server/imapd
 of the source tree; without either the tests are skipped. The source tree is $IMAP_SOURCE_DIR,
 else the one holding this file. The package under test is clients/python of the source tree
-unless $IMAP_PYTHON_PATH names another directory (an installed copy).
+unless $IMAP_PYTHON_PATH names another directory (an installed copy). $IMAP_TEST_TIME_SCALE
+scales the tests' time margins (sanitizer builds).
 """
 
 from __future__ import annotations
@@ -24,6 +25,10 @@ SOURCE_DIR = Path(os.environ.get("IMAP_SOURCE_DIR") or Path(__file__).resolve().
 PACKAGE_DIR = Path(os.environ.get("IMAP_PYTHON_PATH") or SOURCE_DIR / "clients" / "python")
 if str(PACKAGE_DIR) not in sys.path:
     sys.path.insert(0, str(PACKAGE_DIR))
+
+# Sanitizer builds run several times slower: time margins are multiplied by this (ctest sets it
+# as tests/CMakeLists.txt does IMAP_TEST_TIME_SCALE for the C++ tests).
+TIME_SCALE = float(os.environ.get("IMAP_TEST_TIME_SCALE") or 1.0)
 
 DEFAULT_SCENE = SOURCE_DIR / "deploy" / "scenes" / "default.json"
 MODELS_ROOT = SOURCE_DIR / "deploy" / "models"
