@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the client package (component imap_client) into a temporary prefix, builds
-# clients/examples stand-alone against it with find_package(imap), and runs the example
-# against a live imapd. Usage: find_package_test.sh BUILD_DIR SOURCE_DIR IMAPD
+# clients/examples stand-alone against it with find_package(imap), and runs imap_demo (the
+# synchronous API) and imap_deadline (async_decompose with a progress callback, cancel from
+# another thread) against a live imapd. Usage: find_package_test.sh BUILD_DIR SOURCE_DIR IMAPD
 set -euo pipefail
 BUILD="$1"; SRC="$2"; IMAPD="$3"
 WORK="$(mktemp -d)"
@@ -21,4 +22,8 @@ OUT="$("$WORK/build/imap_demo" 127.0.0.1 "$PORT")"
 echo "$OUT"
 echo "$OUT" | grep -q "connected to imapd 0.1.0 (imap/1)"
 echo "$OUT" | grep -q "mug: .* closed 1, genus 1"
+OUT="$("$WORK/build/imap_deadline" 300 127.0.0.1 "$PORT")"
+echo "$OUT" | tail -2
+echo "$OUT" | grep -q "^progress cutting "
+echo "$OUT" | grep -q "^cancelled after [0-9]* ms"
 echo "find_package(imap): OK"
