@@ -425,10 +425,26 @@ struct Client::Impl {
     return req;
   }
 
+  // True (with the reason) when called on the reader thread of a broken connection: that
+  // thread is failing the requests in flight and must not wait for io_mu (a reconnecting thread
+  // holds it while it joins the reader).
+  bool BrokenOnReader(std::string* reason) {
+    if (std::this_thread::get_id() != reader_id.load()) return false;
+    std::lock_guard lock(mu);
+    if (connected) return false;
+    *reason = "the connection broke (" + broken_reason + "); a callback cannot reconnect";
+    return true;
+  }
+
   // Sends a request; `done` (may be empty: the reply is left unclaimed) gets its outcome. Returns
   // the id, 0 when it could not be sent (then `done` was called here with the error; without
   // `done`, throws ConnectionError).
   int64_t Start(std::string_view method, Json params, const CallOptions& call, RawDone done) {
+    if (std::string why; BrokenOnReader(&why)) {
+      if (!done) throw ConnectionError(why);
+      done(Failure(CallError::Kind::kConnection, why));
+      return 0;
+    }
     std::unique_lock io(io_mu);
     try {
       EnsureConnectedLocked();
@@ -741,6 +757,8 @@ Pending<protocol::CancelResult> Client::async_cancel(int64_t id) {
 void Client::send_line(std::string_view line) {
   std::string out(line);
   if (out.empty() || out.back() != '\n') out.push_back('\n');
+  std::string reason;
+  if (impl_->BrokenOnReader(&reason)) throw ConnectionError(reason);
   std::lock_guard io(impl_->io_mu);
   impl_->EnsureConnectedLocked();
   if (!impl_->WriteAllLocked(out)) throw ConnectionError(std::string("write failed: ") + std::strerror(errno));

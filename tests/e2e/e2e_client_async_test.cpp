@@ -306,5 +306,67 @@ TEST(ClientReplyTest, AResultOfTheWrongShapeIsAReplyError) {
   close(listener);
 }
 
+// A fake server that closes the first connection after reading one request, and answers every
+// request of the second with {"ok": 1}. The failed request's callback starts another call: it
+// fails at once (a callback cannot reconnect) instead of deadlocking; the next call from another
+// thread connects again.
+TEST(ClientReplyTest, ACallbackOfABrokenConnectionFailsFastAndTheNextCallReconnects) {
+  const int listener = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(listener, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(bind(listener, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  ASSERT_EQ(listen(listener, 2), 0);
+  socklen_t len = sizeof addr;
+  getsockname(listener, reinterpret_cast<sockaddr*>(&addr), &len);
+  std::thread fake([listener] {
+    char buf[4096];
+    const int first = accept(listener, nullptr, nullptr);
+    std::string got;
+    while (got.find('\n') == std::string::npos) {
+      const ssize_t n = recv(first, buf, sizeof buf, 0);
+      if (n <= 0) break;
+      got.append(buf, static_cast<std::size_t>(n));
+    }
+    close(first);  // one request read, never answered
+    const int second = accept(listener, nullptr, nullptr);
+    std::string in;
+    for (;;) {
+      const ssize_t n = recv(second, buf, sizeof buf, 0);
+      if (n <= 0) break;
+      in.append(buf, static_cast<std::size_t>(n));
+      std::size_t nl;
+      while ((nl = in.find('\n')) != std::string::npos) {
+        const Json req = Json::parse(in.substr(0, nl));
+        in.erase(0, nl + 1);
+        const std::string reply = protocol::ToLine(protocol::MakeResult(req["id"], Json{{"ok", 1}}));
+        send(second, reply.data(), reply.size(), MSG_NOSIGNAL);
+      }
+    }
+    close(second);
+  });
+  ClientOptions o;
+  o.port = ntohs(addr.sin_port);
+  o.reply_timeout = std::chrono::seconds(10);
+  auto c = std::make_unique<Client>(o);
+  std::promise<CallError> first_error, inner_error;
+  c->async_call("Status", Json::object(), [&](Expected<Json> r) {
+    first_error.set_value(r.ok() ? CallError{} : r.error());
+    c->async_call("Status", Json::object(),
+                  [&](Expected<Json> inner) { inner_error.set_value(inner.ok() ? CallError{} : inner.error()); });
+  });
+  auto f1 = first_error.get_future();
+  auto f2 = inner_error.get_future();
+  ASSERT_EQ(f1.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  ASSERT_EQ(f2.wait_for(std::chrono::seconds(10)), std::future_status::ready) << "the inner call deadlocked";
+  EXPECT_EQ(f1.get().message, "the server closed the connection");
+  EXPECT_NE(f2.get().message.find("a callback cannot reconnect"), std::string::npos);
+  EXPECT_EQ(c->call("Status")["ok"], 1);  // a new connection
+  c.reset();
+  fake.join();
+  close(listener);
+}
+
 }  // namespace
 }  // namespace imap::e2e
