@@ -190,9 +190,10 @@ struct CallOptions {
 
 /// Where and how to connect.
 struct ClientOptions {
-  std::string host = "127.0.0.1";
-  uint16_t port = 7070;
+  std::string host = "127.0.0.1";  ///< a name or an address (IPv4 or IPv6)
+  uint16_t port = 7070;            ///< imapd's TCP port
   std::string token;  ///< sent as "auth" on every request when non-empty
+  /// Longest wait for a connection (TimeoutError after it); each reconnect waits as long.
   std::chrono::milliseconds connect_timeout{5000};
   /// Longest wait for a reply; 0 = wait forever (the server's deadline still applies).
   std::chrono::milliseconds reply_timeout{0};
@@ -201,8 +202,8 @@ struct ClientOptions {
 
 /// One call of a pipelined batch.
 struct Call {
-  std::string method;
-  Json params = Json::object();
+  std::string method;            ///< e.g. "Inspect"
+  Json params = Json::object();  ///< the method's params
   std::optional<double> timeout_ms;  ///< the request's deadline [ms]; the server default when absent
 };
 
@@ -234,6 +235,7 @@ using Callback = std::function<void(Expected<T>)>;
 /// Throws std::runtime_error when the file cannot be read or has no supported extension.
 protocol::ObjectSpec ObjectFromLocalFile(const std::string& path);
 
+/// A connection to imapd shared by threads (the threading rules and errors: top of this file).
 class Client {
  public:
   /// Connects; throws ConnectionError (TimeoutError after `options.connect_timeout`).
@@ -328,6 +330,7 @@ class Client {
   void send_line(std::string_view line);
   std::string read_line();
 
+  /// The options the Client was made with.
   const ClientOptions& options() const;
 
  private:

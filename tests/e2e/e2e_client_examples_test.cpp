@@ -82,7 +82,7 @@ TEST_F(ClientExamplesTest, GraspSweepWritesOneCsvRowPerMesh) {
 TEST_F(ClientExamplesTest, DeadlineCancelsTheDecompositionFromAnotherThread) {
   const CommandResult r = RunCommand(Example("imap_deadline") + " 600" + Where());
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_NE(r.out.find("progress cutting "), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.rfind("progress analysing 0.000 ", 0), 0u) << r.out;  // the first report, sent at once
   const auto at = r.out.find("cancelled after ");
   ASSERT_NE(at, std::string::npos) << r.out;
   const int ms = std::stoi(r.out.substr(at + 16));

@@ -24,6 +24,6 @@ echo "$OUT" | grep -q "connected to imapd 0.1.0 (imap/1)"
 echo "$OUT" | grep -q "mug: .* closed 1, genus 1"
 OUT="$("$WORK/build/imap_deadline" 300 127.0.0.1 "$PORT")"
 echo "$OUT" | tail -2
-echo "$OUT" | grep -q "^progress cutting "
+echo "$OUT" | grep -q "^progress [a-z]* [0-9.]* "
 echo "$OUT" | grep -q "^cancelled after [0-9]* ms"
 echo "find_package(imap): OK"
