@@ -234,6 +234,26 @@ TEST(ClientReconnectTest, NextCallReconnectsAfterTheServerClosedTheConnection) {
   EXPECT_EQ(server.Stop(), 0);
 }
 
+// The token goes with every request, async ones and those after a reconnect included.
+TEST(ClientReconnectTest, TheTokenIsSentOnEveryRequestAndAfterAReconnect) {
+  ImapdProcess server({"--workers", "1", "--token", "s3cret", "--idle-timeout-ms", "300"});
+  ClientOptions o;
+  o.port = server.port();
+  o.reply_timeout = std::chrono::seconds(60);
+  o.token = "s3cret";
+  Client good(o);
+  EXPECT_EQ(good.async_inspect(Cube(2.0)).get().volume.value_or(0), 8.0);
+  ASSERT_GE(CountLog(server, "closing idle connection", Ms(5000)), 1u);
+  std::this_thread::sleep_for(Ms(100));
+  EXPECT_EQ(good.try_status()->protocol, "imap/1");
+  o.token = "wrong";
+  Client bad(o);
+  const Expected<pc::StatusResult> refused = bad.try_status();
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.error().code, pc::kUnauthorized);
+  EXPECT_EQ(server.Stop(), 0);
+}
+
 // A request in flight when the server goes away fails with ConnectionError, not a hang.
 TEST(ClientReconnectTest, RequestInFlightFailsWithConnectionErrorWhenTheServerDies) {
   auto server = std::make_unique<ImapdProcess>(std::vector<std::string>{"--workers", "1", "--shutdown-grace-ms", "0",
