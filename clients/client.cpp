@@ -458,26 +458,31 @@ struct Client::Impl {
     const bool with_entry = static_cast<bool>(done);
     int64_t id = 0;
     uint64_t gen = 0;
+    std::optional<std::string> broke;  // the connection broke since EnsureConnectedLocked
     {
+      // Checked and registered under one lock: a break after this fails the entry (TakeBroken).
       std::lock_guard lock(mu);
       if (!connected) {
-        const std::string reason = broken_reason;
-        io.unlock();
-        if (!done) throw ConnectionError(reason);
-        done(Failure(CallError::Kind::kConnection, reason));
-        return 0;
+        broke = broken_reason;
+      } else {
+        id = next_id++;
+        gen = generation;
+        if (with_entry) {
+          Entry e;
+          e.done = std::move(done);
+          e.progress = call.on_progress;
+          e.method = std::string(method);
+          const auto wait = call.reply_timeout.value_or(options.reply_timeout);
+          if (wait.count() > 0) e.deadline = Clock::now() + wait;
+          pending.emplace(id, std::move(e));
+        }
       }
-      id = next_id++;
-      gen = generation;
-      if (with_entry) {
-        Entry e;
-        e.done = std::move(done);
-        e.progress = call.on_progress;
-        e.method = std::string(method);
-        const auto wait = call.reply_timeout.value_or(options.reply_timeout);
-        if (wait.count() > 0) e.deadline = Clock::now() + wait;
-        pending.emplace(id, std::move(e));
-      }
+    }
+    if (broke) {  // `done` is still ours: called with no lock held
+      io.unlock();
+      if (!with_entry) throw ConnectionError(*broke);
+      done(Failure(CallError::Kind::kConnection, *broke));
+      return 0;
     }
     const std::string line =
         protocol::ToLine(Envelope(id, method, std::move(params), call.timeout_ms, static_cast<bool>(call.on_progress)));
