@@ -172,6 +172,14 @@ TEST_F(CliTest, PickPlaceAndHandOverPrintMotionsAndTrace) {
   EXPECT_NE(r.out.find("jido moves glass onto kitchen_table"), std::string::npos) << r.out;
   for (const char* word : {"motions:", "transit", "transfer", "retreat", "trace:", "grasp_set", "duration [ms]"})
     EXPECT_NE(r.out.find(word), std::string::npos) << word << " in " << r.out;
+  // Exactly at a pose on a support, and a pose resting on nothing (refused, the code printed).
+  r = RunCommand(Imap("pickplace --robot jido --object glass --pose '{\"position\":[6.0,1.4,0.75]}' "
+                      "--support kitchen_table --planner rrt_connect --seed 2 --time-limit 120 --json"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NEAR(Json::parse(r.out)["final_object_pose"]["position"][0].get<double>(), 6.0, 1e-9);
+  r = RunCommand(Imap("pickplace --robot jido --object glass --pose '{\"position\":[0,0,5]}' 2>&1"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("imap: error -32602 (invalid_params): placements: "), std::string::npos) << r.out;
   r = RunCommand(Imap("handover --giver jido --receiver jido2 --object glass --planner rrt_connect --seed 1 "
                       "--time-limit 200 --json"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
