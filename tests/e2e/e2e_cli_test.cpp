@@ -64,6 +64,22 @@ TEST_F(CliTest, VersionHelpAndUsageErrorsHaveTheDocumentedExitCodes) {
   EXPECT_EQ(RunCommand(Imap("--port notaport status 2>/dev/null")).exit_code, 2);
 }
 
+TEST_F(CliTest, EverySubcommandExitsThreeWhenItCannotConnect) {
+  TempDir dir;
+  std::ofstream(dir.path() / "x.json") << "[]";
+  const std::string file = (dir.path() / "x.json").string();
+  const std::vector<std::string> commands = {
+      "status", "scenes", std::string("load-scene ") + file, std::string("update-scene ") + file,
+      "inspect --shape cube", "grasp --shape cube", "decompose --shape cube", "plan --robot jido --goal {}",
+      "pickplace --robot jido --object glass --place t", "handover --giver a --receiver b --object c", "cancel 1",
+      "call Status", std::string("batch ") + file + " --method Status"};
+  for (const std::string& args : commands) {
+    if (args.rfind("batch", 0) == 0) std::ofstream(file) << "{}\n";
+    const CommandResult r = RunCommand(CliPath() + " --port 1 --connect-timeout-ms 500 " + args + " 2>&1");
+    EXPECT_EQ(r.exit_code, 3) << args << ": " << r.out;
+  }
+}
+
 TEST_F(CliTest, JsonIsAcceptedAnywhereOnTheLine) {
   for (const char* args : {"--json status", "status --json", "--json scenes", "scenes --json"}) {
     const CommandResult r = RunCommand(Imap(args));
