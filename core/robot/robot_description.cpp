@@ -64,7 +64,13 @@ RobotDescription ParseRobotDescription(const nlohmann::json& sidecar, const std:
   if (!sidecar.is_object()) doc.Fail("must be a JSON object");
   RobotDescription d;
   if (doc.has("name")) d.name = doc["name"].string();
+  const bool has_srdf = doc.has("srdf");
+  if (has_srdf) doc["srdf"].string();
+  auto needs_srdf = [&](const json::Field& f) {
+    if (!has_srdf) f.Fail("names an SRDF element: the sidecar needs \"srdf\"");
+  };
   if (doc.has("base")) {
+    d.srdf.base_given = true;
     const json::Field b = doc["base"];
     const std::string type = b["type"].string();
     if (type == "fixed") {
@@ -82,8 +88,14 @@ RobotDescription ParseRobotDescription(const nlohmann::json& sidecar, const std:
   }
   if (doc.has("arm")) {
     const json::Field a = doc["arm"];
-    d.arm.base_link = a["base_link"].string();
-    d.arm.tip_link = a["tip_link"].string();
+    if (a.has("group")) {
+      needs_srdf(a["group"]);
+      d.srdf.arm_group = a["group"].string();
+      if (a.has("base_link") || a.has("tip_link")) a["group"].Fail("excludes base_link and tip_link (the group's chain gives them)");
+    } else {
+      d.arm.base_link = a["base_link"].string();
+      d.arm.tip_link = a["tip_link"].string();
+    }
     const std::string ik = a.has("ik") ? a["ik"].string() : "numeric";
     if (ik == "analytic") {
       d.arm.ik = IkKind::kAnalyticSphericalWrist;
@@ -100,9 +112,34 @@ RobotDescription ParseRobotDescription(const nlohmann::json& sidecar, const std:
   }
   if (doc.has("end_effector")) {
     const json::Field ee = doc["end_effector"];
-    const json::Field links = ee["links"];
-    for (std::size_t i = 0; i < links.size(); ++i) d.end_effector.links.push_back(links.at(i).string());
+    d.srdf.end_effector_given = true;
+    // With an SRDF the links may come from its end-effector's group.
+    if (ee.has("links") || !has_srdf) {
+      const json::Field links = ee["links"];
+      for (std::size_t i = 0; i < links.size(); ++i) d.end_effector.links.push_back(links.at(i).string());
+      d.srdf.end_effector_links_given = true;
+    }
+    if (ee.has("srdf_end_effector")) {
+      needs_srdf(ee["srdf_end_effector"]);
+      d.srdf.end_effector = ee["srdf_end_effector"].string();
+    }
     d.end_effector.params = ParseEndEffectorParams(ee);
+    for (const char* key : {"open", "closed"}) {
+      if (!ee.has(key)) continue;
+      const json::Field f = ee[key];
+      JointPosture& posture = std::string(key) == "open" ? d.end_effector.open : d.end_effector.closed;
+      if (f.value.is_string()) {
+        needs_srdf(f);
+        (std::string(key) == "open" ? d.srdf.open_state : d.srdf.closed_state) = f.string();
+        if (f.value.get<std::string>().empty()) f.Fail("must name a group state");
+      } else if (f.value.is_object()) {
+        if (f.value.empty()) f.Fail("must set at least one joint");
+        for (auto it = f.value.begin(); it != f.value.end(); ++it) posture.emplace_back(it.key(), f[it.key()].number());
+      } else {
+        f.Fail(fmt::format("must be the name of an SRDF group state or an object {{\"<joint>\": value}}, got {}",
+                           f.value.dump()));
+      }
+    }
   }
   if (doc.has("disabled_collisions")) {
     const json::Field dc = doc["disabled_collisions"];

@@ -1,13 +1,16 @@
 #pragma once
 /// @file
 /// What a URDF does not say about a mobile manipulator, read from a small JSON sidecar
-/// (robot_loader.h parses it; deploy/models/robots/README.md documents the format):
-/// the arm chain, the end-effector and its type and parameters, the tool frame and the
-/// mobile base's degrees of freedom with their bounds.
+/// (robot_loader.h parses it; deploy/models/robots/README.md documents the format) and, when
+/// the sidecar names one, MoveIt's SRDF (srdf.h): the arm chain, the end-effector and its type
+/// and parameters, its open and closed postures, the tool frame, the mobile base's degrees of
+/// freedom with their bounds, link pairs never checked and passive joints.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <memory>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -76,10 +79,35 @@ using EndEffectorParams = std::variant<Gripper3Params, BarrettParams, HumanHandP
 /// Name of the end-effector type as in the sidecar ("gripper3", "barrett", "human_hand").
 const char* EndEffectorTypeName(const EndEffectorParams& params);
 
-/// The end-effector: which links it consists of and its parameters.
+/// A named hand posture: (joint name, value [rad or m]) for the hand's joints. A mimic joint's
+/// value must agree with its source's; joints not listed keep their current value.
+using JointPosture = std::vector<std::pair<std::string, double>>;
+
+/// The end-effector: which links it consists of, its parameters and its named postures.
 struct EndEffectorDescription {
   std::vector<std::string> links;
   EndEffectorParams params;
+  /// The open hand, before approaching and after releasing (empty: not given; tasks then keep
+  /// the hand as the start state has it).
+  JointPosture open = {};
+  /// The closed hand, nothing in it (empty: not given).
+  JointPosture closed = {};
+};
+
+struct Srdf;
+
+/// What the sidecar takes from its SRDF ("srdf": the file; names of the SRDF elements used).
+/// robot_loader.cpp resolves it into the other fields of RobotDescription before the model
+/// is built.
+struct SrdfSelection {
+  std::shared_ptr<const Srdf> srdf;  ///< null: the sidecar names no SRDF
+  std::string arm_group;             ///< "arm": {"group"}; empty: arm given by links
+  std::string end_effector;          ///< "end_effector": {"srdf_end_effector"}; empty: the default
+  std::string open_state;            ///< "end_effector": {"open": "<group_state>"}
+  std::string closed_state;          ///< "end_effector": {"closed": "<group_state>"}
+  bool base_given = false;           ///< the sidecar has "base" (it wins over a virtual joint)
+  bool end_effector_given = false;        ///< the sidecar has "end_effector"
+  bool end_effector_links_given = false;  ///< the sidecar lists end_effector.links
 };
 
 /// Tool frame T: a fixed pose on a link (grasp frames are expressed in T).
@@ -95,8 +123,16 @@ struct RobotDescription {
   ArmDescription arm;            ///< empty names: the robot has no arm
   EndEffectorDescription end_effector;
   ToolFrame tool;                ///< empty link: the arm tip with identity
-  /// Pairs of links never checked against each other, beyond the computed matrix.
+  /// Pairs of links never checked against each other, beyond the computed matrix (sidecar).
   std::vector<std::pair<std::string, std::string>> disabled_collisions;
+  /// The SRDF's `<disable_collisions>` pairs, merged with the computed matrix as
+  /// disabled_collisions are (kept apart to report where the two disagree).
+  std::vector<std::pair<std::string, std::string>> srdf_disabled_collisions = {};
+  /// Joints that are not actuated (SRDF `<passive_joint>`): never planned, they keep the value
+  /// of the state they start from (see RobotModel::passive_q).
+  std::vector<std::string> passive_joints = {};
+  /// The sidecar's SRDF and what it uses of it.
+  SrdfSelection srdf = {};
 };
 
 }  // namespace imap::robot

@@ -10,7 +10,9 @@
 #include <cstdlib>
 #include <deque>
 #include <map>
+#include <set>
 #include <string_view>
+#include <tuple>
 #include <nlohmann/json.hpp>
 
 #include "core/common/check.h"
@@ -18,6 +20,8 @@
 #include "core/common/rejected_texts.h"
 #include "core/geometry/mesh_io.h"
 #include "core/robot/json_fields.h"
+#include "core/robot/srdf.h"
+#include "core/robot/utf8.h"
 
 namespace imap::robot {
 namespace {
@@ -89,37 +93,6 @@ void CheckNumericAttributes(const TiXmlElement& e, const std::string& source) {
   }
   for (const TiXmlElement* c = e.FirstChildElement(); c != nullptr; c = c->NextSiblingElement())
     CheckNumericAttributes(*c, source);
-}
-
-/// Offset of the first byte of `text` that is not part of a well-formed UTF-8 sequence
-/// (overlong forms, surrogates and code points above U+10FFFF included), or npos. TinyXML 2.6
-/// reads past the end of its buffer on some malformed sequences in names (the urdf fuzzer's
-/// finding), so they never reach it; XML requires well-formed text anyway.
-std::size_t FirstInvalidUtf8(std::string_view text) {
-  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
-  const std::size_t n = text.size();
-  for (std::size_t i = 0; i < n;) {
-    const unsigned char c = p[i];
-    if (c < 0x80) {
-      ++i;
-      continue;
-    }
-    int len = 0;
-    std::uint32_t cp = 0;
-    if (c >= 0xC2 && c <= 0xDF) { len = 2; cp = c & 0x1Fu; }
-    else if (c >= 0xE0 && c <= 0xEF) { len = 3; cp = c & 0x0Fu; }
-    else if (c >= 0xF0 && c <= 0xF4) { len = 4; cp = c & 0x07u; }
-    else return i;
-    if (i + static_cast<std::size_t>(len) > n) return i;
-    for (int k = 1; k < len; ++k) {
-      if ((p[i + static_cast<std::size_t>(k)] & 0xC0u) != 0x80u) return i;
-      cp = (cp << 6) | (p[i + static_cast<std::size_t>(k)] & 0x3Fu);
-    }
-    if ((len == 3 && (cp < 0x800 || (cp >= 0xD800 && cp <= 0xDFFF))) || (len == 4 && (cp < 0x10000 || cp > 0x10FFFF)))
-      return i;
-    i += static_cast<std::size_t>(len);
-  }
-  return std::string_view::npos;
 }
 
 /// Checks `xml` before urdfdom reads it; returns the number of <collision> elements of each
@@ -306,6 +279,141 @@ RobotModel Build(const urdf::ModelInterface& urdf_model, const std::filesystem::
   return RobotModel(std::move(name), std::move(links), std::move(joints), std::move(description));
 }
 
+/// "a, b, c" (at most 20 names), for messages listing what exists.
+template <typename Range, typename Name>
+std::string NameList(const Range& range, Name name) {
+  std::string out;
+  std::size_t n = 0;
+  for (const auto& x : range) {
+    if (n == 20) {
+      out += ", ...";
+      break;
+    }
+    out += (n++ == 0 ? "" : ", ") + fmt::format("'{}'", name(x));
+  }
+  return out.empty() ? "none" : out;
+}
+
+/// Links of SRDF group `name` (its links, its joints' child links, its chains' links from base
+/// to tip, its subgroups'), in document order without repeats.
+void CollectGroupLinks(const Srdf& srdf, const std::string& name, const urdf::ModelInterface& urdf_model,
+                       std::vector<std::string>& links, std::vector<std::string>& visited) {
+  if (std::find(visited.begin(), visited.end(), name) != visited.end()) return;
+  visited.push_back(name);
+  const SrdfGroup& g = *srdf.FindGroup(name);  // ParseSrdf checked every group reference
+  auto add = [&](const std::string& l) {
+    if (std::find(links.begin(), links.end(), l) == links.end()) links.push_back(l);
+  };
+  for (const std::string& l : g.links) add(l);
+  for (const std::string& j : g.joints) add(urdf_model.getJoint(j)->child_link_name);
+  for (std::size_t c = 0; c < g.chains.size(); ++c) {
+    std::vector<std::string> path;
+    urdf::LinkConstSharedPtr l = urdf_model.getLink(g.chains[c].tip_link);
+    while (l && l->name != g.chains[c].base_link) {
+      path.push_back(l->name);
+      l = l->getParent();
+    }
+    if (!l) {
+      throw InvalidArgument(fmt::format("SRDF '{}': line {}: <chain> base_link '{}' is not an ancestor of tip_link '{}'",
+                                        srdf.source, g.chain_lines[c], g.chains[c].base_link, g.chains[c].tip_link));
+    }
+    path.push_back(l->name);
+    for (auto it = path.rbegin(); it != path.rend(); ++it) add(*it);
+  }
+  for (const std::string& sub : g.subgroups) CollectGroupLinks(srdf, sub, urdf_model, links, visited);
+}
+
+/// Fills what the sidecar takes from its SRDF (description.srdf) into the description: the arm
+/// chain, the end-effector's links, the open / closed postures, the disabled pairs, the base
+/// type and the passive joints. Throws imap::InvalidArgument naming the sidecar field or the
+/// SRDF element.
+void ApplySrdf(const urdf::ModelInterface& urdf_model, RobotDescription& d) {
+  const Srdf& srdf = *d.srdf.srdf;
+  std::set<std::string> link_names, joint_names;
+  for (const auto& [name, _] : urdf_model.links_) link_names.insert(name);
+  for (const auto& [name, _] : urdf_model.joints_) joint_names.insert(name);
+  CheckSrdfNames(srdf, link_names, joint_names, urdf_model.getRoot()->name);
+  const std::string src = fmt::format("SRDF '{}'", srdf.source);
+  const auto group_name = [](const SrdfGroup& g) { return g.name; };
+  if (!d.srdf.arm_group.empty()) {
+    const SrdfGroup* g = srdf.FindGroup(d.srdf.arm_group);
+    IMAP_CHECK_ARG(g != nullptr, fmt::format("{}: sidecar arm.group '{}' is not a group of it (groups: {})", src,
+                                             d.srdf.arm_group, NameList(srdf.groups, group_name)));
+    IMAP_CHECK_ARG(g->chains.size() == 1,
+                   fmt::format("{}: line {}: <group name=\"{}\"> must have exactly one <chain> to be the arm (has {})",
+                               src, g->line, g->name, g->chains.size()));
+    d.arm.base_link = g->chains[0].base_link;
+    d.arm.tip_link = g->chains[0].tip_link;
+  }
+  const SrdfEndEffector* ee = nullptr;
+  const auto ee_name = [](const SrdfEndEffector& e) { return e.name; };
+  if (!d.srdf.end_effector.empty()) {
+    ee = srdf.FindEndEffector(d.srdf.end_effector);
+    IMAP_CHECK_ARG(ee != nullptr,
+                   fmt::format("{}: sidecar end_effector.srdf_end_effector '{}' is not an end-effector of it "
+                               "(end-effectors: {})",
+                               src, d.srdf.end_effector, NameList(srdf.end_effectors, ee_name)));
+  } else if (srdf.end_effectors.size() == 1) {
+    ee = &srdf.end_effectors.front();
+  } else {
+    // Several: the one on the arm (its parent group the arm group, or its parent link the arm tip).
+    std::vector<const SrdfEndEffector*> on_arm;
+    for (const SrdfEndEffector& e : srdf.end_effectors) {
+      if ((!d.srdf.arm_group.empty() && e.parent_group == d.srdf.arm_group) ||
+          (!d.arm.tip_link.empty() && e.parent_link == d.arm.tip_link))
+        on_arm.push_back(&e);
+    }
+    if (on_arm.size() == 1) ee = on_arm.front();
+  }
+  const bool needs_ee = (d.srdf.end_effector_given && !d.srdf.end_effector_links_given) ||
+                        !d.srdf.open_state.empty() || !d.srdf.closed_state.empty();
+  IMAP_CHECK_ARG(ee != nullptr || !needs_ee,
+                 fmt::format("{}: no end-effector to take the hand from ({} in it: {}); name one with sidecar "
+                             "end_effector.srdf_end_effector",
+                             src, srdf.end_effectors.size(), NameList(srdf.end_effectors, ee_name)));
+  if (ee != nullptr && d.srdf.end_effector_given && !d.srdf.end_effector_links_given) {
+    std::vector<std::string> visited;
+    CollectGroupLinks(srdf, ee->group, urdf_model, d.end_effector.links, visited);
+  }
+  for (const auto& [state_name, posture, key] :
+       {std::tuple{d.srdf.open_state, &d.end_effector.open, "open"},
+        std::tuple{d.srdf.closed_state, &d.end_effector.closed, "closed"}}) {
+    if (state_name.empty()) continue;
+    const SrdfGroupState* state = srdf.FindGroupState(ee->group, state_name);
+    if (state == nullptr) {
+      std::vector<std::string> names;
+      for (const SrdfGroupState& s : srdf.group_states) {
+        if (s.group == ee->group) names.push_back(s.name);
+      }
+      throw InvalidArgument(fmt::format("{}: sidecar end_effector.{} '{}' is not a group state of group '{}' (its "
+                                        "states: {})",
+                                        src, key, state_name, ee->group,
+                                        NameList(names, [](const std::string& n) { return n; })));
+    }
+    *posture = state->values;
+  }
+  for (const SrdfDisabledCollision& p : srdf.disabled_collisions) d.srdf_disabled_collisions.emplace_back(p.link1, p.link2);
+  if (!d.srdf.base_given && !srdf.virtual_joints.empty()) {
+    const SrdfVirtualJoint& v = srdf.virtual_joints.front();
+    IMAP_CHECK_ARG(srdf.virtual_joints.size() == 1,
+                   fmt::format("{}: line {}: <virtual_joint> '{}' is one of {} at the root: give the sidecar a \"base\"",
+                               src, srdf.virtual_joints[1].line, srdf.virtual_joints[1].name,
+                               srdf.virtual_joints.size()));
+    switch (v.type) {
+      case VirtualJointType::kFixed: d.base.type = BaseType::kFixed; break;
+      case VirtualJointType::kPlanar: d.base.type = BaseType::kHolonomic; break;
+      case VirtualJointType::kFloating:
+        throw InvalidArgument(fmt::format("{}: line {}: <virtual_joint> '{}' is floating: IMAP bases are fixed or "
+                                          "planar (x, y, yaw); give the sidecar a \"base\"",
+                                          src, v.line, v.name));
+    }
+  }
+  for (const SrdfPassiveJoint& p : srdf.passive_joints) {
+    if (std::find(d.passive_joints.begin(), d.passive_joints.end(), p.name) == d.passive_joints.end())
+      d.passive_joints.push_back(p.name);
+  }
+}
+
 /// URDF texts urdfdom rejected (it leaks what it parsed of them: core/common/rejected_texts.h).
 RejectedTexts& Rejected() {
   static RejectedTexts rejected;
@@ -360,6 +468,7 @@ RobotModel LoadUrdfFromString(const std::string& urdf_xml, const std::filesystem
                                         source_name, name, expected - read, expected));
     }
   }
+  if (description.srdf.srdf) ApplySrdf(*model, description);
   return Build(*model, base_dir, packages, std::move(description), source_name);
 }
 
@@ -391,6 +500,11 @@ std::shared_ptr<const RobotModel> LoadRobot(const std::filesystem::path& sidecar
   RobotDescription description = ParseRobotDescription(j, source);
   IMAP_CHECK_ARG(j.contains("urdf") && j["urdf"].is_string(),
                  fmt::format("robot sidecar '{}': field 'urdf' (string) is required", source));
+  if (j.contains("srdf")) {
+    const std::string spec = j["srdf"].get<std::string>();  // a string: ParseRobotDescription checked
+    description.srdf.srdf =
+        std::make_shared<const Srdf>(LoadSrdf(file.parent_path() / spec, spec, packages.confine_root));
+  }
   const std::filesystem::path urdf = file.parent_path() / j["urdf"].get<std::string>();
   return std::make_shared<const RobotModel>(LoadUrdf(urdf, packages, std::move(description)));
 }

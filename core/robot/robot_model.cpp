@@ -194,6 +194,21 @@ RobotModel::RobotModel(std::string name, std::vector<Link> links, std::vector<Jo
     GetLink(a, "sidecar disabled_collisions");
     GetLink(b, "sidecar disabled_collisions");
   }
+  for (const auto& [a, b] : description_.srdf_disabled_collisions) {
+    GetLink(a, "SRDF disable_collisions");
+    GetLink(b, "SRDF disable_collisions");
+  }
+  open_hand_ = ResolvePosture(description_.end_effector.open, "end_effector.open");
+  closed_hand_ = ResolvePosture(description_.end_effector.closed, "end_effector.closed");
+  for (const std::string& passive : description_.passive_joints) {
+    const auto it = joint_index_.find(passive);
+    IMAP_CHECK_ARG(it != joint_index_.end(),
+                   fmt::format("robot '{}': passive joint '{}' is not in the URDF", name_, passive));
+    const Joint& joint = joints_[static_cast<std::size_t>(it->second)];
+    for (int k = 0; k < joint.num_q; ++k) passive_q_.push_back(joint.q_index + k);
+  }
+  std::sort(passive_q_.begin(), passive_q_.end());
+  passive_q_.erase(std::unique(passive_q_.begin(), passive_q_.end()), passive_q_.end());
 
   Hasher h;
   h.Str(name_);
@@ -229,7 +244,72 @@ RobotModel::RobotModel(std::string name, std::vector<Link> links, std::vector<Jo
     h.Str(a);
     h.Str(b);
   }
+  for (const auto& [a, b] : description_.srdf_disabled_collisions) {
+    h.Str(a);
+    h.Str(b);
+  }
   hash_ = h.value();
+}
+
+std::vector<std::pair<int, double>> RobotModel::ResolvePosture(const JointPosture& posture,
+                                                               const std::string& what) const {
+  std::vector<std::pair<int, double>> out;
+  std::vector<int> tool_q;
+  if (!description_.tool.link.empty()) tool_q = QIndicesMoving(GetLink(description_.tool.link, "tool link"));
+  auto value_of = [&](int joint) -> std::optional<double> {
+    for (const auto& [n, v] : posture) {
+      if (n == joints_[static_cast<std::size_t>(joint)].name) return v;
+    }
+    return std::nullopt;
+  };
+  for (const auto& [name, value] : posture) {
+    const auto it = joint_index_.find(name);
+    IMAP_CHECK_ARG(it != joint_index_.end(), fmt::format("robot '{}': {}: joint '{}' is not in the URDF", name_, what, name));
+    const Joint& joint = joints_[static_cast<std::size_t>(it->second)];
+    IMAP_CHECK_ARG(std::isfinite(value), fmt::format("robot '{}': {}: joint '{}' value must be finite", name_, what, name));
+    if (joint.mimic_joint >= 0) {
+      // Its value follows from the source's: it must agree when the source is given too.
+      int src = -1;
+      for (const Joint& j : joints_) {
+        if (j.q_index == joint.mimic_q_index && j.num_q > 0) src = static_cast<int>(&j - joints_.data());
+      }
+      const std::optional<double> vs = src >= 0 ? value_of(src) : std::nullopt;
+      if (vs) {
+        const double expected = joint.mimic_multiplier * *vs + joint.mimic_offset;
+        IMAP_CHECK_ARG(std::abs(expected - value) <= 1e-9,
+                       fmt::format("robot '{}': {}: mimic joint '{}' = {} disagrees with its source '{}' = {} (gives {})",
+                                   name_, what, name, value, joints_[static_cast<std::size_t>(src)].name, *vs,
+                                   expected));
+      }
+      continue;
+    }
+    IMAP_CHECK_ARG(joint.num_q == 1, fmt::format("robot '{}': {}: joint '{}' is {}, a posture sets single-valued "
+                                                 "joints only", name_, what, name, JointTypeName(joint.type)));
+    const int i = joint.q_index;
+    IMAP_CHECK_ARG(value >= q_lower_[i] - 1e-9 && value <= q_upper_[i] + 1e-9,
+                   fmt::format("robot '{}': {}: joint '{}' = {} is outside its limits [{}, {}]", name_, what, name, value,
+                               q_lower_[i], q_upper_[i]));
+    IMAP_CHECK_ARG(std::find(tool_q.begin(), tool_q.end(), i) == tool_q.end(),
+                   fmt::format("robot '{}': {}: joint '{}' moves the tool link '{}' (a posture sets hand joints only)",
+                               name_, what, name, description_.tool.link));
+    out.emplace_back(i, std::clamp(value, q_lower_[i], q_upper_[i]));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+void ApplyPosture(const std::vector<std::pair<int, double>>& posture, Eigen::VectorXd& q) {
+  for (const auto& [i, v] : posture) {
+    IMAP_CHECK_ARG(i >= 0 && i < q.size(), fmt::format("ApplyPosture: entry {} out of range [0, {})", i, q.size()));
+    q[i] = v;
+  }
+}
+
+bool HasPosture(const std::vector<std::pair<int, double>>& posture, const Eigen::VectorXd& q, double tol) {
+  for (const auto& [i, v] : posture) {
+    if (i < 0 || i >= q.size() || !(std::abs(q[i] - v) <= tol)) return false;
+  }
+  return true;
 }
 
 Eigen::VectorXd RobotModel::NeutralConfiguration() const {

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -88,8 +89,11 @@ struct Joint {
 class RobotModel {
  public:
   /// Builds the model from flattened arrays (links topologically sorted, joints[j].child_link
-  /// == j + 1) and the sidecar. Checks the invariants and the sidecar's link and joint names;
-  /// throws imap::InvalidArgument naming the offender. Usually called by LoadRobot (robot_loader.h).
+  /// == j + 1) and the sidecar. Checks the invariants and the sidecar's link and joint names,
+  /// and resolves the open / closed postures (each joint must exist, be single-valued, lie
+  /// within its limits, not move the tool link, and a mimic joint's value must agree with its
+  /// source's within 1e-9) and the passive joints; throws imap::InvalidArgument naming the
+  /// offender. Usually called by LoadRobot (robot_loader.h).
   RobotModel(std::string name, std::vector<Link> links, std::vector<Joint> joints,
              RobotDescription description);
 
@@ -133,11 +137,25 @@ class RobotModel {
   /// True when every entry is within its bounds (tolerance `tol`).
   bool WithinLimits(const Eigen::VectorXd& q, double tol = 1e-12) const;
 
+  /// The end-effector's open posture (sidecar or SRDF group state): (configuration index,
+  /// value) for each actuated joint it sets, ascending; empty when none is given.
+  const std::vector<std::pair<int, double>>& open_hand() const { return open_hand_; }
+  /// The closed posture, as open_hand().
+  const std::vector<std::pair<int, double>>& closed_hand() const { return closed_hand_; }
+  /// Configuration indices of passive joints (SRDF `<passive_joint>`; mimic joints take no
+  /// entry), ascending: planners keep them at the value of the state they start from.
+  const std::vector<int>& passive_q() const { return passive_q_; }
+  /// True when configuration entry i belongs to a passive joint.
+  bool IsPassiveQ(int i) const { return std::binary_search(passive_q_.begin(), passive_q_.end(), i); }
+
   /// Stable 64-bit hash of the kinematics and geometry (FNV-1a over names, joint data and
   /// shape sizes / mesh vertices); keys caches such as the self-collision matrix.
   std::uint64_t hash() const { return hash_; }
 
  private:
+  /// (configuration index, value) of a posture; `what` names it in messages.
+  std::vector<std::pair<int, double>> ResolvePosture(const JointPosture& posture, const std::string& what) const;
+
   std::string name_;
   std::vector<Link> links_;
   std::vector<Joint> joints_;
@@ -148,8 +166,18 @@ class RobotModel {
   std::unordered_map<std::string, int> link_index_;
   std::unordered_map<std::string, int> joint_index_;
   std::unordered_map<std::string, int> q_index_;
+  std::vector<std::pair<int, double>> open_hand_;
+  std::vector<std::pair<int, double>> closed_hand_;
+  std::vector<int> passive_q_;
   std::uint64_t hash_ = 0;
 };
+
+/// Sets q[i] = v for every (i, v) of `posture` (RobotModel::open_hand(), closed_hand()).
+/// Throws imap::InvalidArgument when an index is outside q.
+void ApplyPosture(const std::vector<std::pair<int, double>>& posture, Eigen::VectorXd& q);
+
+/// True when q[i] == v for every (i, v) of `posture` (within `tol`).
+bool HasPosture(const std::vector<std::pair<int, double>>& posture, const Eigen::VectorXd& q, double tol = 1e-9);
 
 /// Configuration from named entries (the wire format): starts from `defaults` (size num_q(); the
 /// neutral configuration when null) and sets every named entry. Throws imap::InvalidArgument
