@@ -47,6 +47,8 @@ void ReportAcmCache(const scene::SceneModel& model, const ServerState& state) {
   for (const auto& r : model.robots()) {
     if (!r.collision || !seen.insert(r.collision.get()).second) continue;
     if (!r.collision->cache_warning.empty()) spdlog::warn("robot '{}': {}", r.name, r.collision->cache_warning);
+    if (!r.collision->srdf_disagreement.empty())
+      spdlog::info("robot '{}': self-collision matrix vs SRDF: {}", r.name, r.collision->srdf_disagreement);
     if (!r.collision->cache_write_error.empty()) state.cache_health().Failed(dir, r.collision->cache_write_error);
   }
 }

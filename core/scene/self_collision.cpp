@@ -71,10 +71,11 @@ std::vector<std::vector<PlacedGeometry>> MakeLinkGeometry(const robot::RobotMode
 
 namespace {
 
-/// The pairs decided by the model alone: no geometry, adjacent, disabled by the sidecar; every
-/// other pair kChecked.
+/// The pairs decided by the model alone: no geometry, adjacent, disabled by the sidecar or (with
+/// `with_srdf`) by the SRDF; every other pair kChecked.
 AllowedCollisionMatrix StructuralMatrix(const robot::RobotModel& robot,
-                                        const std::vector<std::vector<PlacedGeometry>>& link_geometry) {
+                                        const std::vector<std::vector<PlacedGeometry>>& link_geometry,
+                                        bool with_srdf = true) {
   const int n = robot.num_links();
   AllowedCollisionMatrix acm(n);
   auto has_geometry = [&](int l) { return !link_geometry[static_cast<std::size_t>(l)].empty(); };
@@ -93,18 +94,35 @@ AllowedCollisionMatrix StructuralMatrix(const robot::RobotModel& robot,
   for (const auto& [a, b] : robot.description().disabled_collisions) {
     acm.Set(*robot.FindLink(a), *robot.FindLink(b), AcmReason::kUser);
   }
+  if (with_srdf) {
+    for (const auto& [a, b] : robot.description().srdf_disabled_collisions) {
+      acm.Set(*robot.FindLink(a), *robot.FindLink(b), AcmReason::kUser);
+    }
+  }
   return acm;
+}
+
+/// "a - b, c - d, ..." for at most 20 pairs of link indices.
+std::string PairList(const robot::RobotModel& robot, const std::vector<std::pair<int, int>>& pairs) {
+  std::string out;
+  for (std::size_t k = 0; k < pairs.size() && k < 20; ++k) {
+    out += fmt::format("{}{} - {}", k == 0 ? "" : ", ", robot.links()[static_cast<std::size_t>(pairs[k].first)].name,
+                       robot.links()[static_cast<std::size_t>(pairs[k].second)].name);
+  }
+  if (pairs.size() > 20) out += ", ...";
+  return out;
 }
 
 }  // namespace
 
 AllowedCollisionMatrix ComputeAllowedCollisionMatrix(const robot::RobotModel& robot,
                                                      const std::vector<std::vector<PlacedGeometry>>& link_geometry,
-                                                     const AcmOptions& options) {
+                                                     const AcmOptions& options, std::string* srdf_disagreement) {
   IMAP_CHECK_ARG(options.samples > 0, fmt::format("AcmOptions.samples must be > 0, got {}", options.samples));
   IMAP_CHECK_ARG(static_cast<int>(link_geometry.size()) == robot.num_links(),
                  "ComputeAllowedCollisionMatrix: link_geometry must have one entry per link");
-  AllowedCollisionMatrix acm = StructuralMatrix(robot, link_geometry);
+  // The automatic matrix leaves the SRDF's pairs out so that they are sampled too, to compare.
+  AllowedCollisionMatrix acm = StructuralMatrix(robot, link_geometry, /*with_srdf=*/false);
   const std::vector<std::pair<int, int>> candidates = acm.CheckedPairs();
   std::vector<int> hits(candidates.size(), 0);
   robot::RobotData data(robot);
@@ -129,6 +147,39 @@ AllowedCollisionMatrix ComputeAllowedCollisionMatrix(const robot::RobotModel& ro
       acm.Set(a, b, AcmReason::kNever);
     } else if (hits[k] >= options.always_fraction * options.samples) {
       acm.Set(a, b, AcmReason::kAlways);
+    }
+  }
+  // The union: every SRDF pair disabled; where the two disagree, say which pairs.
+  const AllowedCollisionMatrix automatic = acm;
+  const int n = robot.num_links();
+  std::vector<char> in_srdf(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0);
+  for (const auto& [la, lb] : robot.description().srdf_disabled_collisions) {
+    const int a = *robot.FindLink(la), b = *robot.FindLink(lb);
+    in_srdf[static_cast<std::size_t>(std::min(a, b) * n + std::max(a, b))] = 1;
+    acm.Set(a, b, AcmReason::kUser);
+  }
+  if (srdf_disagreement != nullptr && robot.description().srdf.srdf != nullptr) {
+    std::vector<std::pair<int, int>> srdf_only, automatic_only;
+    for (int a = 0; a < n; ++a) {
+      for (int b = a + 1; b < n; ++b) {
+        const AcmReason r = automatic.reason(a, b);
+        const bool listed = in_srdf[static_cast<std::size_t>(a * n + b)] != 0;
+        if (listed && r == AcmReason::kChecked) srdf_only.emplace_back(a, b);
+        if (!listed && (r == AcmReason::kAdjacent || r == AcmReason::kAlways || r == AcmReason::kNever))
+          automatic_only.emplace_back(a, b);
+      }
+    }
+    srdf_disagreement->clear();
+    if (!srdf_only.empty()) {
+      *srdf_disagreement += fmt::format("{} pair(s) the SRDF disables were in contact in some of {} samples (not "
+                                        "checked, as the SRDF says): {}",
+                                        srdf_only.size(), options.samples, PairList(robot, srdf_only));
+    }
+    if (!automatic_only.empty()) {
+      *srdf_disagreement += fmt::format("{}{} pair(s) the SRDF does not list are adjacent, always or never in "
+                                        "contact (not checked): {}",
+                                        srdf_disagreement->empty() ? "" : "; ", automatic_only.size(),
+                                        PairList(robot, automatic_only));
     }
   }
   return acm;
@@ -253,7 +304,7 @@ std::shared_ptr<const RobotCollisionModel> MakeRobotCollisionModel(std::shared_p
   if (cached) {
     model->acm = std::move(*cached);
   } else {
-    model->acm = ComputeAllowedCollisionMatrix(*robot, model->link_geometry, options);
+    model->acm = ComputeAllowedCollisionMatrix(*robot, model->link_geometry, options, &model->srdf_disagreement);
     if (!file.empty()) model->cache_write_error = WriteCache(file, *robot, model->acm);
   }
   model->self_pairs = model->acm.CheckedPairs();

@@ -70,6 +70,10 @@ struct RobotCollisionModel {
   std::string cache_warning;
   /// Set when the computed matrix could not be written to the cache (unwritable or full folder).
   std::string cache_write_error;
+  /// When the robot has an SRDF and the matrix was computed (not read from the cache): the
+  /// link pairs where the automatic matrix and the SRDF's disable_collisions disagree (see
+  /// ComputeAllowedCollisionMatrix); empty when they agree. The caller logs it.
+  std::string srdf_disagreement = {};
 };
 
 /// FCL geometry for every link of `robot` (no matrix yet).
@@ -77,17 +81,23 @@ std::vector<std::vector<PlacedGeometry>> MakeLinkGeometry(const robot::RobotMode
 
 /// Computes the matrix: adjacent links (parent-child, looking through links without geometry),
 /// sidecar disabled_collisions, links without geometry, then pairs in contact in every sample
-/// (kAlways) or in none (kNever) over options.samples random configurations within limits.
+/// (kAlways) or in none (kNever) over options.samples random configurations within limits; last,
+/// the SRDF's disable_collisions (kUser), a union with the automatic verdicts. The SRDF's pairs
+/// are sampled like the others, and with an SRDF `srdf_disagreement` (when not null) is set to
+/// the pairs where the two differ: disabled by the SRDF but in contact in some samples and not
+/// always, or disabled automatically (adjacent, always, never) but not listed by the SRDF
+/// (pairs without geometry are not compared); empty when they agree.
 /// Deterministic for a seed. Cost: samples x (FK + checked pairs).
 AllowedCollisionMatrix ComputeAllowedCollisionMatrix(const robot::RobotModel& robot,
                                                      const std::vector<std::vector<PlacedGeometry>>& link_geometry,
-                                                     const AcmOptions& options);
+                                                     const AcmOptions& options,
+                                                     std::string* srdf_disagreement = nullptr);
 
 /// Reads the cached matrix for (robot hash, samples, seed) from options.cache_dir, or computes and
 /// writes it atomically (core/common/atomic_file.h). The file is text: "imap-acm 2 <links>", one
 /// "<link> <link> <reason>" line for every pair of links, then "end <pairs>". A file that is
 /// empty, truncated, of another version, has unknown or repeated pairs, a missing pair, a pair
-/// whose reason contradicts the model (no geometry, adjacent, disabled by the sidecar: these
+/// whose reason contradicts the model (no geometry, adjacent, disabled by the sidecar or the SRDF: these
 /// are recomputed and compared), or anything after the end line is not trusted: the matrix is recomputed and rewritten, and
 /// cache_warning says why. A failed write is not an error (the cache is an optimisation):
 /// cache_write_error says why.

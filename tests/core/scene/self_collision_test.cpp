@@ -1,14 +1,17 @@
 #include "core/scene/self_collision.h"
 
 #include <fmt/format.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "core/robot/robot_loader.h"
+#include "core/robot/srdf.h"
 #include "scene_test_util.h"
 
 namespace imap::scene {
@@ -39,6 +42,57 @@ TEST(SelfCollisionTest, AdjacentPairsAndDeterminism) {
   EXPECT_EQ(a.reason(link("base_link"), link("gripper_palm")), AcmReason::kChecked);
   // The two fingers never touch (their inner planes stay 2 cm apart).
   EXPECT_EQ(a.reason(link("gripper_finger_left"), link("gripper_finger_right")), AcmReason::kNever);
+}
+
+/// jido with an SRDF that disables one pair the automatic matrix checks (the wrist can reach
+/// the base) and one it finds adjacent.
+std::shared_ptr<const robot::RobotModel> JidoWithSrdf() {
+  const auto root = testing::ModelsRoot();
+  std::ifstream in(root / "robots" / "jido.json");
+  robot::RobotDescription d = robot::ParseRobotDescription(nlohmann::json::parse(in), "jido.json");
+  d.srdf.srdf = std::make_shared<const robot::Srdf>(
+      robot::ParseSrdf("<robot name='jido'><disable_collisions link1='base_link' link2='arm_link5' reason='Never'/>"
+                       "<disable_collisions link1='base_link' link2='arm_base' reason='Adjacent'/></robot>",
+                       "jido.srdf"));
+  return std::make_shared<const robot::RobotModel>(
+      robot::LoadUrdf(root / "robots" / "jido.urdf", robot::PackageMap{root, {}}, d));
+}
+
+TEST(SelfCollisionTest, SrdfPairsAreMergedAndDisagreementsWithTheAutomaticMatrixAreNamed) {
+  const auto jido = JidoWithSrdf();
+  AcmOptions o;
+  o.samples = 2000;
+  o.seed = 42;
+  auto link = [&](const char* n) { return *jido->FindLink(n); };
+  std::string why;
+  const AllowedCollisionMatrix acm = ComputeAllowedCollisionMatrix(*jido, MakeLinkGeometry(*jido), o, &why);
+  EXPECT_EQ(acm.reason(link("base_link"), link("arm_link5")), AcmReason::kUser);
+  EXPECT_EQ(acm.reason(link("base_link"), link("arm_base")), AcmReason::kUser);
+  // The automatic verdicts on the pairs the SRDF does not list are kept (a union).
+  EXPECT_EQ(acm.reason(link("arm_base"), link("arm_link2")), AcmReason::kNever);
+  EXPECT_EQ(acm.reason(link("base_link"), link("gripper_palm")), AcmReason::kChecked);
+  EXPECT_THAT(why, ::testing::HasSubstr("1 pair(s) the SRDF disables were in contact in some of 2000 samples (not "
+                                        "checked, as the SRDF says): base_link - arm_link5;"));
+  EXPECT_THAT(why, ::testing::HasSubstr("pair(s) the SRDF does not list are adjacent, always or never in contact "
+                                        "(not checked): "));
+  EXPECT_THAT(why, ::testing::HasSubstr("arm_base - arm_link2"));
+  EXPECT_THAT(why, ::testing::Not(::testing::HasSubstr("base_link - arm_base")));  // listed by the SRDF
+
+  // The model built with a cache reports it once, and the cache it writes is trusted on reload.
+  const auto dir = std::filesystem::temp_directory_path() / fmt::format("imap-acm-srdf-{}", ::getpid());
+  std::filesystem::remove_all(dir);
+  o.cache_dir = dir;
+  const auto first = MakeRobotCollisionModel(jido, o);
+  EXPECT_EQ(first->srdf_disagreement, why);
+  const auto second = MakeRobotCollisionModel(jido, o);
+  EXPECT_TRUE(second->cache_warning.empty()) << second->cache_warning;
+  EXPECT_TRUE(second->acm == first->acm);
+  EXPECT_TRUE(second->srdf_disagreement.empty());
+  // Without an SRDF there is nothing to compare.
+  std::string none = "x";
+  ComputeAllowedCollisionMatrix(*Jido(), MakeLinkGeometry(*Jido()), o, &none);
+  EXPECT_EQ(none, "x");
+  std::filesystem::remove_all(dir);
 }
 
 TEST(SelfCollisionTest, CacheRoundTripsAndIsKeyedByTheModel) {
