@@ -65,6 +65,7 @@ RobotSpace::RobotSpace(std::shared_ptr<const robot::RobotModel> robot, const Eig
     if (joint.q_index < 0) continue;
     for (int k = 0; k < joint.num_q; ++k) {
       const int i = joint.q_index + k;
+      if (model.IsPassiveQ(i)) continue;  // not actuated: held at the template's value
       const bool hand = IsEndEffectorOnly(model, i, arm_q);
       if (!options_.plan_hand && hand) continue;
       if (!options_.plan_arm && !hand) continue;

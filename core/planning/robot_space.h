@@ -10,7 +10,8 @@
 ///   - every bounded joint entry (revolute, prismatic) in one bounded RealVector space [rad, m];
 ///   - every continuous joint as its own SO(2) [rad].
 /// Entries that are not planned (the base when `plan_base` is false: the arm-only sub-space;
-/// the hand when `plan_hand` is false) keep the values of a template configuration.
+/// the hand when `plan_hand` is false; passive joints, RobotModel::passive_q(), always) keep the
+/// values of a template configuration.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>

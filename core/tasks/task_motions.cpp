@@ -211,6 +211,25 @@ OperatorStatus MotionPlanner::Reach(const scene::SceneState& world, const Vector
   // touch the object there), then half and a quarter (at least 1 cm); last, none: the transit
   // goes to the grasp configuration with the hand open (free of collision: the grasp planner
   // checked it) and the approach is the closing alone.
+  // A hand that is not open (the robot's named open posture) opens first, where it is, in the
+  // world as it is (the object resting): its own transit motion.
+  VectorXd q_start = q_from;
+  const robot::RobotModel& model = scene_->robots()[static_cast<std::size_t>(robot_)].model();
+  if (!model.open_hand().empty() && !robot::HasPosture(model.open_hand(), q_from)) {
+    VectorXd q_opened = q_from;
+    robot::ApplyPosture(model.open_hand(), q_opened);
+    std::vector<VectorXd> opening = {q_from, q_opened};
+    const std::string why = CheckFreeLine(world, opening, -1, true);
+    if (!why.empty()) return {Flag::kInCollision, "opening the hand before the transit: " + why};
+    Motion open;
+    open.kind = MotionKind::kTransit;
+    open.robot = robot_;
+    open.grasp = grasp.id;
+    open.length = Length(opening, true);
+    open.waypoints = std::move(opening);
+    out.push_back(std::move(open));
+    q_start = q_opened;
+  }
   planning::PathResult r;
   planning::ApproachRequest a;
   for (const double factor : {1.0, 2.0, 0.5, 0.25, 0.0}) {
@@ -218,7 +237,7 @@ OperatorStatus MotionPlanner::Reach(const scene::SceneState& world, const Vector
     if (factor != 1.0 && factor != 0.0 && distance < 0.01) continue;
     a.path = MakeRequest(world);
     ++calls_;
-    a.path.start = q_from;
+    a.path.start = q_start;
     a.path.goal = q_grasp;
     a.approach_T = grasp.approach_T;
     a.distance = distance;
@@ -232,7 +251,7 @@ OperatorStatus MotionPlanner::Reach(const scene::SceneState& world, const Vector
   // PlanApproach's waypoints: the transit to the pre-grasp, then `steps` straight waypoints and
   // the closing of the hand when its entries differ.
   bool closes = false;
-  for (const auto& [i, v] : grasp.hand_q) closes = closes || q_from[i] != v;
+  for (const auto& [i, v] : grasp.hand_q) closes = closes || q_start[i] != v;
   const std::size_t straight = static_cast<std::size_t>(a.steps) + (closes ? 1 : 0);
   if (r.waypoints.size() < straight + 1)
     return {Flag::kNoSolution, "transit to the grasp: the approach path is shorter than its straight part"};
@@ -320,12 +339,15 @@ OperatorStatus MotionPlanner::Transfer(const scene::SceneState& world, const Vec
 OperatorStatus MotionPlanner::Release(const scene::SceneState& world, const VectorXd& q_grasp,
                                       const VectorXd& q_open_hand, const HeldGrasp& grasp, int object,
                                       std::vector<Motion>& out, VectorXd* q_end) {
-  // Open fully when there is room, else part of the way (another hand may hold the object).
+  // Open fully when there is room, else part of the way (another hand may hold the object);
+  // "open" is the robot's named open posture where it has one.
+  VectorXd q_target = q_open_hand;
+  robot::ApplyPosture(scene_->robots()[static_cast<std::size_t>(robot_)].model().open_hand(), q_target);
   VectorXd q_open = q_grasp;
   std::vector<VectorXd> opening;
   std::string why;
   for (const double fraction : {1.0, 0.5, 0.25}) {
-    for (const auto& [i, v] : grasp.hand_q) q_open[i] = v + fraction * (q_open_hand[i] - v);
+    for (const auto& [i, v] : grasp.hand_q) q_open[i] = v + fraction * (q_target[i] - v);
     opening = {q_grasp, q_open};
     why = CheckFreeLine(world, opening, object, true);
     if (why.empty()) break;

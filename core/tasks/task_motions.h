@@ -38,7 +38,7 @@ namespace imap::tasks {
 
 /// What a motion does.
 enum class MotionKind {
-  kTransit,   ///< the robot alone between grasps (hand open)
+  kTransit,   ///< the robot alone between grasps (hand open; a first transit may only open it)
   /// The open hand straight along the approach axis onto the grasp, then closing (only the
   /// closing when no straight approach is free: the transit then ends at the open grasp).
   kApproach,
@@ -87,8 +87,11 @@ class MotionPlanner {
                 std::chrono::steady_clock::time_point deadline, StopToken stop);
 
   /// Transit from q_from to the pre-grasp, then the straight approach onto q_grasp (the hand
-  /// entries of q_grasp closed at the end): a kTransit and a kApproach motion. `object` rests in
-  /// `world` (not attached).
+  /// entries of q_grasp closed at the end): a kTransit and a kApproach motion. When the robot
+  /// has a named open posture (RobotModel::open_hand()) and q_from's hand is not in it, a first
+  /// kTransit of two waypoints opens the hand where it is (checked in `world`, the object
+  /// resting), and the transit and approach move the open hand; without one, the hand moves as
+  /// q_from has it. `object` rests in `world` (not attached).
   OperatorStatus Reach(const scene::SceneState& world, const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_grasp,
                        const HeldGrasp& grasp, int object, std::vector<Motion>& out);
 
@@ -111,7 +114,8 @@ class MotionPlanner {
   OperatorStatus Transfer(const scene::SceneState& world, const Eigen::VectorXd& q_a, const Eigen::VectorXd& q_b,
                           const HeldGrasp& grasp, int object, std::vector<Motion>& out);
 
-  /// Opens the hand at q_grasp to the hand values of q_open_hand, then retreats straight back
+  /// Opens the hand at q_grasp to the robot's named open posture (RobotModel::open_hand();
+  /// entries it does not set: the hand values of q_open_hand), then retreats straight back
   /// along the approach axis by approach_distance: a kRelease and a kRetreat motion; *q_end is
   /// where the robot ends. `object` is out of the way for both (it stays where it is in `world`,
   /// or is held by another robot there).
