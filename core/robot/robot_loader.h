@@ -21,6 +21,12 @@
 ///   "end_effector": {"type": "gripper3", "links": ["gripper_palm"], "tip_radius": 0.01, ...},
 ///   "disabled_collisions": [["a", "b"]] }
 /// ```
+/// With `"srdf": "<file>"` (MoveIt SRDF, srdf.h; relative to the sidecar, confined like the
+/// URDF) the arm may be `{"group": "<srdf group>"}`, end_effector.links may be left out (the
+/// SRDF end-effector's group gives them), end_effector.open / closed may name group states, and
+/// the SRDF's disable_collisions, virtual_joint (when the sidecar has no "base") and
+/// passive_joint elements are taken (RobotDescription::srdf_disabled_collisions, base,
+/// passive_joints).
 
 #include <filesystem>
 #include <map>
@@ -59,7 +65,8 @@ RobotModel LoadUrdf(const std::filesystem::path& urdf_file, const PackageMap& pa
                     RobotDescription description = {});
 
 /// As LoadUrdf from XML text; relative mesh paths resolve against `base_dir`; messages name
-/// `source_name`.
+/// `source_name`. When description.srdf.srdf is set, its names are checked against the URDF and
+/// what the sidecar takes from it is filled into the description (see LoadRobot).
 RobotModel LoadUrdfFromString(const std::string& urdf_xml, const std::filesystem::path& base_dir,
                               const PackageMap& packages, RobotDescription description = {},
                               const std::string& source_name = "<string>");
@@ -68,9 +75,12 @@ RobotModel LoadUrdfFromString(const std::string& urdf_xml, const std::filesystem
 /// naming the field ("end_effector.tip_radius must be > 0, got -1").
 RobotDescription ParseRobotDescription(const nlohmann::json& sidecar, const std::string& source);
 
-/// Loads a robot from its sidecar file: reads the JSON, loads the "urdf" it names (relative
-/// to the sidecar's folder). Errors as LoadUrdf / ParseRobotDescription; imap::IoError for an
-/// unreadable or malformed JSON file.
+/// Loads a robot from its sidecar file: reads the JSON, the "srdf" it may name and the "urdf"
+/// it names (both relative to the sidecar's folder). Errors as LoadUrdf / ParseRobotDescription /
+/// LoadSrdf; imap::IoError for an unreadable or malformed JSON file; imap::InvalidArgument naming
+/// the sidecar field or the SRDF element for an SRDF name the URDF lacks, a sidecar name (group,
+/// end-effector, group state) the SRDF lacks, an arm group without exactly one chain, or a
+/// floating virtual joint without a sidecar "base".
 std::shared_ptr<const RobotModel> LoadRobot(const std::filesystem::path& sidecar_file,
                                             const PackageMap& packages);
 
