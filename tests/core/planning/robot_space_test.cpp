@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <ompl/base/ScopedState.h>
 #include <ompl/base/spaces/RealVectorStateProjections.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
@@ -57,6 +58,25 @@ TEST(RobotSpaceTest, ArmOnlyAndBaseOnlySubspaces) {
   SpaceOptions hand;
   hand.plan_hand = true;
   EXPECT_EQ(RobotSpace(Jido().collision->robot, Jido().q_start, hand).dimension(), 10);
+}
+
+TEST(RobotSpaceTest, PassiveJointsAreNeverPlanned) {
+  const robot::RobotModel& jido = Jido().model();
+  robot::RobotDescription d = jido.description();
+  d.passive_joints = {"arm_joint4", "gripper_joint"};
+  const auto passive = std::make_shared<const robot::RobotModel>(jido.name(), jido.links(), jido.joints(), d);
+  const int j4 = *passive->FindQ("arm_joint4"), g = *passive->FindQ("gripper_joint");
+  EXPECT_EQ(passive->passive_q(), (std::vector<int>{j4, g}));
+  SpaceOptions hand;
+  hand.plan_hand = true;
+  RobotSpace space(passive, Jido().q_start, hand);
+  EXPECT_EQ(space.dimension(), 8);  // SE(2) + 5 arm joints; neither arm_joint4 nor the gripper
+  const std::vector<int>& planned = space.planned();
+  EXPECT_EQ(std::count(planned.begin(), planned.end(), j4), 0);
+  EXPECT_EQ(std::count(planned.begin(), planned.end(), g), 0);
+  Eigen::VectorXd q = Jido().q_start;
+  q[j4] += 0.1;
+  EXPECT_EQ(space.FirstTemplateMismatch(q), j4);  // held at the template's value
 }
 
 // The joints' default projection is the orthogonal one onto their first two coordinates, with
