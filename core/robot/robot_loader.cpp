@@ -296,13 +296,13 @@ std::string NameList(const Range& range, Name name) {
 
 /// Links of SRDF group `name` (its links, its joints' child links, its chains' links from base
 /// to tip, its subgroups'), in document order without repeats.
-void CollectGroupLinks(const Srdf& srdf, const std::string& name, const urdf::ModelInterface& urdf_model,
-                       std::vector<std::string>& links, std::vector<std::string>& visited) {
-  if (std::find(visited.begin(), visited.end(), name) != visited.end()) return;
-  visited.push_back(name);
-  const SrdfGroup& g = *srdf.FindGroup(name);  // ParseSrdf checked every group reference
+void CollectGroupLinks(const std::map<std::string, const SrdfGroup*>& groups, const std::string& name,
+                       const urdf::ModelInterface& urdf_model, const std::string& source,
+                       std::vector<std::string>& links, std::set<std::string>& have, std::set<std::string>& visited) {
+  if (!visited.insert(name).second) return;
+  const SrdfGroup& g = *groups.at(name);  // ParseSrdf checked every group reference
   auto add = [&](const std::string& l) {
-    if (std::find(links.begin(), links.end(), l) == links.end()) links.push_back(l);
+    if (have.insert(l).second) links.push_back(l);
   };
   for (const std::string& l : g.links) add(l);
   for (const std::string& j : g.joints) add(urdf_model.getJoint(j)->child_link_name);
@@ -315,12 +315,12 @@ void CollectGroupLinks(const Srdf& srdf, const std::string& name, const urdf::Mo
     }
     if (!l) {
       throw InvalidArgument(fmt::format("SRDF '{}': line {}: <chain> base_link '{}' is not an ancestor of tip_link '{}'",
-                                        srdf.source, g.chain_lines[c], g.chains[c].base_link, g.chains[c].tip_link));
+                                        source, g.chain_lines[c], g.chains[c].base_link, g.chains[c].tip_link));
     }
     path.push_back(l->name);
     for (auto it = path.rbegin(); it != path.rend(); ++it) add(*it);
   }
-  for (const std::string& sub : g.subgroups) CollectGroupLinks(srdf, sub, urdf_model, links, visited);
+  for (const std::string& sub : g.subgroups) CollectGroupLinks(groups, sub, urdf_model, source, links, have, visited);
 }
 
 /// Fills what the sidecar takes from its SRDF (description.srdf) into the description: the arm
@@ -372,8 +372,10 @@ void ApplySrdf(const urdf::ModelInterface& urdf_model, RobotDescription& d) {
                              "end_effector.srdf_end_effector",
                              src, srdf.end_effectors.size(), NameList(srdf.end_effectors, ee_name)));
   if (ee != nullptr && d.srdf.end_effector_given && !d.srdf.end_effector_links_given) {
-    std::vector<std::string> visited;
-    CollectGroupLinks(srdf, ee->group, urdf_model, d.end_effector.links, visited);
+    std::map<std::string, const SrdfGroup*> groups;
+    for (const SrdfGroup& g : srdf.groups) groups.emplace(g.name, &g);
+    std::set<std::string> have, visited;
+    CollectGroupLinks(groups, ee->group, urdf_model, srdf.source, d.end_effector.links, have, visited);
   }
   for (const auto& [state_name, posture, key] :
        {std::tuple{d.srdf.open_state, &d.end_effector.open, "open"},
@@ -408,9 +410,9 @@ void ApplySrdf(const urdf::ModelInterface& urdf_model, RobotDescription& d) {
                                           src, v.line, v.name));
     }
   }
+  std::set<std::string> passive(d.passive_joints.begin(), d.passive_joints.end());
   for (const SrdfPassiveJoint& p : srdf.passive_joints) {
-    if (std::find(d.passive_joints.begin(), d.passive_joints.end(), p.name) == d.passive_joints.end())
-      d.passive_joints.push_back(p.name);
+    if (passive.insert(p.name).second) d.passive_joints.push_back(p.name);
   }
 }
 

@@ -256,12 +256,11 @@ std::vector<std::pair<int, double>> RobotModel::ResolvePosture(const JointPostur
   std::vector<std::pair<int, double>> out;
   std::vector<int> tool_q;
   if (!description_.tool.link.empty()) tool_q = QIndicesMoving(GetLink(description_.tool.link, "tool link"));
-  auto value_of = [&](int joint) -> std::optional<double> {
-    for (const auto& [n, v] : posture) {
-      if (n == joints_[static_cast<std::size_t>(joint)].name) return v;
-    }
-    return std::nullopt;
-  };
+  const std::unordered_map<std::string, double> given(posture.begin(), posture.end());
+  std::unordered_map<int, int> joint_of_q;  // configuration index -> its single-valued joint
+  for (int j = 0; j < num_joints(); ++j) {
+    if (joints_[static_cast<std::size_t>(j)].num_q == 1) joint_of_q.emplace(joints_[static_cast<std::size_t>(j)].q_index, j);
+  }
   for (const auto& [name, value] : posture) {
     const auto it = joint_index_.find(name);
     IMAP_CHECK_ARG(it != joint_index_.end(), fmt::format("robot '{}': {}: joint '{}' is not in the URDF", name_, what, name));
@@ -269,11 +268,10 @@ std::vector<std::pair<int, double>> RobotModel::ResolvePosture(const JointPostur
     IMAP_CHECK_ARG(std::isfinite(value), fmt::format("robot '{}': {}: joint '{}' value must be finite", name_, what, name));
     if (joint.mimic_joint >= 0) {
       // Its value follows from the source's: it must agree when the source is given too.
-      int src = -1;
-      for (const Joint& j : joints_) {
-        if (j.q_index == joint.mimic_q_index && j.num_q > 0) src = static_cast<int>(&j - joints_.data());
-      }
-      const std::optional<double> vs = src >= 0 ? value_of(src) : std::nullopt;
+      const auto src_it = joint_of_q.find(joint.mimic_q_index);
+      const int src = src_it == joint_of_q.end() ? -1 : src_it->second;
+      const auto vs_it = src >= 0 ? given.find(joints_[static_cast<std::size_t>(src)].name) : given.end();
+      const std::optional<double> vs = vs_it == given.end() ? std::nullopt : std::optional<double>(vs_it->second);
       if (vs) {
         const double expected = joint.mimic_multiplier * *vs + joint.mimic_offset;
         IMAP_CHECK_ARG(std::abs(expected - value) <= 1e-9,

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <map>
+#include <set>
 
 #include "core/common/check.h"
 #include "core/common/confined_file.h"
@@ -156,12 +157,12 @@ SrdfGroupState ParseGroupState(const TiXmlElement& s, const std::string& source)
   state.name = se.Name("name");
   state.group = se.Name("group");
   state.line = se.line();
+  std::set<std::string> seen;
   for (const TiXmlElement* j = s.FirstChildElement("joint"); j != nullptr; j = j->NextSiblingElement("joint")) {
     const Element je(*j, source);
     std::string joint = je.Name("name");
-    for (const auto& [name, _] : state.values) {
-      if (name == joint) je.Fail("name", fmt::format("repeats joint '{}' in group state '{}'", joint, state.name));
-    }
+    if (!seen.insert(joint).second)
+      je.Fail("name", fmt::format("repeats joint '{}' in group state '{}'", joint, state.name));
     state.values.emplace_back(std::move(joint), je.Number("value"));
     state.value_lines.push_back(je.line());
   }
@@ -258,20 +259,22 @@ Srdf ParseSrdf(std::string_view xml, const std::string& source) {
   if (robot == nullptr || robot->ValueStr() != "robot") throw IoError(fmt::format("SRDF '{}': no <robot> root element", source));
   Srdf srdf;
   srdf.source = source;
+  // Names seen per kind (the document may hold kMaxSrdfElements of them: no quadratic search).
+  std::set<std::string> groups, end_effectors, virtual_joints;
   srdf.robot_name = Element(*robot, source).OptionalName("name");
   for (const TiXmlElement* e = robot->FirstChildElement(); e != nullptr; e = e->NextSiblingElement()) {
     const Element el(*e, source);
     const std::string& tag = e->ValueStr();
     if (tag == "group") {
       SrdfGroup g = ParseGroup(*e, source, srdf.passive_joints);
-      if (srdf.FindGroup(g.name) != nullptr) el.Fail("name", fmt::format("repeats group '{}'", g.name));
+      if (!groups.insert(g.name).second) el.Fail("name", fmt::format("repeats group '{}'", g.name));
       srdf.groups.push_back(std::move(g));
     } else if (tag == "group_state") {
       srdf.group_states.push_back(ParseGroupState(*e, source));
     } else if (tag == "end_effector") {
       SrdfEndEffector ee{el.Name("name"), el.Name("parent_link"), el.Name("group"), el.OptionalName("parent_group"),
                          el.line()};
-      if (srdf.FindEndEffector(ee.name) != nullptr) el.Fail("name", fmt::format("repeats end-effector '{}'", ee.name));
+      if (!end_effectors.insert(ee.name).second) el.Fail("name", fmt::format("repeats end-effector '{}'", ee.name));
       srdf.end_effectors.push_back(std::move(ee));
     } else if (tag == "disable_collisions") {
       SrdfDisabledCollision d{el.Name("link1"), el.Name("link2"), el.OptionalName("reason"), el.line()};
@@ -293,34 +296,30 @@ Srdf ParseSrdf(std::string_view xml, const std::string& source) {
       v.parent_frame = el.Name("parent_frame");
       v.child_link = el.Name("child_link");
       v.line = el.line();
-      for (const SrdfVirtualJoint& o : srdf.virtual_joints) {
-        if (o.name == v.name) el.Fail("name", fmt::format("repeats virtual joint '{}'", v.name));
-      }
+      if (!virtual_joints.insert(v.name).second) el.Fail("name", fmt::format("repeats virtual joint '{}'", v.name));
       srdf.virtual_joints.push_back(std::move(v));
     } else if (tag == "passive_joint") {
       srdf.passive_joints.push_back({el.Name("name"), el.line()});
     }
   }
   CheckSubgroups(srdf);
-  for (std::size_t i = 0; i < srdf.group_states.size(); ++i) {
-    const SrdfGroupState& s = srdf.group_states[i];
+  std::set<std::pair<std::string, std::string>> states;
+  for (const SrdfGroupState& s : srdf.group_states) {
     auto fail = [&](const char* attribute, const std::string& what) {
       throw InvalidArgument(
           fmt::format("SRDF '{}': line {}: <group_state> attribute '{}' {}", source, s.line, attribute, what));
     };
-    if (srdf.FindGroup(s.group) == nullptr) fail("group", fmt::format("names unknown group '{}'", s.group));
-    for (std::size_t k = 0; k < i; ++k) {
-      if (srdf.group_states[k].group == s.group && srdf.group_states[k].name == s.name)
-        fail("name", fmt::format("repeats state '{}' of group '{}'", s.name, s.group));
-    }
+    if (groups.count(s.group) == 0) fail("group", fmt::format("names unknown group '{}'", s.group));
+    if (!states.emplace(s.group, s.name).second)
+      fail("name", fmt::format("repeats state '{}' of group '{}'", s.name, s.group));
   }
   for (const SrdfEndEffector& ee : srdf.end_effectors) {
     auto fail = [&](const char* attribute, const std::string& what) {
       throw InvalidArgument(
           fmt::format("SRDF '{}': line {}: <end_effector> attribute '{}' {}", source, ee.line, attribute, what));
     };
-    if (srdf.FindGroup(ee.group) == nullptr) fail("group", fmt::format("names unknown group '{}'", ee.group));
-    if (!ee.parent_group.empty() && srdf.FindGroup(ee.parent_group) == nullptr)
+    if (groups.count(ee.group) == 0) fail("group", fmt::format("names unknown group '{}'", ee.group));
+    if (!ee.parent_group.empty() && groups.count(ee.parent_group) == 0)
       fail("parent_group", fmt::format("names unknown group '{}'", ee.parent_group));
   }
   return srdf;
