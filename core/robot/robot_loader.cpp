@@ -323,6 +323,46 @@ void CollectGroupLinks(const std::map<std::string, const SrdfGroup*>& groups, co
   for (const std::string& sub : g.subgroups) CollectGroupLinks(groups, sub, urdf_model, source, links, have, visited);
 }
 
+/// The serial chain (base_link, tip_link) SRDF group `g` describes: its one `<chain>`, or, without
+/// chains, the path through all its links (its links, its joints' child links, its subgroups')
+/// from the shallowest of them or of its joints' parent links to the deepest. Throws
+/// imap::InvalidArgument naming the group when it has several chains or its links are not on
+/// one path from the root.
+std::pair<std::string, std::string> ArmChainOf(const std::map<std::string, const SrdfGroup*>& groups,
+                                               const SrdfGroup& g, const urdf::ModelInterface& urdf_model,
+                                               const std::string& source) {
+  const std::string where = fmt::format("SRDF '{}': line {}: <group name=\"{}\">", source, g.line, g.name);
+  IMAP_CHECK_ARG(g.chains.size() <= 1,
+                 fmt::format("{} has {} <chain> elements: the arm is one serial chain", where, g.chains.size()));
+  if (g.chains.size() == 1) return {g.chains[0].base_link, g.chains[0].tip_link};
+  std::vector<std::string> links;
+  std::set<std::string> have, visited;
+  CollectGroupLinks(groups, g.name, urdf_model, source, links, have, visited);
+  IMAP_CHECK_ARG(!links.empty(), fmt::format("{} has no link, joint or chain to make the arm of", where));
+  auto depth = [&](const std::string& name) {
+    int n = 0;
+    for (urdf::LinkConstSharedPtr l = urdf_model.getLink(name); l && l->getParent(); l = l->getParent()) ++n;
+    return n;
+  };
+  std::string tip = links.front();
+  for (const std::string& l : links) {
+    if (depth(l) > depth(tip)) tip = l;
+  }
+  std::set<std::string> path;
+  for (urdf::LinkConstSharedPtr l = urdf_model.getLink(tip); l; l = l->getParent()) path.insert(l->name);
+  std::string base = tip;
+  auto consider = [&](const std::string& l) {
+    IMAP_CHECK_ARG(path.count(l) != 0, fmt::format("{} is not a serial chain: link '{}' is not on the path from the "
+                                                   "root to '{}'",
+                                                   where, l, tip));
+    if (depth(l) < depth(base)) base = l;
+  };
+  for (const std::string& l : links) consider(l);
+  for (const std::string& j : g.joints) consider(urdf_model.getJoint(j)->parent_link_name);
+  IMAP_CHECK_ARG(base != tip, fmt::format("{} spans a single link ('{}'): the arm needs a chain of joints", where, tip));
+  return {base, tip};
+}
+
 /// Fills what the sidecar takes from its SRDF (description.srdf) into the description: the arm
 /// chain, the end-effector's links, the open / closed postures, the disabled pairs, the base
 /// type and the passive joints. Throws imap::InvalidArgument naming the sidecar field or the
@@ -335,15 +375,15 @@ void ApplySrdf(const urdf::ModelInterface& urdf_model, RobotDescription& d) {
   CheckSrdfNames(srdf, link_names, joint_names, urdf_model.getRoot()->name);
   const std::string src = fmt::format("SRDF '{}'", srdf.source);
   const auto group_name = [](const SrdfGroup& g) { return g.name; };
+  std::map<std::string, const SrdfGroup*> groups;
+  for (const SrdfGroup& g : srdf.groups) groups.emplace(g.name, &g);
   if (!d.srdf.arm_group.empty()) {
     const SrdfGroup* g = srdf.FindGroup(d.srdf.arm_group);
     IMAP_CHECK_ARG(g != nullptr, fmt::format("{}: sidecar arm.group '{}' is not a group of it (groups: {})", src,
                                              d.srdf.arm_group, NameList(srdf.groups, group_name)));
-    IMAP_CHECK_ARG(g->chains.size() == 1,
-                   fmt::format("{}: line {}: <group name=\"{}\"> must have exactly one <chain> to be the arm (has {})",
-                               src, g->line, g->name, g->chains.size()));
-    d.arm.base_link = g->chains[0].base_link;
-    d.arm.tip_link = g->chains[0].tip_link;
+    const auto [base, tip] = ArmChainOf(groups, *g, urdf_model, srdf.source);
+    d.arm.base_link = base;
+    d.arm.tip_link = tip;
   }
   const SrdfEndEffector* ee = nullptr;
   const auto ee_name = [](const SrdfEndEffector& e) { return e.name; };
@@ -372,8 +412,6 @@ void ApplySrdf(const urdf::ModelInterface& urdf_model, RobotDescription& d) {
                              "end_effector.srdf_end_effector",
                              src, srdf.end_effectors.size(), NameList(srdf.end_effectors, ee_name)));
   if (ee != nullptr && d.srdf.end_effector_given && !d.srdf.end_effector_links_given) {
-    std::map<std::string, const SrdfGroup*> groups;
-    for (const SrdfGroup& g : srdf.groups) groups.emplace(g.name, &g);
     std::set<std::string> have, visited;
     CollectGroupLinks(groups, ee->group, urdf_model, srdf.source, d.end_effector.links, have, visited);
   }

@@ -79,7 +79,7 @@ RobotDescription ParseRobotDescription(const nlohmann::json& sidecar, const std:
 /// it names (both relative to the sidecar's folder). Errors as LoadUrdf / ParseRobotDescription /
 /// LoadSrdf; imap::IoError for an unreadable or malformed JSON file; imap::InvalidArgument naming
 /// the sidecar field or the SRDF element for an SRDF name the URDF lacks, a sidecar name (group,
-/// end-effector, group state) the SRDF lacks, an arm group without exactly one chain, or a
+/// end-effector, group state) the SRDF lacks, an arm group that is not one serial chain, or a
 /// floating virtual joint without a sidecar "base".
 std::shared_ptr<const RobotModel> LoadRobot(const std::filesystem::path& sidecar_file,
                                             const PackageMap& packages);

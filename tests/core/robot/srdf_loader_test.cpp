@@ -84,6 +84,9 @@ std::string ToySrdf(const std::string& virtual_joint_type) {
          "<disable_collisions link1='base' link2='l2' reason='Never'/>\n"
          "<disable_collisions link1='finger1' link2='finger2' reason='Default'/>\n"
          "<passive_joint name='caster'/>\n"
+         "<group name='arm_joints'><joint name='j1'/><joint name='j2'/></group>\n"
+         "<group name='arm_links'><link name='l1'/><link name='l2'/></group>\n"
+         "<group name='two_chains'><chain base_link='base' tip_link='l1'/><chain base_link='l1' tip_link='l2'/></group>\n"
          "</robot>\n";
 }
 
@@ -134,6 +137,19 @@ TEST(SrdfLoaderTest, SidecarTakesArmHandPosturesPairsBaseAndPassiveJointsFromThe
   EXPECT_FALSE(HasPosture(m->closed_hand(), q));
 }
 
+TEST(SrdfLoaderTest, ArmGroupOfJointsOrLinksIsTheChainThroughThem) {
+  const TempDir dir("chain");
+  nlohmann::json s = ToySidecar();
+  s["arm"]["group"] = "arm_joints";  // from the parent of the first joint to the child of the last
+  const auto by_joints = LoadToy(dir, s);
+  EXPECT_EQ(by_joints->description().arm.base_link, "base");
+  EXPECT_EQ(by_joints->description().arm.tip_link, "l2");
+  s["arm"]["group"] = "arm_links";
+  const auto by_links = LoadToy(dir, s);
+  EXPECT_EQ(by_links->description().arm.base_link, "l1");
+  EXPECT_EQ(by_links->description().arm.tip_link, "l2");
+}
+
 TEST(SrdfLoaderTest, PlanarVirtualJointIsAHolonomicBaseAndFloatingNeedsTheSidecarBase) {
   const TempDir dir("base");
   const auto planar = LoadToy(dir, ToySidecar(), "planar");
@@ -168,10 +184,15 @@ void ExpectToyError(const nlohmann::json& sidecar, const std::string& message) {
 TEST(SrdfLoaderTest, SidecarNamesNotInTheSrdfAreRefusedWithTheField) {
   nlohmann::json s = ToySidecar();
   s["arm"]["group"] = "arms";
-  ExpectToyError(s, "SRDF 'toy.srdf': sidecar arm.group 'arms' is not a group of it (groups: 'arm', 'gripper')");
+  ExpectToyError(s, "SRDF 'toy.srdf': sidecar arm.group 'arms' is not a group of it (groups: 'arm', 'gripper', "
+                    "'arm_joints', 'arm_links', 'two_chains')");
   s = ToySidecar();
   s["arm"]["group"] = "gripper";
-  ExpectToyError(s, "line 4: <group name=\"gripper\"> must have exactly one <chain> to be the arm (has 0)");
+  ExpectToyError(s, "line 4: <group name=\"gripper\"> is not a serial chain: link 'finger2' is not on the path from "
+                    "the root to 'finger1'");
+  s = ToySidecar();
+  s["arm"]["group"] = "two_chains";
+  ExpectToyError(s, "line 16: <group name=\"two_chains\"> has 2 <chain> elements: the arm is one serial chain");
   s = ToySidecar();
   s["end_effector"]["open"] = "opened";
   ExpectToyError(s, "sidecar end_effector.open 'opened' is not a group state of group 'gripper' (its states: "
