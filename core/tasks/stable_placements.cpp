@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "core/common/check.h"
 #include "core/common/rng.h"
@@ -58,6 +59,51 @@ double InsideMargin(const std::vector<Vector2d>& poly, const Vector2d& p) {
   return m;
 }
 
+/// The rotation taking unit vector n to -z: the smallest one (Rodrigues) when n points down,
+/// else that one after a half turn about x; exact to rounding for every n.
+Eigen::Matrix3d RotationToDown(const Vector3d& n) {
+  const bool up = n.z() > 0.0;
+  const Eigen::Matrix3d flip = up ? Eigen::Matrix3d(Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal())
+                                  : Eigen::Matrix3d::Identity();
+  const Vector3d m = flip * n;  // m.z() <= 0
+  const Vector3d t = -Vector3d::UnitZ();
+  const Vector3d v = m.cross(t);
+  const double c = m.dot(t);  // >= 0
+  Eigen::Matrix3d K;
+  K << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return (Eigen::Matrix3d::Identity() + K + K * K / (1.0 + c)) * flip;
+}
+
+/// Whether the vertical through the COM of the posed mesh meets the mesh's surface above the
+/// COM but not between the surface and the COM (a container on its rim: the COM hangs over the
+/// opening). Ray-triangle tests (Moller-Trumbore) against every triangle.
+bool IsOverOpening(const geometry::Mesh& mesh_O, const RestingPose& pose, const Vector3d& p_OC_O) {
+  // In S: the ray from (p_SC_xy, 0) straight up.
+  const Isometry3d X = pose.X_SO();
+  const Vector3d origin(pose.p_SC_xy.x(), pose.p_SC_xy.y(), 0.0);
+  const double h = (X * p_OC_O).z();
+  bool above = false;
+  for (const auto& tri : mesh_O.triangles) {
+    const Vector3d a = X * mesh_O.vertices[static_cast<std::size_t>(tri[0])];
+    const Vector3d b = X * mesh_O.vertices[static_cast<std::size_t>(tri[1])];
+    const Vector3d c = X * mesh_O.vertices[static_cast<std::size_t>(tri[2])];
+    // Quick reject in x, y.
+    if (std::max({a.x(), b.x(), c.x()}) < origin.x() || std::min({a.x(), b.x(), c.x()}) > origin.x() ||
+        std::max({a.y(), b.y(), c.y()}) < origin.y() || std::min({a.y(), b.y(), c.y()}) > origin.y())
+      continue;
+    const Vector2d e1 = (b - a).head<2>(), e2 = (c - a).head<2>(), q = (origin - a).head<2>();
+    const double det = e1.x() * e2.y() - e1.y() * e2.x();
+    if (det == 0.0) continue;
+    const double u = (q.x() * e2.y() - q.y() * e2.x()) / det;
+    const double v = (e1.x() * q.y() - e1.y() * q.x()) / det;
+    if (u < 0.0 || v < 0.0 || u + v > 1.0) continue;
+    const double z = a.z() + u * (b.z() - a.z()) + v * (c.z() - a.z());
+    if (z <= h) return false;
+    above = true;
+  }
+  return above;
+}
+
 }  // namespace
 
 Isometry3d RestingPose::X_SO() const {
@@ -69,60 +115,128 @@ Isometry3d RestingPose::X_SO() const {
 
 std::vector<RestingPose> CalcRestingPoses(const geometry::Mesh& mesh_O, const Vector3d& p_OC_O,
                                           const RestingPoseOptions& options) {
-  IMAP_CHECK_ARG(options.min_margin >= 0.0,
-                 fmt::format("CalcRestingPoses: min_margin must be >= 0, got {}", options.min_margin));
-  IMAP_CHECK_ARG(options.coplanar_tolerance >= 0.0,
-                 fmt::format("CalcRestingPoses: coplanar_tolerance must be >= 0, got {}", options.coplanar_tolerance));
+  IMAP_CHECK_ARG(std::isfinite(options.min_margin) && options.min_margin >= 0.0,
+                 fmt::format("CalcRestingPoses: min_margin must be finite and >= 0, got {}", options.min_margin));
+  IMAP_CHECK_ARG(options.angle_tolerance >= 0.0 && options.angle_tolerance <= M_PI / 4,
+                 fmt::format("CalcRestingPoses: angle_tolerance must be in [0, pi/4] rad, got {}",
+                             options.angle_tolerance));
+  IMAP_CHECK_ARG(options.distance_tolerance >= 0.0 && options.distance_tolerance <= 0.1,
+                 fmt::format("CalcRestingPoses: distance_tolerance must be in [0, 0.1] (of the object's size), got {}",
+                             options.distance_tolerance));
   IMAP_CHECK_ARG(p_OC_O.allFinite(), "CalcRestingPoses: centre of mass is not finite");
   const geometry::ConvexHull hull = geometry::CalcConvexHull(mesh_O);
   const std::size_t nf = hull.planes.size();
+  const geometry::Mesh& hm = hull.mesh;
 
-  // Merge near-coplanar planar facets (Qhull merges within its own tolerance already).
-  std::vector<int> group(nf, -1);
-  std::vector<std::vector<int>> groups;
-  for (std::size_t f = 0; f < nf; ++f) {
-    if (group[f] >= 0) continue;
-    group[f] = static_cast<int>(groups.size());
-    groups.push_back({static_cast<int>(f)});
-    for (std::size_t g = f + 1; g < nf; ++g) {
-      if (group[g] >= 0) continue;
-      if ((hull.planes[f].head<3>() - hull.planes[g].head<3>()).norm() < options.coplanar_tolerance &&
-          std::abs(hull.planes[f].w() - hull.planes[g].w()) < options.coplanar_tolerance) {
-        group[g] = group[f];
-        groups.back().push_back(static_cast<int>(g));
-      }
+  // Per planar facet: its area and vertices; facet adjacency across hull edges.
+  std::vector<double> area(nf, 0.0);
+  std::vector<Vector3d> moment(nf, Vector3d::Zero());  // area * centroid
+  std::vector<std::vector<int>> facet_vertices(nf);
+  std::vector<std::pair<std::pair<int, int>, int>> edge_facet;  // (sorted vertex pair, facet)
+  for (std::size_t t = 0; t < hm.triangles.size(); ++t) {
+    const auto f = static_cast<std::size_t>(hull.facet_of_triangle[t]);
+    const Eigen::Vector3i& tri = hm.triangles[t];
+    const Vector3d& a = hm.vertices[static_cast<std::size_t>(tri[0])];
+    const Vector3d& b = hm.vertices[static_cast<std::size_t>(tri[1])];
+    const Vector3d& c = hm.vertices[static_cast<std::size_t>(tri[2])];
+    const double at = 0.5 * (b - a).cross(c - a).norm();
+    area[f] += at;
+    moment[f] += at * (a + b + c) / 3.0;
+    for (int k = 0; k < 3; ++k) {
+      facet_vertices[f].push_back(tri[k]);
+      const int u = tri[k], v = tri[(k + 1) % 3];
+      edge_facet.push_back({{std::min(u, v), std::max(u, v)}, static_cast<int>(f)});
     }
   }
-  std::vector<std::vector<int>> group_vertices(groups.size());
-  for (std::size_t t = 0; t < hull.mesh.triangles.size(); ++t) {
-    const int gi = group[static_cast<std::size_t>(hull.facet_of_triangle[t])];
-    for (int k = 0; k < 3; ++k) group_vertices[static_cast<std::size_t>(gi)].push_back(hull.mesh.triangles[t][k]);
+  std::sort(edge_facet.begin(), edge_facet.end());
+  std::vector<std::vector<int>> neighbours(nf);
+  for (std::size_t i = 0, j = 0; i < edge_facet.size(); i = j) {
+    while (j < edge_facet.size() && edge_facet[j].first == edge_facet[i].first) ++j;
+    for (std::size_t x = i; x < j; ++x)
+      for (std::size_t y = i; y < j; ++y) {
+        const int f = edge_facet[x].second, g = edge_facet[y].second;
+        if (f != g) neighbours[static_cast<std::size_t>(f)].push_back(g);
+      }
+  }
+  for (std::size_t f = 0; f < nf; ++f) {
+    std::vector<int>& fv = facet_vertices[f];
+    std::sort(fv.begin(), fv.end());
+    fv.erase(std::unique(fv.begin(), fv.end()), fv.end());
+    std::vector<int>& nb = neighbours[f];
+    std::sort(nb.begin(), nb.end());
+    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
   }
 
+  // Clusters grown from the largest unassigned facet over edge-connected facets near the
+  // cluster's mean plane.
+  Vector3d lo = hm.vertices.front(), hi = hm.vertices.front();
+  for (const Vector3d& v : hm.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  const double distance_tol = options.distance_tolerance * (hi - lo).norm();
+  const double cos_tol = std::cos(options.angle_tolerance);
+  std::vector<int> order(nf);
+  for (std::size_t f = 0; f < nf; ++f) order[f] = static_cast<int>(f);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int x, int y) { return area[static_cast<std::size_t>(x)] > area[static_cast<std::size_t>(y)]; });
+  std::vector<char> assigned(nf, 0);
   std::vector<RestingPose> poses;
-  for (std::size_t gi = 0; gi < groups.size(); ++gi) {
-    Vector3d n = Vector3d::Zero();
-    for (int f : groups[gi]) n += hull.planes[static_cast<std::size_t>(f)].head<3>();
-    n.normalize();
+  for (int seed : order) {
+    if (assigned[static_cast<std::size_t>(seed)]) continue;
+    // The cluster's area-weighted mean normal and centroid, updated as facets join.
+    Vector3d sum_n = area[static_cast<std::size_t>(seed)] * hull.planes[static_cast<std::size_t>(seed)].head<3>();
+    Vector3d sum_c = moment[static_cast<std::size_t>(seed)];
+    double sum_a = area[static_cast<std::size_t>(seed)];
+    auto joins = [&](int f) {
+      const Vector3d n_c = sum_n.normalized();
+      if (!(hull.planes[static_cast<std::size_t>(f)].head<3>().dot(n_c) >= cos_tol)) return false;
+      const Vector3d c = sum_c / sum_a;
+      for (int v : facet_vertices[static_cast<std::size_t>(f)])
+        if (!(std::abs(n_c.dot(hm.vertices[static_cast<std::size_t>(v)] - c)) <= distance_tol)) return false;
+      return true;
+    };
+    std::vector<int> cluster{seed};
+    assigned[static_cast<std::size_t>(seed)] = 1;
+    for (std::size_t i = 0; i < cluster.size(); ++i) {
+      for (int g : neighbours[static_cast<std::size_t>(cluster[i])]) {
+        if (assigned[static_cast<std::size_t>(g)] || !joins(g)) continue;
+        assigned[static_cast<std::size_t>(g)] = 1;
+        cluster.push_back(g);
+        const auto gi = static_cast<std::size_t>(g);
+        sum_n += area[gi] * hull.planes[gi].head<3>();
+        sum_c += moment[gi];
+        sum_a += area[gi];
+      }
+    }
+    const Vector3d n = sum_n.norm() > 0.0 ? Vector3d(sum_n.normalized())
+                                          : Vector3d(hull.planes[static_cast<std::size_t>(seed)].head<3>());
     RestingPose pose;
     pose.n_O = n;
-    pose.R_SO = Eigen::Quaterniond::FromTwoVectors(n, -Vector3d::UnitZ()).toRotationMatrix();
+    pose.R_SO = RotationToDown(n);
+    std::vector<Vector2d> pts;
+    for (int f : cluster)
+      for (int v : facet_vertices[static_cast<std::size_t>(f)])
+        pts.push_back((pose.R_SO * hm.vertices[static_cast<std::size_t>(v)]).head<2>());
+    pose.polygon_S = ConvexHull2d(std::move(pts));
+    const Vector3d c_S = pose.R_SO * p_OC_O;
+    pose.p_SC_xy = c_S.head<2>();
+    pose.margin = InsideMargin(pose.polygon_S, pose.p_SC_xy);
+    if (!(pose.margin >= options.min_margin) || pose.margin <= 0.0) continue;
     // Lowest point of the whole mesh (not only the hull) defines the height, so the posed mesh
     // touches the surface exactly.
     double min_z = std::numeric_limits<double>::infinity();
     for (const Vector3d& v : mesh_O.vertices) min_z = std::min(min_z, (pose.R_SO * v).z());
     pose.z_SO = -min_z;
-    std::vector<Vector2d> pts;
-    for (int vi : group_vertices[gi])
-      pts.push_back((pose.R_SO * hull.mesh.vertices[static_cast<std::size_t>(vi)]).head<2>());
-    pose.polygon_S = ConvexHull2d(std::move(pts));
-    const Vector3d c_S = pose.R_SO * p_OC_O;
-    pose.p_SC_xy = c_S.head<2>();
     pose.com_height = c_S.z() + pose.z_SO;
-    pose.margin = InsideMargin(pose.polygon_S, pose.p_SC_xy);
-    if (pose.margin >= options.min_margin) poses.push_back(std::move(pose));
+    if (!(pose.com_height > 0.0)) continue;
+    pose.stability = pose.margin / pose.com_height;
+    pose.over_opening = IsOverOpening(mesh_O, pose, p_OC_O);
+    poses.push_back(std::move(pose));
   }
   std::stable_sort(poses.begin(), poses.end(), [](const RestingPose& a, const RestingPose& b) {
+    if (a.over_opening != b.over_opening) return !a.over_opening;
+    if (a.stability != b.stability) return a.stability > b.stability;
     if (a.margin != b.margin) return a.margin > b.margin;
     return a.com_height < b.com_height;
   });
@@ -134,11 +248,18 @@ std::vector<RestingPose> CalcRestingPoses(const geometry::Mesh& mesh_O, const Re
   return CalcRestingPoses(mesh_O, mp.center_of_mass, options);
 }
 
-int FindRestingPose(const std::vector<RestingPose>& poses, const Eigen::Isometry3d& X_WO) {
+int FindRestingPose(const std::vector<RestingPose>& poses, const Eigen::Isometry3d& X_WO, double max_angle) {
   const Eigen::Vector3d down_O = X_WO.linear().transpose() * -Eigen::Vector3d::UnitZ();
-  for (std::size_t i = 0; i < poses.size(); ++i)
-    if ((poses[i].n_O - down_O).norm() < 1e-3) return static_cast<int>(i);
-  return -1;
+  int best = -1;
+  double best_cos = std::cos(max_angle);
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const double c = poses[i].n_O.dot(down_O);
+    if (c > best_cos || (best < 0 && c >= best_cos)) {
+      best = static_cast<int>(i);
+      best_cos = c;
+    }
+  }
+  return best;
 }
 
 Isometry3d CalcPlacementPose(const RestingPose& pose, const scene::Support& support, double x, double y, double yaw) {
@@ -240,7 +361,7 @@ PlacementResult SamplePlacements(const scene::SceneModel& scene, const scene::Sc
       ++result.outside;
       continue;
     }
-    result.placements.push_back({X_WO, support, ri, x, y, yaw, pose.margin});
+    result.placements.push_back({X_WO, support, ri, x, y, yaw, pose.margin, pose.stability});
   }
   if (result.placements.empty()) {
     result.status = {

@@ -1,14 +1,15 @@
 #pragma once
 /// @file
-/// Stable placements (thesis 2.1.5, operator SP_op of table 2.1): the faces of the object's
-/// convex hull it can rest on -- stable when the centre of mass projects inside the contact
-/// polygon with a margin -- and placements of such resting poses on a support surface of the
-/// scene, (x, y, yaw) sampled deterministically from a seed, free of collision with what is
-/// already there. Frames: O object, S a support surface frame (origin on the surface, z up,
-/// axes parallel to W), W world.
+/// Stable placements (thesis 2.1.5, operator SP_op of table 2.1): the supports of the object's
+/// convex hull it can rest on (clusters of near-coplanar hull facets) -- stable when the centre
+/// of mass projects inside the contact polygon with a margin -- and placements of such resting
+/// poses on a support surface of the scene, (x, y, yaw) sampled deterministically from a seed,
+/// free of collision with what is already there. Frames: O object, S a support surface frame
+/// (origin on the surface, z up, axes parallel to W), W world.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -19,41 +20,63 @@
 
 namespace imap::tasks {
 
-/// Settings of CalcRestingPoses.
+/// Settings of CalcRestingPoses. The defaults work on scanned meshes (YCB scans, whose flat
+/// faces are hundreds of hull facets a degree or two apart and a millimetre off one plane).
 struct RestingPoseOptions {
-  /// A face is stable when the COM projects at least this far inside its contact polygon [m].
+  /// A support is stable when the COM projects at least this far inside its contact polygon
+  /// [m], finite, >= 0.
   double min_margin = 0.003;
-  /// Hull facets whose unit normals differ by less than this (norm of the difference) and whose
-  /// offsets differ by less than this [m] are merged into one resting face.
-  double coplanar_tolerance = 1e-6;
+  /// Hull facets whose outward normals are within this angle of a cluster's area-weighted mean
+  /// normal join that support [rad], in [0, pi/4].
+  double angle_tolerance = 3.0 * M_PI / 180.0;
+  /// ... when their vertices all lie within this distance of the cluster's mean plane, as a
+  /// fraction of the object's size (the diagonal of its bounding box), in [0, 0.1].
+  double distance_tolerance = 0.005;
 };
 
-/// One way the object rests on a horizontal plane, at yaw 0.
+/// One way the object rests on a horizontal plane, at yaw 0: a support of the object, a cluster
+/// of near-coplanar hull facets with its support plane (normal n_O, the cluster's area-weighted
+/// mean facet normal, through the object's lowest point along n_O).
 struct RestingPose {
-  Eigen::Matrix3d R_SO = Eigen::Matrix3d::Identity();  ///< orientation of O in S (the face's normal -> -z)
+  Eigen::Matrix3d R_SO = Eigen::Matrix3d::Identity();  ///< orientation of O in S (n_O -> -z)
   double z_SO = 0.0;                                   ///< height of O's origin above the surface [m]
-  Eigen::Vector3d n_O = -Eigen::Vector3d::UnitZ();     ///< outward unit normal of the resting face in O
-  std::vector<Eigen::Vector2d> polygon_S;              ///< contact polygon (x, y) in S, counter-clockwise [m]
-  Eigen::Vector2d p_SC_xy = Eigen::Vector2d::Zero();   ///< COM projection (x, y) in S [m]
-  double com_height = 0.0;                             ///< height of the COM above the surface [m]
+  Eigen::Vector3d n_O = -Eigen::Vector3d::UnitZ();     ///< outward unit normal of the support plane in O
+  /// Contact polygon (x, y) in S, counter-clockwise [m]: the convex hull of the cluster's hull
+  /// vertices projected along n_O onto the surface.
+  std::vector<Eigen::Vector2d> polygon_S;
+  Eigen::Vector2d p_SC_xy = Eigen::Vector2d::Zero();  ///< COM projection (x, y) in S [m]
+  double com_height = 0.0;                            ///< height of the COM above the surface [m]
   double margin = 0.0;  ///< distance from the COM projection to the polygon's boundary [m]
-  /// Pose of O in S at (0, 0, yaw = 0): rotation R_SO, translation (0, 0, z_SO).
+  /// margin / com_height: the tangent of the angle the object must be tilted about the nearest
+  /// polygon edge before its COM passes over that edge and it topples (dimensionless, > 0).
+  double stability = 0.0;
+  /// True when the object is open above this support: the vertical through the COM meets the
+  /// mesh's surface above the COM and none below it (a bowl or a cup on its rim, the COM over
+  /// the opening). Such supports are ranked after the others.
+  bool over_opening = false;
+/// Pose of O in S at (0, 0, yaw = 0): rotation R_SO, translation (0, 0, z_SO).
   Eigen::Isometry3d X_SO() const;
 };
 
-/// Stable resting poses of a closed mesh in its frame O with centre of mass p_OC_O, from the
-/// planar facets of its convex hull (coplanar facets merged), most stable (largest margin)
-/// first; ties by lower COM. The lowest point of the posed mesh is exactly on the surface.
-/// Cost: one hull, O(V) per facet. Throws imap::InvalidArgument for a mesh the hull rejects
-/// (empty, flat, non-finite) or a negative min_margin.
+/// Stable resting poses of a closed mesh in its frame O with centre of mass p_OC_O. The facets
+/// of its convex hull are clustered into supports, grown from the largest facet not yet taken
+/// over edge-connected facets whose normals are within options.angle_tolerance of the
+/// cluster's area-weighted mean normal and whose vertices are within
+/// options.distance_tolerance (times the bounding-box diagonal) of its mean plane. A support is kept when the COM projects at least options.min_margin inside its
+/// contact polygon. Most stable first (largest `stability` = margin / com_height), ties by
+/// larger margin, then lower COM. The lowest point of the posed mesh is exactly on the surface.
+/// Deterministic. Cost: one hull, O(F log F) for its F facets, O(V) per kept support.
+/// Throws imap::InvalidArgument for a mesh the hull rejects (empty, flat, non-finite), a
+/// non-finite COM, or an option out of its range.
 std::vector<RestingPose> CalcRestingPoses(const geometry::Mesh& mesh_O, const Eigen::Vector3d& p_OC_O,
                                           const RestingPoseOptions& options = {});
 /// As above with the COM of the uniform-density solid (geometry::CalcMassProperties).
 std::vector<RestingPose> CalcRestingPoses(const geometry::Mesh& mesh_O, const RestingPoseOptions& options = {});
 
-/// Index of the resting pose that `X_WO` shows (the one whose face points down), -1 when none
-/// does (within 1e-3 in the face normal).
-int FindRestingPose(const std::vector<RestingPose>& poses, const Eigen::Isometry3d& X_WO);
+/// Index of the resting pose that `X_WO` shows: the one whose support normal is nearest to
+/// straight down, -1 when none is within `max_angle` [rad] of it (the first on ties).
+int FindRestingPose(const std::vector<RestingPose>& poses, const Eigen::Isometry3d& X_WO,
+                    double max_angle = 3.0 * M_PI / 180.0);
 
 /// Pose of O in W for `pose` on `support` with O's origin above (x, y) [m] and yaw [rad] about +z.
 Eigen::Isometry3d CalcPlacementPose(const RestingPose& pose, const scene::Support& support, double x, double y,
@@ -65,7 +88,8 @@ struct Placement {
   int support = -1;                    ///< index into scene.supports()
   int resting = -1;                    ///< index into the resting poses given
   double x = 0.0, y = 0.0, yaw = 0.0;  ///< [m, m, rad]
-  double margin = 0.0;                 ///< the resting pose's stability margin [m]
+  double margin = 0.0;                 ///< the resting pose's margin [m]
+  double stability = 0.0;              ///< the resting pose's stability (RestingPose::stability)
 };
 
 /// Why a placement is rejected.

@@ -3,11 +3,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <filesystem>
+#include <optional>
+#include <string>
 
 #include "core/common/check.h"
 #include "core/geometry/mass_properties.h"
+#include "core/geometry/mesh_io.h"
 #include "core/geometry/shapes.h"
 #include "tasks_test_util.h"
+#include "test_support.h"
 
 namespace imap::tasks {
 namespace {
@@ -20,6 +26,17 @@ double MinZ(const geometry::Mesh& mesh, const Isometry3d& X) {
   double z = 1e300;
   for (const Vector3d& v : mesh.vertices) z = std::min(z, (X * v).z());
   return z;
+}
+
+/// Signed area of a polygon (> 0 counter-clockwise) [m^2].
+double PolygonAreaOf(const std::vector<Vector2d>& p) {
+  double a = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vector2d& u = p[i];
+    const Vector2d& w = p[(i + 1) % p.size()];
+    a += u.x() * w.y() - w.x() * u.y();
+  }
+  return 0.5 * a;
 }
 
 TEST(RestingPosesTest, TetrahedronFacesAndMargins) {
@@ -92,9 +109,148 @@ TEST(RestingPosesTest, RejectsBadInput) {
     CalcRestingPoses(box, opt);
     FAIL() << "expected InvalidArgument";
   } catch (const InvalidArgument& e) {
-    EXPECT_STREQ(e.what(), "CalcRestingPoses: min_margin must be >= 0, got -1");
+    EXPECT_STREQ(e.what(), "CalcRestingPoses: min_margin must be finite and >= 0, got -1");
   }
   EXPECT_THROW(CalcRestingPoses(geometry::Mesh{}), InvalidArgument);
+}
+
+TEST(RestingPosesTest, RejectsToleranceOutOfRange) {
+  const geometry::Mesh box = geometry::MakeBox(1, 1, 1);
+  auto throws = [&](const RestingPoseOptions& o, const std::string& what) {
+    try {
+      CalcRestingPoses(box, o);
+      ADD_FAILURE() << "expected InvalidArgument mentioning " << what;
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  for (double a : {-0.01, 0.8, std::nan("")}) {
+    RestingPoseOptions o;
+    o.angle_tolerance = a;
+    throws(o, "angle_tolerance must be in [0, pi/4] rad");
+  }
+  for (double d : {-1e-3, 0.2, std::nan("")}) {
+    RestingPoseOptions o;
+    o.distance_tolerance = d;
+    throws(o, "distance_tolerance must be in [0, 0.1]");
+  }
+  RestingPoseOptions o;
+  o.min_margin = std::numeric_limits<double>::infinity();
+  throws(o, "min_margin must be finite and >= 0");
+  // Both tolerances 0: only exactly coplanar facets merge; the box keeps its six faces.
+  RestingPoseOptions exact;
+  exact.angle_tolerance = 0.0;
+  exact.distance_tolerance = 0.0;
+  EXPECT_EQ(CalcRestingPoses(box, exact).size(), 6u);
+}
+
+/// A box sx x sy x sz centred at the origin whose faces are n x n grids bulging outwards by
+/// `bulge` [m] at their centres (a paraboloid, zero on the edges), as a scan of a cardboard box
+/// looks; a triangle soup (each face its own vertices).
+geometry::Mesh MakeBulgedBox(double sx, double sy, double sz, double bulge, int n) {
+  geometry::Mesh m;
+  const Vector3d half(sx / 2, sy / 2, sz / 2);
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int sign : {-1, 1}) {
+      const int u_axis = (axis + 1) % 3, v_axis = (axis + 2) % 3;
+      const int base = static_cast<int>(m.vertices.size());
+      for (int i = 0; i <= n; ++i)
+        for (int j = 0; j <= n; ++j) {
+          const double u = -1.0 + 2.0 * i / n, v = -1.0 + 2.0 * j / n;
+          Vector3d p;
+          p[axis] = sign * (half[axis] + bulge * (1 - u * u) * (1 - v * v));
+          p[u_axis] = u * half[u_axis];
+          p[v_axis] = v * half[v_axis];
+          m.vertices.push_back(p);
+        }
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          const int a = base + i * (n + 1) + j, b = a + n + 1;
+          if (sign > 0) {
+            m.triangles.emplace_back(a, b, b + 1);
+            m.triangles.emplace_back(a, b + 1, a + 1);
+          } else {
+            m.triangles.emplace_back(a, b + 1, b);
+            m.triangles.emplace_back(a, a + 1, b + 1);
+          }
+        }
+    }
+  }
+  return m;
+}
+
+TEST(RestingPosesTest, BulgedFacesClusterIntoWholeFaces) {
+  // 0.5 mm bulges: the facets of a face tilt up to 2 * 0.5 / 30 rad = 1.9 deg, within 3 deg, and
+  // lie within 0.5 mm of the face's top plane, within 0.5 % of the 0.27 m diagonal.
+  const geometry::Mesh box = MakeBulgedBox(0.16, 0.06, 0.21, 0.0005, 8);
+  const std::vector<RestingPose> poses = CalcRestingPoses(box, Vector3d::Zero());
+  ASSERT_EQ(poses.size(), 6u);
+  for (const RestingPose& p : poses) {
+    // One support per face: the normal is the face's axis (the bulge is symmetric), the polygon
+    // the whole face, the box resting on the bulge's apex 0.5 mm beyond the face.
+    const Eigen::Index axis = [&] {
+      Eigen::Index k;
+      p.n_O.cwiseAbs().maxCoeff(&k);
+      return k;
+    }();
+    EXPECT_NEAR(std::abs(p.n_O[axis]), 1.0, 1e-12);
+    const Vector3d size(0.16, 0.06, 0.21);
+    const double a = size[(axis + 1) % 3], b = size[(axis + 2) % 3];
+    EXPECT_NEAR(std::abs(PolygonAreaOf(p.polygon_S)), a * b, 1e-12);
+    EXPECT_NEAR(p.margin, std::min(a, b) / 2, 1e-12);
+    EXPECT_NEAR(p.com_height, size[axis] / 2 + 0.0005, 1e-12);
+    EXPECT_NEAR(MinZ(box, p.X_SO()), 0.0, 1e-12);
+  }
+  // The two 0.16 x 0.21 faces first.
+  EXPECT_NEAR(std::abs(poses[0].n_O.y()), 1.0, 1e-12);
+  EXPECT_NEAR(std::abs(poses[1].n_O.y()), 1.0, 1e-12);
+  // With a 0.5 deg angle tolerance the four faces 0.06 m across (facets tilting up to 1.9 deg)
+  // split: none of their supports spans half the face; the 0.16 x 0.21 faces (up to 0.36 deg)
+  // stay (nearly) whole.
+  RestingPoseOptions fine;
+  fine.angle_tolerance = 0.5 * M_PI / 180;
+  int whole = 0;
+  for (const RestingPose& p : CalcRestingPoses(box, Vector3d::Zero(), fine)) {
+    const double area = std::abs(PolygonAreaOf(p.polygon_S));
+    if (std::abs(p.n_O.y()) > 0.999) {
+      EXPECT_GT(area, 0.999 * 0.16 * 0.21);
+      ++whole;
+    } else {
+      const double face = std::abs(p.n_O.x()) > 0.999 ? 0.06 * 0.21 : 0.16 * 0.06;
+      EXPECT_LT(area, 0.5 * face) << p.n_O.transpose();
+    }
+  }
+  EXPECT_EQ(whole, 2);
+}
+
+TEST(RestingPosesTest, ABowlOnItsRimRanksAfterItsBottom) {
+  // The bowl's rim (radius 0.08) is a wider support than its flat bottom (radius 0.036) at about
+  // the same COM height: more stable, but the object is open above it.
+  const geometry::Mesh bowl = geometry::MakeBowl(0.08, 0.055, 0.006, 32);
+  const std::vector<RestingPose> poses = CalcRestingPoses(bowl);
+  ASSERT_GE(poses.size(), 2u);
+  EXPECT_TRUE(poses[0].n_O.isApprox(-Vector3d::UnitZ(), 1e-9)) << poses[0].n_O.transpose();
+  EXPECT_FALSE(poses[0].over_opening);
+  const RestingPose& rim = poses.back();
+  EXPECT_TRUE(rim.n_O.isApprox(Vector3d::UnitZ(), 1e-9)) << rim.n_O.transpose();
+  EXPECT_TRUE(rim.over_opening);
+  EXPECT_GT(rim.stability, poses[0].stability);
+  for (std::size_t i = 0; i + 1 < poses.size(); ++i) EXPECT_FALSE(poses[i].over_opening);
+}
+
+TEST(RestingPosesTest, FindRestingPoseTakesTheNearestWithinTheAngle) {
+  const std::vector<RestingPose> poses = CalcRestingPoses(geometry::MakeBox(0.16, 0.06, 0.21));
+  ASSERT_EQ(poses.size(), 6u);
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    // Resting on pose i, tilted 2 deg about a horizontal axis.
+    Isometry3d X = poses[i].X_SO();
+    X.linear() = Eigen::AngleAxisd(2 * M_PI / 180, Vector3d::UnitX()).toRotationMatrix() * X.linear();
+    EXPECT_EQ(FindRestingPose(poses, X), static_cast<int>(i));
+    EXPECT_EQ(FindRestingPose(poses, X, 1 * M_PI / 180), -1);
+  }
+  Isometry3d tilted = Isometry3d::Identity();
+  tilted.linear() = Eigen::AngleAxisd(M_PI / 4, Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_EQ(FindRestingPose(poses, tilted), -1);
 }
 
 TEST(PolygonContainsTest, InsideOutsideBoundary) {
@@ -236,6 +392,200 @@ TEST_F(PlacementSceneTest, SamplePlacementsRejectsBadArguments) {
   opt.resting.clear();
   opt.count = 0;
   EXPECT_THROW(SamplePlacements(*scene_, state, o, 0, poses, opt, cd), InvalidArgument);
+}
+
+
+// ---- Scanned YCB objects (../shared/data/objects): the top resting pose is the way the object
+// stands in real life, checked against facts computed here from the mesh alone.
+
+/// The scan in ../shared/data/objects/<name>/nontextured.*, nullopt when absent.
+std::optional<geometry::Mesh> LoadYcbScan(const std::filesystem::path& data, const std::string& name) {
+  const std::filesystem::path dir = data / "objects" / name;
+  for (const char* ext : {".stl", ".ply", ".obj"}) {
+    const std::filesystem::path file = dir / (std::string("nontextured") + ext);
+    if (std::filesystem::is_regular_file(file)) return geometry::LoadMesh(file);
+  }
+  return std::nullopt;
+}
+
+#define IMAP_LOAD_YCB(var, name)                                              \
+  IMAP_REQUIRE_SHARED_DATA(var##_data);                                       \
+  const std::optional<geometry::Mesh> var##_opt = LoadYcbScan(var##_data, name); \
+  if (!var##_opt) GTEST_SKIP() << name << " not in " << var##_data;           \
+  const geometry::Mesh& var = *var##_opt
+
+/// Extent of the mesh along unit direction u [m].
+double ExtentAlong(const geometry::Mesh& mesh, const Vector3d& u) {
+  double lo = 1e300, hi = -1e300;
+  for (const Vector3d& v : mesh.vertices) {
+    lo = std::min(lo, u.dot(v));
+    hi = std::max(hi, u.dot(v));
+  }
+  return hi - lo;
+}
+
+/// Highest point where the posed mesh X * mesh crosses the vertical line through (x, y): the
+/// first surface seen looking straight down; -inf when the line misses the mesh.
+double FirstHitFromAbove(const geometry::Mesh& mesh, const Isometry3d& X, const Vector2d& xy) {
+  double top = -std::numeric_limits<double>::infinity();
+  for (const auto& t : mesh.triangles) {
+    const Vector3d a = X * mesh.vertices[static_cast<std::size_t>(t[0])];
+    const Vector3d b = X * mesh.vertices[static_cast<std::size_t>(t[1])];
+    const Vector3d c = X * mesh.vertices[static_cast<std::size_t>(t[2])];
+    const double det = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
+    if (std::abs(det) < 1e-18) continue;
+    const double u = ((xy.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (xy.y() - a.y())) / det;
+    const double v = ((b.x() - a.x()) * (xy.y() - a.y()) - (xy.x() - a.x()) * (b.y() - a.y())) / det;
+    if (u < 0 || v < 0 || u + v > 1) continue;
+    top = std::max(top, a.z() + u * (b.z() - a.z()) + v * (c.z() - a.z()));
+  }
+  return top;
+}
+
+/// Largest horizontal distance from (x, y) of the posed vertices with height in [z0, z1] [m].
+double SliceRadius(const geometry::Mesh& mesh, const Isometry3d& X, const Vector2d& xy, double z0, double z1) {
+  double r = 0.0;
+  for (const Vector3d& v : mesh.vertices) {
+    const Vector3d w = X * v;
+    if (w.z() >= z0 && w.z() <= z1) r = std::max(r, (w.head<2>() - xy).norm());
+  }
+  return r;
+}
+
+/// The principal axis whose moment is farthest from the other two (an axisymmetric solid's axis).
+Vector3d OddPrincipalAxis(const geometry::MassProperties& mp) {
+  const Vector3d& m = mp.principal_moments;  // ascending
+  return (m[1] - m[0] > m[2] - m[1]) ? Vector3d(mp.principal_axes.col(0)) : Vector3d(mp.principal_axes.col(2));
+}
+
+/// Facts every resting pose of a scan must have: resting exactly on the surface, the support
+/// normal straight down, and the COM above the posed mesh's own footprint (the convex hull of
+/// the vertices within `band` of the surface, with the stated margin inside it up to `band`).
+void ExpectRestsOnTheSurface(const geometry::Mesh& mesh, const Vector3d& com, const RestingPose& p, double band) {
+  const Isometry3d X = p.X_SO();
+  EXPECT_NEAR(MinZ(mesh, X), 0.0, 1e-9);
+  EXPECT_TRUE((p.R_SO * p.n_O).isApprox(-Vector3d::UnitZ(), 1e-12));
+  const Vector3d c = X * com;
+  EXPECT_NEAR(p.com_height, c.z(), 1e-9);
+  EXPECT_NEAR(p.stability, p.margin / c.z(), 1e-12);
+  EXPECT_GE(p.margin, RestingPoseOptions{}.min_margin);
+  // Footprint: the vertices of the posed mesh within `band` of the surface.
+  std::vector<Vector2d> low;
+  for (const Vector3d& v : mesh.vertices) {
+    const Vector3d w = X * v;
+    if (w.z() <= band) low.push_back(w.head<2>());
+  }
+  ASSERT_GE(low.size(), 3u);
+  // The COM is at least margin - band inside the footprint's hull: no footprint vertex pair
+  // spans a half-plane excluding a disc of that radius about the COM, checked via the
+  // footprint's support function in 64 directions.
+  for (int k = 0; k < 64; ++k) {
+    const Vector2d d(std::cos(2 * M_PI * k / 64), std::sin(2 * M_PI * k / 64));
+    double h = -1e300;
+    for (const Vector2d& q : low) h = std::max(h, d.dot(q - c.head<2>()));
+    EXPECT_GE(h, p.margin - band) << "direction " << k;
+  }
+}
+
+class YcbRestingPosesTest : public ::testing::Test {
+ protected:
+  static constexpr double kCos5 = 0.99619469809174555;   // cos(5 deg)
+  static constexpr double kCos10 = 0.98480775301220802;  // cos(10 deg)
+};
+
+TEST_F(YcbRestingPosesTest, CrackerBoxLiesOnALargestFace) {
+  IMAP_LOAD_YCB(mesh, "ycb_003_cracker_box");
+  const geometry::MassProperties mp = geometry::CalcMassProperties(mesh);
+  const std::vector<RestingPose> poses = CalcRestingPoses(mesh);
+  ASSERT_FALSE(poses.empty());
+  const double diag = std::sqrt(ExtentAlong(mesh, Vector3d::UnitX()) * ExtentAlong(mesh, Vector3d::UnitX()) +
+                                ExtentAlong(mesh, Vector3d::UnitY()) * ExtentAlong(mesh, Vector3d::UnitY()) +
+                                ExtentAlong(mesh, Vector3d::UnitZ()) * ExtentAlong(mesh, Vector3d::UnitZ()));
+  for (const RestingPose& p : poses) ExpectRestsOnTheSurface(mesh, mp.center_of_mass, p, 0.01 * diag);
+  // The axis normal to the two largest faces has the largest moment of inertia.
+  const RestingPose& top = poses[0];
+  const Vector3d thin = mp.principal_axes.col(2);
+  EXPECT_GT(std::abs(top.n_O.dot(thin)), kCos5) << top.n_O.transpose() << " vs " << thin.transpose();
+  // The COM is half the box's thickness up, and the contact polygon is a good part of the face
+  // (the scanned cardboard bulges: its outer rim curves away from the table).
+  EXPECT_NEAR(top.com_height, 0.5 * ExtentAlong(mesh, thin), 0.005);
+  const double face = ExtentAlong(mesh, mp.principal_axes.col(0)) * ExtentAlong(mesh, mp.principal_axes.col(1));
+  EXPECT_GT(PolygonAreaOf(top.polygon_S), 0.5 * face);
+}
+
+TEST_F(YcbRestingPosesTest, MustardBottleStandsUprightCapUp) {
+  IMAP_LOAD_YCB(mesh, "ycb_006_mustard_bottle");
+  const geometry::MassProperties mp = geometry::CalcMassProperties(mesh);
+  const std::vector<RestingPose> poses = CalcRestingPoses(mesh);
+  ASSERT_FALSE(poses.empty());
+  for (const RestingPose& p : poses) ExpectRestsOnTheSurface(mesh, mp.center_of_mass, p, 0.003);
+  const RestingPose& top = poses[0];
+  // Upright: resting along the long axis (the smallest moment of inertia).
+  const Vector3d axis = mp.principal_axes.col(0);
+  EXPECT_GT(std::abs(top.n_O.dot(axis)), kCos10) << top.n_O.transpose() << " vs " << axis.transpose();
+  // Cap up: the top tenth of the posed bottle is far narrower than its bottom tenth.
+  const Isometry3d X = top.X_SO();
+  const double h = ExtentAlong(mesh, top.n_O);
+  const Vector2d c = (X * mp.center_of_mass).head<2>();
+  EXPECT_LT(SliceRadius(mesh, X, c, 0.9 * h, h), 0.6 * SliceRadius(mesh, X, c, 0.0, 0.1 * h));
+}
+
+/// An open container (bowl, cup, mug) standing on its bottom, opening up: looking straight down
+/// the vertical through the COM, the first surface is the inside of the bottom, below mid-height.
+void ExpectOpeningUp(const geometry::Mesh& mesh, const Vector3d& com, const RestingPose& top) {
+  const Isometry3d X = top.X_SO();
+  const double h = ExtentAlong(mesh, top.n_O);
+  const double hit = FirstHitFromAbove(mesh, X, (X * com).head<2>());
+  EXPECT_LT(hit, 0.5 * h) << "height " << h;
+  EXPECT_GE(hit, 0.0);
+}
+
+TEST_F(YcbRestingPosesTest, BowlStandsOnItsBottomOpeningUp) {
+  IMAP_LOAD_YCB(mesh, "ycb_024_bowl");
+  const geometry::MassProperties mp = geometry::CalcMassProperties(mesh);
+  const std::vector<RestingPose> poses = CalcRestingPoses(mesh);
+  ASSERT_FALSE(poses.empty());
+  for (const RestingPose& p : poses) ExpectRestsOnTheSurface(mesh, mp.center_of_mass, p, 0.003);
+  EXPECT_GT(std::abs(poses[0].n_O.dot(OddPrincipalAxis(mp))), kCos10);
+  ExpectOpeningUp(mesh, mp.center_of_mass, poses[0]);
+}
+
+TEST_F(YcbRestingPosesTest, CupsStandOnTheirBottomOpeningUp) {
+  IMAP_LOAD_YCB(mesh, "ycb_065-a_cups");
+  const geometry::MassProperties mp = geometry::CalcMassProperties(mesh);
+  const std::vector<RestingPose> poses = CalcRestingPoses(mesh);
+  ASSERT_FALSE(poses.empty());
+  for (const RestingPose& p : poses) ExpectRestsOnTheSurface(mesh, mp.center_of_mass, p, 0.003);
+  ExpectOpeningUp(mesh, mp.center_of_mass, poses[0]);
+  // On its bottom: the cup widens upwards, its top tenth wider than its bottom tenth.
+  const Isometry3d X = poses[0].X_SO();
+  const double h = ExtentAlong(mesh, poses[0].n_O);
+  const Vector2d c = (X * mp.center_of_mass).head<2>();
+  EXPECT_GT(SliceRadius(mesh, X, c, 0.9 * h, h), 1.1 * SliceRadius(mesh, X, c, 0.0, 0.1 * h));
+}
+
+TEST_F(YcbRestingPosesTest, MugStandsOnItsBottom) {
+  IMAP_LOAD_YCB(mesh, "ycb_025_mug");
+  const geometry::MassProperties mp = geometry::CalcMassProperties(mesh);
+  const std::vector<RestingPose> poses = CalcRestingPoses(mesh);
+  ASSERT_FALSE(poses.empty());
+  for (const RestingPose& p : poses) ExpectRestsOnTheSurface(mesh, mp.center_of_mass, p, 0.003);
+  ExpectOpeningUp(mesh, mp.center_of_mass, poses[0]);
+}
+
+TEST_F(YcbRestingPosesTest, BananaAndHammerHaveAStablePose) {
+  for (const char* name : {"ycb_011_banana", "ycb_048_hammer"}) {
+    SCOPED_TRACE(name);
+    IMAP_REQUIRE_SHARED_DATA(data);
+    const std::optional<geometry::Mesh> mesh = LoadYcbScan(data, name);
+    if (!mesh) GTEST_SKIP() << name << " not in " << data;
+    const geometry::MassProperties mp = geometry::CalcMassProperties(*mesh);
+    const std::vector<RestingPose> poses = CalcRestingPoses(*mesh);
+      ASSERT_FALSE(poses.empty());
+    for (const RestingPose& p : poses) ExpectRestsOnTheSurface(*mesh, mp.center_of_mass, p, 0.003);
+    // Lying down: the COM is lower than along any other principal axis's half extent.
+    EXPECT_LT(poses[0].com_height, 0.5 * ExtentAlong(*mesh, mp.principal_axes.col(1)));
+  }
 }
 
 }  // namespace
