@@ -124,7 +124,20 @@ std::vector<RestingPose> CalcRestingPoses(const geometry::Mesh& mesh_O, const Ve
                  fmt::format("CalcRestingPoses: distance_tolerance must be in [0, 0.1] (of the object's size), got {}",
                              options.distance_tolerance));
   IMAP_CHECK_ARG(p_OC_O.allFinite(), "CalcRestingPoses: centre of mass is not finite");
-  const geometry::ConvexHull hull = geometry::CalcConvexHull(mesh_O);
+  // The hull of the vertices the triangles use (the mesh-face map of the mesh overload is not
+  // needed here).
+  IMAP_CHECK_ARG(!mesh_O.triangles.empty(), "CalcRestingPoses: the mesh has no triangles");
+  std::vector<char> used(mesh_O.vertices.size(), 0);
+  for (const auto& tri : mesh_O.triangles)
+    for (int k = 0; k < 3; ++k) {
+      IMAP_CHECK_ARG(tri[k] >= 0 && static_cast<std::size_t>(tri[k]) < mesh_O.vertices.size(),
+                     fmt::format("CalcRestingPoses: triangle vertex index {} out of range", tri[k]));
+      used[static_cast<std::size_t>(tri[k])] = 1;
+    }
+  std::vector<Vector3d> points;
+  for (std::size_t i = 0; i < used.size(); ++i)
+    if (used[i]) points.push_back(mesh_O.vertices[i]);
+  const geometry::ConvexHull hull = geometry::CalcConvexHull(points);
   const std::size_t nf = hull.planes.size();
   const geometry::Mesh& hm = hull.mesh;
 

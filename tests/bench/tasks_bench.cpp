@@ -1,15 +1,18 @@
-// Controller building blocks (thesis ch. 2) in the default scene: stable placements,
-// compatibility, regrasp search and closed-chain exchange configurations (jido + jido2).
+// Controller building blocks (thesis ch. 2) in the default scene: stable placements (also of
+// the YCB scans in ../shared/data), compatibility, regrasp search and closed-chain exchange
+// configurations (jido + jido2).
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
 
+#include "core/geometry/mesh_io.h"
 #include "core/grasp/robot_grasp.h"
 #include "core/scene/scene_file.h"
 #include "core/tasks/compatibility.h"
 #include "core/tasks/loop_generator.h"
 #include "core/tasks/regrasp.h"
 #include "core/tasks/stable_placements.h"
+#include "test_support.h"
 
 namespace imap::tasks {
 namespace {
@@ -47,6 +50,31 @@ void BM_RestingPosesGlass(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(CalcRestingPoses(mesh));
 }
 BENCHMARK(BM_RestingPosesGlass)->Unit(benchmark::kMillisecond);
+
+/// CalcRestingPoses on the YCB scan ../shared/data/objects/<name>/nontextured.stl (16k
+/// triangles); counters: the scan's triangles and the resting poses found.
+void RestingPosesYcb(benchmark::State& st, const char* name) {
+  const auto data = ::imap::testing::SharedDataDir();
+  const std::filesystem::path file =
+      data ? *data / "objects" / name / "nontextured.stl" : std::filesystem::path();
+  if (file.empty() || !std::filesystem::is_regular_file(file)) {
+    st.SkipWithError("../shared/data not found");
+    return;
+  }
+  const geometry::Mesh mesh = geometry::LoadMesh(file);
+  std::size_t poses = 0;
+  for (auto _ : st) {
+    const std::vector<RestingPose> r = CalcRestingPoses(mesh);
+    poses = r.size();
+    benchmark::DoNotOptimize(r.data());
+  }
+  st.counters["triangles"] = static_cast<double>(mesh.triangles.size());
+  st.counters["poses"] = static_cast<double>(poses);
+}
+void BM_RestingPosesYcbCrackerBox(benchmark::State& st) { RestingPosesYcb(st, "ycb_003_cracker_box"); }
+BENCHMARK(BM_RestingPosesYcbCrackerBox)->Unit(benchmark::kMillisecond);
+void BM_RestingPosesYcbMustardBottle(benchmark::State& st) { RestingPosesYcb(st, "ycb_006_mustard_bottle"); }
+BENCHMARK(BM_RestingPosesYcbMustardBottle)->Unit(benchmark::kMillisecond);
 
 void BM_SamplePlacementsGlassKitchenTable(benchmark::State& st) {
   const int o = Scene().GetObject("glass");
