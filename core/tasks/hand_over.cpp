@@ -68,6 +68,10 @@ struct Context {
 
   std::shared_ptr<const grasp::SceneGraspTarget> target;
   decomposition::DecompositionResult decomposition;
+  /// options.non_convex with the double grasp's decomposition (set by RunDecompose).
+  std::optional<NonConvexFallback> non_convex;
+  std::optional<decomposition::DecompositionResult> fallback_decomposition;  ///< TaskGrasps' slot
+  std::string receiver_planner;  ///< the planner of the receiver's fallback grasp
   std::string no_double_grasp;        ///< why the double grasp failed (fallback reason)
   std::vector<ExchangeConfiguration> exchanges;
   std::size_t exchange = 0;           ///< the exchange configuration being tried
@@ -96,6 +100,11 @@ OperatorStatus RunDecompose(Context& c) {
   c.decomposition = decomposition::Decompose(c.target->grasp_object->mesh, c.options.decomposition, c.stop);
   if (c.decomposition.stop_reason == decomposition::StopReason::kStopped) {
     return {Flag::kStopped, std::string(ToString(c.stop.reason()))};
+  }
+  if (c.options.non_convex) {
+    c.non_convex = *c.options.non_convex;
+    c.non_convex->decomposition = c.options.decomposition;
+    c.non_convex->precomputed = std::make_shared<const decomposition::DecompositionResult>(c.decomposition);
   }
   if (c.decomposition.parts.size() < 2) {
     c.no_double_grasp = fmt::format("'{}' does not decompose into two parts ({})", c.object_name(),
@@ -293,8 +302,11 @@ OperatorStatus RunFallbackPlace(Context& c) {
     grasp::GraspPlannerOptions go = c.options.double_grasp.grasp;
     go.max_grasps = 1;
     go.seed = Rng::Derive(c.options.seed, 60 + static_cast<std::uint64_t>(c.fallback_tried));
-    const grasp::RobotGraspResult g = grasp::PlanRobotGrasps(*c.scene, at, c.receiver, c.object, go, c.stop);
+    const TaskGraspResult t =
+        TaskGrasps(*c.scene, at, c.receiver, c.object, go, c.non_convex, &c.fallback_decomposition, c.stop);
+    const grasp::RobotGraspResult& g = t.grasps;
     if (g.grasps.empty()) continue;
+    c.receiver_planner = t.planner;
     c.plan.receiver_grasp =
         MakeHeldGrasp(c.scene->robots()[static_cast<std::size_t>(c.receiver)].model(), p.X_WO, g.grasps[0], 1);
     c.plan.q_receiver = g.grasps[0].q;
@@ -302,6 +314,8 @@ OperatorStatus RunFallbackPlace(Context& c) {
     c.fallback_place.X_WO = p.X_WO;
     c.fallback_place.support = p.support;
     ++c.fallback_next;
+    // With a non-convex fallback configured the trace says which planner gave the grasp.
+    if (c.non_convex) return {Flag::kSuccess, fmt::format("receiver's grasp: {}", c.receiver_planner)};
     return {};
   }
   return {Flag::kNoSolution, fmt::format("no placement near '{}' where it can grasp '{}' and '{}' can put it ({} of {} "
@@ -315,6 +329,7 @@ OperatorStatus RunFallbackPickPlace(Context& c) {
   o.time_limit = std::max(1e-3, std::chrono::duration<double>(c.deadline - Clock::now()).count());
   o.seed = Rng::Derive(c.options.seed, 4);
   o.motion = c.options.giver_motion;
+  o.non_convex = c.non_convex;
   const PickPlacePlan pp = PlanPickPlace(c.scene, c.start, c.giver, c.object, c.fallback_place, o, c.stop);
   for (TraceEntry e : pp.trace.entries()) {
     e.state = "pick_place/" + e.state;

@@ -55,6 +55,11 @@ struct HandOverOptions {
   std::uint64_t seed = 1;
   bool allow_fallback = true;  ///< pick-and-place near the receiver when no double grasp exists
   PickPlaceOptions fallback;   ///< its settings (time limit: what remains)
+  /// When set, the single grasps of the fallback (the receiver's at a placement near it, the
+  /// giver's grasp set of the pick-and-place) fall back to the non-convex planner when the
+  /// plain planner finds none, on the decomposition of the double grasp (`decomposition`; the
+  /// fallback's own decomposition options and `precomputed` are not used).
+  std::optional<NonConvexFallback> non_convex;
   int fallback_candidates = 6; ///< placements near the receiver tried for the fallback
   /// Progress reports: the controller's state names as it enters them (decomposition,
   /// double_grasp, exchange_configurations, compatibility, giver_transit, giver_transfer,

@@ -44,7 +44,7 @@ std::string_view ToString(Flag flag);
 /// What an operator reports besides its typed output.
 struct OperatorStatus {
   Flag flag = Flag::kSuccess;
-  std::string reason;  ///< short explanation when flag != kSuccess
+  std::string reason;  ///< short explanation when flag != kSuccess; on success empty or a note
   bool ok() const { return flag == Flag::kSuccess; }
 };
 
@@ -54,7 +54,7 @@ struct TraceEntry {
   OperatorKind op = OperatorKind::kGrasp;
   Flag flag = Flag::kSuccess;
   double duration_ms = 0.0;  ///< wall-clock time of the operator [ms]
-  std::string reason;        ///< empty on success
+  std::string reason;        ///< the status's reason (on success empty or a note, e.g. the grasp planner used)
 };
 
 /// The ordered record of a task's steps.

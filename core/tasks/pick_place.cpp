@@ -34,6 +34,52 @@ int FindRestingSupport(const scene::SceneModel& scene, int object, const Isometr
   return -1;
 }
 
+TaskGraspResult TaskGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot, int object,
+                           const grasp::GraspPlannerOptions& options, const std::optional<NonConvexFallback>& fallback,
+                           std::optional<decomposition::DecompositionResult>* decomposition, const StopToken& stop) {
+  TaskGraspResult out;
+  out.grasps = grasp::PlanRobotGrasps(scene, state, robot, object, options, stop);
+  out.plain_found = static_cast<int>(out.grasps.grasps.size());
+  out.planner = "plain planner";
+  if (!out.grasps.grasps.empty() || !fallback || stop.stop_requested()) return out;
+  IMAP_CHECK_ARG(decomposition != nullptr, "TaskGrasps: a fallback needs a decomposition slot");
+  const std::string plain_reason = out.grasps.reason.empty() ? std::string("none found") : out.grasps.reason;
+  const auto target = grasp::PrepareSceneGraspTarget(scene, state, object);
+  if (!*decomposition && fallback->precomputed) *decomposition = *fallback->precomputed;
+  if (!*decomposition) {
+    try {
+      *decomposition = decomposition::Decompose(target->grasp_object->mesh, fallback->decomposition, stop);
+    } catch (const InvalidArgument& e) {
+      out.planner = fmt::format("plain planner (the non-convex fallback could not decompose the object: {})", e.what());
+      return out;
+    }
+  }
+  const decomposition::DecompositionResult& parts = **decomposition;
+  grasp::NonConvexGraspResult nc;
+  grasp::NonConvexOptions nco;
+  nco.grasp = options;
+  nco.strategy = fallback->strategy;
+  nco.try_whole_first = fallback->try_whole_first;
+  out.grasps = grasp::PlanRobotGrasps(scene, state, robot, *target, options, stop,
+                                      [&](const grasp::HandModel& hand, const grasp::GraspFilter& filter) {
+                                        nc = grasp::PlanNonConvexGrasps(*target->grasp_object, parts, hand, nco,
+                                                                        target->world.get(), stop, filter);
+                                        grasp::GraspPlanResult r;
+                                        r.status = nc.status;
+                                        r.reason = nc.reason;
+                                        r.grasps = nc.grasps;
+                                        r.torque_scale = nc.torque_scale;
+                                        for (const grasp::ComponentAttempt& a : nc.attempts)
+                                          r.stats.evaluated += a.evaluated;
+                                        return r;
+                                      });
+  out.non_convex = true;
+  out.planner = fmt::format(
+      "non-convex planner ({}; {} components of a {}-part decomposition tried): the plain planner found no grasp ({})",
+      grasp::ToString(fallback->strategy), nc.attempts.size(), parts.parts.size(), plain_reason);
+  return out;
+}
+
 namespace {
 
 enum class State { kGraspSet, kPlacements, kCompatibility, kRegrasp, kReach, kCarry, kRelease, kDone, kFailed };
@@ -71,6 +117,8 @@ struct Context {
   HoldingData holding;
   PickPlacePlan& plan;
   Progress grasp_progress;  ///< the grasp_set state's share of options.progress
+  /// The object's decomposition for the non-convex fallback, once computed.
+  std::optional<decomposition::DecompositionResult> decomposition;
   bool expired() const { return stop.stop_requested() || Clock::now() >= deadline; }
 
   ObjectPose pick;
@@ -107,14 +155,20 @@ OperatorStatus RunGraspSet(Context& c) {
   grasp::GraspPlannerOptions go = c.options.grasp;
   go.seed = Rng::Derive(c.options.seed, 1);
   go.progress = c.grasp_progress;
-  const grasp::RobotGraspResult r = grasp::PlanRobotGrasps(*c.scene, c.start, c.robot, c.object, go, c.stop);
+  const TaskGraspResult t = TaskGrasps(*c.scene, c.start, c.robot, c.object, go, c.options.non_convex, &c.decomposition,
+                                       c.stop);
+  const grasp::RobotGraspResult& r = t.grasps;
   if (c.stop.stop_requested()) return {Flag::kStopped, "grasp planning stopped"};
   if (r.grasps.empty()) {
-    return {Flag::kNoSolution, fmt::format("no grasp of '{}' reachable by the robot at the pick pose: {}", ObjectName(c),
-                                           r.reason.empty() ? std::string("none found") : r.reason)};
+    return {Flag::kNoSolution,
+            fmt::format("no grasp of '{}' reachable by the robot at the pick pose: {}{}", ObjectName(c),
+                        r.reason.empty() ? std::string("none found") : r.reason,
+                        t.non_convex ? fmt::format(" (tried: {})", t.planner) : std::string())};
   }
   AddGrasps(c.model(), c.pick.X_WO, r.grasps, c.plan.grasps);
   c.excluded.assign(c.plan.grasps.size(), 0);
+  // With a fallback configured the trace says which planner gave the grasps.
+  if (c.options.non_convex) return {Flag::kSuccess, fmt::format("{}: {} grasps", t.planner, r.grasps.size())};
   return {};
 }
 
@@ -197,7 +251,8 @@ OperatorStatus RunRegrasp(Context& c) {
     at_place.X_WO[static_cast<std::size_t>(c.object)] = c.places[p].X_WO;
     grasp::GraspPlannerOptions go = c.options.grasp;
     go.seed = Rng::Derive(c.options.seed, 10 + p);
-    const grasp::RobotGraspResult r = grasp::PlanRobotGrasps(*c.scene, at_place, c.robot, c.object, go, c.stop);
+    const grasp::RobotGraspResult r =
+        TaskGrasps(*c.scene, at_place, c.robot, c.object, go, c.options.non_convex, &c.decomposition, c.stop).grasps;
     AddGrasps(c.model(), c.places[p].X_WO, r.grasps, c.plan.grasps);
   }
   c.excluded.resize(c.plan.grasps.size(), 0);

@@ -18,11 +18,15 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/common/stop_token.h"
+#include "core/decomposition/decomposition.h"
 #include "core/grasp/grasp_planner.h"
+#include "core/grasp/nonconvex_planner.h"
+#include "core/grasp/robot_grasp.h"
 #include "core/scene/scene_model.h"
 #include "core/tasks/compatibility.h"
 #include "core/tasks/holding.h"
@@ -46,6 +50,35 @@ struct PlaceTarget {
   std::vector<Eigen::Vector2d> region_W;
 };
 
+/// The non-convex grasp planner (thesis 4.5.1, algorithm 15) as the fallback of a task's
+/// whole-robot grasps: used when the plain planner finds no grasp, on this decomposition of the
+/// object (computed once per task).
+struct NonConvexFallback {
+  decomposition::DecompositionOptions decomposition;
+  grasp::DecompositionStrategy strategy = grasp::DecompositionStrategy::kIterative;
+  bool try_whole_first = false;  ///< the whole object (tree node 0) before its components
+  /// When set, this decomposition of the object (in O) is used instead of computing one.
+  std::shared_ptr<const decomposition::DecompositionResult> precomputed;
+};
+
+/// Whole-robot grasps of a task (TaskGrasps).
+struct TaskGraspResult {
+  grasp::RobotGraspResult grasps;
+  bool non_convex = false;  ///< they came from the non-convex planner (the plain one found none)
+  int plain_found = 0;      ///< robot grasps the plain planner found
+  /// "plain planner" or "non-convex planner (<strategy>; <k> components of a <n>-part
+  /// decomposition tried): the plain planner found no grasp (<its reason>)".
+  std::string planner;
+};
+
+/// Whole-robot grasps of scene object `object` in `state` for `robot` (grasp::PlanRobotGrasps),
+/// and when there are none and `fallback` is set, the non-convex planner's on the object's
+/// decomposition, computed into `*decomposition` when that is empty (then reused: the object's
+/// shape in O does not change between poses). Deterministic for options.seed.
+TaskGraspResult TaskGrasps(const scene::SceneModel& scene, const scene::SceneState& state, int robot, int object,
+                           const grasp::GraspPlannerOptions& options, const std::optional<NonConvexFallback>& fallback,
+                           std::optional<decomposition::DecompositionResult>* decomposition, const StopToken& stop);
+
 /// Settings of PlanPickPlace.
 struct PickPlaceOptions {
   grasp::GraspPlannerOptions grasp;  ///< the grasp set (max_grasps, friction, ...)
@@ -56,6 +89,10 @@ struct PickPlaceOptions {
   int place_candidates = 4;          ///< kSupport: stable placements tried at the destination
   bool allow_regrasp = true;         ///< false: fail when no grasp is compatible
   int intermediate_per_support = 2;  ///< regrasp: intermediate placements sampled per support
+  /// When set, the grasp set falls back to the non-convex planner when the plain planner finds
+  /// no grasp at the pick pose (and then uses it at the place poses too); the grasp_set trace
+  /// entry's reason names the planner used.
+  std::optional<NonConvexFallback> non_convex;
   /// Progress reports: the controller's state names as it enters them (grasp_set,
   /// placements, compatibility, regrasp, transit_to_grasp, transfer, release), the grasp
   /// planner's reports inside grasp_set; fraction by state (StateMachine::StateProgress).

@@ -20,8 +20,8 @@
 
 namespace imap::tasks {
 
-/// Settings of CalcRestingPoses. The defaults work on scanned meshes (YCB scans, whose flat
-/// faces are hundreds of hull facets a degree or two apart and a millimetre off one plane).
+/// Settings of CalcRestingPoses. The defaults work on scanned meshes (the YCB scans, whose flat
+/// faces are many hull facets up to a few degrees apart and about a millimetre off one plane).
 struct RestingPoseOptions {
   /// A support is stable when the COM projects at least this far inside its contact polygon
   /// [m], finite, >= 0.
@@ -54,7 +54,7 @@ struct RestingPose {
   /// mesh's surface above the COM and none below it (a bowl or a cup on its rim, the COM over
   /// the opening). Such supports are ranked after the others.
   bool over_opening = false;
-/// Pose of O in S at (0, 0, yaw = 0): rotation R_SO, translation (0, 0, z_SO).
+  /// Pose of O in S at (0, 0, yaw = 0): rotation R_SO, translation (0, 0, z_SO).
   Eigen::Isometry3d X_SO() const;
 };
 
@@ -62,10 +62,12 @@ struct RestingPose {
 /// of its convex hull are clustered into supports, grown from the largest facet not yet taken
 /// over edge-connected facets whose normals are within options.angle_tolerance of the
 /// cluster's area-weighted mean normal and whose vertices are within
-/// options.distance_tolerance (times the bounding-box diagonal) of its mean plane. A support is kept when the COM projects at least options.min_margin inside its
-/// contact polygon. Most stable first (largest `stability` = margin / com_height), ties by
-/// larger margin, then lower COM. The lowest point of the posed mesh is exactly on the surface.
-/// Deterministic. Cost: one hull, O(F log F) for its F facets, O(V) per kept support.
+/// options.distance_tolerance (times the bounding-box diagonal) of its mean plane. A support
+/// is kept when the COM projects at least options.min_margin inside its contact polygon.
+/// Order: supports not over an opening first, each group most stable first (largest
+/// `stability` = margin / com_height), ties by larger margin, then lower COM. The lowest point
+/// of the posed mesh is exactly on the surface. Deterministic. Cost: one hull, O(F log F) for
+/// its F facets, O(V + T) per kept support (V vertices, T triangles of the mesh).
 /// Throws imap::InvalidArgument for a mesh the hull rejects (empty, flat, non-finite), a
 /// non-finite COM, or an option out of its range.
 std::vector<RestingPose> CalcRestingPoses(const geometry::Mesh& mesh_O, const Eigen::Vector3d& p_OC_O,

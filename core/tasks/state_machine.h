@@ -118,7 +118,7 @@ class StateMachine {
       OperatorStatus status = node.action(context);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       ++result.steps;
-      trace.Add({names_.at(s), node.op, status.flag, ms, status.ok() ? std::string() : std::move(status.reason)});
+      trace.Add({names_.at(s), node.op, status.flag, ms, std::move(status.reason)});
       if (node.chooser) {
         s = node.chooser(status.flag, context);
       } else {

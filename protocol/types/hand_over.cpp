@@ -22,7 +22,7 @@ HandOverRequest DecodeHandOverRequest(const json& params) {
   const json& p = RequireObject(params, "params");
   CheckMembers(p, "params",
                {"giver", "receiver", "object", "planner", "time_limit", "seed", "resolution", "approach_distance",
-                "lift_height", "object_poses", "exchange_region", "allow_fallback", "world"},
+                "lift_height", "object_poses", "exchange_region", "allow_fallback", "decomposition", "world"},
                "HandOver");
   HandOverRequest r;
   r.giver = GetString(RequireMember(p, "params", "giver"), "params.giver");
@@ -34,6 +34,7 @@ HandOverRequest DecodeHandOverRequest(const json& params) {
   if (const json* v = FindMember(p, "time_limit")) r.time_limit = GetPositiveNumberAtMost(*v, "params.time_limit", 600.0);
   if (const json* v = FindMember(p, "seed")) r.seed = GetInteger(*v, "params.seed", 0, (1LL << 53));
   if (const json* v = FindMember(p, "allow_fallback")) r.allow_fallback = GetBool(*v, "params.allow_fallback");
+  r.decomposition = DecodeTaskDecomposition(p);
   if (const json* region = FindMember(p, "exchange_region")) {
     const json& o = RequireObject(*region, "params.exchange_region");
     CheckMembers(o, "params.exchange_region", {"min", "max"});
@@ -58,6 +59,7 @@ json Encode(const HandOverRequest& r) {
   if (r.time_limit) j["time_limit"] = *r.time_limit;
   if (r.seed) j["seed"] = *r.seed;
   if (r.allow_fallback) j["allow_fallback"] = *r.allow_fallback;
+  EncodeInto(r.decomposition, j);
   if (r.exchange_region) {
     const auto& b = *r.exchange_region;
     j["exchange_region"] = {{"min", {b.min[0], b.min[1]}}, {"max", {b.max[0], b.max[1]}}};

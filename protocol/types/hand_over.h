@@ -38,6 +38,9 @@ struct HandOverRequest {
   std::optional<ObjectPoses> object_poses;    ///< alias of world.objects
   std::optional<Region> exchange_region;      ///< default: the bases' box grown by 1 m
   std::optional<bool> allow_fallback;
+  /// The non-convex planner (thesis 4.5.1, alg. 15) as the grasp planner's fallback, on this
+  /// decomposition of the object.
+  std::optional<TaskDecomposition> decomposition;
   std::optional<World> world;
   bool operator==(const HandOverRequest&) const = default;
 };

@@ -54,7 +54,8 @@ PickPlaceRequest DecodePickPlaceRequest(const json& params) {
   const json& p = RequireObject(params, "params");
   CheckMembers(p, "params",
                {"robot", "object", "place", "planner", "time_limit", "seed", "resolution", "approach_distance",
-                "lift_height", "max_grasps", "place_candidates", "allow_regrasp", "object_poses", "world"},
+                "lift_height", "max_grasps", "place_candidates", "allow_regrasp", "decomposition", "object_poses",
+                "world"},
                "PickPlace");
   PickPlaceRequest r;
   r.robot = GetString(RequireMember(p, "params", "robot"), "params.robot");
@@ -68,6 +69,7 @@ PickPlaceRequest DecodePickPlaceRequest(const json& params) {
   if (const json* v = FindMember(p, "place_candidates"))
     r.place_candidates = GetInteger(*v, "params.place_candidates", 1, 64);
   if (const json* v = FindMember(p, "allow_regrasp")) r.allow_regrasp = GetBool(*v, "params.allow_regrasp");
+  r.decomposition = DecodeTaskDecomposition(p);
   return r;
 }
 
@@ -89,6 +91,7 @@ json Encode(const PickPlaceRequest& r) {
   if (r.max_grasps) j["max_grasps"] = *r.max_grasps;
   if (r.place_candidates) j["place_candidates"] = *r.place_candidates;
   if (r.allow_regrasp) j["allow_regrasp"] = *r.allow_regrasp;
+  EncodeInto(r.decomposition, j);
   EncodeWorldMembers(j, r.world, r.object_poses);
   return j;
 }

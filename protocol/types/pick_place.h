@@ -39,6 +39,9 @@ struct PickPlaceRequest {
   std::optional<int64_t> max_grasps;         ///< [1, 100]
   std::optional<int64_t> place_candidates;   ///< [1, 64]
   std::optional<bool> allow_regrasp;
+  /// The non-convex planner (thesis 4.5.1, alg. 15) as the grasp planner's fallback, on this
+  /// decomposition of the object.
+  std::optional<TaskDecomposition> decomposition;
   std::optional<ObjectPoses> object_poses;   ///< alias of world.objects
   std::optional<World> world;
   bool operator==(const PickPlaceRequest&) const = default;

@@ -8,6 +8,33 @@ namespace imap::protocol {
 using nlohmann::json;
 namespace rf = result_fields;
 
+std::optional<TaskDecomposition> DecodeTaskDecomposition(const json& params) {
+  const json* d = FindMember(params, "decomposition");
+  if (!d) return std::nullopt;
+  std::vector<std::string_view> known(kDecompositionOptionNames.begin(), kDecompositionOptionNames.end());
+  known.insert(known.end(), {"strategy", "try_whole_first"});
+  CheckMembers(RequireObject(*d, "params.decomposition"), "params.decomposition", known);
+  TaskDecomposition r;
+  r.options = DecodeDecompositionOptions(*d, "params.decomposition");
+  r.strategy = GetStringOpt(*d, "params.decomposition", "strategy");
+  if (r.strategy && *r.strategy != "iterative" && *r.strategy != "complete") {
+    throw ParamError("params.decomposition.strategy must be \"iterative\" or \"complete\", got \"" + *r.strategy +
+                     "\"");
+  }
+  if (const json* t = FindMember(*d, "try_whole_first"))
+    r.try_whole_first = GetBool(*t, "params.decomposition.try_whole_first");
+  return r;
+}
+
+void EncodeInto(const std::optional<TaskDecomposition>& decomposition, json& params) {
+  if (!decomposition) return;
+  json d = json::object();
+  EncodeInto(decomposition->options, d);
+  if (decomposition->strategy) d["strategy"] = *decomposition->strategy;
+  if (decomposition->try_whole_first) d["try_whole_first"] = *decomposition->try_whole_first;
+  params["decomposition"] = std::move(d);
+}
+
 void CheckPlannerName(const std::string& s, std::string_view field) {
   if (s == "roadmap" || s == "rrt_connect" || s == "rrt" || s == "prm" || s == "visibility_prm") return;
   throw ParamError(std::string(field) +

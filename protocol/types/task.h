@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "protocol/types/decompose.h"
 #include "protocol/types/world.h"
 #include "protocol/wire_types.h"
 
@@ -19,6 +20,21 @@ namespace imap::protocol {
 
 /// `object_poses`: {name: pose X_WO}, the alias of `world.objects`.
 using ObjectPoses = std::map<std::string, Pose>;
+
+/// `decomposition` of PickPlace and HandOver, as GraspPlan's: the decomposition options
+/// (DecompositionOptions' members) plus the non-convex planner's `strategy` ("iterative" or
+/// "complete") and `try_whole_first`. Its presence turns on the non-convex fallback.
+struct TaskDecomposition {
+  DecompositionOptions options;
+  std::optional<std::string> strategy;
+  std::optional<bool> try_whole_first;
+  bool operator==(const TaskDecomposition&) const = default;
+};
+/// `params.decomposition` when present (strict: unknown members refused with the closest name,
+/// each member type- and range-checked, ParamError naming the field).
+std::optional<TaskDecomposition> DecodeTaskDecomposition(const nlohmann::json& params);
+/// Sets `params.decomposition` when given.
+void EncodeInto(const std::optional<TaskDecomposition>& decomposition, nlohmann::json& params);
 
 /// Reads `params.world` (DecodeWorld) and `params.object_poses` (each a pose; not both: "params.object_poses
 /// is an alias of params.world.objects: give one of them, not both") into `world` / `object_poses`.

@@ -57,6 +57,11 @@ json HandleHandOver(RequestContext& ctx) {
   o.time_limit = request.time_limit.value_or(o.time_limit);
   o.seed = static_cast<std::uint64_t>(request.seed.value_or(1));
   o.allow_fallback = request.allow_fallback.value_or(o.allow_fallback);
+  if (request.decomposition) {
+    // The double grasp's decomposition and the single grasps' non-convex fallback.
+    o.non_convex = ToNonConvexFallback(*request.decomposition, o.decomposition);
+    o.decomposition = o.non_convex->decomposition;
+  }
   o.exchange_cache = loaded->exchanges;
   if (const auto& r = request.exchange_region)
     o.exchange_region = Eigen::AlignedBox2d(Eigen::Vector2d(r->min[0], r->min[1]), Eigen::Vector2d(r->max[0], r->max[1]));

@@ -102,6 +102,7 @@ json HandlePickPlace(RequestContext& ctx) {
   o.grasp.max_grasps = static_cast<int>(request.max_grasps.value_or(o.grasp.max_grasps));
   o.place_candidates = static_cast<int>(request.place_candidates.value_or(o.place_candidates));
   o.allow_regrasp = request.allow_regrasp.value_or(o.allow_regrasp);
+  if (request.decomposition) o.non_convex = ToNonConvexFallback(*request.decomposition);
 
   CheckStartFree(*model, world, robot, "params.world");
   tasks::PickPlacePlan plan;

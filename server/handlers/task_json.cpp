@@ -7,6 +7,7 @@
 #include "protocol/params.h"
 #include "protocol/types/world.h"
 #include "protocol/wire_types.h"
+#include "server/handlers/decomposition_json.h"
 #include "server/handlers/object_resolver.h"
 #include "server/roadmaps.h"
 #include "server/rpc_error.h"
@@ -16,6 +17,17 @@
 namespace imap::server::handlers {
 
 using nlohmann::json;
+
+tasks::NonConvexFallback ToNonConvexFallback(const protocol::TaskDecomposition& d,
+                                             const decomposition::DecompositionOptions& defaults) {
+  tasks::NonConvexFallback f;
+  f.decomposition = ToCore(d.options);
+  if (!d.options.lambda) f.decomposition.acd.lambda = defaults.acd.lambda;
+  f.strategy = d.strategy.value_or("iterative") == "complete" ? grasp::DecompositionStrategy::kComplete
+                                                             : grasp::DecompositionStrategy::kIterative;
+  f.try_whole_first = d.try_whole_first.value_or(false);
+  return f;
+}
 
 planning::PlannerType ParsePlanner(const std::string& s) {
   if (s == "roadmap") return planning::PlannerType::kRoadmap;

@@ -17,6 +17,7 @@
 #include "core/scene/world_checks.h"
 #include "core/tasks/holding.h"
 #include "core/tasks/operator.h"
+#include "core/tasks/pick_place.h"
 #include "core/tasks/task_motions.h"
 #include "protocol/types/task.h"
 #include "protocol/types/world.h"
@@ -29,6 +30,11 @@ namespace imap::server::handlers {
 
 /// "roadmap", "rrt_connect", "rrt", "prm", "visibility_prm" -> planner; ParamError otherwise.
 planning::PlannerType ParsePlanner(const std::string& s);
+
+/// A task's `decomposition` as the core's non-convex fallback; the options members absent keep
+/// `defaults` (the task's own decomposition defaults).
+tasks::NonConvexFallback ToNonConvexFallback(const protocol::TaskDecomposition& decomposition,
+                                             const decomposition::DecompositionOptions& defaults = {});
 
 /// The world of a request: the scene's current world (its edits applied) with the request's
 /// `world` (protocol/types/world.h) applied, or its alias `object_poses` (the decoder refused

@@ -470,6 +470,12 @@ PickPlaceRequest FullPickPlaceRequest() {
   r.max_grasps = 20;
   r.place_candidates = 8;
   r.allow_regrasp = false;
+  TaskDecomposition d;
+  d.options.lambda = 0.02;
+  d.options.max_parts = 8;
+  d.strategy = "complete";
+  d.try_whole_first = true;
+  r.decomposition = d;
   r.world = FullWorld();
   return r;
 }
@@ -505,6 +511,10 @@ HandOverRequest FullHandOverRequest() {
   r.object_poses = ObjectPoses{{"bottle", Pose{{1.5, 2.0, 0.75}, {}}}};
   r.exchange_region = HandOverRequest::Region{{-1.0, -2.0}, {3.0, 4.0}};
   r.allow_fallback = false;
+  TaskDecomposition d;
+  d.options.method = DecompositionMethod::kIad;
+  d.strategy = "iterative";
+  r.decomposition = d;
   return r;
 }
 
@@ -613,6 +623,24 @@ TEST(TypesPlanningStrictRequestTest, PickPlaceAndHandOverRefuseUnknownMembersWro
             "params.exchange_region.min must be [x, y]");
   EXPECT_EQ(MessageOf([&] { hand(R"({"giver":"jido","receiver":"human","object":"b","approach_distance":2})"); }),
             "params.approach_distance must be a number in [0, 1], got 2");
+  // decomposition: GraspPlan's members, checked the same way.
+  EXPECT_EQ(MessageOf([&] {
+              pick(R"({"robot":"jido","object":"glass","place":{"support":"t"},"decomposition":{"stratgy":"complete"}})");
+            }),
+            "params.decomposition.stratgy is not a member of params.decomposition; did you mean strategy?");
+  EXPECT_EQ(MessageOf([&] {
+              pick(R"({"robot":"jido","object":"glass","place":{"support":"t"},"decomposition":{"strategy":"all"}})");
+            }),
+            "params.decomposition.strategy must be \"iterative\" or \"complete\", got \"all\"");
+  EXPECT_EQ(MessageOf([&] { pick(R"({"robot":"jido","object":"glass","place":{"support":"t"},"decomposition":1})"); }),
+            "params.decomposition must be an object, got 1");
+  EXPECT_EQ(MessageOf([&] { hand(R"({"giver":"jido","receiver":"human","object":"b","decomposition":{"lambda":-1}})"); })
+                .find("params.decomposition.lambda"),
+            0u);
+  EXPECT_EQ(MessageOf([&] {
+              hand(R"({"giver":"jido","receiver":"human","object":"b","decomposition":{"try_whole_first":"yes"}})");
+            }),
+            "params.decomposition.try_whole_first must be a boolean, got \"yes\"");
 }
 
 TEST(TypesPlanningResultTest, TaskResultTypesAreCheckedByPathAndUnknownMembersIgnored) {
