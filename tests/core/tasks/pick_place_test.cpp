@@ -90,6 +90,43 @@ TEST(PickPlaceTest, GlassFromTheLivingRoomTableToTheKitchenTable) {
                           "colliding states");
 }
 
+TEST(TaskGraspsTest, TheBowlTooWideForTheGripperIsGraspedByTheNonConvexFallback) {
+  // The default scene's bowl is 0.24 m across; jido's gripper opens 0.1 m.
+  const auto scene = testing::DefaultScene();
+  const scene::SceneState state(*scene);
+  const int r = scene->GetRobot("jido"), o = scene->GetObject("bowl");
+  grasp::GraspPlannerOptions go;
+  go.max_grasps = 3;
+  std::optional<decomposition::DecompositionResult> slot;
+  const TaskGraspResult plain = TaskGrasps(*scene, state, r, o, go, std::nullopt, &slot, {});
+  EXPECT_TRUE(plain.grasps.grasps.empty());
+  EXPECT_FALSE(plain.non_convex);
+  EXPECT_EQ(plain.planner, "plain planner");
+  EXPECT_FALSE(slot.has_value());
+  NonConvexFallback fallback;
+  fallback.decomposition.acd.lambda = 0.01;
+  const TaskGraspResult t = TaskGrasps(*scene, state, r, o, go, fallback, &slot, {});
+  ASSERT_FALSE(t.grasps.grasps.empty()) << t.planner;
+  EXPECT_TRUE(t.non_convex);
+  EXPECT_EQ(t.plain_found, 0);
+  EXPECT_EQ(t.planner.rfind("non-convex planner (iterative; ", 0), 0u) << t.planner;
+  ASSERT_TRUE(slot.has_value());
+  EXPECT_GE(slot->parts.size(), 2u);
+  for (const grasp::RobotGrasp& g : t.grasps.grasps) {
+    // A pinch of the wall: the contacts closer together than the gripper opens.
+    for (const grasp::Contact& a : g.grasp.contacts)
+      for (const grasp::Contact& b : g.grasp.contacts) EXPECT_LT((a.point - b.point).norm(), 0.1);
+    EXPECT_EQ(g.q.size(), scene->robots()[static_cast<std::size_t>(r)].model().num_q());
+  }
+  // The decomposition is computed once: a slot already filled is used as it is.
+  const std::size_t parts = slot->parts.size();
+  NonConvexFallback coarse = fallback;
+  coarse.decomposition.acd.max_parts = 1;
+  const TaskGraspResult again = TaskGrasps(*scene, state, r, o, go, coarse, &slot, {});
+  EXPECT_EQ(slot->parts.size(), parts);
+  EXPECT_EQ(again.grasps.grasps.size(), t.grasps.grasps.size());
+}
+
 TEST(PickPlaceTest, BottleFromTheUpperShelfBoardToTheLowerOne) {
   const auto scene = testing::DefaultScene();
   const scene::SceneState state(*scene);
