@@ -8,6 +8,11 @@ target_compile_definitions(imap_test_support INTERFACE
 # Sanitizer builds run several times slower: tests scale their planning time limits by this.
 if(IMAP_SANITIZE)
   target_compile_definitions(imap_test_support INTERFACE IMAP_TEST_TIME_SCALE=8)
+  # GCC's -Wmaybe-uninitialized misfires on ASan-instrumented libstdc++ internals (std::regex's
+  # std::function state in the tests' log matching); the warning stays on in every other build.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
 endif()
 
 imap_add_test_area(common core/common LIBS imap::common)

@@ -77,7 +77,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   imap::StopSource stop(imap::StopSource::Clock::now() + std::chrono::milliseconds(50));
   s::RequestContext ctx{id, method, *params, "fuzz:0", stop.token(), *services.state,
                         [](const json&) { return false; }};
-  const json response = protocol::ToJson(services.dispatcher.Handle(*entry, ctx));
+  const json response = imap::protocol::ToJson(services.dispatcher.Handle(*entry, ctx));
   if (!response.is_object() || response.value("jsonrpc", "") != "2.0" || response.value("id", json()) != id)
     Finding(method + " gave no JSON-RPC response", response);
   if (response.contains("error")) {
