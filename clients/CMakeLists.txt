@@ -10,6 +10,11 @@ target_include_directories(imap_client PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/imap>)
 set_target_properties(imap_client PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME client)
 imap_set_warnings(imap_client)
+# A sanitizer build's library needs the sanitizer runtimes in whatever links it, the installed
+# package's consumers included.
+if(IMAP_SANITIZE)
+  target_link_options(imap_client INTERFACE -fsanitize=address,undefined)
+endif()
 add_library(imap::client ALIAS imap_client)
 
 add_executable(imap cli/main.cpp cli/batch.cpp)

@@ -26,6 +26,7 @@
 
 #include "clients/client.h"
 #include "tests/e2e/imapd_process.h"
+#include "tests/test_support.h"
 
 namespace imap::e2e {
 
@@ -96,9 +97,10 @@ inline std::size_t CountLogOnceAtLeast(ImapdProcess& server, const std::string& 
 }
 
 /// Polls Status every 100 ms until every roadmap of the active scene has finished ("ready" or
-/// "failed"; at least one roadmap) and returns Status's `roadmaps`; after `timeout`, a test
-/// failure and an empty array.
+/// "failed"; at least one roadmap) and returns Status's `roadmaps`; after `timeout` (times the
+/// sanitizer builds' kTimeScale), a test failure and an empty array.
 inline Json WaitForRoadmaps(Client& c, std::chrono::seconds timeout = std::chrono::seconds(180)) {
+  timeout = std::chrono::seconds(static_cast<long>(static_cast<double>(timeout.count()) * imap::testing::kTimeScale));
   const auto until = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < until) {
     const Json s = c.call("Status");
