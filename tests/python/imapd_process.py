@@ -125,3 +125,21 @@ class Imapd:
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
+
+
+class ImapdSuite:
+    """Mixin for a unittest.TestCase (listed first in the bases): one imapd (default scene) for the
+    whole class as `cls.server`, stopped after its last test, which fails unless it exits 0."""
+
+    server: Imapd
+
+    @classmethod
+    def setUpClass(cls) -> None:
+        super().setUpClass()  # type: ignore[misc]
+        cls.server = Imapd()
+
+    @classmethod
+    def tearDownClass(cls) -> None:
+        code = cls.server.stop()
+        assert code == 0, f"imapd exit code {code}\n{cls.server.log()}"
+        super().tearDownClass()  # type: ignore[misc]

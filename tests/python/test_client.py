@@ -15,7 +15,7 @@ import threading
 import time
 import unittest
 
-from imapd_process import PACKAGE_DIR, TIME_SCALE, Imapd
+from imapd_process import PACKAGE_DIR, TIME_SCALE, Imapd, ImapdSuite
 
 import imap
 from imap import methods
@@ -41,19 +41,8 @@ def wait_until(predicate, timeout: float) -> bool:
     return predicate()
 
 
-class ServerTest(unittest.TestCase):
+class ServerTest(ImapdSuite, unittest.TestCase):
     """One imapd (default scene) for the suite; a fresh client per test."""
-
-    server: Imapd
-
-    @classmethod
-    def setUpClass(cls) -> None:
-        cls.server = Imapd()
-
-    @classmethod
-    def tearDownClass(cls) -> None:
-        code = cls.server.stop()
-        assert code == 0, f"imapd exit code {code}\n{cls.server.log()}"
 
     def setUp(self) -> None:
         self.client = imap.Client("127.0.0.1", self.server.port, timeout=120)
@@ -468,17 +457,7 @@ class WireEncodingTest(unittest.TestCase):
         self.assertEqual(imap.error_name(-1), "unknown")
 
 
-class AsyncClientTest(unittest.IsolatedAsyncioTestCase):
-    server: Imapd
-
-    @classmethod
-    def setUpClass(cls) -> None:
-        cls.server = Imapd()
-
-    @classmethod
-    def tearDownClass(cls) -> None:
-        assert cls.server.stop() == 0
-
+class AsyncClientTest(ImapdSuite, unittest.IsolatedAsyncioTestCase):
     async def test_methods_run_concurrently_on_one_connection(self) -> None:
         async with imap.AsyncClient(port=self.server.port) as c:
             status, grasps, inspected = await asyncio.gather(

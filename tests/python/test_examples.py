@@ -10,7 +10,7 @@ import tempfile
 import unittest
 from pathlib import Path
 
-from imapd_process import PACKAGE_DIR, Imapd
+from imapd_process import PACKAGE_DIR, Imapd, ImapdSuite
 
 EXAMPLES = PACKAGE_DIR / "examples"
 
@@ -31,17 +31,7 @@ def cube_stl(side: float) -> str:
     return "\n".join(out) + "\n"
 
 
-class ExamplesTest(unittest.TestCase):
-    server: Imapd
-
-    @classmethod
-    def setUpClass(cls) -> None:
-        cls.server = Imapd()
-
-    @classmethod
-    def tearDownClass(cls) -> None:
-        assert cls.server.stop() == 0
-
+class ExamplesTest(ImapdSuite, unittest.TestCase):
     def run_example(self, name: str, *args: str) -> subprocess.CompletedProcess:
         env = dict(os.environ, PYTHONPATH=str(PACKAGE_DIR), PYTHONDONTWRITEBYTECODE="1")
         r = subprocess.run([sys.executable, str(EXAMPLES / name), "--port", str(self.server.port), *args],

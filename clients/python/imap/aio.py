@@ -21,7 +21,7 @@ from typing import Any, Callable, Dict, Optional, Union
 
 from . import methods as m
 from . import types as t
-from .client import ProgressCallback, _report_callback_error, decode_result, encode_request, error_of
+from .client import ProgressCallback, _notify_progress, _settle, encode_request
 from .errors import ConnectionClosed, ErrorCode, RpcError
 
 # Longest reply line accepted [bytes] (the server's default --max-request-bytes is 64 MiB;
@@ -73,25 +73,13 @@ class AsyncCall:
             raise
 
     def _progress(self, p: t.Progress) -> None:
-        if self._on_progress is not None:
-            try:
-                self._on_progress(p)
-            except Exception as exc:
-                _report_callback_error("on_progress", exc)
+        _notify_progress(self._on_progress, p)
 
     def _finish(self, reply: Optional[Dict[str, Any]], exc: Optional[BaseException] = None) -> None:
         if self._future.done():
             return
         self.reply = reply
-        if exc is not None:
-            self._future.set_exception(exc)
-        elif reply is not None and "error" in reply:
-            self._future.set_exception(error_of(reply, self.method))
-        else:
-            try:
-                self._future.set_result(decode_result(self._spec, reply.get("result") if reply else None))
-            except Exception as e:
-                self._future.set_exception(e)
+        _settle(self._future, reply, exc, self._spec, self.method)
         # A failed call nobody awaits must not log "exception was never retrieved".
         if self._future.done() and not self._future.cancelled():
             self._future.exception()

@@ -60,6 +60,32 @@ def _report_callback_error(what: str, exc: BaseException) -> None:
     warnings.warn(f"imap: {what} raised {exc!r}; ignored", RuntimeWarning, stacklevel=2)
 
 
+def _notify_progress(on_progress: Optional[ProgressCallback], p: t.Progress) -> None:
+    """Runs a call's progress callback; what it raises is reported, never propagated (a callback
+    must not stop the reader)."""
+    if on_progress is not None:
+        try:
+            on_progress(p)
+        except Exception as exc:
+            _report_callback_error("on_progress", exc)
+
+
+def _settle(future: Any, reply: Optional[Dict[str, Any]], exc: Optional[BaseException],
+            spec: Optional[m.MethodSpec], method: str) -> None:
+    """Completes a call's future (concurrent.futures or asyncio, not yet done) from its reply:
+    `exc` when given, the RpcError of an error reply, else the decoded result (or the error of a
+    reply that does not decode)."""
+    if exc is not None:
+        future.set_exception(exc)
+    elif reply is not None and "error" in reply:
+        future.set_exception(error_of(reply, method))
+    else:
+        try:
+            future.set_result(decode_result(spec, reply.get("result") if reply else None))
+        except Exception as e:
+            future.set_exception(e)
+
+
 class Call:
     """A request in flight (Client.start): its `id` and `method`; `result()` waits for the typed
     result (raising RpcError for an error reply), `cancel()` asks the server to stop it,
@@ -113,25 +139,13 @@ class Call:
             raise
 
     def _progress(self, p: t.Progress) -> None:
-        if self._on_progress is not None:
-            try:
-                self._on_progress(p)
-            except Exception as exc:  # a callback must not stop the reader
-                _report_callback_error("on_progress", exc)
+        _notify_progress(self._on_progress, p)
 
     def _finish(self, reply: Optional[Dict[str, Any]], exc: Optional[BaseException] = None) -> None:
         if self._future.done():
             return
         self.reply = reply
-        if exc is not None:
-            self._future.set_exception(exc)
-        elif reply is not None and "error" in reply:
-            self._future.set_exception(error_of(reply, self.method))
-        else:
-            try:
-                self._future.set_result(decode_result(self._spec, reply.get("result") if reply else None))
-            except Exception as e:  # a reply that does not decode
-                self._future.set_exception(e)
+        _settle(self._future, reply, exc, self._spec, self.method)
 
     def __repr__(self) -> str:
         return f"<imap.Call {self.method} id={self.id} {'done' if self.done() else 'running'}>"
